@@ -1,0 +1,219 @@
+"""The one source of the vehicle's dynamics, eqs. (2)-(5) of the paper.
+
+Every function here is scalar-generic: it works on Python lists of ``float``,
+``AutoDiffXd`` or ``symbolic.Expression``, so the plant, the reduced-attitude
+model, the equilibrium solver and every linearisation share one set of
+equations.  Conventions (VEHICLE.md): rotor i sits at azimuth ``a_i`` on the
+arm, spins with sign ``s_i`` about +z_B, produces thrust ``h_i k O_i^2`` along
++z_B and reaction torque ``-s_i h_i d O_i^2`` about z_B, where ``h_i`` is its
+health in [0, 1] (0 = propeller lost).
+
+State layout of the full plant (17): ``p_W (3) [m], v_W (3) [m/s],
+q_WB (4, w x y z, unnormalised allowed), w_B (3) [rad/s], Omega (4) [rad/s]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .params import VehicleParams
+
+# Index slices into the plant state.
+POS = slice(0, 3)
+VEL = slice(3, 6)
+QUAT = slice(6, 10)
+RATES = slice(10, 13)
+ROTORS = slice(13, 17)
+STATE_SIZE = 17
+
+
+def _is_float(x) -> bool:
+    return isinstance(x, float)
+
+
+def smax(a, b):
+    """max() for float, AutoDiffXd and Expression."""
+    if _is_float(a) and _is_float(b):
+        return a if a > b else b
+    import pydrake.math as pm
+    return pm.max(a, b)
+
+
+def smin(a, b):
+    """min() for float, AutoDiffXd and Expression."""
+    if _is_float(a) and _is_float(b):
+        return a if a < b else b
+    import pydrake.math as pm
+    return pm.min(a, b)
+
+
+def is_spinning(health) -> float:
+    """1.0 if a rotor of this health still spins (health > 0), else 0.0.
+
+    A lost rotor (health 0) has no propeller: its motor target is zero.  The
+    derivative with respect to health is zero (the indicator is piecewise
+    constant), which is what linearisation about a fixed failure case needs.
+    """
+    if hasattr(health, "value") and not _is_float(health):
+        return 1.0 if health.value() > 0.0 else 0.0
+    if _is_float(health) or isinstance(health, int):
+        return 1.0 if health > 0.0 else 0.0
+    from pydrake.symbolic import if_then_else
+    return if_then_else(health > 0.0, 1.0, 0.0)
+
+
+class RotorGeometry:
+    """Rotor data of a vehicle pre-computed as floats: positions and spins."""
+
+    def __init__(self, vp: VehicleParams):
+        self.xy = vp.rotor_positions()
+        self.spin = [float(s) for s in vp.rotor_spin]
+
+
+def rotor_wrench(omega_rotors, health, vp: VehicleParams, geo: RotorGeometry | None = None):
+    """Thrust, body moments and net rotor speed from actual rotor speeds.
+
+    Args:
+      omega_rotors: 4 actual rotor speeds Omega_i [rad/s].
+      health: 4 rotor healths in [0, 1].
+    Returns:
+      (T [N] along +z_B, (Mx, My, Mz) [N m] in B, Omega_net [rad/s]) where
+      ``Omega_net = sum_i s_i h_i Omega_i`` enters the gyroscopic term.
+    """
+    geo = geo or RotorGeometry(vp)
+    T = 0.0
+    Mx = 0.0
+    My = 0.0
+    Mz = 0.0
+    Onet = 0.0
+    for i in range(4):
+        O = omega_rotors[i]
+        hO2 = health[i] * O * O
+        f = vp.k_thrust * hO2
+        x, y = geo.xy[i]
+        T = T + f
+        Mx = Mx + y * f
+        My = My - x * f
+        Mz = Mz - geo.spin[i] * vp.d_drag * hO2
+        Onet = Onet + geo.spin[i] * health[i] * O
+    return T, (Mx, My, Mz), Onet
+
+
+def body_rate_derivatives(w, omega_rotors, health, vp: VehicleParams,
+                          geo: RotorGeometry | None = None):
+    """Euler's equation (2)/(4) with the gyroscopic rotor term and yaw drag.
+
+    ``J w_dot = -w x J w - w x (Jr Omega_net e3) - gamma r e3 + M``, with J
+    diagonal.  Returns (p_dot, q_dot, r_dot) [rad/s^2] in B.
+    """
+    T, (Mx, My, Mz), Onet = rotor_wrench(omega_rotors, health, vp, geo)
+    del T
+    p, q, r = w[0], w[1], w[2]
+    Jx, Jy, Jz, Jr = vp.Jxx, vp.Jyy, vp.Jzz, vp.Jr
+    pd = ((Jy - Jz) * q * r - Jr * q * Onet + Mx) / Jx
+    qd = ((Jz - Jx) * r * p + Jr * p * Onet + My) / Jy
+    rd = ((Jx - Jy) * p * q - vp.gamma_yaw * r + Mz) / Jz
+    return pd, qd, rd
+
+
+def rotation_matrix(quat):
+    """R_WB (row-major 3x3 nested list) of a quaternion (w, x, y, z).
+
+    The quaternion need not be unit: dividing by |q|^2 makes R exactly
+    orthonormal for any non-zero q, with no square root.
+    """
+    w, x, y, z = quat
+    n2 = w * w + x * x + y * y + z * z
+    s = 1.0 / n2
+    return [
+        [(w * w + x * x - y * y - z * z) * s, 2.0 * (x * y - w * z) * s, 2.0 * (x * z + w * y) * s],
+        [2.0 * (x * y + w * z) * s, (w * w - x * x + y * y - z * z) * s, 2.0 * (y * z - w * x) * s],
+        [2.0 * (x * z - w * y) * s, 2.0 * (y * z + w * x) * s, (w * w - x * x - y * y + z * z) * s],
+    ]
+
+
+def quaternion_derivative(quat, w, c_stab: float):
+    """q_dot = 1/2 q (x) (0, w_B) - c (|q|^2 - 1) q, body rates w_B [rad/s]."""
+    qw, qx, qy, qz = quat
+    p, q, r = w
+    n2 = qw * qw + qx * qx + qy * qy + qz * qz
+    e = c_stab * (n2 - 1.0)
+    return [
+        0.5 * (-qx * p - qy * q - qz * r) - e * qw,
+        0.5 * (qw * p + qy * r - qz * q) - e * qx,
+        0.5 * (qw * q + qz * p - qx * r) - e * qy,
+        0.5 * (qw * r + qx * q - qy * p) - e * qz,
+    ]
+
+
+def motor_derivatives(omega_rotors, omega_cmd, health, vp: VehicleParams):
+    """First-order motor lag towards the saturated command [rad/s^2].
+
+    A lost rotor (health 0) spins down towards zero whatever it is commanded.
+    """
+    out = []
+    for i in range(4):
+        target = smin(smax(omega_cmd[i], 0.0), vp.max_rotor_speed) * is_spinning(health[i])
+        out.append((target - omega_rotors[i]) / vp.motor_time_constant)
+    return out
+
+
+def plant_derivatives(x, omega_cmd, health, vp: VehicleParams,
+                      geo: RotorGeometry | None = None):
+    """Time derivative of the full 17-state plant (list in, list out).
+
+    Translational dynamics (2)/(5): ``v_dot = -g e3 - b * v + R_WB e3 T / m``
+    with the drag b per world axis.
+    """
+    geo = geo or RotorGeometry(vp)
+    v = x[3:6]
+    quat = x[6:10]
+    w = x[10:13]
+    Om = x[13:17]
+    T, _, _ = rotor_wrench(Om, health, vp, geo)
+    R = rotation_matrix(quat)
+    a = T / vp.mass
+    b = vp.b_drag
+    vdot = [
+        R[0][2] * a - b[0] * v[0],
+        R[1][2] * a - b[1] * v[1],
+        R[2][2] * a - b[2] * v[2] - vp.gravity,
+    ]
+    qdot = quaternion_derivative(quat, w, vp.quaternion_stabilization)
+    wdot = body_rate_derivatives(w, Om, health, vp, geo)
+    Odot = motor_derivatives(Om, omega_cmd, health, vp)
+    return list(v) + vdot + qdot + list(wdot) + Odot
+
+
+def reduced_attitude_derivatives(n, w, omega_rotors, health, vp: VehicleParams,
+                                 geo: RotorGeometry | None = None):
+    """Reduced-attitude dynamics (6) and (4): ``n_dot = -w x n``, w_dot.
+
+    ``n`` is a world-fixed unit vector (the vertical e3_W, or the desired
+    thrust direction) expressed in B.  Returns 6 derivatives.
+    """
+    p, q, r = w
+    nx, ny, nz = n
+    ndot = [-(q * nz - r * ny), -(r * nx - p * nz), -(p * ny - q * nx)]
+    return ndot + list(body_rate_derivatives(w, omega_rotors, health, vp, geo))
+
+
+def hover_state(vp: VehicleParams, position=(0.0, 0.0, 0.0)):
+    """Level, at-rest state with four rotors at hover speed (list of 17 floats)."""
+    Oh = vp.hover_rotor_speed()
+    return list(position) + [0.0, 0.0, 0.0] + [1.0, 0.0, 0.0, 0.0] + [0.0] * 3 + [Oh] * 4
+
+
+def vertical_in_body(quat):
+    """n = e3_W expressed in B: the third row of R_WB (list of 3)."""
+    R = rotation_matrix(quat)
+    return [R[2][0], R[2][1], R[2][2]]
+
+
+def euler_angles(quat):
+    """Roll, pitch, yaw [rad] (Z-Y-X convention) of a quaternion; for plots only."""
+    R = rotation_matrix(quat)
+    roll = math.atan2(R[2][1], R[2][2])
+    pitch = math.asin(max(-1.0, min(1.0, -R[2][0])))
+    yaw = math.atan2(R[1][0], R[0][0])
+    return roll, pitch, yaw

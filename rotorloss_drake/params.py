@@ -1,0 +1,99 @@
+"""Parameters as dataclasses with units, loadable from YAML.
+
+The vehicle defaults are the vehicle of Mueller & D'Andrea (ICRA 2014), which
+reproduces the paper's printed equilibria (10)-(12) and gains (32), (34); see
+``../shared/paper/VEHICLE.md`` and ``docs/conventions.md``.
+
+Body frame B: x forward (towards rotor 1), y left (towards rotor 2), z up
+along the thrust.  World frame W: z up, gravity along -z.
+"""
+
+
+import dataclasses as dc
+import math
+from typing import List
+
+
+@dc.dataclass
+class VehicleParams:
+    """Physical parameters of the quadrotor (SI units)."""
+
+    # Mass [kg].  Source: Mueller & D'Andrea 2014 (VEHICLE.md).
+    mass: float = 0.5
+    # Arm length, centre of mass to rotor axis [m].  Source: VEHICLE.md.
+    arm_length: float = 0.17
+    # Body inertia about x and y [kg m^2].  Source: VEHICLE.md.
+    Jxx: float = 3.2e-3
+    Jyy: float = 3.2e-3
+    # Body inertia about z [kg m^2].  Source: VEHICLE.md.
+    Jzz: float = 5.5e-3
+    # Rotor (propeller + motor) inertia about its axis [kg m^2].  Source: VEHICLE.md.
+    Jr: float = 1.5e-5
+    # Thrust coefficient k, f_i = k Omega_i^2 [N s^2].  Source: VEHICLE.md.
+    k_thrust: float = 6.41e-6
+    # Drag-torque coefficient d, tau_i = d Omega_i^2 [N m s^2].  Source: VEHICLE.md.
+    d_drag: float = 1.08e-7
+    # Yaw drag gamma, Jzz r_dot = ... - gamma r [N m s].  Source: VEHICLE.md.
+    gamma_yaw: float = 2.75e-3
+    # Gravity [m/s^2].
+    gravity: float = 9.81
+    # Translational drag b per world axis (x, y, z), acceleration -b * v [1/s].
+    # Not given by the paper (eq. 5 names it only).  Chosen: 0.1 1/s, a light
+    # linear drag (0.05 N at 1 m/s on this 0.5 kg vehicle).
+    b_drag: List[float] = dc.field(default_factory=lambda: [0.1, 0.1, 0.1])
+    # First-order motor time constant from commanded to actual rotor speed [s].
+    # Not given by the paper.  Chosen: 0.015 s, typical of small brushless
+    # motors with ~5 inch propellers.
+    motor_time_constant: float = 0.015
+    # Rotor-speed limit Omega_max [rad/s].  Not given by the paper.  Chosen:
+    # 1000 rad/s, so that one rotor can still hover at 915 rad/s (eq. 12) but
+    # has only 19 % thrust margin there (the paper's 3-rotor-loss conclusion:
+    # hover only, no position control).
+    max_rotor_speed: float = 1000.0
+    # Rotor azimuths in B, measured from +x towards +y [deg]: rotor 1 on +x,
+    # 2 on +y, 3 on -x, 4 on -y.  Convention of VEHICLE.md.
+    rotor_azimuth_deg: List[float] = dc.field(default_factory=lambda: [0.0, 90.0, 180.0, 270.0])
+    # Spin direction of each rotor along +z_B (+1 counter-clockwise seen from
+    # above, -1 clockwise).  Rotors 1 and 3 clockwise, 2 and 4 counter-clockwise:
+    # M_psi = d (O1^2 + O3^2 - O2^2 - O4^2) and the net rotor speed
+    # Omega = -O1 + O2 - O3 + O4 of VEHICLE.md.
+    rotor_spin: List[float] = dc.field(default_factory=lambda: [-1.0, 1.0, -1.0, 1.0])
+    # Radius of the sphere that bounds the vehicle, for collision checks [m]:
+    # arm plus propeller radius (0.17 + 0.08) rounded up.
+    radius: float = 0.25
+    # Gain of the quaternion-norm stabilisation term in the attitude
+    # kinematics, q_dot += -c (|q|^2 - 1) q [1/s].  Numerical, not physical.
+    quaternion_stabilization: float = 1.0
+
+    def rotor_positions(self):
+        """Rotor hub positions p_BRi in B as a list of (x, y) [m]."""
+        exact = {0.0: (1.0, 0.0), 90.0: (0.0, 1.0), 180.0: (-1.0, 0.0), 270.0: (0.0, -1.0)}
+        out = []
+        for az in self.rotor_azimuth_deg:
+            a = math.radians(az)
+            c, s = exact.get(float(az) % 360.0, (math.cos(a), math.sin(a)))
+            out.append((self.arm_length * c, self.arm_length * s))
+        return out
+
+    def hover_rotor_speed(self) -> float:
+        """Rotor speed at which four healthy rotors hover [rad/s]."""
+        return math.sqrt(self.mass * self.gravity / (4.0 * self.k_thrust))
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first bad field."""
+        for name in ("mass", "arm_length", "Jxx", "Jyy", "Jzz", "k_thrust", "gravity",
+                     "motor_time_constant", "max_rotor_speed", "radius"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
+                raise ValueError(f"vehicle.{name} = {v!r}: must be a finite number > 0")
+        for name in ("Jr", "d_drag", "gamma_yaw", "quaternion_stabilization"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and v >= 0 and math.isfinite(v)):
+                raise ValueError(f"vehicle.{name} = {v!r}: must be a finite number >= 0")
+        if len(self.b_drag) != 3 or any(b < 0 for b in self.b_drag):
+            raise ValueError(f"vehicle.b_drag = {self.b_drag!r}: must be 3 numbers >= 0")
+        if len(self.rotor_azimuth_deg) != 4:
+            raise ValueError(f"vehicle.rotor_azimuth_deg = {self.rotor_azimuth_deg!r}: "
+                             "must list 4 angles")
+        if len(self.rotor_spin) != 4 or any(s not in (-1.0, 1.0) for s in self.rotor_spin):
+            raise ValueError(f"vehicle.rotor_spin = {self.rotor_spin!r}: must be 4 values of +1 or -1")

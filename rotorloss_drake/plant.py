@@ -1,0 +1,93 @@
+"""The rotor-loss quadrotor plant as a scalar-generic Drake LeafSystem."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector_, LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from . import dynamics
+from .params import VehicleParams
+
+
+@TemplateSystem.define("RotorLossQuadrotor_")
+def RotorLossQuadrotor_(T):
+    """Newton-Euler quadrotor with gyroscopic rotor term, yaw and translational
+    drag, first-order motors with speed limits, and per-rotor health.
+
+    .. pydrake_system::
+
+        name: RotorLossQuadrotor
+        input_ports:
+        - rotor_speed_command
+        - rotor_health
+        output_ports:
+        - state
+        - pose
+
+    - ``rotor_speed_command`` (4) [rad/s]: commanded rotor speeds; the motors
+      saturate them to [0, max_rotor_speed] and follow with a first-order lag.
+    - ``rotor_health`` (4) in [0, 1]: 1 healthy, 0 propeller lost (no thrust,
+      no drag torque, no rotor inertia, spins down).  Unconnected = healthy.
+    - ``state`` (17): p_W [m], v_W [m/s], q_WB (w, x, y, z), w_B [rad/s],
+      actual rotor speeds [rad/s]; see :mod:`rotorloss_drake.dynamics`.
+    - ``pose`` (7): p_W [m] and the normalised q_WB, for visualisation.
+    """
+
+    class Impl(LeafSystem_[T]):
+        def _construct(self, vehicle: VehicleParams | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self.vehicle = vehicle if vehicle is not None else VehicleParams()
+            self.vehicle.validate()
+            self._geo = dynamics.RotorGeometry(self.vehicle)
+            self._cmd_port = self.DeclareVectorInputPort("rotor_speed_command", 4)
+            self._health_port = self.DeclareVectorInputPort("rotor_health", 4)
+            x0 = dynamics.hover_state(self.vehicle)
+            self._state_index = self.DeclareContinuousState(
+                BasicVector_[T](np.array(x0)), num_q=0, num_v=0, num_z=dynamics.STATE_SIZE)
+            self._state_out = self.DeclareStateOutputPort("state", self._state_index)
+            self._pose_out = self.DeclareVectorOutputPort(
+                "pose", 7, self._calc_pose, prerequisites_of_calc={self.all_state_ticket()})
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, vehicle=other.vehicle, converter=converter)
+
+        # Port handles -------------------------------------------------------
+        def get_rotor_speed_command_input_port(self):
+            return self._cmd_port
+
+        def get_rotor_health_input_port(self):
+            return self._health_port
+
+        def get_state_output_port(self):
+            return self._state_out
+
+        def get_pose_output_port(self):
+            return self._pose_out
+
+        # Dynamics -----------------------------------------------------------
+        def _health(self, context):
+            if self._health_port.HasValue(context):
+                return self._health_port.Eval(context).tolist()
+            return [1.0, 1.0, 1.0, 1.0]
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x = context.get_continuous_state_vector().CopyToVector().tolist()
+            cmd = self._cmd_port.Eval(context).tolist()
+            xd = dynamics.plant_derivatives(x, cmd, self._health(context), self.vehicle, self._geo)
+            derivatives.get_mutable_vector().SetFromVector(np.array(xd))
+
+        def _calc_pose(self, context, output):
+            x = context.get_continuous_state_vector().CopyToVector()
+            q = x[dynamics.QUAT]
+            out = np.concatenate([x[dynamics.POS], q / np.sqrt(q.dot(q))])
+            output.SetFromVector(out)
+
+        def set_state(self, context, x):
+            """Write a 17-vector into this plant's state in ``context``."""
+            context.SetContinuousState(np.asarray(x))
+
+    return Impl
+
+
+RotorLossQuadrotor = RotorLossQuadrotor_[None]

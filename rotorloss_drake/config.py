@@ -10,7 +10,9 @@ Unknown keys are an error (naming the key), so a typo never goes unnoticed.
 """
 
 import dataclasses as dc
+import typing
 
+import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from .params import VehicleParams
@@ -30,20 +32,40 @@ class Config:
         self.vehicle.validate()
 
 
+def _check_keys(data, schema, path=""):
+    """Raise ConfigError for the first key of ``data`` that ``schema`` lacks."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"config {path or 'file'} must be a mapping of keys, got {data!r}")
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dc.fields(schema)]
+    for key, value in data.items():
+        where = f"{path}.{key}" if path else str(key)
+        if key not in names:
+            raise ConfigError(f"unknown config key {where!r}: allowed keys"
+                              f"{' under ' + repr(path) if path else ''} are {', '.join(names)}")
+        sub = hints[key]
+        if dc.is_dataclass(sub) and value is not None:
+            _check_keys(value, sub, where)
+
+
 def load_config(filename=None) -> Config:
     """Defaults, overridden by ``filename`` (YAML) when given; validated."""
     cfg = Config()
     if filename is not None:
         try:
-            cfg = yaml_load_typed(schema=Config, filename=str(filename), defaults=cfg)
+            with open(filename) as f:
+                raw = yaml.safe_load(f)
         except FileNotFoundError:
             raise ConfigError(f"config file {filename!s} does not exist")
+        except yaml.YAMLError as e:
+            raise ConfigError(f"config file {filename!s} is not valid YAML: {e}".splitlines()[0])
+        if raw is None:
+            raw = {}
+        _check_keys(raw, Config)
+        try:
+            cfg = yaml_load_typed(schema=Config, filename=str(filename), defaults=cfg)
         except RuntimeError as e:
-            msg = str(e).splitlines()[0]
-            if "unknown to the schema" in msg:
-                raise ConfigError(f"{filename!s}: {msg}; allowed top-level keys: "
-                                  f"{[f.name for f in dc.fields(Config)]} and their fields")
-            raise ConfigError(f"{filename!s}: {msg}")
+            raise ConfigError(f"{filename!s}: {str(e).splitlines()[0]}")
         except (ValueError, TypeError, AssertionError) as e:
             raise ConfigError(f"{filename!s}: bad value ({e})")
     try:

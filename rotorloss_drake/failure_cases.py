@@ -1,0 +1,137 @@
+"""Failure cases as data: which rotors are lost, and how the rest are used.
+
+Rotors are numbered 1-4 counter-clockwise seen from above (VEHICLE.md), so
+"the next rotor" of rotor i is ``i % 4 + 1``.  Every case is described
+relative to the lost rotor(s), so that any rotor index works by relabelling,
+never by a copy of the paper's case.
+
+Reduced-attitude inputs (paper eqs. 17-18, 21-22, 25), written as
+``f = M u + c T_des`` for the 4 rotor thrusts f [N]:
+
+- one lost (rotor i; neighbours j = i+1, k = i-1; opposite o = i+2):
+  ``u1 = f_k - f_j``, ``u2 = f_k + f_j``, ``f_o = T_des - u2``.
+  For i = 4 this is the paper's ``u1 = f3 - f1``, ``u2 = f3 + f1``.
+- two opposing lost (i, i+2; remaining a = i+1, b = i+3):
+  ``u = f_a - f_b``, ``f_a + f_b = T_des``.  For {2, 4}: ``u = f3 - f1``.
+- three lost (remaining j): ``u = f_j``; T_des cannot be imposed.
+- two adjacent lost: no reduced-attitude controller is defined here.
+"""
+
+import dataclasses as dc
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .failure import parse_rotor_set
+
+KINDS = ("none", "one", "two_opposing", "two_adjacent", "three")
+
+
+def _next(i: int, step: int = 1) -> int:
+    return (i - 1 + step) % 4 + 1
+
+
+@dc.dataclass(frozen=True)
+class FailureCase:
+    """A set of lost rotors and what follows from it."""
+
+    failed: Tuple[int, ...]
+
+    @staticmethod
+    def of(failed) -> "FailureCase":
+        """From an iterable of rotor numbers or a comma list ("2,4")."""
+        return FailureCase(parse_rotor_set(failed))
+
+    @property
+    def kind(self) -> str:
+        n = len(self.failed)
+        if n == 0:
+            return "none"
+        if n == 1:
+            return "one"
+        if n == 3:
+            return "three"
+        a, b = self.failed
+        return "two_opposing" if (b - a) == 2 else "two_adjacent"
+
+    @property
+    def health(self) -> np.ndarray:
+        h = np.ones(4)
+        for r in self.failed:
+            h[r - 1] = 0.0
+        return h
+
+    @property
+    def active(self) -> Tuple[int, ...]:
+        return tuple(r for r in (1, 2, 3, 4) if r not in self.failed)
+
+    def speed_pattern(self, lam: Optional[float]) -> np.ndarray:
+        """Relative rotor speeds of the equilibrium family (4,), scaled by Omega_ref.
+
+        one lost: the two neighbours 1, the opposite rotor ``lam`` (paper:
+        O1 = O3, O2 = lam O1 for rotor 4).  two adjacent lost: the rotor after
+        the lost pair 1, the other ``lam``.  two opposing: both 1.  three: 1.
+        """
+        pat = np.zeros(4)
+        kind = self.kind
+        if kind == "none":
+            pat[:] = 1.0
+        elif kind == "one":
+            i = self.failed[0]
+            pat[_next(i, 1) - 1] = 1.0
+            pat[_next(i, 3) - 1] = 1.0
+            pat[_next(i, 2) - 1] = lam
+        elif kind == "two_adjacent":
+            a, b = self.failed
+            last = b if _next(a) == b else a  # the second of the lost pair, cyclically
+            pat[_next(last, 1) - 1] = 1.0
+            pat[_next(last, 2) - 1] = lam
+        else:
+            for r in self.active:
+                pat[r - 1] = 1.0
+        return pat
+
+    @property
+    def needs_lambda(self) -> bool:
+        return self.kind in ("one", "two_adjacent")
+
+    def input_map(self):
+        """(M, c, input names) with rotor thrusts ``f = M u + c T_des`` [N].
+
+        Raises ValueError for a case with no reduced-attitude controller.
+        """
+        kind = self.kind
+        M = np.zeros((4, 0))
+        c = np.zeros(4)
+        if kind == "one":
+            i = self.failed[0]
+            j, k, o = _next(i, 1) - 1, _next(i, 3) - 1, _next(i, 2) - 1
+            M = np.zeros((4, 2))
+            M[k] = [0.5, 0.5]
+            M[j] = [-0.5, 0.5]
+            M[o] = [0.0, -1.0]
+            c[o] = 1.0
+            names = (f"u1 = f{k + 1} - f{j + 1}", f"u2 = f{k + 1} + f{j + 1}")
+        elif kind == "two_opposing":
+            i = self.failed[0]
+            a, b = _next(i, 1) - 1, _next(i, 3) - 1
+            M = np.zeros((4, 1))
+            M[a, 0], M[b, 0] = 0.5, -0.5
+            c[a] = c[b] = 0.5
+            names = (f"u = f{a + 1} - f{b + 1}",)
+        elif kind == "three":
+            j = self.active[0] - 1
+            M = np.zeros((4, 1))
+            M[j, 0] = 1.0
+            names = (f"u = f{j + 1}",)
+        elif kind == "none":
+            raise ValueError("no rotor lost: the four-rotor case uses the nominal controller, "
+                             "not a reduced-attitude input map")
+        else:
+            raise ValueError(f"rotors {','.join(map(str, self.failed))} are adjacent: no "
+                             "reduced-attitude controller exists for two adjacent lost rotors; "
+                             "supported: one rotor, two opposing rotors (1,3 or 2,4), three rotors")
+        return M, c, names
+
+    def label(self) -> str:
+        return "none" if not self.failed else ",".join(map(str, self.failed))

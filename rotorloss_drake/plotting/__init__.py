@@ -1,0 +1,1 @@
+"""Matplotlib figures of the paper (Agg backend); no algorithm lives here."""

@@ -96,4 +96,5 @@ class VehicleParams:
             raise ValueError(f"vehicle.rotor_azimuth_deg = {self.rotor_azimuth_deg!r}: "
                              "must list 4 angles")
         if len(self.rotor_spin) != 4 or any(s not in (-1.0, 1.0) for s in self.rotor_spin):
-            raise ValueError(f"vehicle.rotor_spin = {self.rotor_spin!r}: must be 4 values of +1 or -1")
+            raise ValueError(f"vehicle.rotor_spin = {self.rotor_spin!r}: "
+                             "must be 4 values of +1 or -1")

@@ -9,8 +9,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-
-
 def plot_lambda_sweep(sweep, lambda_min, out_dir, failed=(4,)):
     """Write fig09_reduced_attitude.png, fig10_body_rates.png, fig11_rotor_speeds.png."""
     os.makedirs(out_dir, exist_ok=True)

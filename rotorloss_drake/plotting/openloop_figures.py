@@ -6,16 +6,15 @@ Matplotlib only, Agg backend (no display needed); no simulation here.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import List
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .. import dynamics  # noqa: E402
-from ..openloop import OpenLoopResult  # noqa: E402
+from .. import dynamics
+from ..openloop import OpenLoopResult
 
 # Case -> (file name, paper's figure title) of the rotor-off angle figures.
 ROTOR_OFF_FIGURES = {
@@ -106,7 +105,7 @@ def plot_position(result: OpenLoopResult, path) -> Path:
     return _save(fig, Path(path))
 
 
-def write_case_figures(result: OpenLoopResult, out_dir) -> List[Path]:
+def write_case_figures(result: OpenLoopResult, out_dir) -> list[Path]:
     """Write the paper's figures for ``result.case`` into ``out_dir``; return the paths."""
     out = Path(out_dir)
     if result.case == "profile":

@@ -4,8 +4,13 @@ verified by evaluating the plant there."""
 import numpy as np
 import pytest
 
-from rotorloss_drake.equilibrium import (NoEquilibrium, minimum_rate_equilibrium,
-                                         solve_equilibrium, sweep_lambda, verify_with_plant)
+from rotorloss_drake.equilibrium import (
+    NoEquilibrium,
+    minimum_rate_equilibrium,
+    solve_equilibrium,
+    sweep_lambda,
+    verify_with_plant,
+)
 from rotorloss_drake.failure_cases import FailureCase
 
 REL = 0.01  # the issue's 1 % on n, w and Omega

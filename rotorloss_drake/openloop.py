@@ -1,0 +1,306 @@
+"""Open-loop studies of the paper's section V.B (Figs. 2-8), simulated in Drake.
+
+Two kinds of case, both started level and at rest at ``start_position``:
+
+- ``profile`` (Figs. 2-4): four rotors healthy, driven for 2 s by the input
+  profile of Fig. 2 (:func:`profile_speeds`): four intervals exciting z, roll,
+  pitch and yaw in turn.
+- ``rotor4``, ``rotors24``, ``rotors34``, ``rotors234`` (Figs. 5-8): the named
+  rotors are lost at t = 0 (a :class:`~rotorloss_drake.failure.FailureSchedule`
+  sets their health to 0), the others are commanded at the four-rotor hover
+  speed, for 0.25 s.
+
+Body-frame moment convention (VEHICLE.md, ``dynamics.rotor_wrench``):
+roll M_phi = k l (O2^2 - O4^2), pitch M_theta = k l (O3^2 - O1^2),
+yaw M_psi = d (O1^2 + O3^2 - O2^2 - O4^2).  World frame W is z up.
+
+No plotting here: see :mod:`rotorloss_drake.plotting.openloop_figures`.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import VectorLogSink
+
+from . import dynamics
+from .failure import FailureSchedule, RotorFailure
+from .params import VehicleParams
+from .plant import RotorLossQuadrotor
+
+# Case name -> rotors (numbers 1-4) lost at t = 0.
+CASES: dict[str, tuple[int, ...]] = {
+    "profile": (),
+    "rotor4": (4,),
+    "rotors24": (2, 4),
+    "rotors34": (3, 4),
+    "rotors234": (2, 3, 4),
+}
+
+
+@dc.dataclass
+class ProfileParams:
+    """The Fig. 2 input profile: hover speed plus one full sine period per interval.
+
+    Interval i (i = 1..4) spans [(i-1) L, i L) with L = ``interval``; within it
+    the excitation is ``a_i sin(2 pi tau / L)``, tau the time into the interval,
+    so each rotor leaves and re-joins the hover speed smoothly and each moment
+    (or thrust change) integrates to zero over its interval: the rate it builds
+    up is taken out again and the angle settles.  The amplitudes are chosen as:
+
+    - roll/pitch: a moment ``4 k l O_h a sin(.)`` (exact for +-a on a pair) ends
+      the interval at ``4 k l O_h a L^2 / (2 pi J)`` = 20.4 deg for a = 15 rad/s
+      -- the paper's "settling at around 20 deg".
+    - yaw: ``8 d O_h a sin(.)`` (all four rotors); with a = 100 rad/s the yaw
+      turns about 15 deg (less the yaw drag) while total thrust stays within
+      5.3 % of hover (sum O_i^2 = 4 O_h^2 + 4 a^2 sin^2).
+    - z: a = 50 rad/s changes the thrust by +24 % / -21 %; the vehicle climbs
+      about 9 cm and ends interval 1 nearly at rest.
+    """
+
+    # Length of each of the four intervals [s].
+    interval: float = 0.5
+    # Interval 1: common change of all four rotor speeds [rad/s].
+    z_amplitude: float = 50.0
+    # Interval 2: +a on rotor 2, -a on rotor 4 (positive roll moment) [rad/s].
+    roll_amplitude: float = 15.0
+    # Interval 3: +a on rotor 3, -a on rotor 1 (positive pitch moment) [rad/s].
+    pitch_amplitude: float = 15.0
+    # Interval 4: +a on rotors 1 and 3, -a on 2 and 4 (positive yaw moment) [rad/s].
+    yaw_amplitude: float = 100.0
+
+    def duration(self) -> float:
+        """Length of the whole profile, four intervals [s]."""
+        return 4.0 * self.interval
+
+
+@dc.dataclass
+class OpenLoopSettings:
+    """Simulation settings of the open-loop studies."""
+
+    profile: ProfileParams = dc.field(default_factory=ProfileParams)
+    # Length of the rotor-off runs (paper: 0.25 s) [s].
+    rotor_off_duration: float = 0.25
+    # Start position p_W, level and at rest [m].
+    start_position: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 3.0])
+    # Logging period of state and command in the profile case; the paper's step [s].
+    log_period: float = 0.005
+    # Logging period in the rotor-off cases [s]: finer, because near pitch
+    # +-90 deg (gimbal lock) the Euler angles of a tumbling vehicle swing fast.
+    rotor_off_log_period: float = 0.001
+    # Target accuracy of Drake's error-controlled integrator (relative).
+    # 1e-6 keeps the profile's states within 4e-7 of a 1e-10 run at 1/5 the
+    # cost of 1e-8 (measured).
+    integrator_accuracy: float = 1e-6
+    # Largest integrator step [s]: the paper's step.
+    max_step: float = 0.005
+
+
+def profile_speeds(t: float, hover_speed: float, params: ProfileParams) -> np.ndarray:
+    """Commanded rotor speeds O_1..O_4 [rad/s] of the Fig. 2 profile at time t [s].
+
+    Hover speed ``hover_speed`` [rad/s] outside [0, 4 L) and between excitations.
+    """
+    cmd = np.full(4, float(hover_speed))
+    L = params.interval
+    if t < 0.0 or t >= 4.0 * L:
+        return cmd
+    k = int(t // L)
+    s = math.sin(2.0 * math.pi * (t - k * L) / L)
+    if k == 0:  # z: all rotors up, down, back to hover
+        cmd += params.z_amplitude * s
+    elif k == 1:  # roll: k l (O2^2 - O4^2)
+        cmd[1] += params.roll_amplitude * s
+        cmd[3] -= params.roll_amplitude * s
+    elif k == 2:  # pitch: k l (O3^2 - O1^2)
+        cmd[2] += params.pitch_amplitude * s
+        cmd[0] -= params.pitch_amplitude * s
+    else:  # yaw: d (O1^2 + O3^2 - O2^2 - O4^2)
+        cmd[[0, 2]] += params.yaw_amplitude * s
+        cmd[[1, 3]] -= params.yaw_amplitude * s
+    return cmd
+
+
+class RotorSpeedProfile(LeafSystem):
+    """Open-loop rotor-speed command: the Fig. 2 profile, zero on lost rotors.
+
+    .. pydrake_system::
+
+        name: RotorSpeedProfile
+        output_ports:
+        - rotor_speed_command
+
+    - ``rotor_speed_command`` (4) [rad/s]: :func:`profile_speeds` at the
+      context time, with the entries of ``lost_rotors`` (numbers 1-4) set to 0.
+      A rotor-off case uses ``ProfileParams`` with zero amplitudes: constant
+      hover speed on the remaining rotors.
+
+    Why a LeafSystem and not ``TrajectorySource``: the profile is closed form,
+    so evaluating it exactly avoids interpolation knots that the integrator
+    would have to land on, and the output port gets a name
+    (``TrajectorySource``'s is the anonymous ``y0``).  Its cost, one Python
+    call per derivative evaluation, is negligible for these 2 s runs.
+    """
+
+    def __init__(self, hover_speed: float, params: ProfileParams,
+                 lost_rotors: tuple[int, ...] = ()):
+        super().__init__()
+        self.hover_speed = float(hover_speed)  # [rad/s]
+        self.params = params
+        self._mask = np.array([0.0 if i + 1 in lost_rotors else 1.0 for i in range(4)])
+        self._out = self.DeclareVectorOutputPort(
+            "rotor_speed_command", 4, self._calc,
+            prerequisites_of_calc={self.time_ticket()})
+
+    def get_rotor_speed_command_output_port(self):
+        return self._out
+
+    def command_at(self, t: float) -> np.ndarray:
+        """The command [rad/s] at time t [s] (pure; same as the output port)."""
+        return profile_speeds(t, self.hover_speed, self.params) * self._mask
+
+    def _calc(self, context, output: BasicVector):
+        output.SetFromVector(self.command_at(context.get_time()))
+
+
+@dc.dataclass
+class OpenLoopResult:
+    """Logged trajectory of one open-loop case, sampled every log period."""
+
+    case: str
+    # Rotors (1-4) lost at t = 0.
+    lost_rotors: tuple[int, ...]
+    # Sample times (N,) [s].
+    times: np.ndarray
+    # Plant states (N, 17): p_W [m], v_W [m/s], q_WB (wxyz), w_B [rad/s], O_i [rad/s].
+    states: np.ndarray
+    # Commanded rotor speeds (N, 4) [rad/s].
+    commands: np.ndarray
+    # Roll, pitch, yaw (N, 3) [rad], Z-Y-X, unwrapped in time; for plots only.
+    euler: np.ndarray
+    # Start times of the profile's excitation intervals [s] (empty if rotor-off).
+    interval_starts: tuple[float, ...] = ()
+
+
+def check_case(case: str) -> tuple[int, ...]:
+    """Lost rotors of ``case``; ValueError naming the bad case and the allowed ones."""
+    if case not in CASES:
+        raise ValueError(f"unknown open-loop case {case!r}: allowed cases are "
+                         f"{', '.join(CASES)}")
+    return CASES[case]
+
+
+def build_openloop_diagram(case: str, vehicle: VehicleParams,
+                           settings: OpenLoopSettings | None = None):
+    """Diagram of one case: command source, failure schedule, plant, loggers.
+
+    Returns ``(diagram, handles)`` with handles ``plant``, ``command``,
+    ``failure``, ``state_logger``, ``command_logger``.
+    """
+    lost = check_case(case)
+    settings = settings or OpenLoopSettings()
+    params = settings.profile if case == "profile" else dc.replace(
+        settings.profile, z_amplitude=0.0, roll_amplitude=0.0, pitch_amplitude=0.0,
+        yaw_amplitude=0.0)
+    period = settings.log_period if case == "profile" else settings.rotor_off_log_period
+    builder = DiagramBuilder()
+    plant = builder.AddNamedSystem("plant", RotorLossQuadrotor(vehicle))
+    command = builder.AddNamedSystem(
+        "command", RotorSpeedProfile(vehicle.hover_rotor_speed(), params, lost))
+    failures = [RotorFailure(rotors=list(lost), time=0.0, health=0.0)] if lost else []
+    failure = builder.AddNamedSystem("failure", FailureSchedule(failures))
+    state_logger = builder.AddNamedSystem(
+        "state_logger", VectorLogSink(dynamics.STATE_SIZE, period))
+    command_logger = builder.AddNamedSystem(
+        "command_logger", VectorLogSink(4, period))
+    builder.Connect(command.get_rotor_speed_command_output_port(),
+                    plant.get_rotor_speed_command_input_port())
+    builder.Connect(failure.GetOutputPort("rotor_health"),
+                    plant.get_rotor_health_input_port())
+    builder.Connect(plant.get_state_output_port(), state_logger.get_input_port())
+    builder.Connect(command.get_rotor_speed_command_output_port(),
+                    command_logger.get_input_port())
+    diagram = builder.Build()
+    diagram.set_name(f"openloop_{case}")
+    handles = {"plant": plant, "command": command, "failure": failure,
+               "state_logger": state_logger, "command_logger": command_logger}
+    return diagram, handles
+
+
+def initial_state(vehicle: VehicleParams, position, lost_rotors) -> np.ndarray:
+    """Level hover at rest at ``position`` [m]; lost rotors already stopped."""
+    x0 = np.array(dynamics.hover_state(vehicle, position=tuple(position)))
+    for r in lost_rotors:
+        x0[dynamics.ROTORS.start + r - 1] = 0.0
+    return x0
+
+
+def simulate_case(case: str, config, settings: OpenLoopSettings | None = None) -> OpenLoopResult:
+    """Run one open-loop case in Drake's Simulator and return its logged trajectory.
+
+    Args:
+      case: one of :data:`CASES` ("profile", "rotor4", "rotors24", "rotors34",
+        "rotors234").
+      config: a :class:`rotorloss_drake.config.Config` (its ``vehicle`` is used).
+    """
+    lost = check_case(case)
+    settings = settings or OpenLoopSettings()
+    vehicle = config.vehicle
+    diagram, h = build_openloop_diagram(case, vehicle, settings)
+    simulator = Simulator(diagram)
+    integrator = simulator.get_mutable_integrator()
+    integrator.set_target_accuracy(settings.integrator_accuracy)
+    integrator.set_maximum_step_size(settings.max_step)
+    context = simulator.get_mutable_context()
+    plant_context = h["plant"].GetMyMutableContextFromRoot(context)
+    h["plant"].set_state(plant_context, initial_state(vehicle, settings.start_position, lost))
+    t_final = settings.profile.duration() if case == "profile" else settings.rotor_off_duration
+    simulator.Initialize()
+    simulator.AdvanceTo(t_final)
+
+    slog = h["state_logger"].FindLog(context)
+    clog = h["command_logger"].FindLog(context)
+    times = slog.sample_times().copy()
+    states = slog.data().T.copy()
+    commands = clog.data().T.copy()
+    raw = np.array([dynamics.euler_angles(x[dynamics.QUAT].tolist()) for x in states])
+    euler = np.unwrap(raw, axis=0) if len(raw) else raw.reshape(0, 3)
+    L = settings.profile.interval
+    starts = tuple(i * L for i in range(4)) if case == "profile" else ()
+    return OpenLoopResult(case=case, lost_rotors=lost, times=times, states=states,
+                          commands=commands, euler=euler, interval_starts=starts)
+
+
+def summarize(result: OpenLoopResult) -> dict:
+    """Summary numbers of a run: final roll/pitch/yaw and max |roll| [deg], final altitude [m]."""
+    deg = np.degrees(result.euler)
+    return {
+        "final_time_s": float(result.times[-1]),
+        "final_roll_deg": float(deg[-1, 0]),
+        "final_pitch_deg": float(deg[-1, 1]),
+        "final_yaw_deg": float(deg[-1, 2]),
+        "max_abs_roll_deg": float(np.max(np.abs(deg[:, 0]))),
+        "final_altitude_m": float(result.states[-1, dynamics.POS][2]),
+    }
+
+
+CSV_COLUMNS = (["t", "x", "y", "z", "vx", "vy", "vz", "qw", "qx", "qy", "qz", "p", "q", "r",
+                "O1", "O2", "O3", "O4", "roll", "pitch", "yaw"]
+               + [f"O{i}_cmd" for i in range(1, 5)])
+
+
+def write_csv(result: OpenLoopResult, path) -> None:
+    """Write the trajectory as CSV with header :data:`CSV_COLUMNS`.
+
+    Units: t [s]; x, y, z = p_W [m]; vx, vy, vz = v_W [m/s]; q_WB (w, x, y, z);
+    p, q, r = w_B [rad/s]; O1..O4 actual and O*_cmd commanded rotor speeds
+    [rad/s]; roll, pitch, yaw [deg] (Z-Y-X, unwrapped).
+    """
+    table = np.column_stack([result.times, result.states, np.degrees(result.euler),
+                             result.commands])
+    np.savetxt(path, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
+               fmt="%.9g")

@@ -15,6 +15,7 @@ import typing
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
+from .control.params import ControllerParams
 from .params import VehicleParams
 
 
@@ -27,9 +28,11 @@ class Config:
     """Every tunable of the tool, grouped by concern."""
 
     vehicle: VehicleParams = dc.field(default_factory=VehicleParams)
+    controller: ControllerParams = dc.field(default_factory=ControllerParams)
 
     def validate(self) -> None:
         self.vehicle.validate()
+        self.controller.validate()
 
 
 def _check_keys(data, schema, path=""):

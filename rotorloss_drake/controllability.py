@@ -67,15 +67,20 @@ def state_indices(case: FailureCase, include_r: bool | None = None):
 
 def reduced_linearization(eq: Equilibrium, vehicle: VehicleParams | None = None,
                           form: str = "consistent",
-                          include_r: bool | None = None) -> ReducedLinearization:
-    """(A, B) of the case's reduced attitude about ``eq`` in the given form."""
+                          include_r: bool | None = None,
+                          at_equilibrium: bool = True) -> ReducedLinearization:
+    """(A, B) of the case's reduced attitude about ``eq`` in the given form.
+
+    ``at_equilibrium=False`` allows a point that is not an equilibrium.
+    """
     if form not in FORMS:
         raise ValueError(f"linearisation form {form!r} is unknown: allowed {FORMS}")
     vp = vehicle or VehicleParams()
     case = eq.case
     M, _, input_names = case.input_map()
     A6, B_Omega = linearize_reduced_attitude(vp, case.health, eq.n, eq.omega_body,
-                                             eq.rotor_speeds, tol=1e-5)
+                                             eq.rotor_speeds,
+                                             tol=1e-5 if at_equilibrium else None)
     idx = state_indices(case, include_r)
     names = tuple(_NAMES[i] for i in idx)
     if form == "consistent":

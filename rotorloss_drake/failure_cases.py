@@ -14,6 +14,7 @@ Reduced-attitude inputs (paper eqs. 17-18, 21-22, 25), written as
 - two opposing lost (i, i+2; remaining a = i+1, b = i+3):
   ``u = f_a - f_b``, ``f_a + f_b = T_des``.  For {2, 4}: ``u = f3 - f1``.
 - three lost (remaining j): ``u = f_j``; T_des cannot be imposed.
+- none lost (nominal): ``u = (f2 - f4, f3 - f1, f1 + f3 - f2 - f4)``, sum = T_des.
 - two adjacent lost: no reduced-attitude controller is defined here.
 """
 
@@ -125,8 +126,12 @@ class FailureCase:
             M[j, 0] = 1.0
             names = (f"u = f{j + 1}",)
         elif kind == "none":
-            raise ValueError("no rotor lost: the four-rotor case uses the nominal controller, "
-                             "not a reduced-attitude input map")
+            # Roll, pitch and yaw inputs of the nominal four-rotor controller:
+            # u_r = f2 - f4, u_p = f3 - f1, u_y = f1 + f3 - f2 - f4, sum f = T_des.
+            M = np.array([[0.0, -0.5, 0.25], [0.5, 0.0, -0.25],
+                          [0.0, 0.5, 0.25], [-0.5, 0.0, -0.25]])
+            c[:] = 0.25
+            names = ("u_roll = f2 - f4", "u_pitch = f3 - f1", "u_yaw = f1 + f3 - f2 - f4")
         else:
             raise ValueError(f"rotors {','.join(map(str, self.failed))} are adjacent: no "
                              "reduced-attitude controller exists for two adjacent lost rotors; "

@@ -61,15 +61,22 @@ def linearize_reduced_attitude(vehicle, health, n, omega_body, rotor_speeds, tol
     """(A, B) of the reduced model about (n, w, Omega), by Drake's autodiff.
 
     A is 6x6 over (n_x, n_y, n_z, p, q, r); B is 6x4 over the rotor speeds
-    [per rad/s].  ``tol`` is the equilibrium check on the derivatives.
+    [per rad/s].  ``tol`` is the equilibrium check on the derivatives; None
+    linearises about a point that is not an equilibrium (Drake's
+    FirstOrderTaylorApproximation), e.g. a frozen instant of a spin-up.
     """
     from pydrake.systems.framework import OutputPortSelection
-    from pydrake.systems.primitives import Linearize
+    from pydrake.systems.primitives import FirstOrderTaylorApproximation, Linearize
 
     model = ReducedAttitudeModel(vehicle, health)
     ctx = model.CreateDefaultContext()
     ctx.SetContinuousState(np.concatenate([n, omega_body]))
     model.get_input_port().FixValue(ctx, np.asarray(rotor_speeds, dtype=float))
+    if tol is None:
+        lin = FirstOrderTaylorApproximation(
+            model, ctx, input_port_index=model.get_input_port().get_index(),
+            output_port_index=OutputPortSelection.kNoOutput)
+        return np.array(lin.A()), np.array(lin.B())
     lin = Linearize(model, ctx, input_port_index=model.get_input_port().get_index(),
                     output_port_index=OutputPortSelection.kNoOutput,
                     equilibrium_check_tolerance=tol)

@@ -1,0 +1,147 @@
+"""Builders: the closed-loop diagram (plant, failures, detector, controllers)."""
+
+import dataclasses as dc
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+
+from .config import Config
+from .control.attitude_controller import ReducedAttitudeController
+from .control.design import CaseDesign, design_case
+from .control.mixer import Mixer
+from .control.position_controller import PositionController
+from .control.setpoint import PositionSetpoint
+from .control.supervisor import ControllerSwitch, FailureDetector
+from .failure import FailureSchedule, RotorFailure
+from .failure_cases import FailureCase
+from .plant import RotorLossQuadrotor
+
+
+@dc.dataclass
+class ClosedLoopHandles:
+    """Handles to the parts of a closed-loop diagram."""
+
+    plant: RotorLossQuadrotor
+    failure_schedule: FailureSchedule
+    detector: FailureDetector
+    setpoint: PositionSetpoint
+    position_controller: PositionController
+    switch: ControllerSwitch
+    attitude_controllers: Dict[tuple, ReducedAttitudeController]
+    mixers: Dict[tuple, Mixer]
+    designs: Dict[tuple, CaseDesign]
+    state_log: Optional[object] = None
+    saturation_log: Optional[object] = None
+    command_log: Optional[object] = None
+    initial_failed: tuple = ()
+
+
+def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = ()) -> List[tuple]:
+    """The lost-rotor sets the flight passes through, starting from ``initial``."""
+    lost = set(initial)
+    out = [tuple(sorted(lost))]
+    for f in sorted(failures, key=lambda f: f.time):
+        if f.health <= 0.0:
+            lost |= set(f.rotors)
+            FailureCase.of(sorted(lost))  # validates (e.g. all four lost)
+            if tuple(sorted(lost)) not in out:
+                out.append(tuple(sorted(lost)))
+    return out
+
+
+def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
+                      initial_failed: Sequence[int] = (), goal=(0.0, 0.0, 3.0),
+                      extra_cases: Sequence[Sequence[int]] = (), log: bool = True,
+                      meshcat=None, name: str = "rotorloss_closed_loop"):
+    """Plant + failure schedule + detector + per-case controllers + switch.
+
+    Args:
+      failures: rotor failures during the flight (time, rotors).
+      initial_failed: rotors already lost (and detected) at the start.
+      goal: initial position setpoint p_W [m].
+      extra_cases: further lost-rotor sets to build controllers for.
+      log: add per-step loggers of the plant state, command and saturation.
+      meshcat: reserved for the visualiser (None: no visualisation).
+    Returns:
+      (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
+      that has no controller (e.g. two adjacent rotors).
+    """
+    vp, cp = config.vehicle, config.controller
+    cases = reachable_cases(failures, initial_failed)
+    for c in extra_cases:
+        c = FailureCase.of(c).failed
+        if c not in cases:
+            cases.append(c)
+    designs = {}
+    for c in cases:
+        try:
+            designs[c] = design_case(c, vp, cp)
+        except ValueError as e:
+            raise ValueError(f"the flight reaches lost rotors {list(c)}: {e}") from None
+
+    b = DiagramBuilder()
+    plant = b.AddNamedSystem("plant", RotorLossQuadrotor(vp))
+    all_failures = list(failures)
+    if initial_failed:
+        all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
+    schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
+    detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay))
+    setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal))
+    feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
+    posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
+    switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
+
+    b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
+    b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
+    b.Connect(plant.get_state_output_port(), posctl.GetInputPort("state"))
+    b.Connect(setpoint.GetOutputPort("position_desired"), posctl.GetInputPort("position_desired"))
+    b.Connect(detector.GetOutputPort("detected_health"), posctl.GetInputPort("detected_health"))
+    b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
+
+    att, mix = {}, {}
+    for c, d in designs.items():
+        label = "nominal" if not c else "lost_" + "_".join(map(str, c))
+        a = b.AddNamedSystem(f"attitude_{label}",
+                             ReducedAttitudeController(d, cp.transition, cp.yaw_desired))
+        m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))
+        b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
+        b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
+        b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
+        b.Connect(a.GetOutputPort("reduced_input"), m.GetInputPort("reduced_input"))
+        b.Connect(a.GetOutputPort("thrust_desired"), m.GetInputPort("thrust_desired"))
+        b.Connect(m.GetOutputPort("rotor_speed_command"),
+                  switch.GetInputPort(f"rotor_speed_command_{label}"))
+        b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
+        att[c], mix[c] = a, m
+    b.Connect(switch.GetOutputPort("rotor_speed_command"),
+              plant.get_rotor_speed_command_input_port())
+
+    handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, att, mix,
+                                designs, initial_failed=tuple(sorted(initial_failed)))
+    if log:
+        handles.state_log = LogVectorOutput(plant.get_state_output_port(), b)
+        handles.state_log.set_name("state_log")
+        handles.saturation_log = LogVectorOutput(switch.GetOutputPort("saturation"), b)
+        handles.saturation_log.set_name("saturation_log")
+        handles.command_log = LogVectorOutput(switch.GetOutputPort("rotor_speed_command"), b)
+        handles.command_log.set_name("command_log")
+    diagram = b.Build()
+    diagram.set_name(name)
+    return diagram, handles
+
+
+def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, goal=None):
+    """Write the plant state (17) and, optionally, the setpoint into ``context``.
+
+    If the flight starts with rotors already lost, the detector starts with
+    them detected and the schedules complete (switch time long ago).
+    """
+    pc = handles.plant.GetMyContextFromRoot(context)
+    pc.SetContinuousState(np.asarray(state, dtype=float))
+    if goal is not None:
+        handles.setpoint.set_position(handles.setpoint.GetMyContextFromRoot(context), goal)
+    if handles.initial_failed:
+        h = FailureCase(handles.initial_failed).health
+        handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)

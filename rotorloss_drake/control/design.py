@@ -1,0 +1,275 @@
+"""LQR synthesis on the autodiff linearisation of our own reduced model.
+
+For each failure case a :class:`CaseDesign` holds the equilibrium, the
+reduced state, the input map and the gains; for one lost rotor it holds a
+schedule of them over lambda (see :class:`TransitionParams`).
+"""
+
+import dataclasses as dc
+import functools
+from typing import List, Optional, Tuple
+
+import numpy as np
+from pydrake.systems.controllers import (
+    FiniteHorizonLinearQuadraticRegulator,
+    FiniteHorizonLinearQuadraticRegulatorOptions,
+    LinearQuadraticRegulator,
+)
+from pydrake.systems.primitives import LinearSystem
+
+from ..controllability import reduced_linearization, state_indices
+from ..equilibrium import Equilibrium, minimum_rate_equilibrium, solve_equilibrium
+from ..failure_cases import FailureCase
+from ..params import VehicleParams
+from ..reduced_attitude import linearize_reduced_attitude
+from .params import ControllerParams, LqrWeights
+
+
+@dc.dataclass
+class DesignPoint:
+    """Gains about one equilibrium (or the level hover for the nominal case)."""
+
+    lam: Optional[float]
+    n_bar: np.ndarray  # world vertical / desired thrust direction in B at equilibrium (3,)
+    w_bar: np.ndarray  # body rates [rad/s] (3,)
+    u_rel: np.ndarray  # equilibrium reduced input per newton of total thrust [-]
+    n_z: float  # n_bar[2]: the share of thrust along n [-]
+    K: np.ndarray  # state feedback [N per state unit] (m x n_state)
+    K_i: np.ndarray  # feedback on the integrals of (n_x, n_y) errors (m x 2), or (m x 0)
+    A: np.ndarray
+    B: np.ndarray
+    rotor_speeds: np.ndarray  # equilibrium rotor speeds [rad/s]
+    r: Optional[float] = None  # yaw rate of a spin-up point [rad/s] (None: an equilibrium)
+
+
+@dc.dataclass
+class CaseDesign:
+    case: FailureCase
+    M: np.ndarray  # f = M u + c T
+    c: np.ndarray
+    state_idx: List[int]  # into (n_x, n_y, n_z, p, q, r) [+ 6 = yaw for the nominal case]
+    input_names: Tuple[str, ...]
+    points: List[DesignPoint]
+    # (T_max n_z - m g) / (m g) at the final point, T_max with the equilibrium's
+    # speed pattern scaled until one rotor reaches Omega_max [-].
+    thrust_margin: float = 0.0
+    # One lost rotor: the design of "its opposite rotor lost too", flown first
+    # (level spin-up, see TransitionParams), and the map of that design's
+    # inputs into this case's inputs: u_this = L u_spinup + l T_des.
+    spinup: Optional["CaseDesign"] = None
+    spinup_L: Optional[np.ndarray] = None
+    spinup_l: Optional[np.ndarray] = None
+    # Two opposing lost: design points along the spin-up from r = 0 to r_bar
+    # (frozen-time linearisations of the level, spinning-up attitude), used
+    # while the measured yaw rate is below r_bar.
+    rate_points: List[DesignPoint] = dc.field(default_factory=list)
+
+    @property
+    def scheduled(self) -> bool:
+        return len(self.points) > 1
+
+    @property
+    def final(self) -> DesignPoint:
+        return self.points[-1]
+
+    def at_rate(self, r: float) -> DesignPoint:
+        """The spin-up point at yaw rate ``r`` (|r| measured), interpolated in K."""
+        pts = self.rate_points
+        r = abs(r)
+        if not pts or r >= pts[-1].r:
+            return self.final
+        rs = [p.r for p in pts]
+        i = max(0, int(np.searchsorted(rs, r)) - 1)
+        a, b = pts[i], pts[i + 1]
+        s = (r - a.r) / (b.r - a.r)
+        return dc.replace(b, K=(1 - s) * a.K + s * b.K, r=r)
+
+    def at(self, lam: Optional[float]) -> DesignPoint:
+        """The design point at ``lam``, interpolated linearly between samples."""
+        pts = self.points
+        if len(pts) == 1 or lam is None or lam >= pts[-1].lam:
+            return pts[-1]
+        if lam <= pts[0].lam:
+            return pts[0]
+        lams = [p.lam for p in pts]
+        i = int(np.searchsorted(lams, lam)) - 1
+        a, b = pts[i], pts[i + 1]
+        s = (lam - a.lam) / (b.lam - a.lam)
+        mix = lambda x, y: (1 - s) * x + s * y  # noqa: E731
+        n = mix(a.n_bar, b.n_bar)
+        return DesignPoint(lam, n, mix(a.w_bar, b.w_bar), mix(a.u_rel, b.u_rel), float(n[2]),
+                           mix(a.K, b.K), mix(a.K_i, b.K_i), a.A, a.B,
+                           mix(a.rotor_speeds, b.rotor_speeds))
+
+
+def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float = 0.0):
+    """K (and K_i for the integrals of the first two states) by Drake's LQR.
+
+    ``horizon`` > 0 uses Drake's FiniteHorizonLinearQuadraticRegulator on
+    the same (A, B) over [0, horizon] with zero terminal cost (eqs. 28-31),
+    and returns its gain at t = 0.
+    """
+    n, m = A.shape[0], B.shape[1]
+    if len(weights.Q) != n or len(weights.R) != m:
+        raise ValueError(f"LQR weights need {n} Q entries and {m} R entries, got "
+                         f"{len(weights.Q)} and {len(weights.R)}")
+    Q = np.diag(weights.Q)
+    R = np.diag(weights.R)
+    if integral:
+        Aa = np.zeros((n + 2, n + 2))
+        Aa[:n, :n] = A
+        Aa[n, 0] = Aa[n + 1, 1] = 1.0
+        Ba = np.vstack([B, np.zeros((2, m))])
+        Qa = np.zeros((n + 2, n + 2))
+        Qa[:n, :n] = Q
+        Qa[n:, n:] = np.diag(weights.Q_integral)
+        A, B, Q = Aa, Ba, Qa
+    if horizon > 0:
+        sys = LinearSystem(A, B, np.zeros((0, A.shape[0])), np.zeros((0, m)))
+        ctx = sys.CreateDefaultContext()
+        sys.get_input_port().FixValue(ctx, np.zeros(m))
+        opts = FiniteHorizonLinearQuadraticRegulatorOptions()
+        res = FiniteHorizonLinearQuadraticRegulator(sys, ctx, 0.0, horizon, Q, R, opts)
+        K = np.asarray(res.K.value(0.0))
+    else:
+        K, _ = LinearQuadraticRegulator(A, B, Q, R)
+    if integral:
+        return K[:, :n], K[:, n:]
+    return K, np.zeros((m, 0))
+
+
+def _weights(cp: ControllerParams, kind: str) -> LqrWeights:
+    return {"one": cp.one, "two_opposing": cp.two_opposing, "three": cp.three,
+            "none": cp.nominal}[kind]
+
+
+def _point_from_equilibrium(eq: Equilibrium, vp, cp, weights, form, horizon) -> DesignPoint:
+    lin = reduced_linearization(eq, vp, form=form)
+    integral = len(weights.Q_integral) > 0
+    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon)
+    M, c, _ = eq.case.input_map()
+    f_bar = vp.k_thrust * eq.case.health * eq.rotor_speeds ** 2
+    T_bar = float(np.sum(f_bar))
+    # u_bar solves f_bar = M u + c T_bar (least squares; exact for our maps).
+    u_bar = np.linalg.lstsq(M, f_bar - c * T_bar, rcond=None)[0]
+    return DesignPoint(eq.lam, eq.n.copy(), eq.omega_body.copy(), u_bar / T_bar, float(eq.n[2]),
+                       K, K_i, lin.A, lin.B, eq.rotor_speeds.copy())
+
+
+def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPoint:
+    case = FailureCase(())
+    Oh = vp.hover_rotor_speed()
+    n = np.array([0.0, 0.0, 1.0])
+    A6, B_O = linearize_reduced_attitude(vp, case.health, n, np.zeros(3), [Oh] * 4)
+    M, c, _ = case.input_map()
+    B6 = B_O @ np.diag(np.full(4, 1.0 / (2.0 * vp.k_thrust * Oh))) @ M
+    # States (n_x, n_y, yaw, p, q, r); at the level hover yaw_dot = r.
+    idx = [0, 1, 3, 4, 5]
+    A = np.zeros((6, 6))
+    B = np.zeros((6, 3))
+    rows = [0, 1, None, 2, 3, 4]
+    for i, ri in enumerate(rows):
+        if ri is None:
+            A[i, 5] = 1.0
+            continue
+        for j, rj in enumerate(rows):
+            if rj is not None:
+                A[i, j] = A6[idx[ri], idx[rj]]
+        B[i] = B6[idx[ri]]
+    K, K_i = lqr_gain(A, B, cp.nominal, False, horizon)
+    return DesignPoint(None, n, np.zeros(3), np.zeros(3), 1.0, K, K_i, A, B, np.full(4, Oh))
+
+
+@functools.lru_cache(maxsize=64)
+def _design_cached(failed: tuple, vp_key, cp_key, horizon: float) -> CaseDesign:
+    vp = _unkey(VehicleParams, vp_key)
+    cp = _unkey(ControllerParams, cp_key)
+    case = FailureCase(failed)
+    kind = case.kind
+    if kind == "two_adjacent":
+        case.input_map()  # raises the clear error
+    M, c, names = case.input_map()
+    if kind == "none":
+        pt = _nominal_point(vp, cp, horizon)
+        return CaseDesign(case, M, c, [0, 1, 6, 3, 4, 5], names, [pt], thrust_margin(pt, vp))
+    w = _weights(cp, kind)
+    form = cp.linearization
+    if kind == "one":
+        final = (solve_equilibrium(case, vp, cp.lambda_one) if cp.lambda_one > 0
+                 else minimum_rate_equilibrium(case, vp))
+        tp = cp.transition
+        lams = np.linspace(min(tp.lambda_start, final.lam), final.lam, max(tp.samples, 2))
+        pts = [_point_from_equilibrium(solve_equilibrium(case, vp, float(lam)), vp, cp, w,
+                                       form, horizon) for lam in lams[:-1]]
+        pts.append(_point_from_equilibrium(final, vp, cp, w, form, horizon))
+        i = case.failed[0]
+        pair = design_case(sorted({i, (i + 1) % 4 + 1}), vp, cp, horizon)
+        # Solve M (L u + l T) + c T = M_pair u + c_pair T for L and l.
+        L = np.linalg.lstsq(M, pair.M, rcond=None)[0]
+        l_T = np.linalg.lstsq(M, pair.c - c, rcond=None)[0]
+        assert np.allclose(M @ L, pair.M) and np.allclose(M @ l_T + c, pair.c)
+        d = CaseDesign(case, M, c, state_indices(case), names, pts, thrust_margin(pts[-1], vp),
+                       pair, L, l_T)
+        return d
+    eq = solve_equilibrium(case, vp)
+    pts = [_point_from_equilibrium(eq, vp, cp, w, form, horizon)]
+    rate_pts = []
+    if kind == "two_opposing":
+        rate_pts = _spinup_points(eq, pts[0], vp, cp, cp.spinup, form, horizon)
+    return CaseDesign(case, M, c, state_indices(case), names, pts, thrust_margin(pts[-1], vp),
+                      rate_points=rate_pts)
+
+
+def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, horizon,
+                   samples: int = 8) -> List[DesignPoint]:
+    """LQR gains along the level spin-up of the two-opposing case.
+
+    At yaw rate r < r_bar the level attitude (n = e3, w = (0, 0, r), the
+    equilibrium rotor speeds) is not an equilibrium (r still accelerates),
+    but r changes slowly (time constant Jzz / gamma = 2 s) against the
+    attitude modes, so each frozen instant is linearised (autodiff, no
+    equilibrium check) and given its own LQR gain.  At small r, roll is
+    reached only through the rotors' gyroscopic coupling, which these
+    linearisations contain and the equilibrium design does not.  At r = 0
+    exactly the horizontal angular momentum is conserved (p + 6.1 n_x for
+    the default vehicle) and the pair is not stabilisable, so the schedule
+    starts at 10 % of r_bar and holds that gain below it.
+    """
+    out = []
+    r_bar = abs(eq.omega_body[2])
+    sign = np.sign(eq.omega_body[2])
+    for r in np.linspace(0.1 * r_bar, r_bar, samples)[:-1]:
+        pseudo = dc.replace(eq, omega_body=np.array([0.0, 0.0, sign * r]))
+        lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
+        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon)
+        out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(r),
+                              w_bar=pseudo.omega_body))
+    out.append(dc.replace(final, r=float(r_bar)))
+    return out
+
+
+def _key(obj):
+    return repr(dc.asdict(obj))
+
+
+def _unkey(cls, key):
+    import ast
+
+    import yaml
+    from pydrake.common.yaml import yaml_load_typed
+    return yaml_load_typed(schema=cls, data=yaml.safe_dump(ast.literal_eval(key)), defaults=cls())
+
+
+def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
+    """Thrust margin over hover of a design point (see CaseDesign.thrust_margin)."""
+    scale = vp.max_rotor_speed / float(np.max(pt.rotor_speeds))
+    T_max = vp.k_thrust * float(np.sum((pt.rotor_speeds * scale) ** 2))
+    return T_max * pt.n_z / (vp.mass * vp.gravity) - 1.0
+
+
+def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
+                horizon: float = 0.0) -> CaseDesign:
+    """The (cached) controller design of a failure case; raises ValueError for
+    a case without a controller (two adjacent rotors)."""
+    case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
+    return _design_cached(case.failed, _key(vehicle), _key(controller), float(horizon))

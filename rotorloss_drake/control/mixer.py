@@ -1,0 +1,59 @@
+"""Mixers (17)-(18), (21)-(22), (25): reduced inputs and thrust to rotor speeds."""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from ..params import VehicleParams
+
+
+class Mixer(LeafSystem):
+    """Rotor thrusts ``f = M u + c T_des`` [N], then ``Omega = sqrt(f / k)``
+    saturated to [0, Omega_max] [rad/s].  A lost rotor is commanded 0.
+
+    ``saturation`` reports, per rotor, 1.0 when the thrust asked for was
+    outside [0, k Omega_max^2] (and so was clipped) by more than 1e-9 of the
+    range (round-off of an exact zero is not saturation), else 0.0:
+    saturation is reported, not hidden.
+
+    .. pydrake_system::
+
+        name: Mixer
+        input_ports:
+        - reduced_input
+        - thrust_desired
+        output_ports:
+        - rotor_speed_command
+        - saturation
+    """
+
+    def __init__(self, M: np.ndarray, c: np.ndarray, vehicle: VehicleParams):
+        super().__init__()
+        self._M = np.asarray(M, dtype=float)
+        self._c = np.asarray(c, dtype=float)
+        self._active = [bool(np.any(self._M[i] != 0) or self._c[i] != 0) for i in range(4)]
+        self._k = vehicle.k_thrust
+        self._fmax = vehicle.k_thrust * vehicle.max_rotor_speed ** 2
+        self._u = self.DeclareVectorInputPort("reduced_input", self._M.shape[1])
+        self._T = self.DeclareVectorInputPort("thrust_desired", 1)
+        self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_speeds)
+        self.DeclareVectorOutputPort("saturation", 4, self._calc_saturation)
+
+    def thrusts(self, context) -> np.ndarray:
+        """The unclipped rotor thrusts asked for [N]."""
+        return self._M @ self._u.Eval(context) + self._c * self._T.Eval(context)[0]
+
+    def _calc_speeds(self, context, output):
+        f = self.thrusts(context).tolist()
+        k, fmax = self._k, self._fmax
+        out = [math.sqrt(min(max(fi, 0.0), fmax) / k) if a else 0.0
+               for fi, a in zip(f, self._active)]
+        output.SetFromVector(out)
+
+    def _calc_saturation(self, context, output):
+        f = self.thrusts(context)
+        tol = 1e-9 * self._fmax
+        sat = [(1.0 if (fi < -tol or fi > self._fmax + tol) else 0.0) if a else 0.0
+               for fi, a in zip(f.tolist(), self._active)]
+        output.SetFromVector(sat)

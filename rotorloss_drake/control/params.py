@@ -1,0 +1,132 @@
+"""Controller parameters (dataclasses with units), loadable from YAML."""
+
+import dataclasses as dc
+from typing import List
+
+
+@dc.dataclass
+class LqrWeights:
+    """Diagonal LQR weights on the reduced state and the reduced inputs."""
+
+    # Diagonal of Q over the reduced state (n_x, n_y [-], p, q, r [rad/s]...).
+    Q: List[float] = dc.field(default_factory=list)
+    # Diagonal of R over the reduced inputs [1/N^2].
+    R: List[float] = dc.field(default_factory=list)
+    # Diagonal of Q on the integrals of the n_x, n_y errors [1/s^2]; empty = none.
+    Q_integral: List[float] = dc.field(default_factory=list)
+
+
+def _one():  # paper section VI.C, 1 rotor loss: 20 on attitude, 1 s^2 on rates, R = 1
+    return LqrWeights(Q=[20.0, 20.0, 1.0, 1.0, 1.0], R=[1.0, 1.0])
+
+
+def _two():
+    # The printed Q = diag(100, 100, 0, 0), R = 0.75 does not give the printed
+    # K(2) (VEHICLE.md item 1) and, with no weight on the rates, gives a
+    # lightly damped loop.  We fly Q = diag(100, 100, 1, 1), R = 0.75 plus the
+    # paper's integral action on the n errors (docs/control.md).
+    return LqrWeights(Q=[100.0, 100.0, 1.0, 1.0], R=[0.75])
+
+
+def _spinup():
+    # Two opposing lost, along the level spin-up (r < r_bar); see design.py.
+    # Light rate weights and a costlier input keep the low-r gains (where
+    # roll is reached only through the rotor gyroscope) from over-tilting:
+    # measured after a rotor-4 loss at hover, 0.85 m horizontal excursion
+    # against 1.21 m with (100, 100, 1, 1) / 0.75 (docs/control.md).
+    return LqrWeights(Q=[100.0, 100.0, 0.2, 0.2], R=[5.0])
+
+
+def _three():  # paper: 100 on attitude, 1 s^2 on rates, R = 4
+    return LqrWeights(Q=[100.0, 100.0, 1.0, 1.0], R=[4.0])
+
+
+def _nominal():
+    # Four healthy rotors: (n_x, n_y, yaw, p, q, r), inputs (roll, pitch, yaw) [N].
+    return LqrWeights(Q=[100.0, 100.0, 4.0, 1.0, 1.0, 0.5], R=[1.0, 1.0, 1.0])
+
+
+@dc.dataclass
+class PositionGains:
+    """PD position loop (35): a_des = -kp d - kd d_dot, per axis group."""
+
+    # Horizontal (x, y) proportional gain [1/s^2].
+    kp_xy: float = 1.5
+    # Horizontal derivative gain [1/s].
+    kd_xy: float = 2.2
+    # Vertical proportional gain [1/s^2].
+    kp_z: float = 4.0
+    # Vertical derivative gain [1/s].
+    kd_z: float = 4.0
+    # Largest horizontal acceleration the loop may ask for [m/s^2].
+    max_accel_xy: float = 3.0
+    # Largest vertical acceleration the loop may ask for (up or down) [m/s^2].
+    max_accel_z: float = 3.0
+    # Position error is clipped to this length before the PD [m] ("carrot").
+    max_position_error: float = 1.5
+    # Smallest thrust margin over hover, (T_max n_z - m g) / (m g), for which
+    # position control is attempted [-]; below it, hover/attitude (and
+    # descent) only.  0.25: the PD asks for up to ~0.3 g and the attitude
+    # feedback on the same rotors needs headroom of its own.
+    min_thrust_margin: float = 0.25
+    # Descent speed of a hover-and-land [m/s].
+    land_speed: float = 0.5
+
+
+@dc.dataclass
+class TransitionParams:
+    """How a single-rotor loss is entered from level, non-spinning flight.
+
+    Switched on alone at the failure, the lambda = 0.82 LQR (designed about a
+    26 deg tilted attitude spinning at 18.6 rad/s) swings the vehicle ~8 m
+    sideways.  Instead: (1) spin-up: fly the design of "the opposite rotor
+    lost too" (its rotor commanded to 0), whose relaxed hover is level
+    (n = e3, 30 rad/s): the yaw spins up with the thrust vertical and the
+    position loop engaged; (2) at ``hold_time`` switch to the one-lost design
+    at ``lambda_start`` (a nearly level member of the family, close to the
+    spun-up state) and ramp lambda to its final value over ``ramp_time``,
+    with equilibrium and gains scheduled on lambda.
+    """
+
+    # Lambda of the first one-lost member flown after the spin-up [-].
+    lambda_start: float = 0.3
+    # Duration of the spin-up on the opposite pair, from the switch [s].
+    hold_time: float = 4.0
+    # Duration of the linear ramp from lambda_start to the final lambda [s].
+    ramp_time: float = 3.0
+    # Number of lambda samples of the gain schedule [-].
+    samples: int = 8
+
+
+@dc.dataclass
+class ControllerParams:
+    """Every controller setting."""
+
+    # Linearisation to design on: "consistent" (n_z eliminated, B through our
+    # mixer) or "paper" (the paper's construction, for reproduction only).
+    linearization: str = "consistent"
+    # Final lambda of the one-lost case; 0 = the lambda of minimum |w| (0.82).
+    lambda_one: float = 0.0
+    one: LqrWeights = dc.field(default_factory=_one)
+    two_opposing: LqrWeights = dc.field(default_factory=_two)
+    three: LqrWeights = dc.field(default_factory=_three)
+    spinup: LqrWeights = dc.field(default_factory=_spinup)
+    nominal: LqrWeights = dc.field(default_factory=_nominal)
+    position: PositionGains = dc.field(default_factory=PositionGains)
+    transition: TransitionParams = dc.field(default_factory=TransitionParams)
+    # Delay between a rotor failing and the supervisor switching [s] (the
+    # paper asks for 0.1-0.15 s).
+    detection_delay: float = 0.1
+    # Desired yaw of the nominal controller [rad].
+    yaw_desired: float = 0.0
+
+    def validate(self):
+        if self.linearization not in ("consistent", "paper"):
+            raise ValueError(f"controller.linearization = {self.linearization!r}: "
+                             "allowed 'consistent' or 'paper'")
+        if self.detection_delay < 0:
+            raise ValueError(f"controller.detection_delay = {self.detection_delay!r}: "
+                             "must be >= 0 s")
+        if not 0 <= self.lambda_one:
+            raise ValueError(f"controller.lambda_one = {self.lambda_one!r}: must be > 0 "
+                             "(or 0 for the lambda of minimum |w|)")

@@ -1,0 +1,80 @@
+"""Cascaded position controller, paper eqs. (35)-(36)."""
+
+import math
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from ..params import VehicleParams
+from .params import PositionGains
+
+
+class PositionController(LeafSystem):
+    """PD on the position error to a desired acceleration, output as the
+    desired force ``F_des = m (a_des + g e3)`` in W [N].
+
+    The attitude controller of the active case turns F_des into the desired
+    thrust direction ``n_des = F_des / |F_des|`` and magnitude
+    ``T_des = |F_des| / n_z_bar`` (eq. 36).  Horizontal and vertical gains are
+    separate.  The loop is slow against the attitude loop: its natural
+    frequency sqrt(kp_xy) = 1.2 rad/s against attitude modes of 3-10 rad/s.
+
+    When the active case's thrust margin is below ``min_thrust_margin``
+    (``position_feasible`` is False, e.g. three rotors lost), the horizontal
+    demand is zero and the vertical loop only holds or lowers the altitude
+    towards ``position_desired[2]`` at no more than ``land_speed``: hover and
+    land.
+
+    .. pydrake_system::
+
+        name: PositionController
+        input_ports:
+        - state
+        - position_desired
+        - detected_health
+        output_ports:
+        - force_desired
+    """
+
+    def __init__(self, vehicle: VehicleParams, gains: PositionGains, position_feasible: dict):
+        """``position_feasible`` maps a lost-rotor tuple to True/False."""
+        super().__init__()
+        self._vp = vehicle
+        self._g = gains
+        self._feasible = {tuple(k): bool(v) for k, v in position_feasible.items()}
+        self._state = self.DeclareVectorInputPort("state", 17)
+        self._goal = self.DeclareVectorInputPort("position_desired", 3)
+        self._health = self.DeclareVectorInputPort("detected_health", 4)
+        self.DeclareVectorOutputPort("force_desired", 3, self._calc)
+
+    def position_feasible(self, failed) -> bool:
+        return self._feasible.get(tuple(failed), False)
+
+    def _calc(self, context, output):
+        x = self._state.Eval(context).tolist()
+        goal = self._goal.Eval(context).tolist()
+        h = self._health.Eval(context).tolist()
+        failed = tuple(i + 1 for i in range(4) if h[i] <= 0.0)
+        g = self._g
+        vp = self._vp
+        ez = goal[2] - x[2]
+        if self._feasible.get(failed, False):
+            ex, ey = goal[0] - x[0], goal[1] - x[1]
+            e = math.hypot(ex, ey)
+            if e > g.max_position_error:
+                ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
+            ax = g.kp_xy * ex - g.kd_xy * x[3]
+            ay = g.kp_xy * ey - g.kd_xy * x[4]
+            a = math.hypot(ax, ay)
+            if a > g.max_accel_xy:
+                ax, ay = ax * g.max_accel_xy / a, ay * g.max_accel_xy / a
+            ez = max(-g.max_position_error, min(g.max_position_error, ez))
+            az = g.kp_z * ez - g.kd_z * x[5]
+        else:
+            # Hover and land: a speed-limited approach to the desired altitude.
+            ax = ay = 0.0
+            vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
+            az = g.kd_z * (vz_des - x[5])
+        az = max(-g.max_accel_z, min(g.max_accel_z, az))
+        m = vp.mass
+        output.SetFromVector(np.array([m * ax, m * ay, m * (az + vp.gravity)]))

@@ -1,0 +1,24 @@
+"""A settable position setpoint (a named source, unlike ConstantVectorSource's y0)."""
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+
+class PositionSetpoint(LeafSystem):
+    """Outputs the desired position p_W [m], held as discrete state so that a
+    planner can move it between flights without rebuilding the diagram.
+
+    .. pydrake_system::
+
+        name: PositionSetpoint
+        output_ports:
+        - position_desired
+    """
+
+    def __init__(self, position=(0.0, 0.0, 3.0)):
+        super().__init__()
+        self._idx = self.DeclareDiscreteState(np.asarray(position, dtype=float))
+        self.DeclareStateOutputPort("position_desired", self._idx)
+
+    def set_position(self, context, position):
+        context.SetDiscreteState(self._idx, np.asarray(position, dtype=float))

@@ -1,0 +1,107 @@
+"""Failure detection after a delay, and the switch between controllers."""
+
+import numpy as np
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+
+class FailureDetector(LeafSystem):
+    """Reports the true rotor health ``delay`` seconds after it changes.
+
+    Discrete state: the detected health (4), the time a change was first
+    seen (NaN if none pending) and the time of the last switch.  A per-step
+    event compares the true health with the detected one, so detection lands
+    on the first integrator step at or after ``t_change + delay``.
+
+    .. pydrake_system::
+
+        name: FailureDetector
+        input_ports:
+        - rotor_health
+        output_ports:
+        - detected_health
+        - switch_time
+    """
+
+    NEVER = -1.0e9  # [s] switch time meaning "long ago": schedules are complete
+
+    def __init__(self, delay: float):
+        super().__init__()
+        if delay < 0:
+            raise ValueError(f"detection delay {delay!r} s is negative: must be >= 0")
+        self.delay = float(delay)
+        self._in = self.DeclareVectorInputPort("rotor_health", 4)
+        self._h = self.DeclareDiscreteState(np.ones(4))
+        self._pending = self.DeclareDiscreteState(np.array([np.nan]))
+        self._sw = self.DeclareDiscreteState(np.array([self.NEVER]))
+        self.DeclareStateOutputPort("detected_health", self._h)
+        self.DeclareStateOutputPort("switch_time", self._sw)
+        self.DeclarePerStepDiscreteUpdateEvent(self._update)
+
+    def set_detected(self, context, health, switch_time=NEVER):
+        """Start with ``health`` already detected (e.g. a planner's FLY)."""
+        context.SetDiscreteState(self._h, np.asarray(health, dtype=float))
+        context.SetDiscreteState(self._pending, np.array([np.nan]))
+        context.SetDiscreteState(self._sw, np.array([float(switch_time)]))
+
+    def _update(self, context, discrete_state):
+        true = self._in.Eval(context)
+        det = context.get_discrete_state(self._h).get_value()
+        t = context.get_time()
+        if np.array_equal(true, det):
+            discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
+            return EventStatus.Succeeded()
+        pending = context.get_discrete_state(self._pending).get_value()[0]
+        if np.isnan(pending):
+            discrete_state.get_mutable_vector(self._pending).SetFromVector([t])
+            pending = t
+        if t >= pending + self.delay - 1e-12:
+            discrete_state.get_mutable_vector(self._h).SetFromVector(true)
+            discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
+            discrete_state.get_mutable_vector(self._sw).SetFromVector([t])
+        return EventStatus.Succeeded()
+
+
+class ControllerSwitch(LeafSystem):
+    """Passes on the rotor-speed command of the controller matching the
+    detected failure.  Only the selected input is evaluated (Drake pulls
+    inputs lazily), so idle controllers cost nothing.
+
+    .. pydrake_system::
+
+        name: ControllerSwitch
+        input_ports:
+        - detected_health
+        - rotor_speed_command_<case> (one per case)
+        - saturation_<case> (one per case)
+        output_ports:
+        - rotor_speed_command
+        - saturation
+    """
+
+    def __init__(self, cases):
+        """``cases``: lost-rotor tuples, () for the nominal controller."""
+        super().__init__()
+        self._health = self.DeclareVectorInputPort("detected_health", 4)
+        self._cmd = {}
+        self._sat = {}
+        for case in cases:
+            label = "nominal" if not case else "lost_" + "_".join(map(str, case))
+            self._cmd[tuple(case)] = self.DeclareVectorInputPort(f"rotor_speed_command_{label}", 4)
+            self._sat[tuple(case)] = self.DeclareVectorInputPort(f"saturation_{label}", 4)
+        self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_cmd)
+        self.DeclareVectorOutputPort("saturation", 4, self._calc_sat)
+
+    def active_case(self, context) -> tuple:
+        h = self._health.Eval(context)
+        case = tuple(int(i) + 1 for i in np.flatnonzero(h <= 0.0))
+        if case not in self._cmd:
+            known = ", ".join("none" if not c else ",".join(map(str, c)) for c in self._cmd)
+            raise RuntimeError(f"no controller for lost rotors {case} in this diagram "
+                               f"(it has: {known})")
+        return case
+
+    def _calc_cmd(self, context, output):
+        output.SetFromVector(self._cmd[self.active_case(context)].Eval(context))
+
+    def _calc_sat(self, context, output):
+        output.SetFromVector(self._sat[self.active_case(context)].Eval(context))

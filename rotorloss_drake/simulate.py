@@ -1,0 +1,143 @@
+"""Run a closed-loop flight with Drake's Simulator and measure it."""
+
+import dataclasses as dc
+import math
+from typing import List, Optional, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+
+from . import dynamics
+from .builders import build_closed_loop, set_initial_conditions
+from .config import Config
+from .equilibrium import equilibrium_state, solve_equilibrium
+from .failure import RotorFailure
+
+ERROR_BAND_M = 0.3  # [m] the paper's steady-state error band (Fig. 18: 0.25-0.3 m)
+
+
+@dc.dataclass
+class FlightResult:
+    """A simulated flight: samples and the measures of the CLI's JSON."""
+
+    t: np.ndarray  # [s] (N,)
+    x: np.ndarray  # plant state (17, N)
+    saturation: np.ndarray  # per-rotor flags (4, N)
+    goal: np.ndarray  # [m]
+    failures: List[RotorFailure]
+    crashed: bool
+    reduced_attitude_error: float
+    metrics: dict
+
+    def euler_deg(self) -> np.ndarray:
+        return np.degrees(np.array([dynamics.euler_angles(self.x[6:10, i].tolist())
+                                    for i in range(self.x.shape[1])])).T
+
+    def resampled(self, dt: float = 0.05) -> np.ndarray:
+        """(t, x, y, z) rows at a fixed step [s] (linear interpolation)."""
+        ts = np.arange(self.t[0], self.t[-1] + 1e-9, dt)
+        if ts[-1] < self.t[-1] - 1e-9:
+            ts = np.append(ts, self.t[-1])
+        return np.column_stack([ts] + [np.interp(ts, self.t, self.x[i]) for i in range(3)])
+
+
+def start_state(config: Config, start=(0.0, 0.0, 3.0), failed: Sequence[int] = ()):
+    """Hover at ``start`` [m]: level and still with four rotors, or at the
+    relaxed hover of the lost rotors (the final, scheduled equilibrium)."""
+    if not failed:
+        return np.array(dynamics.hover_state(config.vehicle, start))
+    lam = config.controller.lambda_one or None
+    eq = solve_equilibrium(failed, config.vehicle, lam)
+    return equilibrium_state(eq, start)
+
+
+def _time_fraction(t, flags) -> float:
+    if len(t) < 2 or t[-1] <= t[0]:
+        return 0.0
+    dt = np.diff(t)
+    return float(np.sum(dt * flags[:-1]) / (t[-1] - t[0]))
+
+
+def settling_time(t, err, band) -> Optional[float]:
+    """First time after which ``err`` stays <= ``band`` (None if it never does)."""
+    outside = np.flatnonzero(err > band)
+    if len(outside) == 0:
+        return float(t[0])
+    if outside[-1] == len(t) - 1:
+        return None
+    return float(t[outside[-1] + 1])
+
+
+def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
+        failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
+        duration: float = 10.0, accuracy: float = 1e-4) -> FlightResult:
+    """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
+
+    The simulation stops early on ground contact (z < 0).
+    """
+    if not duration > 0 or not math.isfinite(duration):
+        raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
+    diagram, h = build_closed_loop(config, failures, initial_failed, goal)
+    if x0 is None:
+        x0 = start_state(config, start if start is not None else goal, initial_failed)
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    set_initial_conditions(diagram, h, ctx, x0)
+    sim.get_mutable_integrator().set_target_accuracy(accuracy)
+    plant_ctx = h.plant.GetMyContextFromRoot(ctx)
+    crashed = [False]
+
+    def monitor(root_ctx):
+        if plant_ctx.get_continuous_state_vector().GetAtIndex(2) < 0.0:
+            crashed[0] = True
+            return EventStatus.ReachedTermination(h.plant, "ground contact")
+        return EventStatus.DidNothing()
+
+    sim.set_monitor(monitor)
+    sim.Initialize()
+    sim.AdvanceTo(duration)
+    log = h.state_log.FindLog(ctx)
+    t, x = log.sample_times(), log.data()
+    sat = h.saturation_log.FindLog(ctx).data()
+
+    # Reduced-attitude error at the end: |R^T n_des - n_bar| of the active case.
+    case = h.switch.active_case(h.switch.GetMyContextFromRoot(ctx))
+    att = h.attitude_controllers[case]
+    actx = att.GetMyContextFromRoot(ctx)
+    F = h.position_controller.GetOutputPort("force_desired").Eval(
+        h.position_controller.GetMyContextFromRoot(ctx))
+    _, pt = att._phase(actx)
+    R = np.array(dynamics.rotation_matrix(x[6:10, -1].tolist()))
+    n = R.T @ (F / np.linalg.norm(F))
+    red_err = float(np.linalg.norm(n - pt.n_bar))
+
+    goal = np.asarray(goal, dtype=float)
+    err = np.linalg.norm(x[0:3] - goal[:, None], axis=0)
+    metrics = {
+        "final_position": x[0:3, -1].tolist(),
+        "position_error": float(err[-1]),
+        "error_band_m": ERROR_BAND_M,
+        "settling_time": settling_time(t, err, ERROR_BAND_M),
+        "min_altitude": float(np.min(x[2])),
+        "crashed": crashed[0],
+        "max_rotor_saturation": _time_fraction(t, np.max(sat, axis=0) > 0.5),
+        "reduced_attitude_error": red_err,
+        "final_case": list(case),
+        "duration_s": float(t[-1]),
+    }
+    if failures:
+        tf = min(f.time for f in failures)
+        i0 = int(np.searchsorted(t, tf))
+        if i0 < len(t):
+            p0 = x[0:3, i0]
+            after = slice(i0, None)
+            hor = np.hypot(x[0, after] - p0[0], x[1, after] - p0[1])
+            metrics.update({
+                "failure_time": tf,
+                "altitude_lost_m": float(p0[2] - np.min(x[2, after])),
+                "horizontal_excursion_m": float(np.max(hor)),
+            })
+            st = settling_time(t[after], err[after], ERROR_BAND_M)
+            metrics["settling_time_after_failure"] = None if st is None else st - tf
+    return FlightResult(t, x, sat, goal, list(failures), crashed[0], red_err, metrics)

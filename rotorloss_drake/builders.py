@@ -5,7 +5,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import FirstOrderLowPassFilter, LogVectorOutput, MatrixGain
 
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
@@ -29,6 +29,7 @@ class ClosedLoopHandles:
     setpoint: PositionSetpoint
     position_controller: PositionController
     switch: ControllerSwitch
+    measurement_filter: FirstOrderLowPassFilter
     attitude_controllers: Dict[tuple, ReducedAttitudeController]
     mixers: Dict[tuple, Mixer]
     designs: Dict[tuple, CaseDesign]
@@ -49,6 +50,25 @@ def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = (
             if tuple(sorted(lost)) not in out:
                 out.append(tuple(sorted(lost)))
     return out
+
+
+def _measurement_filter(time_constant: float):
+    """A named sub-diagram: state (17) -> low-passed p_W, v_W (6).
+
+    Drake's C++ MatrixGain and FirstOrderLowPassFilter inside, with named
+    exported ports (their own are the anonymous u0 / y0).
+    """
+    b = DiagramBuilder()
+    select = np.zeros((6, 17))
+    select[:, :6] = np.eye(6)
+    pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+    filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(time_constant, 6))
+    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.ExportInput(pv.get_input_port(), "state")
+    b.ExportOutput(filt.get_output_port(), "position_velocity")
+    d = b.Build()
+    d.set_name("measurement_filter")
+    return d, filt
 
 
 def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
@@ -95,7 +115,10 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
     b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
-    b.Connect(plant.get_state_output_port(), posctl.GetInputPort("state"))
+    meas, filt = _measurement_filter(cp.position.velocity_filter_time_constant)
+    b.AddSystem(meas)
+    b.Connect(plant.get_state_output_port(), meas.GetInputPort("state"))
+    b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
     b.Connect(setpoint.GetOutputPort("position_desired"), posctl.GetInputPort("position_desired"))
     b.Connect(detector.GetOutputPort("detected_health"), posctl.GetInputPort("detected_health"))
     b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
@@ -118,8 +141,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     b.Connect(switch.GetOutputPort("rotor_speed_command"),
               plant.get_rotor_speed_command_input_port())
 
-    handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, att, mix,
-                                designs, initial_failed=tuple(sorted(initial_failed)))
+    handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, filt, att,
+                                mix, designs, initial_failed=tuple(sorted(initial_failed)))
     if log:
         handles.state_log = LogVectorOutput(plant.get_state_output_port(), b)
         handles.state_log.set_name("state_log")
@@ -135,11 +158,16 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
 def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, goal=None):
     """Write the plant state (17) and, optionally, the setpoint into ``context``.
 
-    If the flight starts with rotors already lost, the detector starts with
+    The position/velocity filter starts at the state's values.  If the
+    flight starts with rotors already lost, the detector starts with
     them detected and the schedules complete (switch time long ago).
     """
     pc = handles.plant.GetMyContextFromRoot(context)
-    pc.SetContinuousState(np.asarray(state, dtype=float))
+    state = np.asarray(state, dtype=float)
+    pc.SetContinuousState(state)
+    # The measurement filter starts converged on the initial position/velocity.
+    handles.measurement_filter.set_initial_output_value(
+        handles.measurement_filter.GetMyContextFromRoot(context), state[:6])
     if goal is not None:
         handles.setpoint.set_position(handles.setpoint.GetMyContextFromRoot(context), goal)
     if handles.initial_failed:

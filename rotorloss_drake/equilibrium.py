@@ -234,9 +234,19 @@ def minimum_rate_equilibrium(failed, vehicle: VehicleParams | None = None,
     return solve_equilibrium(case, vp, lam)
 
 
-def equilibrium_state(eq: Equilibrium, position=(0.0, 0.0, 3.0)) -> np.ndarray:
-    """A full 17-state of the plant at this relaxed hover: at rest, with the
-    attitude that puts the world vertical at ``eq.n`` in B and zero yaw."""
+def equilibrium_state(eq: Equilibrium, position=(0.0, 0.0, 3.0),
+                      vehicle: VehicleParams | None = None) -> np.ndarray:
+    """A full 17-state of the plant at this relaxed hover, with the attitude
+    that puts the world vertical at ``eq.n`` in B.
+
+    The thrust is tilted from the vertical and precesses with the body at
+    ``Omega_p = w . n`` about the vertical, so its horizontal part
+    ``a_h = g tan(tilt)`` moves the vehicle on a circle of radius
+    ``a_h / Omega_p^2`` about ``position``; the state starts on that circle
+    with its tangential velocity (translational drag neglected), so the
+    vehicle does not drift off from the start.
+    """
+    vp = vehicle or VehicleParams()
     n = eq.n
     # Rotation R_WB with R_WB^T e3 = n: rotate n onto e3 about n x e3.
     axis = np.cross(n, [0.0, 0.0, 1.0])
@@ -247,7 +257,19 @@ def equilibrium_state(eq: Equilibrium, position=(0.0, 0.0, 3.0)) -> np.ndarray:
     else:
         axis_B = axis / s  # rotation of B into W, axis expressed in B (= in W)
         quat = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * axis_B])
-    return np.concatenate([position, np.zeros(3), quat, eq.omega_body, eq.rotor_speeds])
+    R = np.array(dynamics.rotation_matrix(quat.tolist()))
+    thrust_dir = R[:, 2]  # z_B in W
+    h = np.array([thrust_dir[0], thrust_dir[1], 0.0])
+    a_h = vp.gravity * np.linalg.norm(h) / thrust_dir[2]
+    Om_p = float(eq.omega_body @ eq.n)
+    p = np.asarray(position, dtype=float)
+    v = np.zeros(3)
+    if np.linalg.norm(h) > 1e-12 and abs(Om_p) > 1e-9:
+        h_hat = h / np.linalg.norm(h)
+        rho = a_h / Om_p ** 2
+        p = p - rho * h_hat
+        v = -rho * Om_p * np.cross([0.0, 0.0, 1.0], h_hat)
+    return np.concatenate([p, v, quat, eq.omega_body, eq.rotor_speeds])
 
 
 def verify_with_plant(eq: Equilibrium, vehicle: VehicleParams | None = None) -> dict:

@@ -49,7 +49,7 @@ def start_state(config: Config, start=(0.0, 0.0, 3.0), failed: Sequence[int] = (
         return np.array(dynamics.hover_state(config.vehicle, start))
     lam = config.controller.lambda_one or None
     eq = solve_equilibrium(failed, config.vehicle, lam)
-    return equilibrium_state(eq, start)
+    return equilibrium_state(eq, start, config.vehicle)
 
 
 def _time_fraction(t, flags) -> float:
@@ -124,6 +124,8 @@ def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
         "max_rotor_saturation": _time_fraction(t, np.max(sat, axis=0) > 0.5),
         "reduced_attitude_error": red_err,
         "final_case": list(case),
+        "thrust_margin": h.designs[case].thrust_margin,
+        "position_control_feasible": h.position_controller.position_feasible(case),
         "duration_s": float(t[-1]),
     }
     if failures:

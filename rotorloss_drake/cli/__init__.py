@@ -13,7 +13,7 @@ import sys
 
 from ..config import load_config
 
-SUBCOMMANDS = ["equilibrium", "openloop"]
+SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "diagrams"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -71,6 +71,10 @@ class PositionGains:
     min_thrust_margin: float = 0.25
     # Descent speed of a hover-and-land [m/s].
     land_speed: float = 0.5
+    # Time constant of the low-pass filter on the measured position and
+    # velocity [s]: passes the 1-2 rad/s position loop, attenuates the
+    # 16-36 rad/s precession of a spinning vehicle.
+    velocity_filter_time_constant: float = 0.1
 
 
 @dc.dataclass

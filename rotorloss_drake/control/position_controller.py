@@ -19,6 +19,12 @@ class PositionController(LeafSystem):
     separate.  The loop is slow against the attitude loop: its natural
     frequency sqrt(kp_xy) = 1.2 rad/s against attitude modes of 3-10 rad/s.
 
+    Its input is the position and velocity through a first-order low-pass
+    filter (``velocity_filter_time_constant``, built in the diagram from
+    Drake's FirstOrderLowPassFilter): a spinning vehicle's tilted thrust
+    precesses at |w| = 16-36 rad/s, moving it on a centimetre circle at
+    ~0.25 m/s, which the PD must not chase.
+
     When the active case's thrust margin is below ``min_thrust_margin``
     (``position_feasible`` is False, e.g. three rotors lost), the horizontal
     demand is zero and the vertical loop only holds or lowers the altitude
@@ -29,7 +35,7 @@ class PositionController(LeafSystem):
 
         name: PositionController
         input_ports:
-        - state
+        - position_velocity
         - position_desired
         - detected_health
         output_ports:
@@ -42,7 +48,7 @@ class PositionController(LeafSystem):
         self._vp = vehicle
         self._g = gains
         self._feasible = {tuple(k): bool(v) for k, v in position_feasible.items()}
-        self._state = self.DeclareVectorInputPort("state", 17)
+        self._state = self.DeclareVectorInputPort("position_velocity", 6)
         self._goal = self.DeclareVectorInputPort("position_desired", 3)
         self._health = self.DeclareVectorInputPort("detected_health", 4)
         self.DeclareVectorOutputPort("force_desired", 3, self._calc)

@@ -5,8 +5,11 @@ import numpy as np
 
 from rotorloss_drake import dynamics
 from rotorloss_drake.params import VehicleParams
-from rotorloss_drake.plotting.frame_figure import (moment_coefficients, moment_convention_lines,
-                                                   plot_body_frame)
+from rotorloss_drake.plotting.frame_figure import (
+    moment_coefficients,
+    moment_convention_lines,
+    plot_body_frame,
+)
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,0 +1,90 @@
+"""Rendered block diagrams of every builder, kept in ``diagrams/``.
+
+``rotorloss diagrams`` rewrites ``diagrams/<name>.dot`` (Drake's
+``GetGraphvizString``, with Drake's run-dependent system ids renumbered in
+order of appearance so the file is reproducible) and ``<name>.svg``
+(Graphviz ``dot``).  ``tests/unit/test_diagrams.py`` fails when a
+committed ``.dot`` differs from what the code builds now.
+"""
+
+import os
+import re
+import shutil
+import subprocess
+
+from .config import Config
+from .failure import RotorFailure
+
+DIAGRAMS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
+                            "diagrams")
+
+
+def _closed_loop_nominal(cfg):
+    from .builders import build_closed_loop
+    return build_closed_loop(cfg, log=False)[0]
+
+
+def _closed_loop_rotor4(cfg):
+    from .builders import build_closed_loop
+    return build_closed_loop(cfg, failures=[RotorFailure([4], 2.0)], log=False)[0]
+
+
+def _closed_loop_rotors24(cfg):
+    from .builders import build_closed_loop
+    return build_closed_loop(cfg, failures=[RotorFailure([2, 4], 2.0)], log=False)[0]
+
+
+def _openloop(cfg):
+    from .openloop import build_openloop_diagram
+    return build_openloop_diagram("rotor4", cfg.vehicle)[0]
+
+
+BUILDERS = {
+    "closed_loop_nominal": _closed_loop_nominal,
+    "closed_loop_rotor4_fails": _closed_loop_rotor4,
+    "closed_loop_rotors24_fail": _closed_loop_rotors24,
+    "openloop_rotor4": _openloop,
+}
+
+
+def normalized_dot(diagram, max_depth: int = 1) -> str:
+    """Graphviz text of ``diagram``, reproducible across runs: system ids
+    renumbered from 1 in order of appearance, and edges (which Drake emits
+    in memory-address order) sorted."""
+    text = diagram.GetGraphvizString(max_depth=max_depth)
+    ids = {}
+
+    def renumber(m):
+        key = m.group(2)
+        ids.setdefault(key, str(len(ids) + 1))
+        return m.group(1) + ids[key]
+
+    lines = re.sub(r"(\bs|\b_|cluster)(\d+)", renumber, text).splitlines()
+    out, edges = [], []
+    for line in lines + [""]:
+        if "->" in line:
+            edges.append(line)
+            continue
+        out.extend(sorted(edges))
+        edges = []
+        out.append(line)
+    return "\n".join(out[:-1]) + "\n"
+
+
+def write_diagrams(out_dir: str = DIAGRAMS_DIR, config: Config | None = None) -> list:
+    """Write every builder's .dot and (if Graphviz is installed) .svg."""
+    cfg = config or Config()
+    os.makedirs(out_dir, exist_ok=True)
+    dot = shutil.which("dot")
+    files = []
+    for name, build in BUILDERS.items():
+        text = normalized_dot(build(cfg))
+        path = os.path.join(out_dir, f"{name}.dot")
+        with open(path, "w") as f:
+            f.write(text)
+        files.append(path)
+        if dot:
+            svg = os.path.join(out_dir, f"{name}.svg")
+            subprocess.run([dot, "-Tsvg", path, "-o", svg], check=True)
+            files.append(svg)
+    return files

@@ -1,0 +1,87 @@
+"""The command line: JSON keys, one-line errors with exit status 2."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from rotorloss_drake.cli import main
+
+
+def _run(args, capsys):
+    rc = main(args)
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_equilibrium_json_keys(capsys):
+    rc, out, _ = _run(["equilibrium", "--failed", "4", "--lambda", "0.82", "--json"], capsys)
+    assert rc == 0
+    r = json.loads(out)
+    for k in ("failed", "lambda", "n", "omega_body", "rotor_speeds", "omega_norm", "stable",
+              "controllable_rank"):
+        assert k in r
+    assert r["failed"] == [4] and r["controllable_rank"] == 5
+    assert abs(r["omega_norm"] - 18.60) < 0.19
+
+
+def test_equilibrium_sweep_json(capsys, tmp_path):
+    rc, out, _ = _run(["equilibrium", "--failed", "4", "--sweep", "--json", "--plot",
+                       str(tmp_path)], capsys)
+    r = json.loads(out)
+    assert rc == 0 and abs(r["lambda_min"] - 0.82) < 0.005
+    assert all({"lambda", "omega_norm"} <= set(s) for s in r["sweep"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "fig09_reduced_attitude.png", "fig10_body_rates.png", "fig11_rotor_speeds.png"]
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["equilibrium", "--failed", "5"], "out of range"),
+    (["equilibrium", "--failed", "2,2"], "repeats"),
+    (["equilibrium", "--failed", "1,2,3,4"], "all four"),
+    (["equilibrium", "--lambda", "-1"], "(0, inf)"),
+    (["equilibrium", "--lambda", "0"], "(0, inf)"),
+    (["simulate", "--failed", "3,4"], "adjacent"),
+    (["simulate", "--failure-time", "1"], "needs --failed"),
+    (["simulate", "--goal", "0", "0", "-1"], "z > 0"),
+])
+def test_bad_input_is_one_line_exit_2(capsys, args, fragment):
+    rc, out, err = _run(args, capsys)
+    assert rc == 2 and out == ""
+    assert fragment in err and err.count("\n") == 1, err
+
+
+def test_unknown_config_key_names_it(capsys, tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("vehicle:\n  mas: 0.6\n")
+    rc, _, err = _run(["equilibrium", "--config", str(cfg)], capsys)
+    assert rc == 2 and "vehicle.mas" in err and "mass" in err
+
+
+def test_config_overrides_a_parameter(capsys, tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("vehicle:\n  mass: 0.6\n")
+    rc, out, _ = _run(["equilibrium", "--failed", "2,4", "--json", "--config", str(cfg)], capsys)
+    r = json.loads(out)
+    # Heavier vehicle: the hover rotor speeds scale with sqrt(m).
+    assert rc == 0 and abs(r["rotor_speeds"][0] - 618.55 * (0.6 / 0.5) ** 0.5) < 1.0
+
+
+def test_simulate_json_keys(capsys, tmp_path):
+    rc, out, _ = _run(["simulate", "--failed", "2,4", "--goal", "0", "-1", "3", "--duration",
+                       "6", "--json", "--plot", str(tmp_path)], capsys)
+    r = json.loads(out)
+    assert rc == 0
+    for k in ("final_position", "position_error", "settling_time", "min_altitude", "crashed",
+              "max_rotor_saturation", "reduced_attitude_error"):
+        assert k in r
+    assert r["position_error"] < 0.1 and r["crashed"] is False
+    assert (tmp_path / "fig19_position.png").stat().st_size > 10_000
+
+
+def test_console_script_help():
+    out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "--help"],
+                         capture_output=True, text=True, check=True).stdout
+    for cmd in ("equilibrium", "openloop", "simulate", "diagrams"):
+        assert cmd in out

@@ -132,8 +132,7 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
         b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
-        b.Connect(a.GetOutputPort("reduced_input"), m.GetInputPort("reduced_input"))
-        b.Connect(a.GetOutputPort("thrust_desired"), m.GetInputPort("thrust_desired"))
+        b.Connect(a.GetOutputPort("reduced_command"), m.GetInputPort("reduced_command"))
         b.Connect(m.GetOutputPort("rotor_speed_command"),
                   switch.GetInputPort(f"rotor_speed_command_{label}"))
         b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))

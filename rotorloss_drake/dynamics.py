@@ -151,10 +151,15 @@ def motor_derivatives(omega_rotors, omega_cmd, health, vp: VehicleParams):
 
     A lost rotor (health 0) spins down towards zero whatever it is commanded.
     """
+    tau, top = vp.motor_time_constant, vp.max_rotor_speed
+    if all(type(c) is float for c in omega_cmd) and all(type(h) is float for h in health):
+        # Plain-float fast path (the simulation's hot loop); same equations.
+        return [((min(max(c, 0.0), top) if h > 0.0 else 0.0) - o) / tau
+                for c, h, o in zip(omega_cmd, health, omega_rotors)]
     out = []
     for i in range(4):
-        target = smin(smax(omega_cmd[i], 0.0), vp.max_rotor_speed) * is_spinning(health[i])
-        out.append((target - omega_rotors[i]) / vp.motor_time_constant)
+        target = smin(smax(omega_cmd[i], 0.0), top) * is_spinning(health[i])
+        out.append((target - omega_rotors[i]) / tau)
     return out
 
 

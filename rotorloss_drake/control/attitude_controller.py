@@ -31,8 +31,10 @@ class ReducedAttitudeController(LeafSystem):
         - force_desired
         - switch_time
         output_ports:
-        - reduced_input
-        - thrust_desired
+        - reduced_command
+
+    ``reduced_command`` (m + 1): the reduced inputs u [N] followed by T_des
+    [N], one port so that the mixer reads both with one evaluation.
     """
 
     def __init__(self, design: CaseDesign, transition: TransitionParams, yaw_desired=0.0):
@@ -44,8 +46,7 @@ class ReducedAttitudeController(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 17)
         self._force = self.DeclareVectorInputPort("force_desired", 3)
         self._switch = self.DeclareVectorInputPort("switch_time", 1)
-        self.DeclareVectorOutputPort("reduced_input", m, self._calc_u)
-        self.DeclareVectorOutputPort("thrust_desired", 1, self._calc_T)
+        self.DeclareVectorOutputPort("reduced_command", m + 1, self._calc)
 
     def lam_at(self, t_since_switch: float):
         """The scheduled lambda at a time since the switch [s] (None if unscheduled)."""
@@ -68,17 +69,12 @@ class ReducedAttitudeController(LeafSystem):
             return d, d.at_rate(self._state.Eval(context)[12])
         return d, d.at(self.lam_at(t))
 
-    def _calc_T(self, context, output):
-        F = self._force.Eval(context)
-        _, pt = self._phase(context)
-        output.SetFromVector([math.sqrt(F.dot(F)) / pt.n_z])
-
-    def _calc_u(self, context, output):
+    def _calc(self, context, output):
         d, pt = self._phase(context)
         u, T = self._law(context, d, pt)
         if d is not self.design:  # spin-up: map into this case's inputs
             u = self.design.spinup_L @ u + self.design.spinup_l * T
-        output.SetFromVector(u)
+        output.SetFromVector(np.append(u, T))
 
     def _law(self, context, d, pt):
         x = self._state.Eval(context).tolist()

@@ -12,6 +12,7 @@ class Mixer(LeafSystem):
     """Rotor thrusts ``f = M u + c T_des`` [N], then ``Omega = sqrt(f / k)``
     saturated to [0, Omega_max] [rad/s].  A lost rotor is commanded 0.
 
+    ``reduced_command`` (m + 1) holds u [N] and then T_des [N].
     ``saturation`` reports, per rotor, 1.0 when the thrust asked for was
     outside [0, k Omega_max^2] (and so was clipped) by more than 1e-9 of the
     range (round-off of an exact zero is not saturation), else 0.0:
@@ -21,8 +22,7 @@ class Mixer(LeafSystem):
 
         name: Mixer
         input_ports:
-        - reduced_input
-        - thrust_desired
+        - reduced_command
         output_ports:
         - rotor_speed_command
         - saturation
@@ -35,14 +35,15 @@ class Mixer(LeafSystem):
         self._active = [bool(np.any(self._M[i] != 0) or self._c[i] != 0) for i in range(4)]
         self._k = vehicle.k_thrust
         self._fmax = vehicle.k_thrust * vehicle.max_rotor_speed ** 2
-        self._u = self.DeclareVectorInputPort("reduced_input", self._M.shape[1])
-        self._T = self.DeclareVectorInputPort("thrust_desired", 1)
+        self._m = self._M.shape[1]
+        self._cmd = self.DeclareVectorInputPort("reduced_command", self._m + 1)
         self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_speeds)
         self.DeclareVectorOutputPort("saturation", 4, self._calc_saturation)
 
     def thrusts(self, context) -> np.ndarray:
         """The unclipped rotor thrusts asked for [N]."""
-        return self._M @ self._u.Eval(context) + self._c * self._T.Eval(context)[0]
+        uT = self._cmd.Eval(context)
+        return self._M @ uT[:self._m] + self._c * uT[self._m]
 
     def _calc_speeds(self, context, output):
         f = self.thrusts(context).tolist()

@@ -17,13 +17,12 @@ def test_mixer_clips_and_reports():
     M, c, _ = FailureCase.of([4]).input_map()
     mixer = Mixer(M, c, vp)
     ctx = mixer.CreateDefaultContext()
-    mixer.GetInputPort("reduced_input").FixValue(ctx, [0.0, 3.0])
-    mixer.GetInputPort("thrust_desired").FixValue(ctx, [4.0])  # f2 = 4 - 3 = 1 N
+    mixer.GetInputPort("reduced_command").FixValue(ctx, [0.0, 3.0, 4.0])  # f2 = 4 - 3 = 1 N
     speeds = mixer.GetOutputPort("rotor_speed_command").Eval(ctx)
     np.testing.assert_allclose(speeds, np.sqrt(np.array([1.5, 1.0, 1.5, 0.0]) / vp.k_thrust))
     assert not mixer.GetOutputPort("saturation").Eval(ctx).any()
     # Ask for f2 < 0 and f3 above the limit (k 1000^2 = 6.41 N).
-    mixer.GetInputPort("reduced_input").FixValue(ctx, [6.0, 8.0])
+    mixer.GetInputPort("reduced_command").FixValue(ctx, [6.0, 8.0, 4.0])
     speeds = mixer.GetOutputPort("rotor_speed_command").Eval(ctx)
     sat = mixer.GetOutputPort("saturation").Eval(ctx)
     assert speeds[1] == 0.0 and speeds[2] == vp.max_rotor_speed and speeds[3] == 0.0

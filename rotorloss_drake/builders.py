@@ -14,6 +14,7 @@ from .control.mixer import Mixer
 from .control.position_controller import PositionController
 from .control.setpoint import PositionSetpoint
 from .control.supervisor import ControllerSwitch, FailureDetector
+from .control.waypoints import WaypointFollower
 from .failure import FailureSchedule, RotorFailure
 from .failure_cases import FailureCase
 from .plant import RotorLossQuadrotor
@@ -26,7 +27,7 @@ class ClosedLoopHandles:
     plant: RotorLossQuadrotor
     failure_schedule: FailureSchedule
     detector: FailureDetector
-    setpoint: PositionSetpoint
+    setpoint: object  # PositionSetpoint or WaypointFollower
     position_controller: PositionController
     switch: ControllerSwitch
     measurement_filter: FirstOrderLowPassFilter
@@ -74,7 +75,9 @@ def _measurement_filter(time_constant: float):
 def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
                       initial_failed: Sequence[int] = (), goal=(0.0, 0.0, 3.0),
                       extra_cases: Sequence[Sequence[int]] = (), log: bool = True,
-                      meshcat=None, name: str = "rotorloss_closed_loop"):
+                      meshcat=None, name: str = "rotorloss_closed_loop",
+                      waypoints=None, waypoint_radius: float = 0.3,
+                      waypoint_speed: float = np.inf, hold_on_failure: bool = False):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -84,6 +87,10 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
       extra_cases: further lost-rotor sets to build controllers for.
       log: add per-step loggers of the plant state, command and saturation.
       meshcat: reserved for the visualiser (None: no visualisation).
+      waypoints: (N, 3) positions [m]; if given, a WaypointFollower replaces
+        the fixed set-point (next waypoint within ``waypoint_radius`` with a
+        filtered speed below ``waypoint_speed``; ``hold_on_failure`` freezes
+        the set-point where the vehicle is when a failure is detected).
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
@@ -108,7 +115,12 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
     schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
     detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay))
-    setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal))
+    if waypoints is None:
+        setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal))
+    else:
+        h0 = FailureCase(tuple(sorted(initial_failed))).health
+        setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
+            waypoints, waypoint_radius, waypoint_speed, hold_on_failure, h0))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
@@ -119,6 +131,11 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     b.AddSystem(meas)
     b.Connect(plant.get_state_output_port(), meas.GetInputPort("state"))
     b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
+    if waypoints is not None:
+        b.Connect(meas.GetOutputPort("position_velocity"),
+                  setpoint.GetInputPort("position_velocity"))
+        b.Connect(detector.GetOutputPort("detected_health"),
+                  setpoint.GetInputPort("detected_health"))
     b.Connect(setpoint.GetOutputPort("position_desired"), posctl.GetInputPort("position_desired"))
     b.Connect(detector.GetOutputPort("detected_health"), posctl.GetInputPort("detected_health"))
     b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
@@ -167,7 +184,7 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     # The measurement filter starts converged on the initial position/velocity.
     handles.measurement_filter.set_initial_output_value(
         handles.measurement_filter.GetMyContextFromRoot(context), state[:6])
-    if goal is not None:
+    if goal is not None and isinstance(handles.setpoint, PositionSetpoint):
         handles.setpoint.set_position(handles.setpoint.GetMyContextFromRoot(context), goal)
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health

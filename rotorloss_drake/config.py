@@ -17,6 +17,7 @@ from pydrake.common.yaml import yaml_load_typed
 
 from .control.params import ControllerParams
 from .params import VehicleParams
+from .planning.params import PlannerParams
 
 
 class ConfigError(ValueError):
@@ -29,10 +30,12 @@ class Config:
 
     vehicle: VehicleParams = dc.field(default_factory=VehicleParams)
     controller: ControllerParams = dc.field(default_factory=ControllerParams)
+    planner: PlannerParams = dc.field(default_factory=PlannerParams)
 
     def validate(self) -> None:
         self.vehicle.validate()
         self.controller.validate()
+        self.planner.validate()
 
 
 def _check_keys(data, schema, path=""):
@@ -76,3 +79,12 @@ def load_config(filename=None) -> Config:
     except ValueError as e:
         raise ConfigError(str(e))
     return cfg
+
+
+def config_key(cfg: Config) -> str:
+    """A hashable text of a configuration (for caches)."""
+    return yaml.safe_dump(dc.asdict(cfg), sort_keys=True)
+
+
+def config_from_key(key: str) -> Config:
+    return yaml_load_typed(schema=Config, data=key, defaults=Config())

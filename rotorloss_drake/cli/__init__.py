@@ -13,7 +13,7 @@ import sys
 
 from ..config import load_config
 
-SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "diagrams"]
+SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "diagrams"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -38,9 +38,20 @@ def build_parser():
                        help="YAML file overriding any parameter (vehicle, controller, planner)")
         p.add_argument("--json", action="store_true",
                        help="print one JSON object on stdout instead of the human table")
+        p.add_argument("--quiet", action="store_true",
+                       help="no progress bar (it is shown only when stderr is a terminal)")
         mod.add_arguments(p)
         p.set_defaults(_module=mod)
     return parser
+
+
+def _json_default(o):
+    import numpy as np
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def main(argv=None) -> int:
@@ -54,7 +65,7 @@ def main(argv=None) -> int:
         print(f"rotorloss {mod.NAME}: error: {e}", file=sys.stderr)
         return 2
     if args.json:
-        print(json.dumps(result))
+        print(json.dumps(result, default=_json_default))
     else:
         print(mod.format_human(result))
     return 0

@@ -53,7 +53,10 @@ def run(args, config):
         from ..control.design import design_case
         from ..plotting.closed_loop_figures import plot_flight
         d = design_case(tuple(res.metrics["final_case"]), config.vehicle, config.controller)
-        out["files"] = plot_flight(res, args.plot, n_bar=d.final.n_bar)
+        # Paper figure names only for the paper's scenarios (a start at the
+        # relaxed hover); an in-flight failure gets plain names.
+        prefix = ("", "", "") if failures else None
+        out["files"] = plot_flight(res, args.plot, n_bar=d.final.n_bar, prefix=prefix)
     return out
 
 

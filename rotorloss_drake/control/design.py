@@ -231,7 +231,7 @@ def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, h
     equilibrium check) and given its own LQR gain.  At small r, roll is
     reached only through the rotors' gyroscopic coupling, which these
     linearisations contain and the equilibrium design does not.  At r = 0
-    exactly the horizontal angular momentum is conserved (p + 6.1 n_x for
+    exactly the horizontal angular momentum is conserved (p + 5.8 n_x for
     the default vehicle) and the pair is not stabilisable, so the schedule
     starts at 10 % of r_bar and holds that gain below it.
     """

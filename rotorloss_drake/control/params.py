@@ -21,19 +21,22 @@ def _one():  # paper section VI.C, 1 rotor loss: 20 on attitude, 1 s^2 on rates,
 
 
 def _two():
-    # The printed Q = diag(100, 100, 0, 0), R = 0.75 does not give the printed
-    # K(2) (VEHICLE.md item 1) and, with no weight on the rates, gives a
-    # lightly damped loop.  We fly Q = diag(100, 100, 1, 1), R = 0.75 plus the
-    # paper's integral action on the n errors (docs/control.md).
-    return LqrWeights(Q=[100.0, 100.0, 1.0, 1.0], R=[0.75])
+    # The paper's stated Q = diag(100, 100, 0, 0), R = 0.75.  They do not give
+    # the printed K(2) (VEHICLE.md item 1), but on our consistent
+    # linearisation they damp better than a rate-weighted Q = diag(100, 100,
+    # 1, 1) (closed-loop damping ratio 0.27 against 0.09; docs/control.md).
+    # No integral action: one input cannot integrate both n_x and n_y errors
+    # (the augmented pair is not stabilisable), and the measured steady-state
+    # position error is below 1 mm.
+    return LqrWeights(Q=[100.0, 100.0, 0.0, 0.0], R=[0.75])
 
 
 def _spinup():
     # Two opposing lost, along the level spin-up (r < r_bar); see design.py.
     # Light rate weights and a costlier input keep the low-r gains (where
     # roll is reached only through the rotor gyroscope) from over-tilting:
-    # measured after a rotor-4 loss at hover, 0.85 m horizontal excursion
-    # against 1.21 m with (100, 100, 1, 1) / 0.75 (docs/control.md).
+    # measured after a rotor-4 loss at hover, 0.95 m horizontal excursion
+    # against 1.31 m with (100, 100, 1, 1) / 0.75 (docs/control.md).
     return LqrWeights(Q=[100.0, 100.0, 0.2, 0.2], R=[5.0])
 
 

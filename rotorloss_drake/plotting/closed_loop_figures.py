@@ -28,7 +28,7 @@ def plot_flight(result, out_dir, n_bar=None, prefix=None, title=""):
     """
     os.makedirs(out_dir, exist_ok=True)
     case = tuple(result.metrics.get("final_case", ()))
-    prefix = prefix or FIGURES.get(case, (None, None, None))
+    prefix = prefix if prefix is not None else FIGURES.get(case, (None, None, None))
     names = [f"{p}_" if p else "" for p in prefix]
     t, x = result.t, result.x
     files = []

@@ -101,7 +101,7 @@ def test_in_flight_failure_from_healthy_hover(rotors):
     assert not m["crashed"]
     assert m["final_case"] == rotors
     # Measured: single loss 0.95 m excursion, 0.21 m altitude lost, settled
-    # 2.2 s after the failure; opposing pair 0.00 m and 0.13 m.
+    # 2.2 s after the failure; opposing pair 0.00 m (symmetric) and 0.15 m.
     assert m["horizontal_excursion_m"] <= 1.0
     assert m["altitude_lost_m"] < 0.5
     assert m["settling_time_after_failure"] is not None

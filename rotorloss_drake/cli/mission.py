@@ -1,0 +1,89 @@
+"""``rotorloss mission``: route on four rotors, rotor loss, switch, replan, goal or landing."""
+
+import numpy as np
+
+from ..failure import RotorFailure
+from ..failure_cases import FailureCase
+from ..mission import run_mission
+from ..planning.world import load_world
+
+NAME = "mission"
+HELP = ("The whole mission: fly the route on four rotors; at --failure-time the rotors of "
+        "--failed are lost; after the detection delay the controller switches, the vehicle "
+        "spins up, and RRT_FLY replans from the current state (repairing the healthy tree) "
+        "to the goal - or, with three rotors lost, it hovers and lands.  --failed and "
+        "--failure-time may be repeated for staged failures.")
+EXAMPLE = "rotorloss mission --failed 4 --failure-time 15 --seed 0 --json"
+
+
+def add_arguments(p):
+    p.add_argument("--failed", action="append", default=None, metavar="LIST",
+                   help="comma list of rotors that fail (default 4); repeat for staged failures")
+    p.add_argument("--failure-time", action="append", type=float, default=None, metavar="T",
+                   help="time of each failure [s] (default 15); one per --failed")
+    p.add_argument("--world", metavar="FILE", default=None, help="world YAML")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--plot", metavar="FILE", default=None, help="write the mission figure (PNG)")
+
+
+def failures_from_args(failed, times):
+    failed = failed or ["4"]
+    times = times or [15.0] * len(failed)
+    if len(times) != len(failed):
+        raise ValueError(f"{len(failed)} --failed but {len(times)} --failure-time: give one "
+                         "time per failure")
+    out = []
+    for f, t in zip(failed, times):
+        if not (t >= 0 and np.isfinite(t)):
+            raise ValueError(f"--failure-time {t}: must be a finite time >= 0 s")
+        out.append(RotorFailure(list(FailureCase.of(f).failed), float(t)))
+    all_lost = sorted({r for f in out for r in f.rotors})
+    FailureCase.of(all_lost)  # all four lost is an error
+    return out
+
+
+def run(args, config):
+    world = load_world(args.world)
+    failures = failures_from_args(args.failed, args.failure_time)
+    from .progress import progress_bar
+    with progress_bar("replanning", config.planner.max_iterations, args.quiet) as bar:
+        r = run_mission(config, world, failures, args.seed, progress=bar)
+    flight = r.flight()
+    out = {
+        "success": r.success,
+        "outcome": r.outcome,
+        "crashed": r.outcome == "crashed",
+        "failed": list(r.lost),
+        "failures": [{"rotors": f.rotors, "time": f.time} for f in failures],
+        "failure_time": r.failure_time,
+        "replan_time_s": r.replan_time_s,
+        "min_clearance_m": r.min_clearance_m,
+        "vehicle_radius_m": config.vehicle.radius,
+        "flight": np.round(flight, 4).tolist(),
+        "world": {"bounds": world.bounds, "pillars": world.pillars, "start": world.start,
+                  "goal": world.goal, "altitude": world.altitude},
+        "seed": args.seed,
+    }
+    out.update({k: v for k, v in r.info.items()})
+    if args.plot:
+        from ..plotting.planning_figures import plot_mission
+        colours = ["tab:blue", "tab:orange", "tab:green"]
+        segs = [(x[0:2].T, label, colours[i % 3]) for i, (label, t, x) in enumerate(r.segments)]
+        plot_mission(world, segs, args.plot,
+                     f"Mission: rotors {','.join(map(str, r.lost))} lost at "
+                     f"{r.failure_time:g} s -> {r.outcome}")
+        out["files"] = [args.plot]
+    return out
+
+
+def format_human(r):
+    lines = [f"outcome {r['outcome']} ({'success' if r['success'] else 'failure'}); rotors "
+             f"{','.join(map(str, r['failed']))} lost from {r['failure_time']:g} s",
+             f"replanning {r['replan_time_s']:.2f} s; closest approach to a pillar "
+             f"{r['min_clearance_m']:.3f} m; flight {r['flight'][-1][0]:.1f} s"]
+    if "touchdown_speed_m_s" in r:
+        lines.append(f"touchdown speed {r['touchdown_speed_m_s']:.2f} m/s at "
+                     f"({r['landing_spot'][0]:.2f}, {r['landing_spot'][1]:.2f})")
+    for f in r.get("files", []):
+        lines.append(f"wrote {f}")
+    return "\n".join(lines)

@@ -1,0 +1,61 @@
+"""``rotorloss plan``: RRT_FLY for a failure case in a pillar field."""
+
+from ..failure_cases import FailureCase
+from ..planning.planner import plan_case
+from ..planning.world import load_world
+
+NAME = "plan"
+HELP = ("Plan a collision-free path with RRT_FLY: every edge is a closed-loop flight of the "
+        "damaged vehicle simulated by Drake, collision-checked along the flight.")
+EXAMPLE = "rotorloss plan --failed 4 --seed 1 --plot out/fig20.png"
+
+
+def add_arguments(p):
+    p.add_argument("--failed", default="4", metavar="LIST",
+                   help="comma list of lost rotors (one rotor or two opposing; default 4; "
+                        "'none' for four healthy rotors)")
+    p.add_argument("--world", metavar="FILE", default=None,
+                   help="world YAML (bounds, pillars, start, goal); default: the built-in field")
+    p.add_argument("--start", type=float, nargs=2, default=None, metavar=("X", "Y"))
+    p.add_argument("--goal", type=float, nargs=2, default=None, metavar=("X", "Y"))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rrt-star", action="store_true", help="asymptotically optimal variant")
+    p.add_argument("--plot", metavar="FILE", default=None, help="write the tree figure (PNG)")
+
+
+def failed_from_arg(text):
+    return () if text.strip().lower() in ("", "none") else FailureCase.of(text).failed
+
+
+def run(args, config):
+    world = load_world(args.world)
+    failed = failed_from_arg(args.failed)
+    if args.rrt_star:
+        config.planner.rrt_star = True
+    from .progress import progress_bar
+    with progress_bar("planning", config.planner.max_iterations, args.quiet) as bar:
+        cp = plan_case(config, world, failed, args.start, args.goal, args.seed, progress=bar)
+    out = cp.to_dict(config.vehicle.radius)
+    out["seed"] = args.seed
+    out["rrt_star"] = bool(config.planner.rrt_star)
+    if args.plot:
+        from ..plotting.planning_figures import plot_plan
+        label = ",".join(map(str, failed)) or "none"
+        fig = {(4,): "Fig. 20", (2, 4): "Fig. 21"}.get(failed, "RRT_FLY")
+        plot_plan(world, cp.result.tree, cp.result.path, args.plot,
+                  f"{fig}: rotors lost {label}; {cp.result.tree.n} nodes, "
+                  f"delta = {cp.steer.delta:.2f} m")
+        out["files"] = [args.plot]
+    return out
+
+
+def format_human(r):
+    lines = [f"{'path found' if r['success'] else r['message']}",
+             f"nodes {r['nodes']}, edges simulated {r['edges_simulated']} "
+             f"(rejected {r['edges_rejected']}), planning {r['planning_time_s']:.2f} s",
+             f"delta {r['delta_m']:.3f} m, horizon {r['horizon_s']:.2f} s"]
+    if r["success"]:
+        lines.append(f"path length {r['path_length_m']:.2f} m over {len(r['path'])} waypoints")
+    for f in r.get("files", []):
+        lines.append(f"wrote {f}")
+    return "\n".join(lines)

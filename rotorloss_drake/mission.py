@@ -1,0 +1,259 @@
+"""The mission: fly a route on four rotors, lose rotors in flight, switch,
+replan from the current spinning state (repairing the tree) and reach the
+goal - or, with three rotors lost, hover and land.
+
+Phases (one Drake closed-loop simulation each, handing the full state on):
+
+A. Route: the healthy vehicle flies the route (the solution of a healthy
+   RRT_FLY plan, or ``world.route``) stop-and-go.  The failures strike; the
+   detector reports them after its delay; the set-point freezes where the
+   vehicle is (``hold_on_failure``) while the controller switches and spins
+   up (``controller.transition``), then settles.
+B. Replan (position control feasible): RRT_FLY for the damaged case from the
+   current state, with the case's own delta.  Tree repair: the healthy tree's
+   branches whose flown edges come closer to a pillar than the damaged
+   case's delta + clearance margin are pruned (the damaged vehicle cannot fly
+   them as closely); the surviving nodes guide the new tree's sampling.
+   Then the plan is flown in one continuous simulation.
+B'. Hover and land (three lost): descend at ``land_speed`` where the vehicle
+   is (no horizontal control) to ground contact; the touchdown speed and the
+   clearance to the pillars decide ``landed`` or ``crashed``.
+"""
+
+import dataclasses as dc
+import time
+from typing import List, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+
+from .builders import build_closed_loop, set_initial_conditions
+from .config import Config
+from .failure import RotorFailure
+from .failure_cases import FailureCase
+from .planning.execute import execute
+from .planning.fly import NodeState
+from .planning.planner import plan_case, waypoint_targets
+from .planning.world import World, densify
+
+SAFE_TOUCHDOWN_SPEED = 1.0  # [m/s] vertical speed at ground contact counted as a landing
+SETTLE_AFTER_TRANSITION = 2.0  # [s] hold after the spin-up and lambda ramp, before replanning
+
+
+@dc.dataclass
+class MissionResult:
+    success: bool
+    outcome: str  # reached_goal, landed, crashed, no_path
+    failure_time: float
+    lost: tuple
+    replan_time_s: float
+    min_clearance_m: float
+    segments: List[tuple]  # (label, t (N,), x (17, N))
+    info: dict
+
+    def flight(self, dt=0.05) -> np.ndarray:
+        t = np.concatenate([s[1] for s in self.segments])
+        x = np.concatenate([s[2] for s in self.segments], axis=1)
+        order = np.argsort(t, kind="stable")
+        t, x = t[order], x[:, order]
+        ts = np.arange(t[0], t[-1] + 1e-9, dt)
+        return np.column_stack([ts] + [np.interp(ts, t, x[i]) for i in range(3)])
+
+
+def _route_phase(config, world, route_xy, failures, radius_wp, duration):
+    wps = np.column_stack([route_xy, np.full(len(route_xy), world.altitude)])
+    d, h = build_closed_loop(config, failures=failures, log=True, waypoints=wps,
+                             waypoint_radius=radius_wp, waypoint_speed=config.planner.speed_bound,
+                             hold_on_failure=True, name="mission_route")
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
+    ctx = sim.get_mutable_context()
+    x0 = np.array(__import__("rotorloss_drake.dynamics", fromlist=["x"]).hover_state(
+        config.vehicle, (route_xy[0][0], route_xy[0][1], world.altitude)))
+    set_initial_conditions(d, h, ctx, x0)
+    pctx = h.plant.GetMyContextFromRoot(ctx)
+    wctx = h.setpoint.GetMyContextFromRoot(ctx)
+    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
+    flags = {"crashed": False, "done": False}
+    last = len(wps) - 1
+
+    def monitor(_):
+        x = pctx.get_continuous_state_vector()
+        if x.GetAtIndex(2) < 0.0:
+            flags["crashed"] = True
+            return EventStatus.ReachedTermination(h.plant, "ground contact")
+        if not failures and h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
+            p = np.array([x.GetAtIndex(i) for i in range(3)])
+            if np.linalg.norm(p - wps[last]) < radius_wp:
+                flags["done"] = True
+                return EventStatus.ReachedTermination(h.plant, "goal")
+        return EventStatus.DidNothing()
+
+    sim.set_monitor(monitor)
+    sim.Initialize()
+    sim.AdvanceTo(duration)
+    log = h.state_log.FindLog(ctx)
+    end = NodeState(pctx.get_continuous_state_vector().CopyToVector(),
+                    fctx.get_continuous_state_vector().CopyToVector())
+    return log.sample_times().copy(), log.data().copy(), end, flags, ctx.get_time()
+
+
+def _land_phase(config, world, lost, start: NodeState, t0, max_time=30.0):
+    d, h = build_closed_loop(config, initial_failed=lost, log=True,
+                             goal=(start.x[0], start.x[1], -100.0), name="mission_land")
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
+    ctx = sim.get_mutable_context()
+    ctx.SetTime(t0)
+    # The set-point far below the ground keeps the descent at land_speed down
+    # to contact (the altitude loop's speed limit), instead of slowing to 0.
+    set_initial_conditions(d, h, ctx, start.x)
+    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
+    h.measurement_filter.set_initial_output_value(fctx, start.filt)
+    pctx = h.plant.GetMyContextFromRoot(ctx)
+    touch = {}
+
+    def monitor(_):
+        x = pctx.get_continuous_state_vector().CopyToVector()
+        if x[2] <= 0.0:
+            touch["v"] = x[3:6].copy()
+            return EventStatus.ReachedTermination(h.plant, "touchdown")
+        return EventStatus.DidNothing()
+
+    sim.set_monitor(monitor)
+    sim.Initialize()
+    sim.AdvanceTo(t0 + max_time)
+    log = h.state_log.FindLog(ctx)
+    return log.sample_times().copy(), log.data().copy(), touch.get("v")
+
+
+def _hold_point(t, x, window: float = 1.0):
+    """The hover centre the vehicle settled on: the time-mean position over
+    the last ``window`` s (the precession circle averages out) [m]."""
+    i = t >= t[-1] - window
+    if np.count_nonzero(i) < 2:
+        return x[0:2, -1].copy()
+    dt = np.diff(t[i])
+    return (x[0:2, i][:, :-1] * dt).sum(axis=1) / dt.sum()
+
+
+def prune_tree(tree, world, radius, keep_clearance, interval):
+    """Invalidate healthy-tree nodes whose edge (or an ancestor's) comes
+    closer than ``keep_clearance`` to an obstacle.  Returns surviving xy."""
+    bad = set()
+    for i in range(1, tree.n):
+        e = tree.edges[i]
+        if e is not None and not world.segment_free(e[:, 1:4], radius + keep_clearance,
+                                                    interval):
+            bad.update(tree.descendants(i))
+    for i in bad:
+        tree.valid[i] = False
+    return np.array([tree.xy[i] for i in range(tree.n) if tree.valid[i]]).reshape(-1, 2), len(bad)
+
+
+def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=0,
+                progress=None) -> MissionResult:
+    """The whole mission (see the module docstring)."""
+    radius = config.vehicle.radius
+    world.validate(radius)
+    if not failures:
+        raise ValueError("a mission needs at least one failure (--failed)")
+    lost = set()
+    for f in failures:
+        lost |= set(f.rotors)
+    lost = FailureCase.of(sorted(lost))
+    pp = config.planner
+    cp = config.controller
+    info = {}
+
+    # Healthy plan: the route and the tree that the replan repairs.
+    healthy_tree = None
+    if world.route:
+        route = np.asarray(world.route, float)
+    else:
+        hp = plan_case(config, world, (), seed=seed)
+        if not hp.result.success:
+            raise ValueError(f"no healthy route within budget: {hp.result.message}")
+        route = np.vstack([hp.start, waypoint_targets(hp)])
+        healthy_tree = hp.result.tree
+        info["healthy_plan_nodes"] = healthy_tree.n
+    info["route"] = route.tolist()
+
+    # Phase A: the route, the failures, the switch and the spin-up.
+    t_fail = min(f.time for f in failures)
+    t_last = max(f.time for f in failures)
+    tr = cp.transition
+    t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + SETTLE_AFTER_TRANSITION
+    tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta, t_end)
+    segments = [("route (four rotors) and failure", tA, xA)]
+    replan_time = 0.0
+
+    def finish(outcome, **extra):
+        allx = np.concatenate([s[2] for s in segments], axis=1)
+        pts = densify(allx[0:3].T, pp.check_interval)
+        clear = float(np.min(world.pillar_clearance(pts, radius)))
+        hit = bool(np.any(world.clearance(pts[pts[:, 2] > radius], radius) < 0))
+        if hit and outcome in ("reached_goal", "landed"):
+            outcome = "crashed"
+        info.update(extra)
+        info["collision"] = hit
+        success = outcome in ("reached_goal", "landed")
+        return MissionResult(success, outcome, t_fail, lost.failed, replan_time, clear,
+                             segments, info)
+
+    if flags["crashed"]:
+        return finish("crashed")
+    if t_now < t_fail:
+        return finish("reached_goal", note="route finished before the failure time")
+
+    if lost.kind == "three":
+        tB, xB, v = _land_phase(config, world, lost.failed, end, t_now)
+        segments.append(("hover and land (three rotors lost)", tB, xB))
+        if v is None:
+            return finish("crashed", note="no touchdown within the time limit")
+        speed = float(np.linalg.norm(v))
+        info["touchdown_speed_m_s"] = speed
+        info["touchdown_vertical_speed_m_s"] = float(-v[2])
+        info["landing_spot"] = xB[0:2, -1].tolist()
+        return finish("landed" if speed <= SAFE_TOUCHDOWN_SPEED else "crashed")
+
+    # Phase B: replan from the current (spinning) state, repairing the tree.
+    # The damaged case's FLY calibration (delta, T, reusable flights) is a
+    # one-off design step, like its LQR synthesis: done before the clock.
+    from .planning.planner import steer_for
+    tc = time.perf_counter()
+    steer = steer_for(config, lost.failed, world.altitude)
+    info["calibration_time_s"] = time.perf_counter() - tc
+    t0 = time.perf_counter()
+    guides = np.zeros((0, 2))
+    if healthy_tree is not None:
+        guides, pruned = prune_tree(healthy_tree, world, radius,
+                                    steer.delta + pp.clearance_margin, pp.check_interval)
+        info["tree_repair"] = {"healthy_nodes": healthy_tree.n, "pruned": pruned,
+                               "reused_as_guides": len(guides)}
+    start_xy = end.x[0:2].copy()
+    try:
+        world.check_point(start_xy, radius, "replan start")
+    except ValueError:
+        return finish("crashed", note="the vehicle is inside an obstacle after the failure")
+    # The vehicle has settled where it held: if its state is the case's
+    # converged hover (up to yaw), reused flights apply from the root.
+    hold_xy = _hold_point(tA, xA)
+    root = steer.as_library_node(end, hold_xy)
+    info["root_matches_converged_hover"] = steer.last_match
+    rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
+                   progress=progress, guides=guides)
+    replan_time = time.perf_counter() - t0
+    info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
+                 "delta_m": rp.steer.delta, "replan_path": rp.result.waypoints.tolist()})
+    if not rp.result.success:
+        return finish("no_path")
+    fl = rp.result.flight()
+    ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
+                 duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
+    segments.append(("replanned path (rotors lost)", ex.t, ex.x))
+    if ex.crashed:
+        return finish("crashed")
+    return finish("reached_goal" if ex.reached_goal else "crashed",
+                  goal_error_m=ex.goal_error_m)

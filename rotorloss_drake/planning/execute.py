@@ -1,0 +1,84 @@
+"""Fly a plan's waypoints in one continuous closed-loop simulation."""
+
+import dataclasses as dc
+from typing import Optional, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+
+from ..builders import build_closed_loop, set_initial_conditions
+from ..config import Config
+from .fly import NodeState
+from .world import World, densify
+
+
+@dc.dataclass
+class Execution:
+    t: np.ndarray  # [s]
+    x: np.ndarray  # plant state (17, N)
+    end: NodeState
+    reached_goal: bool
+    crashed: bool
+    collision_free: bool
+    min_clearance_m: float  # closest approach of the hull to any pillar [m]
+    goal_error_m: float
+
+    def flight(self, dt: float = 0.05) -> np.ndarray:
+        ts = np.arange(self.t[0], self.t[-1] + 1e-9, dt)
+        return np.column_stack([ts] + [np.interp(ts, self.t, self.x[i]) for i in range(3)])
+
+
+def execute(config: Config, world: World, failed: Sequence[int], start: NodeState,
+            waypoints_xy, delta: float, duration: float, speed_bound: Optional[float] = None,
+            failures=(), t0: float = 0.0) -> Execution:
+    """Follow ``waypoints_xy`` at the world's altitude, stop-and-go: the next
+    waypoint once within ``delta`` with a filtered speed below the bound.
+
+    Ends when the last waypoint is reached (same rule), on ground contact, or
+    at ``duration`` [s].
+    """
+    sb = config.planner.speed_bound if speed_bound is None else speed_bound
+    wps = np.column_stack([np.asarray(waypoints_xy, float),
+                           np.full(len(waypoints_xy), world.altitude)])
+    d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
+                             waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
+                             name="execute_plan")
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
+    ctx = sim.get_mutable_context()
+    ctx.SetTime(t0)
+    set_initial_conditions(d, h, ctx, start.x)
+    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
+    h.measurement_filter.set_initial_output_value(fctx, start.filt)
+    pctx = h.plant.GetMyContextFromRoot(ctx)
+    wctx = h.setpoint.GetMyContextFromRoot(ctx)
+    flags = {"crashed": False, "reached": False}
+    last = len(wps) - 1
+
+    def monitor(_):
+        x = pctx.get_continuous_state_vector().CopyToVector()
+        if x[2] < 0.0:
+            flags["crashed"] = True
+            return EventStatus.ReachedTermination(h.plant, "ground contact")
+        if h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
+            f = h.measurement_filter.get_output_port().Eval(fctx)
+            e = x[0:3] - wps[last]
+            if e.dot(e) < delta ** 2 and f[3:6].dot(f[3:6]) < sb ** 2:
+                flags["reached"] = True
+                return EventStatus.ReachedTermination(h.plant, "goal")
+        return EventStatus.DidNothing()
+
+    sim.set_monitor(monitor)
+    sim.Initialize()
+    sim.AdvanceTo(t0 + duration)
+    log = h.state_log.FindLog(ctx)
+    t, x = log.sample_times(), log.data()
+    radius = config.vehicle.radius
+    pts = densify(x[0:3].T, config.planner.check_interval)
+    clear = world.clearance(pts, radius)
+    pillar = world.pillar_clearance(pts, radius)
+    end = NodeState(pctx.get_continuous_state_vector().CopyToVector(),
+                    fctx.get_continuous_state_vector().CopyToVector())
+    return Execution(t, x, end, flags["reached"], flags["crashed"], bool(np.all(clear >= 0)),
+                     float(np.min(pillar)), float(np.linalg.norm(x[0:3, -1] - wps[last])))

@@ -1,0 +1,68 @@
+"""Planner parameters (dataclass with units), loadable from YAML."""
+
+import dataclasses as dc
+
+from .rrt import PlannerSettings
+
+
+@dc.dataclass
+class PlannerParams:
+    """RRT_FLY and FLY settings."""
+
+    # Extension step epsilon [m].
+    step: float = 1.0
+    # Probability of sampling the goal [-].
+    goal_bias: float = 0.15
+    # The goal is reached within this distance [m] (the case's delta is used
+    # if larger).
+    goal_tolerance: float = 0.3
+    # Budgets: samples, and wall time [s].
+    max_iterations: int = 3000
+    max_time: float = 60.0
+    # Asymptotically optimal variant (RRT*) and its neighbourhood radius [m].
+    rrt_star: bool = False
+    star_radius: float = 2.0
+    star_extra_iterations: int = 150
+    # Integrator accuracy of FLY simulations [-]: 1e-2 leaves a 3 s flight
+    # unchanged to 1 mm against 1e-4 with 4.4x fewer derivative evaluations.
+    integrator_accuracy: float = 1e-2
+    # Smallest delta-ball radius [m]; the measured residual error rules when larger.
+    min_delta: float = 0.1
+    # Added to the measured settling time to form the FLY horizon T [s].
+    settle_margin: float = 0.5
+    # A FLY ends on entering the delta-ball with a filtered speed below this [m/s].
+    speed_bound: float = 0.3
+    # Directions of the reusable library flights [-], and their duration for
+    # calibration [s]; time to let the hover converge first [s].
+    directions: int = 16
+    calibration_directions: int = 4
+    calibration_time: float = 8.0
+    converge_time: float = 6.0
+    # Reuse flights by symmetry (True) or simulate every FLY (False).
+    use_library: bool = True
+    # Tree repair: probability of sampling a surviving node of the old tree [-].
+    guide_bias: float = 0.3
+    # Collision checks: largest gap between checked points of a flight [m].
+    check_interval: float = 0.05
+    # Extra clearance a planned edge must keep from obstacles [m]: covers the
+    # measured deviation (<= 0.04 m) between chained reused flights and the
+    # continuous execution of the plan.
+    clearance_margin: float = 0.05
+
+    def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
+        return PlannerSettings(step=self.step, goal_bias=self.goal_bias,
+                               goal_tolerance=goal_tolerance or self.goal_tolerance,
+                               max_iterations=self.max_iterations, max_time=self.max_time,
+                               rrt_star=self.rrt_star, star_radius=self.star_radius,
+                               star_extra_iterations=self.star_extra_iterations, seed=seed)
+
+    def validate(self):
+        for name in ("step", "max_time", "integrator_accuracy", "min_delta", "speed_bound",
+                     "calibration_time", "converge_time", "check_interval"):
+            v = getattr(self, name)
+            if not v > 0:
+                raise ValueError(f"planner.{name} = {v!r}: must be > 0")
+        if not 0 <= self.goal_bias < 1:
+            raise ValueError(f"planner.goal_bias = {self.goal_bias!r}: must be in [0, 1)")
+        if self.max_iterations < 1 or self.directions < 4:
+            raise ValueError("planner.max_iterations must be >= 1 and planner.directions >= 4")

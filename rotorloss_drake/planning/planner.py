@@ -1,0 +1,134 @@
+"""Plan a collision-free way with RRT_FLY for a failure case in a world.
+
+Glue between the pure planner (:mod:`.rrt`), the world (:mod:`.world`) and
+the simulator-backed FLY (:mod:`.fly`).
+"""
+
+import dataclasses as dc
+import functools
+
+import numpy as np
+
+from ..config import Config
+from ..failure_cases import FailureCase
+from .fly import SimulatorSteer
+from .rrt import PlanResult, plan
+from .world import World, WorldError
+
+
+@dc.dataclass
+class CasePlan:
+    result: PlanResult
+    steer: SimulatorSteer
+    world: World
+    failed: tuple
+    start: np.ndarray
+    goal: np.ndarray
+
+    def to_dict(self, radius: float) -> dict:
+        r = self.result
+        flight = r.flight() if r.success else np.zeros((0, 4))
+        # JSON flight sampled at least every 0.05 s (the FLY steps are finer).
+        if len(flight):
+            ts = np.arange(flight[0, 0], flight[-1, 0] + 1e-9, 0.05)
+            flight = np.column_stack([ts] + [np.interp(ts, flight[:, 0], flight[:, i])
+                                             for i in (1, 2, 3)])
+        return {
+            "success": r.success,
+            "message": r.message,
+            "failed": list(self.failed),
+            "start": self.start.tolist(),
+            "goal": self.goal.tolist(),
+            "path": r.waypoints.tolist(),
+            "flight": np.round(flight, 4).tolist(),
+            "nodes": r.tree.n,
+            "iterations": r.iterations,
+            "edges_simulated": r.edges_simulated,
+            "edges_rejected": r.edges_rejected,
+            "fly_calls_simulated": self.steer.simulated_calls,
+            "fly_calls_library": self.steer.library_calls,
+            "planning_time_s": r.planning_time_s,
+            "path_length_m": r.path_length_m if r.success else None,
+            "delta_m": self.steer.delta,
+            "horizon_s": self.steer.horizon,
+            "vehicle_radius_m": radius,
+            "world": {"bounds": self.world.bounds, "pillars": self.world.pillars},
+        }
+
+
+@functools.lru_cache(maxsize=16)
+def _steer_cached(config_key: str, failed: tuple, altitude: float) -> SimulatorSteer:
+    from .. import config as config_mod
+    cfg = config_mod.config_from_key(config_key)
+    return SimulatorSteer(cfg, failed, altitude, use_library=cfg.planner.use_library)
+
+
+def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
+    """The (cached, calibrated) steering function of a case."""
+    from .. import config as config_mod
+    case = FailureCase.of(failed) if failed else FailureCase(())
+    if case.kind == "three":
+        raise ValueError(f"rotors {case.label()} lost: position control is infeasible (thrust "
+                         "margin below controller.position.min_thrust_margin); the planner "
+                         "cannot steer - use `rotorloss mission` for hover-and-land")
+    if case.kind == "two_adjacent":
+        case.input_map()  # raises the clear error
+    st = _steer_cached(config_mod.config_key(config), case.failed, float(altitude))
+    st.simulated_calls = st.library_calls = 0
+    return st
+
+
+def sampler(world: World, radius: float, guides=None, guide_bias: float = 0.0):
+    """Uniform free-space samples; with probability ``guide_bias`` one of the
+    ``guides`` (e.g. the surviving nodes of a repaired tree)."""
+    b = world.bounds
+    guides = np.zeros((0, 2)) if guides is None else np.asarray(guides, float).reshape(-1, 2)
+
+    def sample(rng):
+        if len(guides) and rng.random() < guide_bias:
+            return guides[rng.integers(len(guides))]
+        for _ in range(1000):
+            xy = rng.uniform([b[0] + radius, b[2] + radius], [b[1] - radius, b[3] - radius])
+            if world.clearance(np.array([[xy[0], xy[1], world.altitude]]), radius)[0] >= 0:
+                return xy
+        return xy
+    return sample
+
+
+def edge_checker(world: World, radius: float, interval: float, margin: float = 0.0):
+    """Collision check of a flown edge, the hull inflated by ``margin`` [m]."""
+    def edge_free(res):
+        return world.segment_free(res.trajectory[:, 1:4], radius + margin, interval)
+    return edge_free
+
+
+def waypoint_targets(cp: "CasePlan") -> np.ndarray:
+    """The set-points the solution's FLYs flew to (the node's hover centre for
+    a reused flight, else the node's position), root excluded."""
+    t = cp.result.tree
+    return np.array([t.payload[i].frame[0] if t.payload[i].frame is not None else t.xy[i]
+                     for i in cp.result.path[1:]], dtype=float).reshape(-1, 2)
+
+
+def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=0,
+              root=None, tree=None, progress=None, guides=None) -> CasePlan:
+    """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
+    NodeState ``root``, to ``goal``.  Raises WorldError for bad start/goal."""
+    radius = config.vehicle.radius
+    world.validate(radius)
+    start = np.asarray(start if start is not None else world.start, float)
+    goal = np.asarray(goal if goal is not None else world.goal, float)
+    world.check_point(start, radius, "start")
+    world.check_point(goal, radius, "goal")
+    st = steer_for(config, failed, world.altitude)
+    if root is None:
+        root = st.root(start)
+    settings = config.planner.rrt_settings(seed, max(config.planner.goal_tolerance, st.delta))
+    res = plan(start, root, goal, st, sampler(world, radius, guides, config.planner.guide_bias),
+               edge_checker(world, radius, config.planner.check_interval,
+                            config.planner.clearance_margin), settings, tree=tree,
+               progress=progress)
+    return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
+
+
+__all__ = ["plan_case", "steer_for", "CasePlan", "WorldError"]

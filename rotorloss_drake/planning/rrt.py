@@ -1,0 +1,248 @@
+"""RRT_FLY (paper Algorithm 1) and an RRT* variant.
+
+The planner knows nothing of physics: it is given
+
+- ``steer(node_payload, target_xy) -> SteerResult``: the two-point BVP
+  solver.  Here: fly the closed loop toward ``target_xy`` (see
+  :mod:`rotorloss_drake.planning.fly`); the new node is the state actually
+  reached, not the target.
+- ``sample(rng) -> xy``: a free-space sampler (goal bias is the planner's).
+- ``edge_free(result) -> bool``: collision check of the flown segment.
+
+Seeded (``numpy.random.Generator``), budgeted (iterations and wall time):
+it never hangs and reports "no path within budget" with its statistics.
+"""
+
+import dataclasses as dc
+import math
+import time
+from typing import Any, Callable, List, Optional
+
+import numpy as np
+
+
+@dc.dataclass
+class SteerResult:
+    """What a FLY returns."""
+
+    reached: bool  # entered the delta-ball of the target (with the speed bound)
+    xy: np.ndarray  # position reached [m]
+    payload: Any  # the full state reached, for the next FLY
+    trajectory: np.ndarray  # (N, 4) rows t, x, y, z of the flight [s, m]
+    cost: float  # flown path length [m]
+    status: str = ""  # "reached", "timeout", "crashed"
+
+
+@dc.dataclass
+class PlannerSettings:
+    """RRT_FLY settings (units in comments)."""
+
+    # Extension step epsilon [m].
+    step: float = 1.0
+    # Probability of sampling the goal [-].
+    goal_bias: float = 0.1
+    # The goal counts as reached within this distance [m] (>= delta).
+    goal_tolerance: float = 0.5
+    # Budgets: iterations (samples) and wall time [s].
+    max_iterations: int = 3000
+    max_time: float = 60.0
+    # RRT*: choose the cheapest parent within this radius [m] and rewire.
+    rrt_star: bool = False
+    star_radius: float = 2.0
+    # After reaching the goal, RRT* keeps improving for this many iterations.
+    star_extra_iterations: int = 200
+    seed: int = 0
+
+
+@dc.dataclass
+class Tree:
+    """Nodes (positions, payloads, parents, costs) and the explored edges."""
+
+    xy: np.ndarray  # (capacity, 2)
+    n: int
+    parent: List[int]
+    cost: List[float]
+    payload: List[Any]
+    edges: List[np.ndarray]  # trajectory (N, 4) of the edge into node i (None for roots)
+    valid: List[bool]
+
+    @staticmethod
+    def rooted(xy, payload, capacity=1024) -> "Tree":
+        t = Tree(np.zeros((capacity, 2)), 0, [], [], [], [], [])
+        t.add(np.asarray(xy, float), payload, -1, 0.0, None)
+        return t
+
+    def add(self, xy, payload, parent, cost, edge) -> int:
+        if self.n == len(self.xy):
+            self.xy = np.vstack([self.xy, np.zeros_like(self.xy)])
+        self.xy[self.n] = xy
+        self.parent.append(parent)
+        self.cost.append(cost)
+        self.payload.append(payload)
+        self.edges.append(edge)
+        self.valid.append(True)
+        self.n += 1
+        return self.n - 1
+
+    def nearest(self, xy) -> int:
+        """Index of the nearest valid node (vectorised L2 over all nodes)."""
+        d = np.sum((self.xy[:self.n] - xy) ** 2, axis=1)
+        if not all(self.valid):
+            d[~np.array(self.valid)] = np.inf
+        return int(np.argmin(d))
+
+    def near(self, xy, radius) -> np.ndarray:
+        d = np.sum((self.xy[:self.n] - xy) ** 2, axis=1)
+        ok = d <= radius * radius
+        if not all(self.valid):
+            ok &= np.array(self.valid)
+        return np.flatnonzero(ok)
+
+    def path_to(self, i) -> List[int]:
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = self.parent[i]
+        return out[::-1]
+
+    def descendants(self, i) -> List[int]:
+        children = {}
+        for j in range(self.n):
+            children.setdefault(self.parent[j], []).append(j)
+        out, stack = [], [i]
+        while stack:
+            k = stack.pop()
+            out.append(k)
+            stack.extend(children.get(k, []))
+        return out
+
+
+@dc.dataclass
+class PlanResult:
+    success: bool
+    message: str
+    path: List[int]  # node indices root -> goal
+    tree: Tree
+    iterations: int
+    edges_simulated: int
+    edges_rejected: int
+    planning_time_s: float
+
+    @property
+    def waypoints(self) -> np.ndarray:
+        return self.tree.xy[self.path] if self.path else np.zeros((0, 2))
+
+    @property
+    def path_length_m(self) -> float:
+        return float(self.tree.cost[self.path[-1]]) if self.path else float("nan")
+
+    def flight(self) -> np.ndarray:
+        """The simulated flight of the solution: its edges' samples joined,
+        times made continuous (N, 4: t, x, y, z)."""
+        parts, t0 = [], 0.0
+        for i in self.path[1:]:
+            e = self.tree.edges[i].copy()
+            e[:, 0] += t0 - e[0, 0]
+            t0 = e[-1, 0]
+            parts.append(e if not parts else e[1:])
+        return np.vstack(parts) if parts else np.zeros((0, 4))
+
+
+def extend(v_xy, u_xy, step):
+    d = u_xy - v_xy
+    dist = math.hypot(d[0], d[1])
+    if dist <= step:
+        return u_xy.copy()
+    return v_xy + d * (step / dist)
+
+
+def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
+         edge_free: Callable, settings: PlannerSettings, tree: Optional[Tree] = None,
+         progress: Optional[Callable] = None) -> PlanResult:
+    """RRT_FLY from ``start`` to ``goal``; RRT* when ``settings.rrt_star``.
+
+    ``tree``: continue from an existing (repaired) tree whose root is the
+    start (tree repair).  ``progress(i, n_iter)`` is called per iteration.
+    """
+    s = settings
+    rng = np.random.default_rng(s.seed)
+    goal = np.asarray(goal_xy, float)
+    tree = tree or Tree.rooted(start_xy, start_payload)
+    t_start = time.perf_counter()
+    simulated = rejected = 0
+    best_goal = None
+    extra_left = s.star_extra_iterations
+
+    def goal_node():
+        d = np.hypot(*(tree.xy[:tree.n] - goal).T)
+        ok = [i for i in np.flatnonzero(d <= s.goal_tolerance) if tree.valid[i]]
+        return min(ok, key=lambda i: tree.cost[i]) if ok else None
+
+    best_goal = goal_node()
+    it = 0
+    for it in range(1, s.max_iterations + 1):
+        if progress:
+            progress(it, s.max_iterations)
+        if time.perf_counter() - t_start > s.max_time:
+            it -= 1
+            break
+        if best_goal is not None and (not s.rrt_star or extra_left <= 0):
+            break
+        to_goal = rng.random() < s.goal_bias
+        u = goal if to_goal else np.asarray(sample(rng), float)
+        v = tree.nearest(u)
+        # A full step toward a sample (even one nearer than epsilon, which
+        # keeps FLYs reusable); the goal itself is approached exactly.
+        w = extend(tree.xy[v], u, s.step) if to_goal else \
+            tree.xy[v] + s.step * (u - tree.xy[v]) / max(math.hypot(*(u - tree.xy[v])), 1e-12)
+        if math.hypot(*(w - tree.xy[v])) < 1e-6:
+            continue
+        res = steer(tree.payload[v], w)
+        simulated += 1
+        if not (res.reached and edge_free(res)):
+            rejected += 1
+            continue
+        parent, cost, edge, payload, xy = v, tree.cost[v] + res.cost, res.trajectory, \
+            res.payload, res.xy
+        if s.rrt_star:
+            # Choose the cheapest parent among near nodes by a flown edge to w.
+            for j in tree.near(w, s.star_radius):
+                if j == v or tree.cost[j] + math.hypot(*(w - tree.xy[j])) >= cost:
+                    continue
+                r2 = steer(tree.payload[j], w)
+                simulated += 1
+                if r2.reached and edge_free(r2) and tree.cost[j] + r2.cost < cost:
+                    parent, cost, edge, payload, xy = j, tree.cost[j] + r2.cost, \
+                        r2.trajectory, r2.payload, r2.xy
+                elif not (r2.reached and edge_free(r2)):
+                    rejected += 1
+        k = tree.add(xy, payload, parent, cost, edge)
+        if s.rrt_star:
+            # Rewire: near nodes reached more cheaply through k (flown edges).
+            for j in tree.near(xy, s.star_radius):
+                if j == k or j == parent or tree.cost[k] + math.hypot(
+                        *(tree.xy[j] - xy)) >= tree.cost[j]:
+                    continue
+                r3 = steer(tree.payload[k], tree.xy[j])
+                simulated += 1
+                if r3.reached and edge_free(r3) and tree.cost[k] + r3.cost < tree.cost[j]:
+                    delta = tree.cost[k] + r3.cost - tree.cost[j]
+                    tree.parent[j] = k
+                    tree.edges[j] = r3.trajectory
+                    for m in tree.descendants(j):
+                        tree.cost[m] += delta
+                elif not (r3.reached and edge_free(r3)):
+                    rejected += 1
+        if math.hypot(*(xy - goal)) <= s.goal_tolerance:
+            if best_goal is None or cost < tree.cost[best_goal]:
+                best_goal = k
+        if best_goal is not None and s.rrt_star:
+            extra_left -= 1
+    elapsed = time.perf_counter() - t_start
+    if best_goal is None:
+        why = ("wall-time budget" if elapsed > s.max_time else "iteration budget")
+        return PlanResult(False, f"no path within budget ({why}: {it} iterations, "
+                                 f"{elapsed:.1f} s, {tree.n} nodes)", [], tree, it, simulated,
+                          rejected, elapsed)
+    return PlanResult(True, "reached goal", tree.path_to(best_goal), tree, it, simulated,
+                      rejected, elapsed)

@@ -1,0 +1,127 @@
+"""FLY on the closed-loop Simulator, reuse by symmetry, plans on the default
+field, their execution, and the mission."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rotorloss_drake.cli import main
+from rotorloss_drake.config import Config
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.mission import run_mission
+from rotorloss_drake.planning.execute import execute
+from rotorloss_drake.planning.fly import NodeState, transform_state
+from rotorloss_drake.planning.planner import plan_case, steer_for, waypoint_targets
+from rotorloss_drake.planning.world import load_world
+
+
+@pytest.mark.parametrize("failed", [(4,), (2, 4)])
+def test_reused_flight_equals_a_fresh_simulation(failed):
+    cfg = Config()
+    st = steer_for(cfg, failed, 3.0)
+    lib = st.library
+    center, psi = (4.0, 7.0), 0.7
+    x, f = transform_state(lib.canonical.x, lib.canonical.filt, center, psi)
+    node = NodeState(x, f, (center, psi))
+    target = (center[0] + math.cos(1.2), center[1] + math.sin(1.2))
+    reused = lib.fly(node, target)
+    # The same flight simulated afresh from the moved state to the moved target.
+    k = lib.nearest_direction(node, target)
+    w = lib.flights[k][0]
+    c, s = math.cos(psi), math.sin(psi)
+    tgt = (center[0] + c * w[0] - s * w[1], center[1] + s * w[0] + c * w[1])
+    _, traj, end = st.flyer.simulate(NodeState(x, f), tgt, st.horizon)
+    # Exact symmetry: equal up to integration round-off (measured < 1e-6 m).
+    assert np.linalg.norm(end.x[0:3] - reused.payload.x[0:3]) < 1e-4
+    assert abs(reused.payload.frame[1] - psi - lib.end_yaw[k]) < 1e-12
+
+
+@pytest.mark.parametrize("failed", [(4,), (2, 4)])
+def test_calibration_comes_from_the_measured_closed_loop(failed):
+    st = steer_for(Config(), failed, 3.0)
+    cal = st.library.calibration
+    assert cal.residual_error > 0 and cal.settling_time > 0.5
+    assert st.delta == max(Config().planner.min_delta, 4 * cal.residual_error)
+    assert st.horizon == pytest.approx(cal.settling_time + Config().planner.settle_margin)
+
+
+@pytest.mark.parametrize("failed", [(4,), (2, 4)])
+def test_plan_and_fly_it_collision_free_to_the_goal(failed):
+    cfg = Config()
+    w = load_world()
+    cp = plan_case(cfg, w, failed, seed=0)
+    r = cp.result
+    assert r.success, r.message
+    flight = r.flight()
+    assert w.segment_free(flight[:, 1:4], cfg.vehicle.radius)
+    ex = execute(cfg, w, failed, r.tree.payload[0], waypoint_targets(cp), cp.steer.delta,
+                 duration=2 * flight[-1, 0] + 20)
+    assert ex.collision_free and not ex.crashed
+    assert ex.reached_goal and ex.goal_error_m < cp.steer.delta
+    assert np.linalg.norm(ex.x[0:2, -1] - w.goal) < cp.steer.delta + 0.3
+
+
+def test_plan_cli_json(capsys, tmp_path):
+    rc = main(["plan", "--failed", "4", "--seed", "2", "--json", "--plot",
+               str(tmp_path / "fig20.png")])
+    r = json.loads(capsys.readouterr().out)
+    assert rc == 0 and r["success"]
+    for k in ("path", "flight", "nodes", "edges_simulated", "edges_rejected", "planning_time_s",
+              "path_length_m", "delta_m", "vehicle_radius_m", "world"):
+        assert k in r
+    t = np.array(r["flight"])[:, 0]
+    assert np.max(np.diff(t)) <= 0.05 + 1e-9
+    # Anyone can re-check the flight against the world.
+    from rotorloss_drake.planning.world import World
+    world = World(bounds=r["world"]["bounds"], pillars=r["world"]["pillars"])
+    assert world.segment_free(np.array(r["flight"])[:, 1:4], r["vehicle_radius_m"])
+    assert (tmp_path / "fig20.png").stat().st_size > 20_000
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["plan", "--start", "3", "2.2"], "inside pillar"),
+    (["plan", "--goal", "13", "1"], "outside the workspace"),
+    (["plan", "--failed", "2,3,4"], "infeasible"),
+    (["plan", "--failed", "3,4"], "adjacent"),
+    (["mission", "--failed", "4", "--failure-time", "-1"], ">= 0"),
+])
+def test_plan_bad_input(capsys, args, fragment):
+    rc = main(args)
+    err = capsys.readouterr().err
+    assert rc == 2 and fragment in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("", "empty"), ("pillars: [[1, 2]]", "malformed"), ("pilars: []", "unknown key"),
+    ("pillars: [[5, 5, 1]]\nstart: [5, 5]", "inside pillar"),
+    ("pillars: []\naltitude: -1", "altitude"),
+])
+def test_bad_world_files(capsys, tmp_path, text, fragment):
+    p = tmp_path / "w.yaml"
+    p.write_text(text)
+    rc = main(["plan", "--world", str(p)])
+    err = capsys.readouterr().err
+    assert rc == 2 and fragment in err, err
+
+
+def test_mission_one_rotor_reaches_the_goal():
+    cfg = Config()
+    r = run_mission(cfg, load_world(), [RotorFailure([4], 15.0)], seed=0)
+    assert r.outcome == "reached_goal" and r.success
+    assert r.info["root_matches_converged_hover"]["matched"]
+    assert r.min_clearance_m > 0 and not r.info["collision"]
+
+
+def test_mission_three_lost_hovers_and_lands(capsys):
+    rc = main(["mission", "--failed", "2,4", "--failure-time", "10", "--failed", "3",
+               "--failure-time", "20", "--json"])
+    r = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    for k in ("success", "outcome", "crashed", "failure_time", "replan_time_s",
+              "min_clearance_m", "flight", "world"):
+        assert k in r
+    assert r["outcome"] == "landed" and r["success"] and not r["crashed"]
+    # Descent at controller.position.land_speed = 0.5 m/s to contact.
+    assert abs(r["touchdown_vertical_speed_m_s"] - 0.5) < 0.1

@@ -1,0 +1,88 @@
+"""The planner alone, with a fake steer (straight-line flights): seeded,
+budgeted, RRT*, and free of pydrake."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+
+from rotorloss_drake.planning.rrt import PlannerSettings, SteerResult, Tree, plan
+from rotorloss_drake.planning.world import World, load_world
+
+RADIUS = 0.25
+
+
+def fake_steer(payload, target):
+    """Flies straight to the target, arriving 0.05 m short (like a delta-ball)."""
+    p = np.asarray(payload, float)
+    d = target - p
+    end = target - 0.05 * d / max(np.linalg.norm(d), 1e-9)
+    s = np.linspace(0, 1, 30)[:, None]
+    xy = p + s * (end - p)
+    traj = np.column_stack([s[:, 0], xy, np.full(len(s), 3.0)])
+    return SteerResult(True, end, end, traj, float(np.linalg.norm(end - p)), "reached")
+
+
+def _run(world, seed=0, **kw):
+    settings = PlannerSettings(seed=seed, **kw)
+
+    def sample(rng):
+        b = world.bounds
+        return rng.uniform([b[0], b[2]], [b[1], b[3]])
+
+    return plan(np.array(world.start), np.array(world.start), np.array(world.goal), fake_steer,
+                sample, lambda r: world.segment_free(r.trajectory[:, 1:4], RADIUS), settings)
+
+
+def test_finds_a_collision_free_path_on_the_default_field():
+    w = load_world()
+    r = _run(w)
+    assert r.success and r.path[0] == 0
+    assert np.linalg.norm(r.tree.xy[r.path[-1]] - w.goal) <= 0.5
+    for i in r.path[1:]:
+        assert w.segment_free(r.tree.edges[i][:, 1:4], RADIUS)
+
+
+def test_same_seed_same_tree_different_seed_different_tree():
+    w = load_world()
+    a, b, c = _run(w, 3), _run(w, 3), _run(w, 4)
+    assert a.tree.n == b.tree.n and np.array_equal(a.tree.xy[:a.tree.n], b.tree.xy[:b.tree.n])
+    assert a.tree.n != c.tree.n or not np.array_equal(a.tree.xy[:a.tree.n], c.tree.xy[:c.tree.n])
+
+
+def test_unreachable_goal_ends_with_no_path_within_budget():
+    # The goal is walled in by a ring of pillars.
+    ring = [[8 + 1.6 * math.cos(a), 8 + 1.6 * math.sin(a), 0.9]
+            for a in np.linspace(0, 2 * math.pi, 10, endpoint=False)]
+    w = World(pillars=ring, start=[1.0, 1.0], goal=[8.0, 8.0])
+    r = _run(w, max_iterations=400)
+    assert not r.success
+    assert "no path within budget" in r.message and "iteration budget" in r.message
+    assert r.iterations == 400 and r.edges_simulated > 0
+    r = _run(w, max_iterations=10 ** 9, max_time=0.3)
+    assert not r.success and "wall-time budget" in r.message
+
+
+def test_rrt_star_is_not_longer_than_rrt_on_average():
+    w = load_world()
+    plain = [_run(w, s).path_length_m for s in range(8)]
+    star = [_run(w, s, rrt_star=True, star_extra_iterations=100).path_length_m for s in range(8)]
+    assert np.mean(star) <= np.mean(plain)
+
+
+def test_nearest_is_exact():
+    rng = np.random.default_rng(1)
+    t = Tree.rooted([0.0, 0.0], None, capacity=8)
+    pts = rng.uniform(0, 12, (3000, 2))
+    for p in pts:
+        t.add(p, None, 0, 0.0, None)
+    for q in rng.uniform(0, 12, (50, 2)):
+        brute = int(np.argmin(np.linalg.norm(t.xy[:t.n] - q, axis=1)))
+        assert t.nearest(q) == brute
+
+
+def test_planner_and_world_import_no_pydrake():
+    code = ("import sys, rotorloss_drake.planning.rrt, rotorloss_drake.planning.world; "
+            "assert not any(m.startswith('pydrake') for m in sys.modules), 'pydrake imported'")
+    subprocess.run([sys.executable, "-c", code], check=True)

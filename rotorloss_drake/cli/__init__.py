@@ -13,7 +13,8 @@ import sys
 
 from ..config import load_config
 
-SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "diagrams"]
+SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
+               "diagrams"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -106,9 +106,10 @@ class ClosedLoopFlyer:
         self.failed = tuple(sorted(failed))
         self.altitude = float(altitude)
         pp = config.planner
+        label = "_".join(map(str, self.failed)) or "nominal"
         self.diagram, self.h = build_closed_loop(config, initial_failed=self.failed,
                                                  goal=(0.0, 0.0, altitude), log=True,
-                                                 name=f"fly_{'_'.join(map(str, failed)) or 'nominal'}")
+                                                 name=f"fly_{label}")
         self.sim = Simulator(self.diagram)
         self.sim.get_mutable_integrator().set_target_accuracy(pp.integrator_accuracy)
         self.ctx = self.sim.get_mutable_context()

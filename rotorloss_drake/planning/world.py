@@ -70,7 +70,8 @@ class World:
         if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
             raise WorldError(f"{name} {xy}: need two finite numbers [x, y]")
         b = self.bounds
-        if not (b[0] + radius <= xy[0] <= b[1] - radius and b[2] + radius <= xy[1] <= b[3] - radius):
+        inside_x = b[0] + radius <= xy[0] <= b[1] - radius
+        if not (inside_x and b[2] + radius <= xy[1] <= b[3] - radius):
             raise WorldError(f"{name} ({xy[0]:g}, {xy[1]:g}) is outside the workspace "
                              f"x in [{b[0]:g}, {b[1]:g}], y in [{b[2]:g}, {b[3]:g}] (less the "
                              f"vehicle radius {radius:g} m)")

@@ -150,7 +150,8 @@ def plot_body_frame(path, vehicle: VehicleParams | None = None) -> str:
 
     # Conventions box.
     lines = moment_convention_lines(vp) + [
-        "$f_i = k\\,\\Omega_i^2$ along $+z_B$; reaction torque $-s_i\\,d\\,\\Omega_i^2$ about $z_B$",
+        "$f_i = k\\,\\Omega_i^2$ along $+z_B$; "
+        "reaction torque $-s_i\\,d\\,\\Omega_i^2$ about $z_B$",
         f"$l$ = {l:g} m; $s_i = +1$: CCW seen from above ($+z_B$)",
     ]
     ax.text(0.0, -span - 0.02 * l, "\n".join(lines), ha="center", va="top", fontsize=10.5,

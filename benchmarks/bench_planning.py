@@ -1,0 +1,80 @@
+"""Planning benchmark (issue 4): RRT_FLY per failure case over seeds, on the
+default field and a denser random field, with a straight-line (geometric)
+RRT on the same fields in the same run as the reference.
+
+Prints, per field and case: success rate, median and p90 planning time,
+FLY calls per second, nodes, edges simulated, path length; and the one-off
+calibration time of each case's FLY (delta, T, reusable flights).
+
+Run: python benchmarks/bench_planning.py [--seeds 20]
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from rotorloss_drake.config import Config
+from rotorloss_drake.planning.planner import edge_checker, plan_case, sampler, steer_for
+from rotorloss_drake.planning.rrt import SteerResult, plan
+from rotorloss_drake.planning.world import load_world, random_field
+
+
+def geometric_steer(payload, target):
+    p = np.asarray(payload, float)
+    s = np.linspace(0.0, 1.0, 21)[:, None]
+    xy = p + s * (target - p)
+    traj = np.column_stack([s[:, 0], xy, np.full(len(s), 3.0)])
+    return SteerResult(True, np.asarray(target, float), np.asarray(target, float), traj,
+                       float(np.linalg.norm(target - p)), "reached")
+
+
+def run_geometric(cfg, world, seed):
+    r = cfg.vehicle.radius
+    settings = cfg.planner.rrt_settings(seed)
+    return plan(np.array(world.start), np.array(world.start), np.array(world.goal),
+                geometric_steer, sampler(world, r),
+                edge_checker(world, r, cfg.planner.check_interval, cfg.planner.clearance_margin),
+                settings)
+
+
+def summarize(name, results):
+    ok = [r for r in results if r.success]
+    t = np.array([r.planning_time_s for r in results])
+    fly = np.array([r.edges_simulated for r in results])
+    print(f"  {name:<22} success {len(ok):2d}/{len(results)}  time median {np.median(t):6.3f} s "
+          f"p90 {np.percentile(t, 90):6.3f} s  FLY/s {fly.sum() / max(t.sum(), 1e-9):8.0f}  "
+          f"nodes {np.median([r.tree.n for r in results]):5.0f}  edges "
+          f"{np.median(fly):5.0f}  length "
+          f"{np.median([r.path_length_m for r in ok]) if ok else float('nan'):5.1f} m")
+    return {"success": len(ok), "median_s": float(np.median(t))}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    args = ap.parse_args()
+    cfg = Config()
+    # A denser random field (16 pillars against 10; seed 1 leaves a passage:
+    # the geometric RRT finds it in 10/10 seeds).
+    fields = [load_world(), random_field(16, np.random.default_rng(1))]
+    for case in [(4,), (2, 4), ()]:
+        t0 = time.perf_counter()
+        steer_for(cfg, case, 3.0)
+        print(f"calibration of FLY for lost {case or 'none'}: {time.perf_counter() - t0:.1f} s")
+    for world in fields:
+        print(f"field {world.name}: {len(world.pillars)} pillars")
+        summarize("geometric RRT (ref)", [run_geometric(cfg, world, s) for s in range(args.seeds)])
+        for case in [(4,), (2, 4), ()]:
+            res = [plan_case(cfg, world, case, seed=s).result for s in range(args.seeds)]
+            summarize(f"RRT_FLY lost {','.join(map(str, case)) or 'none'}", res)
+    # Without reuse: every FLY a fresh Simulator run (fewer seeds: slow).
+    slow = Config()
+    slow.planner.use_library = False
+    world = fields[0]
+    res = [plan_case(slow, world, (4,), seed=s).result for s in range(min(args.seeds, 5))]
+    summarize("RRT_FLY lost 4, no reuse", res)
+
+
+if __name__ == "__main__":
+    main()

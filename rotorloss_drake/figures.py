@@ -88,7 +88,7 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     x0[10:13] += [2.0, -2.0, 0.0]
     res = fly(cfg, goal=(0, 0, 3), x0=x0, initial_failed=[2, 3, 4], duration=15.0)
     files += plot_flight(res, out_dir, design_case((2, 3, 4), cfg.vehicle, cfg.controller)
-                         .final.n_bar)[:1]
+                         .final.n_bar)
     tick(k + 5)
     world = load_world()
     for j, (case, fig) in enumerate((((4,), "fig20"), ((2, 4), "fig21"))):  # Figs. 20, 21

@@ -1,0 +1,28 @@
+"""Every example runs (as a user would run it), within a timeout."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+HERE = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXAMPLES = sorted(f for f in os.listdir(os.path.join(HERE, "examples")) if f.endswith(".py"))
+
+
+def _args(name, tmp):
+    return {
+        "fly_closed_loop.py": ["--duration", "4"],
+        "fail_rotor_midflight.py": ["--plot", str(tmp)],
+        "plan_rrt_fly.py": ["--out", str(tmp / "fig20.png")],
+        "reproduce_figure.py": ["--out", str(tmp)],
+        "replay_in_meshcat.py": ["--html", str(tmp / "replay.html")],
+    }.get(name, [])
+
+
+@pytest.mark.parametrize("name", EXAMPLES)
+def test_example_runs(name, tmp_path):
+    cmd = [sys.executable, os.path.join(HERE, "examples", name)] + _args(name, tmp_path)
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.strip(), "an example prints what it did"

@@ -92,8 +92,8 @@ class ControllerSwitch(LeafSystem):
         self.DeclareVectorOutputPort("saturation", 4, self._calc_sat)
 
     def active_case(self, context) -> tuple:
-        h = self._health.Eval(context)
-        case = tuple(int(i) + 1 for i in np.flatnonzero(h <= 0.0))
+        h = self._health.Eval(context).tolist()
+        case = tuple(i + 1 for i in range(4) if h[i] <= 0.0)
         if case not in self._cmd:
             known = ", ".join("none" if not c else ",".join(map(str, c)) for c in self._cmd)
             raise RuntimeError(f"no controller for lost rotors {case} in this diagram "

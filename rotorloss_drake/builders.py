@@ -149,6 +149,9 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
         b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
+        if a.has_integral:
+            b.Connect(detector.GetOutputPort("detected_health"),
+                      a.GetInputPort("detected_health"))
         b.Connect(a.GetOutputPort("reduced_command"), m.GetInputPort("reduced_command"))
         b.Connect(m.GetOutputPort("rotor_speed_command"),
                   switch.GetInputPort(f"rotor_speed_command_{label}"))
@@ -174,7 +177,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
 def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, goal=None):
     """Write the plant state (17) and, optionally, the setpoint into ``context``.
 
-    The position/velocity filter starts at the state's values.  If the
+    The position/velocity filter starts at the state's values and the
+    controllers' integral action at zero.  If the
     flight starts with rotors already lost, the detector starts with
     them detected and the schedules complete (switch time long ago).
     """
@@ -186,6 +190,10 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
         handles.measurement_filter.GetMyContextFromRoot(context), state[:6])
     if goal is not None and isinstance(handles.setpoint, PositionSetpoint):
         handles.setpoint.set_position(handles.setpoint.GetMyContextFromRoot(context), goal)
+    # Integral action starts from zero (also on every reuse of a context).
+    for a in handles.attitude_controllers.values():
+        if a.has_integral:
+            a.GetMyContextFromRoot(context).SetContinuousState(np.zeros(a._k_int))
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
         handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)

@@ -46,7 +46,32 @@ class ReducedAttitudeController(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", 17)
         self._force = self.DeclareVectorInputPort("force_desired", 3)
         self._switch = self.DeclareVectorInputPort("switch_time", 1)
+        # Integral action: continuous state, the integral of the first k
+        # reduced-state errors, integrated only while this case is detected.
+        self._k_int = design.final.K_i.shape[1]
+        self._health_in = None
+        if self._k_int:
+            self._health_in = self.DeclareVectorInputPort("detected_health", 4)
+            self.DeclareContinuousState(self._k_int)
         self.DeclareVectorOutputPort("reduced_command", m + 1, self._calc)
+
+    @property
+    def has_integral(self) -> bool:
+        return self._k_int > 0
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        if not self._k_int:
+            return
+        h = self._health_in.Eval(context).tolist()
+        if tuple(i + 1 for i in range(4) if h[i] <= 0.0) != self.design.case.failed:
+            derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
+            return
+        d, pt = self._phase(context)
+        if pt.C_int is None:  # spin-up points: hold the integral
+            derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
+            return
+        err = self._error(context, d, pt)[0]
+        derivatives.get_mutable_vector().SetFromVector(pt.C_int @ err)
 
     def lam_at(self, t_since_switch: float):
         """The scheduled lambda at a time since the switch [s] (None if unscheduled)."""
@@ -77,6 +102,14 @@ class ReducedAttitudeController(LeafSystem):
         output.SetFromVector(np.append(u, T))
 
     def _law(self, context, d, pt):
+        err, T = self._error(context, d, pt)
+        u = pt.u_rel * T - pt.K @ err
+        if self._k_int and pt.K_i.shape[1] == self._k_int:
+            u = u - pt.K_i @ context.get_continuous_state_vector().CopyToVector()
+        return u, T
+
+    def _error(self, context, d, pt):
+        """(reduced-state error x - x_bar, T_des [N])."""
         x = self._state.Eval(context).tolist()
         F = self._force.Eval(context).tolist()
         Fn = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
@@ -89,5 +122,4 @@ class ReducedAttitudeController(LeafSystem):
             yaw = math.atan2(R[1][0], R[0][0]) - self._yaw_des
             full[6] = math.atan2(math.sin(yaw), math.cos(yaw))
         err = np.array([full[i] for i in d.state_idx])
-        T = Fn / pt.n_z
-        return pt.u_rel * T - pt.K @ err, T
+        return err, Fn / pt.n_z

@@ -35,10 +35,11 @@ class DesignPoint:
     u_rel: np.ndarray  # equilibrium reduced input per newton of total thrust [-]
     n_z: float  # n_bar[2]: the share of thrust along n [-]
     K: np.ndarray  # state feedback [N per state unit] (m x n_state)
-    K_i: np.ndarray  # feedback on the integrals of (n_x, n_y) errors (m x 2), or (m x 0)
+    K_i: np.ndarray  # feedback on the integrals of C_int x (m x k), k = 0-2
     A: np.ndarray
     B: np.ndarray
     rotor_speeds: np.ndarray  # equilibrium rotor speeds [rad/s]
+    C_int: Optional[np.ndarray] = None  # (k x n) integrated combinations of the state
     r: Optional[float] = None  # yaw rate of a spin-up point [rad/s] (None: an equilibrium)
 
 
@@ -102,8 +103,10 @@ class CaseDesign:
                            mix(a.rotor_speeds, b.rotor_speeds))
 
 
-def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float = 0.0):
-    """K (and K_i for the integrals of the first two states) by Drake's LQR.
+def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float = 0.0,
+             C_int=None):
+    """K (and K_i for the integrals of ``C_int x``, k = len(Q_integral) rows,
+    default the first k states) by Drake's LQR on the augmented system.
 
     ``horizon`` > 0 uses Drake's FiniteHorizonLinearQuadraticRegulator on
     the same (A, B) over [0, horizon] with zero terminal cost (eqs. 28-31),
@@ -115,12 +118,14 @@ def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float =
                          f"{len(weights.Q)} and {len(weights.R)}")
     Q = np.diag(weights.Q)
     R = np.diag(weights.R)
+    k = len(weights.Q_integral) if integral else 0
     if integral:
-        Aa = np.zeros((n + 2, n + 2))
+        Aa = np.zeros((n + k, n + k))
         Aa[:n, :n] = A
-        Aa[n, 0] = Aa[n + 1, 1] = 1.0
-        Ba = np.vstack([B, np.zeros((2, m))])
-        Qa = np.zeros((n + 2, n + 2))
+        C = np.eye(n)[:k] if C_int is None else np.asarray(C_int, float).reshape(k, n)
+        Aa[n:, :n] = C
+        Ba = np.vstack([B, np.zeros((k, m))])
+        Qa = np.zeros((n + k, n + k))
         Qa[:n, :n] = Q
         Qa[n:, n:] = np.diag(weights.Q_integral)
         A, B, Q = Aa, Ba, Qa
@@ -146,14 +151,33 @@ def _weights(cp: ControllerParams, kind: str) -> LqrWeights:
 def _point_from_equilibrium(eq: Equilibrium, vp, cp, weights, form, horizon) -> DesignPoint:
     lin = reduced_linearization(eq, vp, form=form)
     integral = len(weights.Q_integral) > 0
-    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon)
+    C_int = integrated_outputs(lin.A, lin.B, len(weights.Q_integral)) if integral else None
+    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon, C_int)
     M, c, _ = eq.case.input_map()
     f_bar = vp.k_thrust * eq.case.health * eq.rotor_speeds ** 2
     T_bar = float(np.sum(f_bar))
     # u_bar solves f_bar = M u + c T_bar (least squares; exact for our maps).
     u_bar = np.linalg.lstsq(M, f_bar - c * T_bar, rcond=None)[0]
     return DesignPoint(eq.lam, eq.n.copy(), eq.omega_body.copy(), u_bar / T_bar, float(eq.n[2]),
-                       K, K_i, lin.A, lin.B, eq.rotor_speeds.copy())
+                       K, K_i, lin.A, lin.B, eq.rotor_speeds.copy(), C_int)
+
+
+def integrated_outputs(A, B, k: int) -> np.ndarray:
+    """Rows of the (n_x, n_y) errors to integrate.
+
+    k = 2: both.  k = 1 (one input): the direction of the input's static
+    gain on (n_x, n_y), ``g = -A^-1 B`` - the one combination an integral
+    can zero; its orthogonal complement has a transmission zero at s = 0.
+    This follows the rotor labels (for rotors 2, 4 lost it is n_x).
+    """
+    n = A.shape[0]
+    C = np.zeros((k, n))
+    if k == 2:
+        C[0, 0] = C[1, 1] = 1.0
+        return C
+    g = -np.linalg.solve(A, B[:, 0])[0:2]
+    C[0, 0:2] = g / np.linalg.norm(g)
+    return C
 
 
 def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPoint:

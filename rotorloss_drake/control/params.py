@@ -12,7 +12,8 @@ class LqrWeights:
     Q: List[float] = dc.field(default_factory=list)
     # Diagonal of R over the reduced inputs [1/N^2].
     R: List[float] = dc.field(default_factory=list)
-    # Diagonal of Q on the integrals of the n_x, n_y errors [1/s^2]; empty = none.
+    # Diagonal of Q on the integrals of the first reduced states (n_x, or
+    # n_x and n_y) [1/s^2]; empty = no integral action.
     Q_integral: List[float] = dc.field(default_factory=list)
 
 
@@ -25,10 +26,11 @@ def _two():
     # the printed K(2) (VEHICLE.md item 1), but on our consistent
     # linearisation they damp better than a rate-weighted Q = diag(100, 100,
     # 1, 1) (closed-loop damping ratio 0.27 against 0.09; docs/control.md).
-    # No integral action: one input cannot integrate both n_x and n_y errors
-    # (the augmented pair is not stabilisable), and the measured steady-state
-    # position error is below 1 mm.
-    return LqrWeights(Q=[100.0, 100.0, 0.0, 0.0], R=[0.75])
+    # Integral action, as the paper adds: on the n_x error only - one input
+    # cannot integrate both (n_y has a transmission zero at s = 0, the
+    # augmented pair is not stabilisable).  Measured effect is small: the
+    # steady-state position error is below 1 mm with or without it.
+    return LqrWeights(Q=[100.0, 100.0, 0.0, 0.0], R=[0.75], Q_integral=[20.0])
 
 
 def _spinup():

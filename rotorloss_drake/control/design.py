@@ -137,7 +137,12 @@ def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float =
         res = FiniteHorizonLinearQuadraticRegulator(sys, ctx, 0.0, horizon, Q, R, opts)
         K = np.asarray(res.K.value(0.0))
     else:
-        K, _ = LinearQuadraticRegulator(A, B, Q, R)
+        try:
+            K, _ = LinearQuadraticRegulator(A, B, Q, R)
+        except RuntimeError as e:
+            raise ValueError(f"LQR design failed for Q = {list(np.diag(Q))}, R = "
+                             f"{list(np.diag(R))}: the (augmented) pair is not stabilisable "
+                             f"or Q not detectable ({str(e).splitlines()[0][:60]}...)") from None
     if integral:
         return K[:, :n], K[:, n:]
     return K, np.zeros((m, 0))
@@ -292,8 +297,11 @@ def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
 
 
 def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
-                horizon: float = 0.0) -> CaseDesign:
+                horizon: float | None = None) -> CaseDesign:
     """The (cached) controller design of a failure case; raises ValueError for
-    a case without a controller (two adjacent rotors)."""
+    a case without a controller (two adjacent rotors).  ``horizon`` [s]
+    defaults to ``controller.lqr_horizon`` (0: infinite-horizon LQR)."""
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
+    if horizon is None:
+        horizon = controller.lqr_horizon
     return _design_cached(case.failed, _key(vehicle), _key(controller), float(horizon))

@@ -128,6 +128,10 @@ class ControllerParams:
     detection_delay: float = 0.1
     # Desired yaw of the nominal controller [rad].
     yaw_desired: float = 0.0
+    # LQR horizon [s]: 0 = infinite-horizon LQR (flown); > 0 = the
+    # finite-horizon form (28)-(31) through Drake's
+    # FiniteHorizonLinearQuadraticRegulator, its gain at t = 0.
+    lqr_horizon: float = 0.0
 
     def validate(self):
         if self.linearization not in ("consistent", "paper"):
@@ -136,6 +140,8 @@ class ControllerParams:
         if self.detection_delay < 0:
             raise ValueError(f"controller.detection_delay = {self.detection_delay!r}: "
                              "must be >= 0 s")
+        if not self.lqr_horizon >= 0:
+            raise ValueError(f"controller.lqr_horizon = {self.lqr_horizon!r}: must be >= 0 s")
         if not 0 <= self.lambda_one:
             raise ValueError(f"controller.lambda_one = {self.lambda_one!r}: must be > 0 "
                              "(or 0 for the lambda of minimum |w|)")

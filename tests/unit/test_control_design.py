@@ -96,3 +96,27 @@ def test_finite_horizon_gain_tends_to_the_infinite_horizon_gain():
     K_short, _ = lqr_gain(lin.A, lin.B, w, horizon=0.05)
     assert np.max(np.abs(K_fin - K_inf)) < 1e-3 * np.max(np.abs(K_inf))
     assert np.max(np.abs(K_short - K_inf)) > 0.1 * np.max(np.abs(K_inf))
+
+
+def test_integral_action_of_the_two_rotor_case_follows_the_labels():
+    cfg = Config()
+    a = design_case((2, 4), cfg.vehicle, cfg.controller).final
+    b = design_case((1, 3), cfg.vehicle, cfg.controller).final
+    # The one integrable combination: n_x for rotors 2, 4 lost, n_y for 1, 3.
+    np.testing.assert_allclose(np.abs(a.C_int[0, :2]), [1.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(np.abs(b.C_int[0, :2]), [0.0, 1.0], atol=1e-9)
+    assert a.K_i.shape == (1, 1) and np.allclose(a.K_i, b.K_i)
+    # Integrating both n errors with one input is not stabilisable: a clear error.
+    eq = solve_equilibrium([2, 4])
+    lin = reduced_linearization(eq)
+    with pytest.raises(ValueError, match="not stabilisable"):
+        lqr_gain(lin.A, lin.B, LqrWeights(Q=[100, 100, 0, 0], R=[0.75], Q_integral=[20, 20]),
+                 integral=True)
+
+
+def test_finite_horizon_option_is_flown_from_the_config():
+    cfg = Config()
+    cfg.controller.lqr_horizon = 20.0
+    K_fin = design_case((2, 3, 4), cfg.vehicle, cfg.controller).final.K
+    K_inf = design_case((2, 3, 4), Config().vehicle, Config().controller).final.K
+    assert np.max(np.abs(K_fin - K_inf)) < 1e-3 * np.max(np.abs(K_inf))

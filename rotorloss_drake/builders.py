@@ -38,6 +38,7 @@ class ClosedLoopHandles:
     saturation_log: Optional[object] = None
     command_log: Optional[object] = None
     initial_failed: tuple = ()
+    visualizer: Optional[object] = None
 
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = ()) -> List[tuple]:
@@ -86,7 +87,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
       goal: initial position setpoint p_W [m].
       extra_cases: further lost-rotor sets to build controllers for.
       log: add per-step loggers of the plant state, command and saturation.
-      meshcat: reserved for the visualiser (None: no visualisation).
+      meshcat: a pydrake Meshcat to draw the vehicle in while simulating
+        (a QuadrotorVisualizer named "visualizer"); None: no visualisation.
       waypoints: (N, 3) positions [m]; if given, a WaypointFollower replaces
         the fixed set-point (next waypoint within ``waypoint_radius`` with a
         filtered speed below ``waypoint_speed``; ``hold_on_failure`` freezes
@@ -169,6 +171,10 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         handles.saturation_log.set_name("saturation_log")
         handles.command_log = LogVectorOutput(switch.GetOutputPort("rotor_speed_command"), b)
         handles.command_log.set_name("command_log")
+    if meshcat is not None:
+        from .visualization import add_visualizer
+        handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
+                                            meshcat, vp)
     diagram = b.Build()
     diagram.set_name(name)
     return diagram, handles

@@ -24,6 +24,8 @@ def add_arguments(p):
     p.add_argument("--world", metavar="FILE", default=None, help="world YAML")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--plot", metavar="FILE", default=None, help="write the mission figure (PNG)")
+    from .viz import add_viz_arguments
+    add_viz_arguments(p)
 
 
 def failures_from_args(failed, times):
@@ -65,6 +67,13 @@ def run(args, config):
         "seed": args.seed,
     }
     out.update({k: v for k, v in r.info.items()})
+    from .viz import show, wanted
+    if wanted(args):
+        t = np.concatenate([s[1] for s in r.segments])
+        x = np.concatenate([s[2] for s in r.segments], axis=1)
+        path = r.info.get("replan_path")
+        out.update(show(args, t, x, failures, config.vehicle, world,
+                        path if path else None, None, r.info.get("delta_m")))
     if args.plot:
         from ..plotting.planning_figures import plot_mission
         colours = ["tab:blue", "tab:orange", "tab:green"]
@@ -84,6 +93,6 @@ def format_human(r):
     if "touchdown_speed_m_s" in r:
         lines.append(f"touchdown speed {r['touchdown_speed_m_s']:.2f} m/s at "
                      f"({r['landing_spot'][0]:.2f}, {r['landing_spot'][1]:.2f})")
-    for f in r.get("files", []):
+    for f in r.get("files", []) + ([r["html"]] if r.get("html") else []):
         lines.append(f"wrote {f}")
     return "\n".join(lines)

@@ -1,5 +1,6 @@
 """``rotorloss plan``: RRT_FLY for a failure case in a pillar field."""
 
+from ..failure import RotorFailure
 from ..failure_cases import FailureCase
 from ..planning.planner import plan_case
 from ..planning.world import load_world
@@ -21,6 +22,8 @@ def add_arguments(p):
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--rrt-star", action="store_true", help="asymptotically optimal variant")
     p.add_argument("--plot", metavar="FILE", default=None, help="write the tree figure (PNG)")
+    from .viz import add_viz_arguments
+    add_viz_arguments(p)
 
 
 def failed_from_arg(text):
@@ -38,6 +41,13 @@ def run(args, config):
     out = cp.to_dict(config.vehicle.radius)
     out["seed"] = args.seed
     out["rrt_star"] = bool(config.planner.rrt_star)
+    from .viz import show, wanted
+    if wanted(args) and cp.result.success:
+        fl = cp.result.flight()
+        health = [RotorFailure(list(failed), 0.0)] if failed else None
+        out.update(show(args, fl[:, 0], fl[:, 1:4].T, health, config.vehicle, world,
+                        cp.result.waypoints, cp.result.tree.edges[:cp.result.tree.n],
+                        cp.steer.delta))
     if args.plot:
         from ..plotting.planning_figures import plot_plan
         label = ",".join(map(str, failed)) or "none"
@@ -56,6 +66,6 @@ def format_human(r):
              f"delta {r['delta_m']:.3f} m, horizon {r['horizon_s']:.2f} s"]
     if r["success"]:
         lines.append(f"path length {r['path_length_m']:.2f} m over {len(r['path'])} waypoints")
-    for f in r.get("files", []):
+    for f in r.get("files", []) + ([r["html"]] if r.get("html") else []):
         lines.append(f"wrote {f}")
     return "\n".join(lines)

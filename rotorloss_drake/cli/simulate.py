@@ -10,7 +10,7 @@ NAME = "simulate"
 HELP = ("Fly the closed loop (Drake Simulator) to a goal.  With --failed the vehicle starts at "
         "the relaxed hover of those lost rotors; with --failed and --failure-time it starts "
         "healthy and loses them in flight (detected after controller.detection_delay).")
-EXAMPLE = "rotorloss simulate --failed 4 --goal 1.5 -1 3 --duration 10 --plot out/"
+EXAMPLE = "rotorloss simulate --failed 4 --failure-time 2 --goal 1.5 -1 3 --html out/replay.html"
 
 
 def add_arguments(p):
@@ -25,6 +25,8 @@ def add_arguments(p):
     p.add_argument("--duration", type=float, default=10.0, metavar="S",
                    help="simulated time [s] (default 10)")
     p.add_argument("--plot", metavar="DIR", default=None, help="write the flight's figures")
+    from .viz import add_viz_arguments
+    add_viz_arguments(p)
 
 
 def run(args, config):
@@ -49,6 +51,9 @@ def run(args, config):
     out["failed"] = list(case.failed)
     out["goal"] = list(goal)
     out["start"] = list(args.start)
+    from .viz import show
+    health = list(failures) + ([RotorFailure(list(initial), 0.0)] if initial else [])
+    out.update(show(args, res.t, res.x, health, config.vehicle))
     if args.plot:
         from ..control.design import design_case
         from ..plotting.closed_loop_figures import plot_flight
@@ -79,6 +84,6 @@ def format_human(r):
     for k, unit in keys:
         if k in r:
             lines.append(f"{k:<28} {f(r[k], unit)}")
-    for p in r.get("files", []):
+    for p in r.get("files", []) + ([r["html"]] if r.get("html") else []):
         lines.append(f"wrote {p}")
     return "\n".join(lines)

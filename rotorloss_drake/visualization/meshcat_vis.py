@@ -205,6 +205,11 @@ class VehicleDrawer:
         return f"{self.path}/rotor_{i + 1}"
 
     @property
+    def trail_points(self) -> int:
+        """Points the trail holds (each chunk repeats its predecessor's last)."""
+        return self._n_trail
+
+    @property
     def blade_angles(self) -> np.ndarray:
         """The current visual blade angles about z_B [rad]."""
         return self._theta.copy()
@@ -311,6 +316,7 @@ class VehicleDrawer:
             start = [self._chunks[-1][1][-1]] if self._chunks else []
             self._chunks.append([f"{self.trail_path}/{self._n_chunks}", start, False])
             self._n_chunks += 1
+            self._n_trail += len(start)
         chunk = self._chunks[-1]
         chunk[1].append(np.array(p, dtype=float))
         self._n_trail += 1
@@ -399,10 +405,15 @@ def add_visualizer(builder, plant, health_source_port, meshcat,
     return vis
 
 
-def write_replay(meshcat, path) -> str:
+def write_replay(meshcat, path, autoplay: bool = True) -> str:
     """Stop and publish the recording, write Meshcat's self-contained static
-    HTML (scene, animation, time slider; opens offline) to ``path``."""
+    HTML (scene, animation, time slider; opens offline) to ``path``.
+
+    With ``autoplay`` the replay starts playing when opened; without, it
+    shows the scene as last drawn (the end of the flight) until played.
+    """
     meshcat.StopRecording()
+    meshcat.get_mutable_recording().set_autoplay(autoplay)
     meshcat.PublishRecording()
     html = meshcat.StaticHtml()
     path = os.fspath(path)
@@ -459,7 +470,7 @@ def frame_points(meshcat, xyz, min_size: float = 2.0) -> None:
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     c = 0.5 * (lo + hi)
     L = max(float(np.max(hi - lo)), min_size)
-    meshcat.SetCameraPose(c + L * np.array([-0.7, -1.3, 0.6]), c)
+    meshcat.SetCameraPose(c + L * np.array([-0.6, -1.2, 1.0]), c)
 
 
 # -- world and plan -------------------------------------------------------------------

@@ -85,3 +85,13 @@ def test_console_script_help():
                          capture_output=True, text=True, check=True).stdout
     for cmd in ("equilibrium", "openloop", "simulate", "diagrams"):
         assert cmd in out
+
+
+def test_simulate_writes_an_html_replay(capsys, tmp_path):
+    html = tmp_path / "replay.html"
+    rc = main(["simulate", "--failed", "2,4", "--duration", "2", "--json", "--html", str(html)])
+    r = json.loads(capsys.readouterr().out)
+    assert rc == 0 and r["html"] == str(html)
+    text = html.read_text()
+    # Meshcat's static export: self-contained (no script fetched from a network).
+    assert len(text) > 100_000 and "<script" in text and 'src="http' not in text

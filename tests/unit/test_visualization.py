@@ -159,10 +159,14 @@ def replay(tmp_path_factory):
     sim.AdvanceTo(DURATION)
     x_end = plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
     meshcat.SetCameraPose([0.6, 0.3, 3.6], [1.0, 1.0, 2.95])
-    path = write_replay(meshcat, tmp_path_factory.mktemp("replay") / "replay.html")
+    out = tmp_path_factory.mktemp("replay")
+    path = write_replay(meshcat, out / "replay.html")
+    # The same recording, not autoplaying: a browser shows the end of the
+    # flight at once (a playing replay's first frames race the screenshot).
+    still = write_replay(meshcat, out / "replay_still.html", autoplay=False)
     with open(path, encoding="utf-8") as f:
         html = f.read()
-    return {"path": path, "html": html, "commands": embedded_commands(html),
+    return {"path": path, "still": still, "html": html, "commands": embedded_commands(html),
             "x_end": x_end, "vis": vis, "meshcat": meshcat, "vehicle": vp}
 
 
@@ -183,6 +187,8 @@ def test_replay_is_self_contained(replay):
     assert "MeshCat.Viewer" in html
     types = {c["type"] for c in replay["commands"]}
     assert {"set_object", "set_transform", "set_animation"} <= types
+    anim = [c for c in replay["commands"] if c["type"] == "set_animation"][-1]
+    assert anim["options"]["play"] is True
 
 
 def test_recording_animates_the_vehicle(replay):
@@ -283,9 +289,36 @@ def test_replay_flight_of_a_logged_flight(tmp_path):
     assert ball[max(ball)][2] == pytest.approx(load_world().altitude)
 
 
+def test_trail_is_capped_and_restarts():
+    """At most trail_max_points are kept (whole chunks dropped, oldest
+    first); time going back (a new flight) clears the trail."""
+    from rotorloss_drake.visualization import VehicleDrawer
+    vp = VehicleParams()
+    meshcat = Meshcat()
+    style = VisualStyle(trail_chunk_points=10, trail_max_points=50)
+    d = VehicleDrawer(meshcat, vp, style)
+    d.setup()
+    x = np.array(dynamics.hover_state(vp, START))
+    for k in range(200):
+        x[0] = START[0] + 0.01 * k
+        d.draw(k / FPS, x)
+    trail = PREFIX + "/trail"
+    kept = [k for k in range(40) if meshcat.HasPath(f"{trail}/{k}")]
+    # 200 points; chunk 0 holds 10, every later chunk repeats one and adds 9:
+    # chunks 0 .. 22 were made, only whole chunks are dropped, oldest first.
+    assert kept == list(range(kept[0], 23))
+    assert style.trail_max_points - style.trail_chunk_points < d.trail_points \
+        <= style.trail_max_points
+    assert d.trail_points == 10 * (len(kept) - 1) + 1 + (200 - 10 - 9 * 21)  # last: 1 + 1
+    d.draw(0.0, x)  # back to t = 0: a new flight
+    assert not any(meshcat.HasPath(f"{trail}/{k}") for k in kept)
+    assert d.trail_points == 1
+
+
 def test_tree_and_ball_drawing(tmp_path):
     meshcat = Meshcat()
-    edge = np.array([[0.0, 1.0, 1.0, 3.0], [0.5, 1.5, 1.2, 3.0], [1.0, 2.0, 1.5, 3.0]])  # t, x, y, z
+    # A planner edge: rows t [s], x, y, z [m].
+    edge = np.array([[0.0, 1.0, 1.0, 3.0], [0.5, 1.5, 1.2, 3.0], [1.0, 2.0, 1.5, 3.0]])
     draw_tree(meshcat, [None, edge], np.array([[1.0, 1.0, 3.0], [2.0, 1.5, 3.0]]))
     assert meshcat.HasPath(PREFIX + "/plan/tree")
     assert meshcat.HasPath(PREFIX + "/plan/path/segment_0")
@@ -313,17 +346,30 @@ def _chromium():
     return None
 
 
-def screenshot(html_path, png_path, profile_dir, size=(1024, 768), budget_ms=8000):
-    """Headless Chromium renders the HTML (software WebGL, no network)."""
-    exe = _chromium()
-    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-           "--use-angle=swiftshader", "--disable-background-networking",
-           "--disable-component-update", "--disable-sync", "--no-first-run",
-           f"--user-data-dir={profile_dir}", f"--window-size={size[0]},{size[1]}",
-           f"--virtual-time-budget={budget_ms}", f"--screenshot={png_path}",
-           "file://" + os.path.abspath(html_path)]
-    subprocess.run(cmd, check=True, timeout=60, stdout=subprocess.DEVNULL,
-                   stderr=subprocess.DEVNULL)
+def _chromium_cmd(profile_dir, size, timeout_ms):
+    # --timeout (wall clock) rather than --virtual-time-budget: with Chromium
+    # 156 the virtual-time budget left 3 to 6 of 10 runs of an animated replay
+    # hanging; --timeout rendered every run in 2-4 s.
+    return [_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+            "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+            "--disable-background-networking", "--disable-component-update", "--disable-sync",
+            "--no-first-run", f"--user-data-dir={profile_dir}",
+            f"--window-size={size[0]},{size[1]}", f"--timeout={timeout_ms}"]
+
+
+def run_chromium(args, html_path, profile_dir, size=(1024, 768), timeout_ms=6000):
+    """Headless Chromium (software WebGL, no network) on a local HTML file;
+    returns its stdout.  A hung run (60 s) is retried once."""
+    cmd = _chromium_cmd(profile_dir, size, timeout_ms) + list(args) + \
+        ["file://" + os.path.abspath(html_path)]
+    for attempt in range(2):
+        try:
+            return subprocess.run(cmd, check=True, timeout=60, stdout=subprocess.PIPE,
+                                  stderr=subprocess.DEVNULL, text=True).stdout
+        except subprocess.TimeoutExpired:
+            if attempt == 1:
+                raise
+            shutil.rmtree(profile_dir, ignore_errors=True)
 
 
 def colour_fraction(rgb, hue_deg, sat, val):
@@ -348,7 +394,7 @@ def test_browser_draws_the_replay(replay, tmp_path):
         pytest.skip("Chromium not installed (.ci/run installs Debian's chromium)")
     from matplotlib.image import imread
     png = tmp_path / "replay.png"
-    screenshot(replay["path"], png, tmp_path / "profile")
+    run_chromium([f"--screenshot={png}"], replay["still"], tmp_path / "profile")
     img = imread(str(png))[..., :3]
     assert img.shape[:2] == (768, 1024)
     # Not blank: a flat page has a pixel standard deviation near 0.
@@ -363,3 +409,14 @@ def test_browser_draws_the_replay(replay, tmp_path):
     red = colour_fraction(img, (0.0, 8.0), (0.7, 1.0), (0.25, 1.0)) + \
         colour_fraction(img, (352.0, 360.0), (0.7, 1.0), (0.25, 1.0))
     assert red > 1e-4, f"lost-rotor red on {red:.2%} of the pixels"
+
+
+def test_browser_shows_the_time_slider(replay, tmp_path):
+    """The autoplaying replay, opened offline: Meshcat's animation controls
+    (play, pause, reset, the time slider) are in the page."""
+    if _chromium() is None:
+        pytest.skip("Chromium not installed (.ci/run installs Debian's chromium)")
+    dom = run_chromium(["--dump-dom"], replay["path"], tmp_path / "profile")
+    assert "Animations" in dom
+    for control in ("play", "pause", "reset", "time", "timeScale"):
+        assert f'<span class="property-name">{control}</span>' in dom, control

@@ -43,9 +43,17 @@ def run(args, config):
     out["rrt_star"] = bool(config.planner.rrt_star)
     from .viz import show, wanted
     if wanted(args) and cp.result.success:
+        # Replay the plan flown in one continuous closed-loop simulation (the
+        # true, spinning attitude), over the explored tree and the path.
+        from ..planning.execute import execute
+        from ..planning.planner import waypoint_targets
         fl = cp.result.flight()
+        ex = execute(config, world, failed, cp.result.tree.payload[0], waypoint_targets(cp),
+                     cp.steer.delta, duration=2.0 * fl[-1, 0] + 20.0)
+        out["executed"] = {"reached_goal": ex.reached_goal, "collision_free": ex.collision_free,
+                           "min_clearance_m": ex.min_clearance_m, "duration_s": float(ex.t[-1])}
         health = [RotorFailure(list(failed), 0.0)] if failed else None
-        out.update(show(args, fl[:, 0], fl[:, 1:4].T, health, config.vehicle, world,
+        out.update(show(args, ex.t, ex.x, health, config.vehicle, world,
                         cp.result.waypoints, cp.result.tree.edges[:cp.result.tree.n],
                         cp.steer.delta))
     if args.plot:

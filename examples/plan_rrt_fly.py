@@ -24,7 +24,8 @@ def main():
           f"({r.edges_rejected} rejected), {r.planning_time_s:.2f} s, delta {plan.steer.delta} m")
     import os
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
-    print("wrote", plot_plan(world, r.tree, r.path, args.out, f"RRT_FLY, rotors {args.failed} lost"))
+    title = f"RRT_FLY, rotors {args.failed} lost"
+    print("wrote", plot_plan(world, r.tree, r.path, args.out, title))
 
 
 if __name__ == "__main__":

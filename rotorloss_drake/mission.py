@@ -62,41 +62,15 @@ class MissionResult:
 
 
 def _route_phase(config, world, route_xy, failures, radius_wp, duration):
-    wps = np.column_stack([route_xy, np.full(len(route_xy), world.altitude)])
-    d, h = build_closed_loop(config, failures=failures, log=True, waypoints=wps,
-                             waypoint_radius=radius_wp, waypoint_speed=config.planner.speed_bound,
-                             hold_on_failure=True, name="mission_route")
-    sim = Simulator(d)
-    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
-    ctx = sim.get_mutable_context()
-    x0 = np.array(__import__("rotorloss_drake.dynamics", fromlist=["x"]).hover_state(
-        config.vehicle, (route_xy[0][0], route_xy[0][1], world.altitude)))
-    set_initial_conditions(d, h, ctx, x0)
-    pctx = h.plant.GetMyContextFromRoot(ctx)
-    wctx = h.setpoint.GetMyContextFromRoot(ctx)
-    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
-    flags = {"crashed": False, "done": False}
-    last = len(wps) - 1
-
-    def monitor(_):
-        x = pctx.get_continuous_state_vector()
-        if x.GetAtIndex(2) < 0.0:
-            flags["crashed"] = True
-            return EventStatus.ReachedTermination(h.plant, "ground contact")
-        if not failures and h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
-            p = np.array([x.GetAtIndex(i) for i in range(3)])
-            if np.linalg.norm(p - wps[last]) < radius_wp:
-                flags["done"] = True
-                return EventStatus.ReachedTermination(h.plant, "goal")
-        return EventStatus.DidNothing()
-
-    sim.set_monitor(monitor)
-    sim.Initialize()
-    sim.AdvanceTo(duration)
-    log = h.state_log.FindLog(ctx)
-    end = NodeState(pctx.get_continuous_state_vector().CopyToVector(),
-                    fctx.get_continuous_state_vector().CopyToVector())
-    return log.sample_times().copy(), log.data().copy(), end, flags, ctx.get_time()
+    """The healthy route with the failures: one closed-loop flight that holds
+    where the vehicle is once a failure is detected (then runs to ``duration``)."""
+    from . import dynamics
+    x0 = np.array(dynamics.hover_state(config.vehicle,
+                                       (route_xy[0][0], route_xy[0][1], world.altitude)))
+    ex = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
+                 duration, failures=failures, hold_on_failure=True, stop_at_goal=not failures)
+    flags = {"crashed": ex.crashed, "done": ex.reached_goal}
+    return ex.t, ex.x, ex.end, flags, float(ex.t[-1])
 
 
 def _land_phase(config, world, lost, start: NodeState, t0, max_time=30.0):

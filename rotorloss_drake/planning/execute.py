@@ -31,19 +31,22 @@ class Execution:
 
 def execute(config: Config, world: World, failed: Sequence[int], start: NodeState,
             waypoints_xy, delta: float, duration: float, speed_bound: Optional[float] = None,
-            failures=(), t0: float = 0.0) -> Execution:
+            failures=(), t0: float = 0.0, hold_on_failure: bool = False,
+            stop_at_goal: bool = True) -> Execution:
     """Follow ``waypoints_xy`` at the world's altitude, stop-and-go: the next
     waypoint once within ``delta`` with a filtered speed below the bound.
 
-    Ends when the last waypoint is reached (same rule), on ground contact, or
-    at ``duration`` [s].
+    Ends when the last waypoint is reached (same rule; unless not
+    ``stop_at_goal``), on ground contact, or after ``duration`` [s].
+    ``failures`` strike during the flight; ``hold_on_failure`` freezes the
+    set-point where the vehicle is when one is detected.
     """
     sb = config.planner.speed_bound if speed_bound is None else speed_bound
     wps = np.column_stack([np.asarray(waypoints_xy, float),
                            np.full(len(waypoints_xy), world.altitude)])
     d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
                              waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
-                             name="execute_plan")
+                             hold_on_failure=hold_on_failure, name="execute_plan")
     sim = Simulator(d)
     sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
     ctx = sim.get_mutable_context()
@@ -61,7 +64,7 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
         if x[2] < 0.0:
             flags["crashed"] = True
             return EventStatus.ReachedTermination(h.plant, "ground contact")
-        if h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
+        if stop_at_goal and h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
             f = h.measurement_filter.get_output_port().Eval(fctx)
             e = x[0:3] - wps[last]
             if e.dot(e) < delta ** 2 and f[3:6].dot(f[3:6]) < sb ** 2:

@@ -6,23 +6,10 @@ from .rrt import PlannerSettings
 
 
 @dc.dataclass
-class PlannerParams:
-    """RRT_FLY and FLY settings."""
+class PlannerParams(PlannerSettings):
+    """RRT_FLY settings (inherited: step, goal bias and tolerance, budgets,
+    RRT*, seed) and FLY settings."""
 
-    # Extension step epsilon [m].
-    step: float = 1.0
-    # Probability of sampling the goal [-].
-    goal_bias: float = 0.15
-    # The goal is reached within this distance [m] (the case's delta is used
-    # if larger).
-    goal_tolerance: float = 0.3
-    # Budgets: samples, and wall time [s].
-    max_iterations: int = 3000
-    max_time: float = 60.0
-    # Asymptotically optimal variant (RRT*) and its neighbourhood radius [m].
-    rrt_star: bool = False
-    star_radius: float = 2.0
-    star_extra_iterations: int = 150
     # Integrator accuracy of FLY simulations [-]: 1e-2 leaves a 3 s flight
     # unchanged to 1 mm against 1e-4 with 4.4x fewer derivative evaluations.
     integrator_accuracy: float = 1e-2
@@ -50,11 +37,10 @@ class PlannerParams:
     clearance_margin: float = 0.05
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
-        return PlannerSettings(step=self.step, goal_bias=self.goal_bias,
-                               goal_tolerance=goal_tolerance or self.goal_tolerance,
-                               max_iterations=self.max_iterations, max_time=self.max_time,
-                               rrt_star=self.rrt_star, star_radius=self.star_radius,
-                               star_extra_iterations=self.star_extra_iterations, seed=seed)
+        """The planner's own settings, with this run's seed and goal tolerance."""
+        fields = {f.name: getattr(self, f.name) for f in dc.fields(PlannerSettings)}
+        fields.update(seed=seed, goal_tolerance=goal_tolerance or self.goal_tolerance)
+        return PlannerSettings(**fields)
 
     def validate(self):
         for name in ("step", "max_time", "integrator_accuracy", "min_delta", "speed_bound",

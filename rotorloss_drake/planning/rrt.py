@@ -29,7 +29,7 @@ class SteerResult:
     xy: np.ndarray  # position reached [m]
     payload: Any  # the full state reached, for the next FLY
     trajectory: np.ndarray  # (N, 4) rows t, x, y, z of the flight [s, m]
-    cost: float  # flown path length [m]
+    cost: float  # edge cost: straight node-to-node length [m]
     status: str = ""  # "reached", "timeout", "crashed"
 
 
@@ -40,9 +40,10 @@ class PlannerSettings:
     # Extension step epsilon [m].
     step: float = 1.0
     # Probability of sampling the goal [-].
-    goal_bias: float = 0.1
-    # The goal counts as reached within this distance [m] (>= delta).
-    goal_tolerance: float = 0.5
+    goal_bias: float = 0.15
+    # The goal counts as reached within this distance [m] (the case's delta
+    # is used if larger).
+    goal_tolerance: float = 0.3
     # Budgets: iterations (samples) and wall time [s].
     max_iterations: int = 3000
     max_time: float = 60.0
@@ -50,7 +51,8 @@ class PlannerSettings:
     rrt_star: bool = False
     star_radius: float = 2.0
     # After reaching the goal, RRT* keeps improving for this many iterations.
-    star_extra_iterations: int = 200
+    star_extra_iterations: int = 150
+    # Seed of the planner's numpy Generator (the command line's --seed wins).
     seed: int = 0
 
 

@@ -81,10 +81,19 @@ def load_config(filename=None) -> Config:
     return cfg
 
 
+def dataclass_key(obj) -> str:
+    """A hashable text of a parameter dataclass (for caches of designs)."""
+    return yaml.safe_dump(dc.asdict(obj), sort_keys=True)
+
+
+def dataclass_from_key(cls, key: str):
+    """The dataclass ``cls`` back from :func:`dataclass_key`."""
+    return yaml_load_typed(schema=cls, data=key, defaults=cls())
+
+
 def config_key(cfg: Config) -> str:
-    """A hashable text of a configuration (for caches)."""
-    return yaml.safe_dump(dc.asdict(cfg), sort_keys=True)
+    return dataclass_key(cfg)
 
 
 def config_from_key(key: str) -> Config:
-    return yaml_load_typed(schema=Config, data=key, defaults=Config())
+    return dataclass_from_key(Config, key)

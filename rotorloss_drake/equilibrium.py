@@ -193,7 +193,9 @@ def sweep_lambda(failed, vehicle: VehicleParams | None = None, lambdas=None) -> 
     for lam in lambdas:
         try:
             eq = solve_equilibrium(case, vp, float(lam), _guess=guess)
-            guess = np.concatenate([eq.omega_body, [eq.rotor_speeds.max()]])
+            pattern = case.speed_pattern(float(lam))
+            ref = eq.rotor_speeds[pattern == 1.0][0]  # Omega_ref of the solved point
+            guess = np.concatenate([eq.omega_body, [ref]])
             out.append({"lambda": float(lam), "omega_norm": eq.omega_norm, "n": eq.n.tolist(),
                         "omega_body": eq.omega_body.tolist(),
                         "rotor_speeds": eq.rotor_speeds.tolist(),

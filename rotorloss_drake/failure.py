@@ -64,9 +64,10 @@ class FailureSchedule(LeafSystem):
 
     def __init__(self, failures: List[RotorFailure] | None = None):
         super().__init__()
-        self.failures = list(failures or [])
+        # Validated copies: the caller's RotorFailure objects are left as given.
+        self.failures = [dc.replace(f, rotors=list(parse_rotor_set(f.rotors)) if f.rotors else [])
+                         for f in (failures or [])]
         for f in self.failures:
-            f.rotors = list(parse_rotor_set(f.rotors)) if f.rotors else []
             if not 0.0 <= f.health <= 1.0:
                 raise ValueError(f"failure health {f.health!r} is outside [0, 1]")
             if f.time < 0.0:

@@ -107,7 +107,7 @@ def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     actx = att.GetMyContextFromRoot(ctx)
     F = h.position_controller.GetOutputPort("force_desired").Eval(
         h.position_controller.GetMyContextFromRoot(ctx))
-    _, pt = att._phase(actx)
+    _, pt = att.phase(actx)
     R = np.array(dynamics.rotation_matrix(x[6:10, -1].tolist()))
     n = R.T @ (F / np.linalg.norm(F))
     red_err = float(np.linalg.norm(n - pt.n_bar))

@@ -15,8 +15,9 @@ def add_arguments(p):
                    help="comma list of lost rotors 1-4, e.g. 4 or 2,4 or 2,3,4 (default 4)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--lambda", dest="lam", type=float, default=None, metavar="L",
-                   help="speed ratio of the rotor opposite the lost one, in (0, inf) "
-                        "(default: the lambda of minimum |w|)")
+                   help="speed ratio lambda in (0, inf): of the rotor opposite the lost one "
+                        "(one lost), or of the second rotor after the lost pair (two adjacent "
+                        "lost); default: the lambda of minimum |w|")
     g.add_argument("--sweep", action="store_true",
                    help="sweep lambda (Figs. 9-11) and report the lambda of minimum |w|")
     p.add_argument("--plot", metavar="DIR", default=None,

@@ -66,7 +66,7 @@ class ReducedAttitudeController(LeafSystem):
         if tuple(i + 1 for i in range(4) if h[i] <= 0.0) != self.design.case.failed:
             derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
             return
-        d, pt = self._phase(context)
+        d, pt = self.phase(context)
         if pt.C_int is None:  # spin-up points: hold the integral
             derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
             return
@@ -84,7 +84,7 @@ class ReducedAttitudeController(LeafSystem):
         s = (t_since_switch - t0) / max(tp.ramp_time, 1e-9)
         return lo + (hi - lo) * min(1.0, max(0.0, s))
 
-    def _phase(self, context):
+    def phase(self, context):
         """(design, point) in force now: the spin-up design or the schedule."""
         t = context.get_time() - self._switch.Eval(context)[0]
         d = self.design
@@ -95,7 +95,7 @@ class ReducedAttitudeController(LeafSystem):
         return d, d.at(self.lam_at(t))
 
     def _calc(self, context, output):
-        d, pt = self._phase(context)
+        d, pt = self.phase(context)
         u, T = self._law(context, d, pt)
         if d is not self.design:  # spin-up: map into this case's inputs
             u = self.design.spinup_L @ u + self.design.spinup_l * T

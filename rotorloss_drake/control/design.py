@@ -17,6 +17,7 @@ from pydrake.systems.controllers import (
 )
 from pydrake.systems.primitives import LinearSystem
 
+from ..config import dataclass_from_key, dataclass_key
 from ..controllability import reduced_linearization, state_indices
 from ..equilibrium import Equilibrium, minimum_rate_equilibrium, solve_equilibrium
 from ..failure_cases import FailureCase
@@ -211,8 +212,8 @@ def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPo
 
 @functools.lru_cache(maxsize=64)
 def _design_cached(failed: tuple, vp_key, cp_key, horizon: float) -> CaseDesign:
-    vp = _unkey(VehicleParams, vp_key)
-    cp = _unkey(ControllerParams, cp_key)
+    vp = dataclass_from_key(VehicleParams, vp_key)
+    cp = dataclass_from_key(ControllerParams, cp_key)
     case = FailureCase(failed)
     kind = case.kind
     if kind == "two_adjacent":
@@ -277,18 +278,6 @@ def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, h
     return out
 
 
-def _key(obj):
-    return repr(dc.asdict(obj))
-
-
-def _unkey(cls, key):
-    import ast
-
-    import yaml
-    from pydrake.common.yaml import yaml_load_typed
-    return yaml_load_typed(schema=cls, data=yaml.safe_dump(ast.literal_eval(key)), defaults=cls())
-
-
 def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
     """Thrust margin over hover of a design point (see CaseDesign.thrust_margin)."""
     scale = vp.max_rotor_speed / float(np.max(pt.rotor_speeds))
@@ -304,4 +293,5 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if horizon is None:
         horizon = controller.lqr_horizon
-    return _design_cached(case.failed, _key(vehicle), _key(controller), float(horizon))
+    return _design_cached(case.failed, dataclass_key(vehicle), dataclass_key(controller),
+                          float(horizon))

@@ -27,7 +27,9 @@ def plot_lambda_sweep(sweep, lambda_min, out_dir, failed=(4,)):
             ax.fill_between(lam, 0, 1, where=bad, color="0.85", transform=ax.get_xaxis_transform(),
                             label="rotor speed > Ω_max")
         ax.axvline(lambda_min, color="k", ls="--", lw=0.8, label=f"λ_min = {lambda_min:.3f}")
-        ax.set_xlabel("λ (speed ratio of the rotor opposite the lost one) [-]")
+        ax.set_xlabel("λ (speed ratio of the constrained rotor, see failure_cases.py) [-]"
+                      if len(failed) != 1 else
+                      "λ (speed ratio of the rotor opposite the lost one) [-]")
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         ax.grid(True, alpha=0.3)

@@ -26,7 +26,7 @@ def build_parser():
     parser = _Parser(
         prog="rotorloss",
         description="Fly, plan and replan for a quadrotor that has lost one, two or three rotors.",
-        epilog="Example: rotorloss equilibrium --failed 4 --json",
+        epilog="Example: rotorloss mission --failed 4 --failure-time 15 --json",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True

@@ -180,7 +180,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     return diagram, handles
 
 
-def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, goal=None):
+def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, goal=None,
+                           filt=None):
     """Write the plant state (17) and, optionally, the setpoint into ``context``.
 
     The position/velocity filter starts at the state's values and the
@@ -191,9 +192,11 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     pc = handles.plant.GetMyContextFromRoot(context)
     state = np.asarray(state, dtype=float)
     pc.SetContinuousState(state)
-    # The measurement filter starts converged on the initial position/velocity.
+    # The measurement filter starts at ``filt`` (6), or converged on the
+    # initial position/velocity.
     handles.measurement_filter.set_initial_output_value(
-        handles.measurement_filter.GetMyContextFromRoot(context), state[:6])
+        handles.measurement_filter.GetMyContextFromRoot(context),
+        state[:6] if filt is None else np.asarray(filt, dtype=float))
     if goal is not None and isinstance(handles.setpoint, PositionSetpoint):
         handles.setpoint.set_position(handles.setpoint.GetMyContextFromRoot(context), goal)
     # Integral action starts from zero (also on every reuse of a context).
@@ -203,3 +206,18 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
         handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)
+
+
+def start_simulator(config: Config, diagram, handles: ClosedLoopHandles, state, filt=None,
+                    t0: float = 0.0):
+    """A Simulator of ``diagram`` at the FLY accuracy (``planner.integrator_accuracy``),
+    at time ``t0`` [s], from the plant state (17) and filter state (6).
+    Returns (simulator, root context); call Initialize / AdvanceTo."""
+    from pydrake.systems.analysis import Simulator
+
+    sim = Simulator(diagram)
+    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
+    ctx = sim.get_mutable_context()
+    ctx.SetTime(t0)
+    set_initial_conditions(diagram, handles, ctx, state, filt=filt)
+    return sim, ctx

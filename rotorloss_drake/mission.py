@@ -25,10 +25,9 @@ import time
 from typing import List, Sequence
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from .builders import build_closed_loop, set_initial_conditions
+from .builders import build_closed_loop, start_simulator
 from .config import Config
 from .failure import RotorFailure
 from .failure_cases import FailureCase
@@ -76,15 +75,9 @@ def _route_phase(config, world, route_xy, failures, radius_wp, duration):
 def _land_phase(config, world, lost, start: NodeState, t0, max_time=30.0):
     d, h = build_closed_loop(config, initial_failed=lost, log=True,
                              goal=(start.x[0], start.x[1], -100.0), name="mission_land")
-    sim = Simulator(d)
-    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
-    ctx = sim.get_mutable_context()
-    ctx.SetTime(t0)
     # The set-point far below the ground keeps the descent at land_speed down
     # to contact (the altitude loop's speed limit), instead of slowing to 0.
-    set_initial_conditions(d, h, ctx, start.x)
-    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
-    h.measurement_filter.set_initial_output_value(fctx, start.filt)
+    sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     pctx = h.plant.GetMyContextFromRoot(ctx)
     touch = {}
 

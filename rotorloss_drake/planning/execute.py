@@ -4,10 +4,9 @@ import dataclasses as dc
 from typing import Optional, Sequence
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
-from ..builders import build_closed_loop, set_initial_conditions
+from ..builders import build_closed_loop, start_simulator
 from ..config import Config
 from .fly import NodeState
 from .world import World, densify
@@ -47,13 +46,8 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
     d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
                              waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
                              hold_on_failure=hold_on_failure, name="execute_plan")
-    sim = Simulator(d)
-    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
-    ctx = sim.get_mutable_context()
-    ctx.SetTime(t0)
-    set_initial_conditions(d, h, ctx, start.x)
+    sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
-    h.measurement_filter.set_initial_output_value(fctx, start.filt)
     pctx = h.plant.GetMyContextFromRoot(ctx)
     wctx = h.setpoint.GetMyContextFromRoot(ctx)
     flags = {"crashed": False, "reached": False}

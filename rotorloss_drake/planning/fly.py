@@ -152,8 +152,7 @@ class ClosedLoopFlyer:
         ctx = self.ctx
         ctx.SetTime(0.0)
         set_initial_conditions(self.diagram, self.h, ctx, node.x,
-                               goal=(target_xy[0], target_xy[1], self.altitude))
-        self.h.measurement_filter.set_initial_output_value(self._filt_ctx, node.filt)
+                               goal=(target_xy[0], target_xy[1], self.altitude), filt=node.filt)
         if self.failed:
             self.h.detector.set_detected(self.h.detector.GetMyContextFromRoot(ctx),
                                          self.h.designs[self.failed].case.health,

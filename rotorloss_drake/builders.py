@@ -10,10 +10,11 @@ from pydrake.systems.primitives import FirstOrderLowPassFilter, LogVectorOutput,
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
+from .control.detector import FailureDetector
 from .control.mixer import Mixer
 from .control.position_controller import PositionController
 from .control.setpoint import PositionSetpoint
-from .control.supervisor import ControllerSwitch, FailureDetector
+from .control.switch import ControllerSwitch
 from .control.waypoints import WaypointFollower
 from .failure import FailureSchedule, RotorFailure
 from .failure_cases import FailureCase

@@ -34,7 +34,7 @@ from pydrake.systems.framework import EventStatus
 from .. import dynamics
 from ..builders import build_closed_loop, set_initial_conditions
 from ..config import Config
-from ..control.supervisor import FailureDetector
+from ..control.detector import FailureDetector
 from ..simulate import settling_time, start_state
 from .rrt import SteerResult
 

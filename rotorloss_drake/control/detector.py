@@ -1,4 +1,4 @@
-"""Failure detection after a delay, and the switch between controllers."""
+"""Failure detection after a delay."""
 
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
@@ -59,49 +59,3 @@ class FailureDetector(LeafSystem):
             discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
             discrete_state.get_mutable_vector(self._sw).SetFromVector([t])
         return EventStatus.Succeeded()
-
-
-class ControllerSwitch(LeafSystem):
-    """Passes on the rotor-speed command of the controller matching the
-    detected failure.  Only the selected input is evaluated (Drake pulls
-    inputs lazily), so idle controllers cost nothing.
-
-    .. pydrake_system::
-
-        name: ControllerSwitch
-        input_ports:
-        - detected_health
-        - rotor_speed_command_<case> (one per case)
-        - saturation_<case> (one per case)
-        output_ports:
-        - rotor_speed_command
-        - saturation
-    """
-
-    def __init__(self, cases):
-        """``cases``: lost-rotor tuples, () for the nominal controller."""
-        super().__init__()
-        self._health = self.DeclareVectorInputPort("detected_health", 4)
-        self._cmd = {}
-        self._sat = {}
-        for case in cases:
-            label = "nominal" if not case else "lost_" + "_".join(map(str, case))
-            self._cmd[tuple(case)] = self.DeclareVectorInputPort(f"rotor_speed_command_{label}", 4)
-            self._sat[tuple(case)] = self.DeclareVectorInputPort(f"saturation_{label}", 4)
-        self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_cmd)
-        self.DeclareVectorOutputPort("saturation", 4, self._calc_sat)
-
-    def active_case(self, context) -> tuple:
-        h = self._health.Eval(context).tolist()
-        case = tuple(i + 1 for i in range(4) if h[i] <= 0.0)
-        if case not in self._cmd:
-            known = ", ".join("none" if not c else ",".join(map(str, c)) for c in self._cmd)
-            raise RuntimeError(f"no controller for lost rotors {case} in this diagram "
-                               f"(it has: {known})")
-        return case
-
-    def _calc_cmd(self, context, output):
-        output.SetFromVector(self._cmd[self.active_case(context)].Eval(context))
-
-    def _calc_sat(self, context, output):
-        output.SetFromVector(self._sat[self.active_case(context)].Eval(context))

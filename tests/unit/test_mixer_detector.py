@@ -5,8 +5,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Integrator
 
+from rotorloss_drake.control.detector import FailureDetector
 from rotorloss_drake.control.mixer import Mixer
-from rotorloss_drake.control.supervisor import FailureDetector
 from rotorloss_drake.failure import FailureSchedule, RotorFailure
 from rotorloss_drake.failure_cases import FailureCase
 from rotorloss_drake.params import VehicleParams

@@ -79,7 +79,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
                       extra_cases: Sequence[Sequence[int]] = (), log: bool = True,
                       meshcat=None, name: str = "rotorloss_closed_loop",
                       waypoints=None, waypoint_radius: float = 0.3,
-                      waypoint_speed: float = np.inf, hold_on_failure: bool = False):
+                      waypoint_speed: float = np.inf, hold_on_failure: bool = False,
+                      hold_pillars=None, hold_clearance: float = 0.0):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -93,7 +94,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
       waypoints: (N, 3) positions [m]; if given, a WaypointFollower replaces
         the fixed set-point (next waypoint within ``waypoint_radius`` with a
         filtered speed below ``waypoint_speed``; ``hold_on_failure`` freezes
-        the set-point where the vehicle is when a failure is detected).
+        the set-point where the vehicle is when a failure is detected, moved
+        away from ``hold_pillars`` up to ``hold_clearance`` [m]).
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
@@ -123,7 +125,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     else:
         h0 = FailureCase(tuple(sorted(initial_failed))).health
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
-            waypoints, waypoint_radius, waypoint_speed, hold_on_failure, h0))
+            waypoints, waypoint_radius, waypoint_speed, hold_on_failure, h0, hold_pillars,
+            hold_clearance))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))

@@ -45,7 +45,10 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
                            np.full(len(waypoints_xy), world.altitude)])
     d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
                              waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
-                             hold_on_failure=hold_on_failure, name="execute_plan")
+                             hold_on_failure=hold_on_failure,
+                             hold_pillars=world.pillars if hold_on_failure else None,
+                             hold_clearance=config.planner.hold_clearance,
+                             name="execute_plan")
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
     pctx = h.plant.GetMyContextFromRoot(ctx)

@@ -27,6 +27,10 @@ class PlannerParams(PlannerSettings):
     converge_time: float = 6.0
     # Reuse flights by symmetry (True) or simulate every FLY (False).
     use_library: bool = True
+    # After a failure on the route, the hold point retreats (within 1 m) to
+    # keep this distance from the nearest pillar surface [m]: the vehicle
+    # radius 0.25 m + the measured single-loss excursion at hover, 0.95 m.
+    hold_clearance: float = 1.2
     # Tree repair: probability of sampling a surviving node of the old tree [-].
     guide_bias: float = 0.3
     # Collision checks: largest gap between checked points of a flight [m].

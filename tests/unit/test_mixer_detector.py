@@ -51,3 +51,17 @@ def test_detector_reports_after_the_delay():
     np.testing.assert_array_equal(det.GetOutputPort("detected_health").Eval(dctx), [1, 0, 1, 1])
     t_sw = det.GetOutputPort("switch_time").Eval(dctx)[0]
     assert 1.1 - 1e-9 <= t_sw <= 1.102
+
+
+def test_hold_point_retreats_from_the_nearest_pillar():
+    from rotorloss_drake.control.waypoints import WaypointFollower
+    wf = WaypointFollower([[0.0, 0.0, 3.0]], 0.1, pillars=[[5.0, 5.0, 1.0]], hold_clearance=1.2)
+    p = np.array([5.0, 6.3, 3.0])  # 0.3 m from the pillar's surface
+    h = wf.hold_point(p)
+    assert np.hypot(h[0] - 5.0, h[1] - 5.0) - 1.0 >= 1.2 - 1e-9  # clear by hold_clearance
+    assert np.linalg.norm(h[0:2] - p[0:2]) <= 1.0 + 1e-9 and h[2] == p[2]
+    assert h[1] > p[1]  # away from the pillar
+    far = np.array([0.0, 0.0, 3.0])
+    np.testing.assert_allclose(wf.hold_point(far), far)  # already clear: stays
+    free = WaypointFollower([[0.0, 0.0, 3.0]], 0.1)
+    np.testing.assert_allclose(free.hold_point(p), p)

@@ -6,51 +6,17 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def plot_plan(world, tree, path, path_out, title="", flight=None, radius=None):
-    """Pillars black, explored (flown) edges magenta, solution green.
-
-    ``flight``: an executed flight (N, >=3: t, x, y) drawn dashed blue.
-    """
+def _field_axes(world):
+    """A square figure with the pillars (black) drawn in the workspace bounds."""
     fig, ax = plt.subplots(figsize=(6.2, 6.2))
-    b = world.bounds
     for x, y, r in world.pillars:
         ax.add_patch(plt.Circle((x, y), r, color="black", zorder=1))
-    for i in range(1, tree.n):
-        e = tree.edges[i]
-        if e is not None:
-            ax.plot(e[:, 1], e[:, 2], color="magenta", lw=0.6, alpha=0.7, zorder=2)
-    for i in path[1:]:
-        e = tree.edges[i]
-        ax.plot(e[:, 1], e[:, 2], color="limegreen", lw=2.4, zorder=3)
-    if flight is not None and len(flight):
-        ax.plot(flight[:, 1], flight[:, 2], "b--", lw=1.0, zorder=4, label="executed flight")
-    ax.plot(*world.start, "o", color="tab:blue", ms=8, zorder=5, label="start")
-    ax.plot(*world.goal, "*", color="tab:red", ms=14, zorder=5, label="goal")
-    ax.plot([], [], color="magenta", label="explored edges (simulated flights)")
-    ax.plot([], [], color="limegreen", lw=2.4, label="solution")
-    ax.set_xlim(b[0], b[1])
-    ax.set_ylim(b[2], b[3])
-    ax.set_aspect("equal")
-    ax.set_xlabel("x_E [m]")
-    ax.set_ylabel("y_E [m]")
-    ax.set_title(title)
-    ax.legend(loc="lower right", fontsize=7)
-    ax.grid(alpha=0.2)
-    fig.tight_layout()
-    fig.savefig(path_out, dpi=120)
-    plt.close(fig)
-    return path_out
+    return fig, ax
 
 
-def plot_mission(world, segments, path_out, title=""):
-    """The mission's flight, coloured by phase: list of (xy (N, 2), label, colour)."""
-    fig, ax = plt.subplots(figsize=(6.2, 6.2))
+def _finish(fig, ax, world, title, path_out):
+    """Start and goal markers, bounds, labels, legend; save and close."""
     b = world.bounds
-    for x, y, r in world.pillars:
-        ax.add_patch(plt.Circle((x, y), r, color="black", zorder=1))
-    for xy, label, colour in segments:
-        if len(xy):
-            ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=2.0, label=label, zorder=3)
     ax.plot(*world.start, "o", color="tab:blue", ms=8, zorder=5, label="start")
     ax.plot(*world.goal, "*", color="tab:red", ms=14, zorder=5, label="goal")
     ax.set_xlim(b[0], b[1])
@@ -63,3 +29,32 @@ def plot_mission(world, segments, path_out, title=""):
     fig.savefig(path_out, dpi=120)
     plt.close(fig)
     return path_out
+
+
+def plot_plan(world, tree, path, path_out, title="", flight=None):
+    """Pillars black, explored (flown) edges magenta, solution green.
+
+    ``flight``: an executed flight (N, >=3: t, x, y) drawn dashed blue.
+    """
+    fig, ax = _field_axes(world)
+    for i in range(1, tree.n):
+        e = tree.edges[i]
+        if e is not None:
+            ax.plot(e[:, 1], e[:, 2], color="magenta", lw=0.6, alpha=0.7, zorder=2)
+    for i in path[1:]:
+        e = tree.edges[i]
+        ax.plot(e[:, 1], e[:, 2], color="limegreen", lw=2.4, zorder=3)
+    if flight is not None and len(flight):
+        ax.plot(flight[:, 1], flight[:, 2], "b--", lw=1.0, zorder=4, label="executed flight")
+    ax.plot([], [], color="magenta", label="explored edges (simulated flights)")
+    ax.plot([], [], color="limegreen", lw=2.4, label="solution")
+    return _finish(fig, ax, world, title, path_out)
+
+
+def plot_mission(world, segments, path_out, title=""):
+    """The mission's flight, coloured by phase: list of (xy (N, 2), label, colour)."""
+    fig, ax = _field_axes(world)
+    for xy, label, colour in segments:
+        if len(xy):
+            ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=2.0, label=label, zorder=3)
+    return _finish(fig, ax, world, title, path_out)

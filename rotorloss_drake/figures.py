@@ -9,7 +9,6 @@ import os
 import numpy as np
 
 from .config import Config
-from .failure import RotorFailure
 
 
 def _angles_figure(t, x, path, title):
@@ -108,4 +107,4 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     return sorted({f for f in files if os.path.basename(f).startswith("fig")})
 
 
-__all__ = ["generate_all", "RotorFailure"]
+__all__ = ["generate_all"]

@@ -12,6 +12,7 @@ from rotorloss_drake.equilibrium import (
     verify_with_plant,
 )
 from rotorloss_drake.failure_cases import FailureCase
+from rotorloss_drake.params import VehicleParams
 
 REL = 0.01  # the 1 % on n, w and Omega
 
@@ -78,7 +79,7 @@ def test_two_adjacent_lost_has_a_relaxed_hover_family():
     eq = minimum_rate_equilibrium([3, 4])
     v = verify_with_plant(eq)
     assert v["omega_dot_norm"] < 1e-8 and v["n_dot_norm"] < 1e-6
-    assert eq.within_limits(__import__("rotorloss_drake.params").params.VehicleParams())
+    assert eq.within_limits(VehicleParams())
     # At lambda = 1 (equal speeds) the yaw moment vanishes: no relaxed hover.
     with pytest.raises(NoEquilibrium):
         solve_equilibrium([3, 4], lam=1.0)

@@ -86,3 +86,22 @@ def test_planner_and_world_import_no_pydrake():
     code = ("import sys, rotorloss_drake.planning.rrt, rotorloss_drake.planning.world; "
             "assert not any(m.startswith('pydrake') for m in sys.modules), 'pydrake imported'")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_tree_repair_prunes_branches_too_close_for_the_damaged_vehicle():
+    from rotorloss_drake.mission import prune_tree
+    w = World(pillars=[[5.0, 5.0, 1.0]], start=[1.0, 1.0], goal=[11.0, 11.0])
+
+    def edge(a, b):
+        s = np.linspace(0, 1, 20)[:, None]
+        xy = np.asarray(a) + s * (np.asarray(b) - np.asarray(a))
+        return np.column_stack([s[:, 0], xy, np.full(len(s), 3.0)])
+
+    t = Tree.rooted([1.0, 1.0], None)
+    a = t.add(np.array([3.0, 1.0]), None, 0, 2.0, edge([1, 1], [3, 1]))  # far from the pillar
+    b = t.add(np.array([5.0, 3.5]), None, a, 4.0, edge([3, 1], [5, 3.5]))  # hull 0.25 m clear
+    c = t.add(np.array([7.0, 3.0]), None, b, 6.0, edge([5, 3.5], [7, 3]))  # child of b
+    kept, pruned = prune_tree(t, w, RADIUS, keep_clearance=0.4, interval=0.05)
+    assert pruned == 2 and t.valid[a] and not t.valid[b] and not t.valid[c]
+    np.testing.assert_allclose(kept, [[1.0, 1.0], [3.0, 1.0]])
+    assert t.nearest(np.array([5.0, 3.5])) in (0, a)  # pruned nodes are never nearest

@@ -95,3 +95,13 @@ def test_simulate_writes_an_html_replay(capsys, tmp_path):
     text = html.read_text()
     # Meshcat's static export: self-contained (no script fetched from a network).
     assert len(text) > 100_000 and "<script" in text and 'src="http' not in text
+
+
+def test_config_reaches_controller_and_planner(capsys, tmp_path):
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("controller:\n  detection_delay: -1\n")
+    rc, _, err = _run(["simulate", "--config", str(cfg)], capsys)
+    assert rc == 2 and "controller.detection_delay" in err
+    cfg.write_text("planner:\n  stepp: 0.5\n")
+    rc, _, err = _run(["plan", "--config", str(cfg)], capsys)
+    assert rc == 2 and "planner.stepp" in err and "step" in err

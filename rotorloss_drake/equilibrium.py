@@ -178,10 +178,12 @@ def _classify(eq: Equilibrium, vp: VehicleParams) -> None:
         eq.stability = "marginally stable"
 
 
-def sweep_lambda(failed, vehicle: VehicleParams | None = None, lambdas=None) -> List[dict]:
+def sweep_lambda(failed, vehicle: VehicleParams | None = None, lambdas=None,
+                 progress=None) -> List[dict]:
     """|w| of the relaxed hover over lambda (Figs. 9-11); None where none exists.
 
-    Returns a list of {lambda, omega_norm, n, omega_body, rotor_speeds}.
+    Returns a list of {lambda, omega_norm, n, omega_body, rotor_speeds,
+    within_limits}.  ``progress(i, n)`` is called per lambda.
     """
     vp = vehicle or VehicleParams()
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
@@ -190,7 +192,9 @@ def sweep_lambda(failed, vehicle: VehicleParams | None = None, lambdas=None) -> 
                          f"rotors {case.label()} lost has no free speed ratio")
     lambdas = DEFAULT_LAMBDAS if lambdas is None else lambdas
     out, guess = [], None
-    for lam in lambdas:
+    for i, lam in enumerate(lambdas):
+        if progress:
+            progress(i + 1, len(lambdas))
         try:
             eq = solve_equilibrium(case, vp, float(lam), _guess=guess)
             pattern = case.speed_pattern(float(lam))

@@ -1,7 +1,7 @@
 """``rotorloss equilibrium``: the relaxed hover after losing rotors."""
 
 from ..controllability import reduced_linearization
-from ..equilibrium import minimum_rate_equilibrium, solve_equilibrium, sweep_lambda
+from ..equilibrium import DEFAULT_LAMBDAS, minimum_rate_equilibrium, solve_equilibrium, sweep_lambda
 from ..failure_cases import FailureCase
 
 NAME = "equilibrium"
@@ -32,7 +32,9 @@ def run(args, config):
         if not case.needs_lambda:
             raise ValueError(f"--sweep needs one lost rotor or two adjacent lost rotors; "
                              f"rotors {case.label()} lost have no free speed ratio")
-        sweep = sweep_lambda(case, vp)
+        from .progress import progress_bar
+        with progress_bar("lambda sweep", len(DEFAULT_LAMBDAS), args.quiet) as bar:
+            sweep = sweep_lambda(case, vp, progress=bar)
         eq = minimum_rate_equilibrium(case, vp)
     else:
         eq = solve_equilibrium(case, vp, args.lam)

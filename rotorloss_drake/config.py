@@ -18,6 +18,7 @@ from pydrake.common.yaml import yaml_load_typed
 from .control.params import ControllerParams
 from .params import VehicleParams
 from .planning.params import PlannerParams
+from .yamlio import read_yaml
 
 
 class ConfigError(ValueError):
@@ -58,13 +59,7 @@ def load_config(filename=None) -> Config:
     """Defaults, overridden by ``filename`` (YAML) when given; validated."""
     cfg = Config()
     if filename is not None:
-        try:
-            with open(filename) as f:
-                raw = yaml.safe_load(f)
-        except FileNotFoundError:
-            raise ConfigError(f"config file {filename!s} does not exist")
-        except yaml.YAMLError as e:
-            raise ConfigError(f"config file {filename!s} is not valid YAML: {e}".splitlines()[0])
+        raw = read_yaml(filename, "config file", ConfigError)
         if raw is None:
             raw = {}
         _check_keys(raw, Config)

@@ -12,7 +12,8 @@ import os
 from typing import List
 
 import numpy as np
-import yaml
+
+from ..yamlio import read_yaml
 
 DEFAULT_WORLD = os.path.join(os.path.dirname(os.path.dirname(__file__)), "worlds", "default.yaml")
 
@@ -129,13 +130,7 @@ def densify(xyz: np.ndarray, max_gap: float) -> np.ndarray:
 def load_world(path=None) -> World:
     """A world from YAML (keys: bounds, pillars, start, goal, altitude, route)."""
     path = path or DEFAULT_WORLD
-    try:
-        with open(path) as f:
-            data = yaml.safe_load(f)
-    except FileNotFoundError:
-        raise WorldError(f"world file {path} does not exist")
-    except yaml.YAMLError as e:
-        raise WorldError(f"world file {path} is not valid YAML: {str(e).splitlines()[0]}")
+    data = read_yaml(path, "world file", WorldError)
     if not isinstance(data, dict) or not data:
         raise WorldError(f"world file {path} is empty or not a mapping; needs at least "
                          "'pillars' (list of [x, y, radius])")

@@ -80,7 +80,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
                       meshcat=None, name: str = "rotorloss_closed_loop",
                       waypoints=None, waypoint_radius: float = 0.3,
                       waypoint_speed: float = np.inf, hold_on_failure: bool = False,
-                      hold_pillars=None, hold_clearance: float = 0.0):
+                      hold_pillars=None, hold_clearance: float = 0.0,
+                      track_yaw_offset=None, hold_walls=None):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -95,7 +96,10 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         the fixed set-point (next waypoint within ``waypoint_radius`` with a
         filtered speed below ``waypoint_speed``; ``hold_on_failure`` freezes
         the set-point where the vehicle is when a failure is detected, moved
-        away from ``hold_pillars`` up to ``hold_clearance`` [m]).
+        away from ``hold_pillars`` and ``hold_walls`` ([x_min, x_max, y_min,
+        y_max]) up to ``hold_clearance`` [m]);
+        ``track_yaw_offset`` [rad], if given, turns the four-rotor heading
+        with each leg (see WaypointFollower).
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
@@ -121,12 +125,13 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
     detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay))
     if waypoints is None:
-        setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal))
+        setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal, cp.yaw_desired))
     else:
         h0 = FailureCase(tuple(sorted(initial_failed))).health
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
             waypoints, waypoint_radius, waypoint_speed, hold_on_failure, h0, hold_pillars,
-            hold_clearance))
+            hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=track_yaw_offset,
+            walls=hold_walls))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
@@ -150,11 +155,13 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     for c, d in designs.items():
         label = "nominal" if not c else "lost_" + "_".join(map(str, c))
         a = b.AddNamedSystem(f"attitude_{label}",
-                             ReducedAttitudeController(d, cp.transition, cp.yaw_desired))
+                             ReducedAttitudeController(d, cp.transition))
         m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))
         b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
         b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
+        if a.HasInputPort("yaw_desired"):
+            b.Connect(setpoint.GetOutputPort("yaw_desired"), a.GetInputPort("yaw_desired"))
         if a.has_integral:
             b.Connect(detector.GetOutputPort("detected_health"),
                       a.GetInputPort("detected_health"))

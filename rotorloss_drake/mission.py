@@ -4,11 +4,20 @@ goal - or, with three rotors lost, hover and land.
 
 Phases (one Drake closed-loop simulation each, handing the full state on):
 
+0. Failure-aware route: the healthy RRT_FLY plan keeps, where the field
+   allows, the measured sideways swing of a loss (:mod:`.envelope`) as extra
+   clearance, tried in tiers (full swing, half, the plain margin).  The
+   route is flown once without failures and its *exposure* computed: the
+   fraction of flight time in which some rotor's predicted swing would
+   touch an obstacle.
 A. Route: the healthy vehicle flies the route (the solution of a healthy
-   RRT_FLY plan, or ``world.route``) stop-and-go.  The failures strike; the
+   RRT_FLY plan, or ``world.route``) stop-and-go, at the four-rotor cruise
+   speed, its heading turned so the swing axis lies along each leg.  The
+   failures strike; the
    detector reports them after its delay; the set-point freezes where the
    vehicle is (``hold_on_failure``) while the controller switches and spins
-   up (``controller.transition``), then settles.
+   up (``controller.transition``), then settles.  The hold point retreats
+   from pillars and walls (``planner.hold_clearance``).
 B. Replan (position control feasible): RRT_FLY for the damaged case from the
    current state, with the case's own delta.  Tree repair: the healthy tree's
    branches whose flown edges come closer to a pillar than the damaged
@@ -29,6 +38,7 @@ from pydrake.systems.framework import EventStatus
 
 from .builders import build_closed_loop, start_simulator
 from .config import Config
+from .envelope import in_intervals, route_exposure, swing_library
 from .failure import RotorFailure
 from .failure_cases import FailureCase
 from .planning.execute import execute
@@ -36,8 +46,6 @@ from .planning.fly import NodeState
 from .planning.planner import plan_case, waypoint_targets
 from .planning.world import World, densify
 
-SAFE_TOUCHDOWN_SPEED = 1.0  # [m/s] vertical speed at ground contact counted as a landing
-SETTLE_AFTER_TRANSITION = 2.0  # [s] hold after the spin-up and lambda ramp, before replanning
 
 
 @dc.dataclass
@@ -60,14 +68,15 @@ class MissionResult:
         return np.column_stack([ts] + [np.interp(ts, t, x[i]) for i in range(3)])
 
 
-def _route_phase(config, world, route_xy, failures, radius_wp, duration):
+def _route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offset):
     """The healthy route with the failures: one closed-loop flight that holds
     where the vehicle is once a failure is detected (then runs to ``duration``)."""
     from . import dynamics
     x0 = np.array(dynamics.hover_state(config.vehicle,
                                        (route_xy[0][0], route_xy[0][1], world.altitude)))
     ex = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
-                 duration, failures=failures, hold_on_failure=True, stop_at_goal=not failures)
+                 duration, failures=failures, hold_on_failure=True, stop_at_goal=not failures,
+                 track_yaw_offset=yaw_offset)
     flags = {"crashed": ex.crashed, "done": ex.reached_goal}
     return ex.t, ex.x, ex.end, flags, float(ex.t[-1])
 
@@ -119,9 +128,101 @@ def prune_tree(tree, world, radius, keep_clearance, interval):
     return np.array([tree.xy[i] for i in range(tree.n) if tree.valid[i]]).reshape(-1, 2), len(bad)
 
 
+def yaw_offset(config: Config):
+    """The four-rotor heading offset from the track [rad] (None: fixed heading)."""
+    return swing_library(config).track_yaw_offset if config.planner.track_yaw else None
+
+
+def healthy_route(config: Config, world: World, seed, lateral: float):
+    """The failure-aware healthy route: RRT_FLY on four rotors whose edges
+    keep ``lateral`` [m] (the measured sideways swing), then half of it, then
+    the plain ``planner.clearance_margin``, beyond the hull - the first tier
+    that finds a path within ``planner.route_tier_time`` s.  Returns
+    (route (N, 2), tree, margin used [m])."""
+    pp = config.planner
+    base = pp.clearance_margin
+    tiers = [m for m in (base + lateral, base + 0.5 * lateral) if m > base] + [base]
+    last = None
+    for k, m in enumerate(tiers):
+        cfg = config
+        if k < len(tiers) - 1:  # the last tier has the full budget
+            cfg = dc.replace(config, planner=dc.replace(
+                pp, max_time=min(pp.max_time, pp.route_tier_time)))
+        hp = plan_case(cfg, world, (), seed=seed, margin=m)
+        last = hp
+        if hp.result.success:
+            return np.vstack([hp.start, waypoint_targets(hp)]), hp.result.tree, m
+    raise ValueError(f"no healthy route within budget: {last.result.message}")
+
+
+def _first_strike(world, segments, radius, interval):
+    """(time [s], what) of the hull's first contact with a pillar or wall
+    along the flown segments, or (None, None).  Ground contact is judged by
+    the landing/crash logic, not here."""
+    t = np.concatenate([s[1] for s in segments])
+    x = np.concatenate([s[2] for s in segments], axis=1)
+    order = np.argsort(t, kind="stable")
+    t, p = t[order], x[0:3, order].T
+    air = p[:, 2] > radius
+    walls = world.clearance(p, radius)
+    pill = world.pillar_clearance(p, radius)
+    bad = np.flatnonzero(air & (walls < 0))
+    if len(bad) == 0:
+        return None, None
+    k = int(bad[0])
+    return float(t[k]), ("pillar" if pill[k] < 0 else "wall")
+
+
+@dc.dataclass
+class RoutePlan:
+    """The healthy route of a mission and what is known of it before a loss."""
+
+    route: np.ndarray  # (N, 2) waypoints [m], the start first
+    tree: object  # the healthy RRT_FLY tree (None for a given world.route)
+    info: dict  # margin, exposure, exposed intervals, route time, swing library
+
+
+def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
+    """Plan the failure-aware healthy route, fly it without failures and
+    compute its exposure (steps 0 of the module docstring)."""
+    radius = config.vehicle.radius
+    world.validate(radius)
+    pp, cp = config.planner, config.controller
+    info = {}
+    lib = swing_library(config)
+    info["swing_library"] = {"track_yaw_offset_deg": float(np.degrees(lib.track_yaw_offset)),
+                             "hover_excursion_m": max(f.excursion_m for f in
+                                                      lib.hover_flights_yaw0),
+                             "lateral_m": lib.lateral_m(), "excursion_m": lib.excursion_m()}
+    tree = None
+    if world.route:
+        route = np.asarray(world.route, float)
+        info["route_margin_m"] = None
+    else:
+        lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
+        route, tree, margin = healthy_route(config, world, seed, lateral)
+        info["healthy_plan_nodes"] = tree.n
+        info["route_margin_m"] = margin
+    info["route"] = route.tolist()
+    from . import dynamics
+    x0 = np.array(dynamics.hover_state(config.vehicle, (route[0][0], route[0][1],
+                                                        world.altitude)))
+    free = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route, pp.min_delta,
+                   pp.max_route_time, track_yaw_offset=yaw_offset(config))
+    exp = route_exposure(world, free.t, free.x, lib, radius, pp.exposure_margin,
+                         track_yaw_offset=yaw_offset(config))
+    info["exposure"] = exp["exposure"]
+    info["exposed_intervals_s"] = [[round(a, 2), round(b, 2)] for a, b in exp["intervals"]]
+    info["route_time_s"] = float(free.t[-1])
+    info["route_reached_goal"] = free.reached_goal
+    info["route_min_clearance_m"] = free.min_clearance_m
+    return RoutePlan(route, tree, info)
+
+
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=0,
-                progress=None) -> MissionResult:
-    """The whole mission (see the module docstring)."""
+                progress=None, route: RoutePlan | None = None) -> MissionResult:
+    """The whole mission (see the module docstring).  ``route``: a
+    :func:`prepare_route` result for this world and seed, to reuse."""
     radius = config.vehicle.radius
     world.validate(radius)
     if not failures:
@@ -132,44 +233,49 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     lost = FailureCase.of(sorted(lost))
     pp = config.planner
     cp = config.controller
-    info = {}
-
-    # Healthy plan: the route and the tree that the replan repairs.
-    healthy_tree = None
-    if world.route:
-        route = np.asarray(world.route, float)
-    else:
-        hp = plan_case(config, world, (), seed=seed)
-        if not hp.result.success:
-            raise ValueError(f"no healthy route within budget: {hp.result.message}")
-        route = np.vstack([hp.start, waypoint_targets(hp)])
-        healthy_tree = hp.result.tree
-        info["healthy_plan_nodes"] = healthy_tree.n
-    info["route"] = route.tolist()
+    rp0 = route if route is not None else prepare_route(config, world, seed)
+    info = dict(rp0.info)
+    route, healthy_tree = rp0.route, rp0.tree
+    if healthy_tree is not None:  # the repair prunes a copy; the plan stays reusable
+        healthy_tree = dc.replace(healthy_tree, valid=list(healthy_tree.valid))
+    exp = {"intervals": info["exposed_intervals_s"]}
 
     # Phase A: the route, the failures, the switch and the spin-up.
     t_fail = min(f.time for f in failures)
     t_last = max(f.time for f in failures)
+    info["failure_in_exposure"] = in_intervals(t_fail, exp["intervals"], 0.1)
     tr = cp.transition
-    t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + SETTLE_AFTER_TRANSITION
-    tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta, t_end)
+    t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + pp.settle_after_transition
+    tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta, t_end,
+                                             yaw_offset(config))
     segments = [("route (four rotors) and failure", tA, xA)]
+    i0 = int(np.searchsorted(tA, t_fail))
+    if i0 < len(tA):
+        w = (tA >= t_fail) & (tA <= t_fail + 3.0)
+        info["transition_excursion_m"] = float(np.max(np.hypot(
+            xA[0, w] - xA[0, i0], xA[1, w] - xA[1, i0]))) if np.any(w) else 0.0
     replan_time = 0.0
 
     def finish(outcome, **extra):
         allx = np.concatenate([s[2] for s in segments], axis=1)
         pts = densify(allx[0:3].T, pp.check_interval)
         clear = float(np.min(world.pillar_clearance(pts, radius)))
-        hit = bool(np.any(world.clearance(pts[pts[:, 2] > radius], radius) < 0))
+        t_hit, what = _first_strike(world, segments, radius, pp.check_interval)
+        if outcome == "crashed" and t_hit is None and flags.get("ground"):
+            t_hit, what = flags["ground"], "ground"
+        hit = t_hit is not None
         if hit and outcome in ("reached_goal", "landed"):
             outcome = "crashed"
         info.update(extra)
         info["collision"] = hit
+        info["strike_time_s"] = t_hit
+        info["strike_with"] = what
         success = outcome in ("reached_goal", "landed")
-        return MissionResult(success, outcome, t_fail, lost.failed, replan_time, clear,
-                             segments, info)
+        return MissionResult(success, outcome, t_fail, lost.failed, replan_time,
+                             clear if np.isfinite(clear) else None, segments, info)
 
     if flags["crashed"]:
+        flags["ground"] = float(tA[-1])
         return finish("crashed")
     if t_now < t_fail:
         return finish("reached_goal", note="route finished before the failure time")
@@ -183,7 +289,10 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info["touchdown_speed_m_s"] = speed
         info["touchdown_vertical_speed_m_s"] = float(-v[2])
         info["landing_spot"] = xB[0:2, -1].tolist()
-        return finish("landed" if speed <= SAFE_TOUCHDOWN_SPEED else "crashed")
+        if speed > pp.safe_touchdown_speed:
+            flags["ground"] = float(tB[-1])
+            return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
+        return finish("landed")
 
     # Phase B: replan from the current (spinning) state, repairing the tree.
     # The damaged case's FLY calibration (delta, T, reusable flights) is a
@@ -221,6 +330,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                  duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
     segments.append(("replanned path (rotors lost)", ex.t, ex.x))
     if ex.crashed:
+        flags["ground"] = float(ex.t[-1])
         return finish("crashed")
     return finish("reached_goal" if ex.reached_goal else "crashed",
                   goal_error_m=ex.goal_error_m)

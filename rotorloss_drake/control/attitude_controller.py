@@ -30,6 +30,7 @@ class ReducedAttitudeController(LeafSystem):
         - state
         - force_desired
         - switch_time
+        - yaw_desired (four-rotor controller only)
         output_ports:
         - reduced_command
 
@@ -37,15 +38,17 @@ class ReducedAttitudeController(LeafSystem):
     [N], one port so that the mixer reads both with one evaluation.
     """
 
-    def __init__(self, design: CaseDesign, transition: TransitionParams, yaw_desired=0.0):
+    def __init__(self, design: CaseDesign, transition: TransitionParams):
         super().__init__()
         self.design = design
         self._tp = transition
-        self._yaw_des = float(yaw_desired)
         m = design.M.shape[1]
         self._state = self.DeclareVectorInputPort("state", 17)
         self._force = self.DeclareVectorInputPort("force_desired", 3)
         self._switch = self.DeclareVectorInputPort("switch_time", 1)
+        # The four-rotor controller also tracks a heading [rad].
+        self._yaw_in = (self.DeclareVectorInputPort("yaw_desired", 1)
+                        if 6 in design.state_idx else None)
         # Integral action: continuous state, the integral of the first k
         # reduced-state errors, integrated only while this case is detected.
         self._k_int = design.final.K_i.shape[1]
@@ -119,7 +122,7 @@ class ReducedAttitudeController(LeafSystem):
         full = [n[0] - pt.n_bar[0], n[1] - pt.n_bar[1], n[2] - pt.n_bar[2],
                 x[10] - pt.w_bar[0], x[11] - pt.w_bar[1], x[12] - pt.w_bar[2], 0.0]
         if 6 in d.state_idx:
-            yaw = math.atan2(R[1][0], R[0][0]) - self._yaw_des
+            yaw = math.atan2(R[1][0], R[0][0]) - self._yaw_in.Eval(context)[0]
             full[6] = math.atan2(math.sin(yaw), math.cos(yaw))
         err = np.array([full[i] for i in d.state_idx])
         return err, Fn / pt.n_z

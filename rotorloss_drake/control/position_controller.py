@@ -71,8 +71,17 @@ class PositionController(LeafSystem):
             e = math.hypot(ex, ey)
             if e > g.max_position_error:
                 ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
-            ax = g.kp_xy * ex - g.kd_xy * x[3]
-            ay = g.kp_xy * ey - g.kd_xy * x[4]
+            if not failed and math.isfinite(g.cruise_speed):
+                # Velocity form of the same PD, the commanded speed limited:
+                # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= cruise_speed.
+                vx, vy = g.kp_xy / g.kd_xy * ex, g.kp_xy / g.kd_xy * ey
+                vd = math.hypot(vx, vy)
+                if vd > g.cruise_speed:
+                    vx, vy = vx * g.cruise_speed / vd, vy * g.cruise_speed / vd
+                ax, ay = g.kd_xy * (vx - x[3]), g.kd_xy * (vy - x[4])
+            else:
+                ax = g.kp_xy * ex - g.kd_xy * x[3]
+                ay = g.kp_xy * ey - g.kd_xy * x[4]
             a = math.hypot(ax, ay)
             if a > g.max_accel_xy:
                 ax, ay = ax * g.max_accel_xy / a, ay * g.max_accel_xy / a

@@ -1,5 +1,7 @@
 """A waypoint follower: the position set-point that walks a list of waypoints."""
 
+import math
+
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
@@ -12,13 +14,23 @@ class WaypointFollower(LeafSystem):
     If ``hold_on_failure``, the first change of ``detected_health`` freezes
     the set-point at the position measured then (the mission's "hold while
     the controller switches and spins up"); later the caller may replan.
-    With ``pillars`` ([x, y, r] rows) the hold point retreats: among points
-    within ``retreat_radius`` of the vehicle (0.1 m grid) it takes the one
-    whose distance to the nearest pillar surface is largest, up to
-    ``hold_clearance`` (beyond which the nearest such point wins) - room for
-    the sideways excursion of the spin-up.
+    With ``pillars`` ([x, y, r] rows) and/or ``walls`` ([x_min, x_max, y_min,
+    y_max]) the hold point retreats: among points within ``retreat_radius``
+    of the vehicle (0.1 m grid) it takes the one whose distance to the
+    nearest pillar surface or wall is largest, up to ``hold_clearance``
+    (beyond which the nearest such point wins) - room for the excursion of
+    the spin-up and for the drift of a later landing.
 
-    Discrete state: [index, held (0/1), hold x, hold y, hold z].
+    ``yaw_desired`` is the four-rotor controller's heading [rad]: the
+    constant ``yaw_desired`` or, with ``track_yaw_offset`` set, the heading
+    of the current leg (from where the vehicle is when the leg begins to its
+    waypoint) plus that offset, taking of the two equivalent headings (mod pi)
+    the one nearer the previous set-point.  The mission sets the offset
+    that turns the measured axis of the transition swing along the track
+    (:mod:`rotorloss_drake.envelope`): a loss then swings the vehicle forward
+    or back along its route, not sideways into what it passes.
+
+    Discrete state: [index, held (0/1), hold x, hold y, hold z, yaw].
 
     .. pydrake_system::
 
@@ -29,14 +41,21 @@ class WaypointFollower(LeafSystem):
         output_ports:
         - position_desired
         - waypoint_index
+        - yaw_desired
     """
+
+    # A leg shorter than this keeps the previous heading [m].
+    MIN_LEG = 0.2
 
     def __init__(self, waypoints, radius: float, speed_bound: float = np.inf,
                  hold_on_failure: bool = False, initial_health=(1.0, 1.0, 1.0, 1.0),
-                 pillars=None, hold_clearance: float = 0.0, retreat_radius: float = 1.0):
+                 pillars=None, hold_clearance: float = 0.0, retreat_radius: float = 1.0,
+                 yaw_desired: float = 0.0, track_yaw_offset=None, walls=None):
         super().__init__()
+        self.track_yaw_offset = None if track_yaw_offset is None else float(track_yaw_offset)
         self._pillars = np.zeros((0, 3)) if pillars is None else \
             np.asarray(pillars, dtype=float).reshape(-1, 3)
+        self._walls = None if walls is None else np.asarray(walls, dtype=float)[0:4]
         self.hold_clearance = float(hold_clearance)
         g = np.round(np.arange(-retreat_radius, retreat_radius + 1e-9, 0.1), 9)
         gx, gy = np.meshgrid(g, g)
@@ -51,20 +70,32 @@ class WaypointFollower(LeafSystem):
         self._h0 = np.asarray(initial_health, dtype=float)
         self._pv = self.DeclareVectorInputPort("position_velocity", 6)
         self._health = self.DeclareVectorInputPort("detected_health", 4)
-        self._s = self.DeclareDiscreteState(np.zeros(5))
+        s0 = np.zeros(7)
+        s0[5] = float(yaw_desired)
+        s0[6] = -1.0  # index whose leg heading is set (-1: none yet)
+        self._s = self.DeclareDiscreteState(s0)
         self.DeclareVectorOutputPort("position_desired", 3, self._calc,
                                      prerequisites_of_calc={self.xd_ticket()})
         self.DeclareVectorOutputPort("waypoint_index", 1, self._calc_index,
+                                     prerequisites_of_calc={self.xd_ticket()})
+        self.DeclareVectorOutputPort("yaw_desired", 1, self._calc_yaw,
                                      prerequisites_of_calc={self.xd_ticket()})
         self.DeclarePerStepDiscreteUpdateEvent(self._update)
 
     def hold_point(self, p) -> np.ndarray:
         """Where to hold after a failure detected at position ``p`` [m]."""
-        if len(self._pillars) == 0 or self.hold_clearance <= 0:
+        if (len(self._pillars) == 0 and self._walls is None) or self.hold_clearance <= 0:
             return np.array(p, dtype=float)
         c = p[0:2] + self._offsets
-        d = np.hypot(c[:, 0:1] - self._pillars[None, :, 0], c[:, 1:2] - self._pillars[None, :, 1])
-        clear = np.minimum(np.min(d - self._pillars[None, :, 2], axis=1), self.hold_clearance)
+        clear = np.full(len(c), self.hold_clearance)
+        if len(self._pillars):
+            d = np.hypot(c[:, 0:1] - self._pillars[None, :, 0],
+                         c[:, 1:2] - self._pillars[None, :, 1])
+            clear = np.minimum(clear, np.min(d - self._pillars[None, :, 2], axis=1))
+        if self._walls is not None:
+            w = self._walls
+            clear = np.minimum.reduce([clear, c[:, 0] - w[0], w[1] - c[:, 0], c[:, 1] - w[2],
+                                       w[3] - c[:, 1]])
         dist = np.hypot(self._offsets[:, 0], self._offsets[:, 1])
         best = np.lexsort((dist, -np.round(clear, 3)))[0]
         return np.array([c[best, 0], c[best, 1], p[2]])
@@ -79,6 +110,19 @@ class WaypointFollower(LeafSystem):
     def _calc_index(self, context, output):
         output.SetFromVector([context.get_discrete_state(self._s).get_value()[0]])
 
+    def _calc_yaw(self, context, output):
+        output.SetFromVector([context.get_discrete_state(self._s).get_value()[5]])
+
+    def leg_yaw(self, p, i: int, previous: float) -> float:
+        """The heading set-point for the leg from ``p`` to waypoint ``i`` [rad]."""
+        d = self.waypoints[i, 0:2] - np.asarray(p[0:2], dtype=float)
+        if self.track_yaw_offset is None or math.hypot(d[0], d[1]) < self.MIN_LEG:
+            return previous
+        psi = math.atan2(d[1], d[0]) + self.track_yaw_offset
+        # psi and psi + pi are equivalent for the swing axis: the nearer one.
+        k = round((previous - psi) / math.pi)
+        return psi + k * math.pi
+
     def _update(self, context, discrete_state):
         s = context.get_discrete_state(self._s).get_value().copy()
         pv = self._pv.Eval(context)
@@ -92,5 +136,8 @@ class WaypointFollower(LeafSystem):
                 d = pv[0:3] - self.waypoints[i]
                 if d.dot(d) < self.radius ** 2 and pv[3:6].dot(pv[3:6]) < self.speed_bound ** 2:
                     s[0] = i + 1
+            if int(s[6]) != int(s[0]):
+                s[5] = self.leg_yaw(pv[0:3], int(s[0]), s[5])
+                s[6] = s[0]
         discrete_state.get_mutable_vector(self._s).SetFromVector(s)
         return EventStatus.Succeeded()

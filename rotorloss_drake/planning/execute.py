@@ -31,14 +31,16 @@ class Execution:
 def execute(config: Config, world: World, failed: Sequence[int], start: NodeState,
             waypoints_xy, delta: float, duration: float, speed_bound: Optional[float] = None,
             failures=(), t0: float = 0.0, hold_on_failure: bool = False,
-            stop_at_goal: bool = True) -> Execution:
+            stop_at_goal: bool = True, track_yaw_offset: Optional[float] = None) -> Execution:
     """Follow ``waypoints_xy`` at the world's altitude, stop-and-go: the next
     waypoint once within ``delta`` with a filtered speed below the bound.
 
     Ends when the last waypoint is reached (same rule; unless not
     ``stop_at_goal``), on ground contact, or after ``duration`` [s].
     ``failures`` strike during the flight; ``hold_on_failure`` freezes the
-    set-point where the vehicle is when one is detected.
+    set-point where the vehicle is when one is detected (retreating from the
+    pillars and walls); ``track_yaw_offset`` [rad] turns the four-rotor
+    heading with each leg (see WaypointFollower).
     """
     sb = config.planner.speed_bound if speed_bound is None else speed_bound
     wps = np.column_stack([np.asarray(waypoints_xy, float),
@@ -47,7 +49,10 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
                              waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
                              hold_on_failure=hold_on_failure,
                              hold_pillars=world.pillars if hold_on_failure else None,
+                             hold_walls=(world.bounds if hold_on_failure and
+                                         config.planner.hold_from_walls else None),
                              hold_clearance=config.planner.hold_clearance,
+                             track_yaw_offset=track_yaw_offset,
                              name="execute_plan")
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     fctx = h.measurement_filter.GetMyContextFromRoot(ctx)

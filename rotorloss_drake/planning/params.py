@@ -31,6 +31,25 @@ class PlannerParams(PlannerSettings):
     # keep this distance from the nearest pillar surface [m]: the vehicle
     # radius 0.25 m + the measured single-loss excursion at hover, 0.95 m.
     hold_clearance: float = 1.2
+    # Levers of mission safety (docs/planning.md measures each): turn the
+    # four-rotor heading so the swing axis lies along each leg; plan the
+    # healthy route with the swing as extra clearance where the field allows;
+    # let the hold point retreat from the walls as well as the pillars.
+    track_yaw: bool = True
+    failure_aware_route: bool = True
+    hold_from_walls: bool = True
+    # Hold after the spin-up and lambda ramp, before replanning [s].
+    settle_after_transition: float = 2.0
+    # Speed at ground contact counted as a landing [m/s].
+    safe_touchdown_speed: float = 1.0
+    # Failure-aware route: wall time per reduced-clearance tier before the
+    # next, smaller one is tried [s]; the last tier has max_time.
+    route_tier_time: float = 10.0
+    # Longest healthy route flight measured for the exposure [s].
+    max_route_time: float = 240.0
+    # A route sample is exposed if some rotor's predicted swing keeps less
+    # than this clearance from an obstacle [m] (covers the prediction error).
+    exposure_margin: float = 0.05
     # Tree repair: probability of sampling a surviving node of the old tree [-].
     guide_bias: float = 0.3
     # Collision checks: largest gap between checked points of a flight [m].

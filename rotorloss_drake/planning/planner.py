@@ -111,9 +111,12 @@ def waypoint_targets(cp: "CasePlan") -> np.ndarray:
 
 
 def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=0,
-              root=None, tree=None, progress=None, guides=None) -> CasePlan:
+              root=None, tree=None, progress=None, guides=None,
+              margin: float | None = None) -> CasePlan:
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
-    NodeState ``root``, to ``goal``.  Raises WorldError for bad start/goal."""
+    NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
+    ``planner.clearance_margin``) beyond the hull.  Raises WorldError for a
+    bad start/goal."""
     radius = config.vehicle.radius
     world.validate(radius)
     start = np.asarray(start if start is not None else world.start, float)
@@ -126,7 +129,8 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     settings = config.planner.rrt_settings(seed, max(config.planner.goal_tolerance, st.delta))
     res = plan(start, root, goal, st, sampler(world, radius, guides, config.planner.guide_bias),
                edge_checker(world, radius, config.planner.check_interval,
-                            config.planner.clearance_margin), settings, tree=tree,
+                            config.planner.clearance_margin if margin is None else margin),
+               settings, tree=tree,
                progress=progress)
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
 

@@ -1,0 +1,252 @@
+"""The transition envelope: where a rotor loss swings the vehicle in the
+first seconds, measured by closed-loop flights, and the exposure of a route.
+
+After a single-rotor loss the four-rotor controller flies a three-rotor
+vehicle for the detection delay; the switch then flies the spin-up.  In
+those first ~1.5 s the vehicle swings sideways (0.95 m at hover with the
+paper's 0.1 s delay) before the position loop brings it back.  The swing is
+a property of the closed loop, so it is measured here, not modelled: each
+:class:`SwingFlight` is a real Drake simulation of the mission's own
+closed loop (waypoint follower, hold on failure, detector, switch) from a
+level cruise at a given speed along a track.
+
+The closed loop is invariant under translation and rotation about the
+vertical (the four-rotor heading turns with the track), so a swing flown
+once in the *track frame* (x along the velocity) predicts the swing of a
+loss anywhere on a route: :meth:`SwingLibrary.predict`.  A route sample is
+*exposed* when the predicted hull of some rotor's loss comes closer than
+``margin`` to an obstacle; the route's ``exposure`` is the exposed fraction
+of its flight time (:func:`route_exposure`).
+
+The swing axis: at hover the four rotors' swings lie close to one line in
+the body frame (for the default vehicle within +/-24 deg of the diagonal
+between rotors 1 and 2).  :attr:`SwingLibrary.track_yaw_offset` turns that
+measured axis along the track, so a loss swings the vehicle forward or back
+along its route rather than sideways into the pillars it passes.
+"""
+
+import dataclasses as dc
+import functools
+import math
+from typing import Dict, List, Sequence, Tuple
+
+import numpy as np
+
+from . import dynamics
+from .config import Config, config_from_key, config_key
+
+DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
+T_FAIL = 0.05  # [s] failure time within a swing flight (after the start state settles)
+
+
+@dc.dataclass
+class SwingFlight:
+    """One measured transition: displacement after a loss, in the track frame."""
+
+    rotor: int
+    speed: float  # cruise speed along the track at the failure [m/s]
+    t: np.ndarray  # time since the failure [s] (N,)
+    d: np.ndarray  # horizontal displacement from the failure point, track frame [m] (N, 2)
+    altitude_lost_m: float
+
+    @property
+    def excursion_m(self) -> float:
+        """Largest horizontal distance from the failure point [m]."""
+        return float(np.max(np.hypot(self.d[:, 0], self.d[:, 1])))
+
+
+def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: float = 0.0,
+              duration: float = DURATION, detection_delay: float | None = None,
+              track_yaw_offset: float | None = None) -> SwingFlight:
+    """Fly the mission's closed loop from a level cruise along +x at ``speed``
+    [m/s], the body turned ``yaw_in_track`` [rad] from the track, lose
+    ``rotor`` at once and return the swing (``duration`` s after the loss).
+
+    The set-point leads the vehicle by the distance at which the PD holds
+    ``speed`` (kd v / kp), as on a route leg; at detection it holds.
+    """
+    from pydrake.systems.analysis import Simulator
+
+    from .builders import build_closed_loop, set_initial_conditions
+    from .failure import RotorFailure
+
+    cfg = config
+    if detection_delay is not None:
+        cfg = dc.replace(config, controller=dc.replace(config.controller,
+                                                       detection_delay=detection_delay))
+    g = cfg.controller.position
+    lead = g.kd_xy * speed / g.kp_xy
+    alt = 3.0
+    wps = np.array([[lead, 0.0, alt], [lead + 10.0, 0.0, alt]])
+    diagram, h = build_closed_loop(cfg, failures=[RotorFailure([rotor], T_FAIL)], log=True,
+                                   waypoints=wps, waypoint_radius=0.0, hold_on_failure=True,
+                                   track_yaw_offset=(yaw_in_track if track_yaw_offset is None
+                                                     else track_yaw_offset),
+                                   name="swing")
+    x0 = np.array(dynamics.hover_state(cfg.vehicle, (0.0, 0.0, alt)))
+    x0[3] = speed
+    x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]
+    sim = Simulator(diagram)
+    sim.get_mutable_integrator().set_target_accuracy(cfg.planner.integrator_accuracy)
+    ctx = sim.get_mutable_context()
+    set_initial_conditions(diagram, h, ctx, x0)
+    sp = h.setpoint.GetMyContextFromRoot(ctx)
+    s = sp.get_discrete_state(0).get_value().copy()
+    s[5], s[6] = yaw_in_track, 0.0  # the first leg's heading is the track's
+    sp.SetDiscreteState(0, s)
+    sim.Initialize()
+    sim.AdvanceTo(T_FAIL + duration)
+    log = h.state_log.FindLog(ctx)
+    t, x = log.sample_times(), log.data()
+    i0 = int(np.searchsorted(t, T_FAIL))
+    p0 = x[0:3, i0]
+    d = (x[0:2, i0:] - p0[0:2, None]).T
+    return SwingFlight(rotor, float(speed), t[i0:] - t[i0], d,
+                       float(p0[2] - np.min(x[2, i0:])))
+
+
+def swing_axis(flights: Sequence[SwingFlight]) -> float:
+    """The principal axis (mod pi) of the swings' peak displacements [rad]."""
+    P = np.zeros((2, 2))
+    for f in flights:
+        k = int(np.argmax(np.hypot(f.d[:, 0], f.d[:, 1])))
+        P += np.outer(f.d[k], f.d[k])
+    w, v = np.linalg.eigh(P)
+    a = v[:, int(np.argmax(w))]
+    return float(math.atan2(a[1], a[0]))
+
+
+class SwingLibrary:
+    """Measured swings of every single-rotor loss, at cruise speeds along
+    the track, with the four-rotor heading turned so the swing axis lies
+    along the track.
+
+    Attributes:
+      hover_flights_yaw0: the four hover swings at heading 0 (body frame).
+      hover_axis: their principal axis in the body frame [rad].
+      track_yaw_offset: body heading minus track heading that aligns the
+        hover swing axis with the track [rad].
+      speeds: the measured cruise speeds [m/s] (0, the four-rotor cruise
+        speed and 1.5 times it).
+      flights: {(rotor, speed): SwingFlight} in the track frame.
+    """
+
+    def __init__(self, config: Config, speeds: Sequence[float] | None = None,
+                 duration: float = DURATION):
+        hover = [fly_swing(config, r, 0.0, 0.0, duration) for r in (1, 2, 3, 4)]
+        self.hover_flights_yaw0 = hover
+        self.hover_axis = swing_axis(hover)
+        self.track_yaw_offset = -self.hover_axis
+        if speeds is None:
+            v = config.controller.position.cruise_speed
+            v = v if math.isfinite(v) else 1.0
+            speeds = (0.0, v, 1.5 * v)
+        self.speeds = sorted(float(s) for s in speeds)
+        self.flights: Dict[Tuple[int, float], SwingFlight] = {}
+        c, s_ = math.cos(self.hover_axis), math.sin(self.hover_axis)
+        for sp in self.speeds:
+            for k, r in enumerate((1, 2, 3, 4)):
+                if sp == 0.0:  # the heading-0 hover swing turned into the track frame (exact)
+                    f = hover[k]
+                    d = np.column_stack([c * f.d[:, 0] + s_ * f.d[:, 1],
+                                         -s_ * f.d[:, 0] + c * f.d[:, 1]])
+                    self.flights[(r, sp)] = dc.replace(f, d=d)
+                else:
+                    self.flights[(r, sp)] = fly_swing(config, r, sp, self.track_yaw_offset,
+                                                      duration)
+
+    def excursion_m(self) -> float:
+        """The largest swing in the library [m]."""
+        return max(f.excursion_m for f in self.flights.values())
+
+    def lateral_at(self, speed: float) -> float:
+        """The largest sideways (across-track) swing at a cruise speed [m]
+        (linear between the measured speeds, the last one beyond)."""
+        lat = [max(float(np.max(np.abs(self.flights[(r, s)].d[:, 1]))) for r in (1, 2, 3, 4))
+               for s in self.speeds]
+        return float(np.interp(speed, self.speeds, lat))
+
+    def lateral_m(self) -> float:
+        """The largest sideways (across-track) swing in the library [m]."""
+        return self.lateral_at(self.speeds[-1])
+
+    def displacement(self, rotor: int, speed: float, dt: float = 0.05) -> np.ndarray:
+        """(N, 2) track-frame swing of ``rotor`` at ``speed`` [m/s], linear
+        between the measured speeds (the last one beyond), every ``dt`` s."""
+        sp = self.speeds
+        speed = min(max(speed, sp[0]), sp[-1])
+        j = min(int(np.searchsorted(sp, speed, side="right")), len(sp) - 1)
+        i = max(j - 1, 0)
+        a, b = self.flights[(rotor, sp[i])], self.flights[(rotor, sp[j])]
+        w = 0.0 if j == i else (speed - sp[i]) / (sp[j] - sp[i])
+        ts = np.arange(0.0, min(a.t[-1], b.t[-1]) + 1e-9, dt)
+        da = np.column_stack([np.interp(ts, a.t, a.d[:, k]) for k in (0, 1)])
+        db = np.column_stack([np.interp(ts, b.t, b.d[:, k]) for k in (0, 1)])
+        return (1.0 - w) * da + w * db
+
+    def predict(self, p_xy, heading: float, speed: float, dt: float = 0.05) -> List[np.ndarray]:
+        """Predicted horizontal positions (N, 2) after each rotor's loss at
+        ``p_xy`` [m], moving at ``speed`` [m/s] along the track ``heading``
+        [rad] (the velocity's, or for a vehicle nearly at rest the body
+        heading less ``track_yaw_offset``)."""
+        c, s = math.cos(heading), math.sin(heading)
+        out = []
+        for r in (1, 2, 3, 4):
+            d = self.displacement(r, speed, dt)
+            out.append(np.column_stack([p_xy[0] + c * d[:, 0] - s * d[:, 1],
+                                        p_xy[1] + s * d[:, 0] + c * d[:, 1]]))
+        return out
+
+
+@functools.lru_cache(maxsize=8)
+def _library_cached(key: str) -> SwingLibrary:
+    return SwingLibrary(config_from_key(key))
+
+
+def swing_library(config: Config) -> SwingLibrary:
+    """The (per-process cached) swing library of a configuration."""
+    return _library_cached(config_key(config))
+
+
+def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: float = 0.0,
+                   dt: float = 0.1, track_yaw_offset: float | None = None):
+    """Exposure of a healthy flight (t (N,), plant state (17, N)) in ``world``.
+
+    At every ``dt`` of the flight, each rotor's loss is predicted by the
+    library (turned to the velocity heading, or to the body heading less the
+    offset when nearly still) and checked against the world with the hull
+    ``radius`` + ``margin``.  Returns a dict: ``exposure`` (exposed fraction
+    of the flight time), ``samples`` (t, exposed, worst predicted clearance
+    [m]) and ``intervals`` [[t0, t1], ...] of exposed time.
+    """
+    off = library.track_yaw_offset if track_yaw_offset is None else track_yaw_offset
+    ts = np.arange(t[0], t[-1] + 1e-9, dt)
+    rows = []
+    for tk in ts:
+        j = min(int(np.searchsorted(t, tk)), len(t) - 1)
+        p, v = x[0:3, j], x[3:5, j]
+        speed = math.hypot(v[0], v[1])
+        if speed < 0.05:
+            R = dynamics.rotation_matrix(list(x[6:10, j]))
+            heading = math.atan2(R[1][0], R[0][0]) - off
+        else:
+            heading = math.atan2(v[1], v[0])
+        worst = np.inf
+        for path in library.predict(p[0:2], heading, speed):
+            pts = np.column_stack([path, np.full(len(path), p[2])])
+            worst = min(worst, float(np.min(world.clearance(pts, radius))))
+        rows.append((float(tk), worst < margin, worst))
+    exposed = np.array([r[1] for r in rows], bool)
+    intervals = []
+    for k, e in enumerate(exposed):
+        if e and (k == 0 or not exposed[k - 1]):
+            intervals.append([rows[k][0], rows[k][0]])
+        if e:
+            intervals[-1][1] = rows[k][0] + dt
+    return {"exposure": float(np.mean(exposed)) if len(exposed) else 0.0,
+            "samples": rows, "intervals": intervals}
+
+
+def in_intervals(t: float, intervals, slack: float = 0.0) -> bool:
+    """True if time ``t`` [s] lies in one of ``intervals`` (widened by ``slack``)."""
+    return any(a - slack <= t <= b + slack for a, b in intervals)

@@ -81,9 +81,24 @@ def _route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_off
     return ex.t, ex.x, ex.end, flags, float(ex.t[-1])
 
 
-def _land_phase(config, world, lost, start: NodeState, t0, max_time=30.0):
+def landing_spot(world: World, xy, radius: float, clearance: float, search: float):
+    """The nearest point within ``search`` m of ``xy`` whose hull keeps
+    ``clearance`` [m] from every pillar and wall (0.1 m grid), or failing
+    that the point of largest clearance."""
+    g = np.arange(-search, search + 1e-9, 0.1)
+    gx, gy = np.meshgrid(g, g)
+    keep = gx ** 2 + gy ** 2 <= search ** 2 + 1e-9
+    c = np.column_stack([xy[0] + gx[keep], xy[1] + gy[keep], np.full(keep.sum(), world.altitude)])
+    clear = world.clearance(c, radius)
+    dist = np.hypot(gx[keep], gy[keep])
+    ok = clear >= clearance
+    k = int(np.argmin(np.where(ok, dist, np.inf))) if np.any(ok) else int(np.argmax(clear))
+    return c[k, 0:2].copy(), float(clear[k])
+
+
+def _land_phase(config, world, lost, start: NodeState, t0, spot, max_time=30.0):
     d, h = build_closed_loop(config, initial_failed=lost, log=True,
-                             goal=(start.x[0], start.x[1], -100.0), name="mission_land")
+                             goal=(spot[0], spot[1], -100.0), name="mission_land")
     # The set-point far below the ground keeps the descent at land_speed down
     # to contact (the altitude loop's speed limit), instead of slowing to 0.
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
@@ -281,7 +296,11 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         return finish("reached_goal", note="route finished before the failure time")
 
     if lost.kind == "three":
-        tB, xB, v = _land_phase(config, world, lost.failed, end, t_now)
+        spot, spot_clear = landing_spot(world, end.x[0:2], radius, pp.land_clearance,
+                                        pp.land_search_radius)
+        info["landing_target"] = spot.tolist()
+        info["landing_target_clearance_m"] = spot_clear
+        tB, xB, v = _land_phase(config, world, lost.failed, end, t_now, spot)
         segments.append(("hover and land (three rotors lost)", tB, xB))
         if v is None:
             return finish("crashed", note="no touchdown within the time limit")

@@ -82,6 +82,10 @@ class PositionGains:
     cruise_speed: float = 0.4
     # Descent speed of a hover-and-land [m/s].
     land_speed: float = 0.5
+    # Largest horizontal acceleration of a hover-and-land's guidance toward
+    # its landing spot [m/s^2] (a tilt of ~3 deg at 0.5); 0: no horizontal
+    # control.  Small enough for the one-rotor vehicle's 0.19 thrust margin.
+    land_accel_xy: float = 0.5
     # Time constant of the low-pass filter on the measured position and
     # velocity [s]: passes the 1-2 rad/s position loop, attenuates the
     # 16-36 rad/s precession of a spinning vehicle.

@@ -28,10 +28,10 @@ class PositionController(LeafSystem):
     ~0.25 m/s, which the PD must not chase.
 
     When the active case's thrust margin is below ``min_thrust_margin``
-    (``position_feasible`` is False, e.g. three rotors lost), the horizontal
-    demand is zero and the vertical loop only holds or lowers the altitude
-    towards ``position_desired[2]`` at no more than ``land_speed``: hover and
-    land.
+    (``position_feasible`` is False, e.g. three rotors lost), the vertical
+    loop only holds or lowers the altitude towards ``position_desired[2]`` at
+    no more than ``land_speed`` and the horizontal demand is limited to
+    ``land_accel_xy``: hover and land, pulled gently toward the landing spot.
 
     .. pydrake_system::
 
@@ -88,8 +88,19 @@ class PositionController(LeafSystem):
             ez = max(-g.max_position_error, min(g.max_position_error, ez))
             az = g.kp_z * ez - g.kd_z * x[5]
         else:
-            # Hover and land: a speed-limited approach to the desired altitude.
+            # Hover and land: a speed-limited approach to the desired altitude,
+            # and a gentle pull toward the desired landing spot.
             ax = ay = 0.0
+            if g.land_accel_xy > 0:
+                ex, ey = goal[0] - x[0], goal[1] - x[1]
+                e = math.hypot(ex, ey)
+                if e > g.max_position_error:
+                    ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
+                ax = g.kp_xy * ex - g.kd_xy * x[3]
+                ay = g.kp_xy * ey - g.kd_xy * x[4]
+                a = math.hypot(ax, ay)
+                if a > g.land_accel_xy:
+                    ax, ay = ax * g.land_accel_xy / a, ay * g.land_accel_xy / a
             vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
             az = g.kd_z * (vz_des - x[5])
         az = max(-g.max_accel_z, min(g.max_accel_z, az))

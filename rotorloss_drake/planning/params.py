@@ -40,6 +40,11 @@ class PlannerParams(PlannerSettings):
     hold_from_walls: bool = True
     # Hold after the spin-up and lambda ramp, before replanning [s].
     settle_after_transition: float = 2.0
+    # Hover and land (three lost): the landing spot is the nearest point
+    # within land_search_radius [m] whose hull keeps land_clearance [m] from
+    # pillars and walls (the guidance pulls the vehicle there as it descends).
+    land_clearance: float = 0.5
+    land_search_radius: float = 2.0
     # Speed at ground contact counted as a landing [m/s].
     safe_touchdown_speed: float = 1.0
     # Failure-aware route: wall time per reduced-clearance tier before the

@@ -71,16 +71,22 @@ def test_fig19_two_opposing_position_converges():
     assert not m["crashed"]
 
 
-def test_three_lost_holds_hover_but_no_position_control():
+def test_three_lost_holds_hover_with_only_gentle_guidance():
     cfg = Config()
     res = fly(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
               duration=10.0)
     m = res.metrics
-    # Thrust margin 0.19 < 0.25: position control declared infeasible.
-    assert m["position_control_feasible"] is False
-    assert 0.15 < m["thrust_margin"] < 0.25
+    # One rotor hovers at Omega_1 = 915.6 rad/s: margin (1000 / 915.6)^2 - 1.
+    assert m["thrust_margin"] == pytest.approx((1000.0 / 915.62) ** 2 - 1.0, abs=0.005)
+    assert m["position_control_feasible"] is False  # 0.19 < min_thrust_margin 0.25
     assert np.max(np.abs(res.x[2] - 3.0)) < 0.05  # altitude held
-    # No horizontal command: it stays near the start, not at the goal.
+    # The landing guidance (land_accel_xy = 0.5 m/s^2) still brings it the
+    # 1 m to the spot: a PD limited to 0.5 m/s^2 covers 1 m in ~3-4 s.
+    assert np.hypot(res.x[0, -1] - 1.0, res.x[1, -1]) < 0.05
+    # Without guidance there is no horizontal command: it stays near the start.
+    cfg.controller.position.land_accel_xy = 0.0
+    res = fly(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
+              duration=10.0)
     assert np.hypot(*res.x[0:2, -1]) < 0.2
 
 

@@ -195,6 +195,8 @@ class RoutePlan:
     route: np.ndarray  # (N, 2) waypoints [m], the start first
     tree: object  # the healthy RRT_FLY tree (None for a given world.route)
     info: dict  # margin, exposure, exposed intervals, route time, swing library
+    t: np.ndarray  # the route flown without failures: times [s] (N,)
+    x: np.ndarray  # ... and plant states (17, N)
 
 
 def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
@@ -231,7 +233,7 @@ def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
     info["route_time_s"] = float(free.t[-1])
     info["route_reached_goal"] = free.reached_goal
     info["route_min_clearance_m"] = free.min_clearance_m
-    return RoutePlan(route, tree, info)
+    return RoutePlan(route, tree, info, free.t, free.x)
 
 
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=0,
@@ -345,6 +347,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     if not rp.result.success:
         return finish("no_path")
     fl = rp.result.flight()
+    if len(fl) < 2:  # the vehicle already holds within the goal tolerance
+        return finish("reached_goal", note="the failure came at the goal: held there",
+                      goal_error_m=float(np.hypot(*(end.x[0:2] - np.asarray(world.goal)))))
     ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
                  duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
     segments.append(("replanned path (rotors lost)", ex.t, ex.x))

@@ -189,17 +189,32 @@ def main(argv=None):
     specs += [case_spec(a.seed, a.single + i, "staged") for i in range(a.staged)]
     for sp in specs:
         sp["levers"] = a.levers
-    # Cases sharing a route run in the same worker more often when grouped.
-    specs.sort(key=lambda s: (s["field"], s["route_seed"]))
+    # Single and staged cases alternate, so a run stopped early is balanced
+    # over fields and kinds.
+    single = [s for s in specs if s["kind"] == "single"]
+    staged = [s for s in specs if s["kind"] == "staged"]
+    specs = [s for pair in zip(single, staged) for s in pair]
+    specs += single[len(staged):] + staged[len(single):]
     t0 = time.perf_counter()
     rows = []
     path = os.path.join(a.out, "cases.jsonl")
+    # Resume: rows already written (same levers) are kept and not rerun.
+    for p in (path, path + ".part"):
+        if os.path.exists(p):
+            with open(p) as f:
+                rows = [json.loads(line) for line in f if line.strip()]
+            break
+    rows = [r for r in rows if r.get("levers") == a.levers]
+    done = {r["case_id"] for r in rows}
+    specs = [s for s in specs if s["case_id"] not in done]
     with cf.ProcessPoolExecutor(a.workers) as ex, open(path + ".part", "w") as f:
+        for row in rows:
+            f.write(json.dumps(row) + "\n")
         for row in ex.map(run_case, specs, chunksize=4):
             rows.append(row)
             f.write(json.dumps(row) + "\n")
             f.flush()
-            print(f"{len(rows)}/{len(specs)} case {row['case_id']} {row['outcome']} "
+            print(f"{len(rows)}/{len(specs) + len(done)} case {row['case_id']} {row['outcome']} "
                   f"({row['wall_s']:.1f} s)", flush=True)
     os.replace(path + ".part", path)
     s = summarise(sorted(rows, key=lambda r: r["case_id"]))

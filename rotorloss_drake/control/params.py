@@ -75,10 +75,10 @@ class PositionGains:
     # feedback on the same rotors needs headroom of its own.
     min_thrust_margin: float = 0.25
     # Largest horizontal speed the four-rotor loop asks for [m/s] (inf: no
-    # limit; the PD is then a*(e) = kp e - kd v).  Momentum at the loss adds
-    # to the transition swing (docs/planning.md: the envelope grows from
-    # 0.96 m at hover to 2.06 m at 1 m/s), so healthy cruise is slow.  The
-    # damaged cases are not limited: they are planned on their own flights.
+    # limit; the PD is then a = kp e - kd v).  Momentum at the loss adds to
+    # the transition swing (measured in docs/planning.md, "The transition
+    # envelope"), so healthy cruise is slow.  The damaged cases are not
+    # limited: they are planned on their own flights.
     cruise_speed: float = 0.4
     # Descent speed of a hover-and-land [m/s].
     land_speed: float = 0.5

@@ -1,0 +1,150 @@
+"""Mission safety (rotor loss near obstacles): the measured swing, the
+route's exposure, strike reporting and the reported strikes of the issue."""
+
+import dataclasses as dc
+import math
+
+import numpy as np
+import pytest
+
+from rotorloss_drake.config import Config
+from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure, swing_library
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.mission import _first_strike, landing_spot, prepare_route, run_mission
+from rotorloss_drake.planning.world import World, load_world
+from rotorloss_drake.mission_study import _world_path, wilson
+
+
+def test_hover_swing_is_symmetric_and_lies_on_the_diagonal():
+    lib = swing_library(Config())
+    exc = [f.excursion_m for f in lib.hover_flights_yaw0]
+    # The vehicle is symmetric under 90 deg turns with mirrored spins: the
+    # four hover swings are equally large (to 1 mm) ...
+    assert max(exc) - min(exc) < 1e-3
+    # ... and mirror images about the diagonal between rotors 1 and 2 (45 deg).
+    assert math.degrees(lib.hover_axis) % 180.0 == pytest.approx(45.0, abs=1.0)
+    # Turned along the track, the sideways part is under half the swing.
+    lat0 = max(float(np.max(np.abs(lib.flights[(r, 0.0)].d[:, 1]))) for r in (1, 2, 3, 4))
+    assert lat0 < 0.5 * max(exc)
+
+
+def _pure_lateral_library(lateral: float) -> SwingLibrary:
+    """A library whose every loss swings ``lateral`` m straight to the left
+    or right of the track (rotors 1, 2 left; 3, 4 right), at once."""
+    lib = SwingLibrary.__new__(SwingLibrary)
+    lib.track_yaw_offset = 0.0
+    lib.speeds = [0.0]
+    t = np.array([0.0, 1.0])
+    lib.flights = {}
+    for r in (1, 2, 3, 4):
+        side = 1.0 if r in (1, 2) else -1.0
+        lib.flights[(r, 0.0)] = SwingFlight(r, 0.0, t, np.array([[0.0, 0.0],
+                                                                 [0.0, side * lateral]]), 0.0)
+    return lib
+
+
+def test_exposure_of_a_hand_made_narrow_passage():
+    # Two pillars (radius 1) centred at y = 5 +/- 1.6 on x = 6: a passage of
+    # 1.2 m.  A vehicle (hull 0.25 m) flying along y = 5 at 1 m/s from x = 1
+    # to x = 11 (10 s) with a loss swinging it 0.5 m sideways touches a pillar
+    # where the swung centre (1.1 m from the pillar axis line) comes within
+    # 1.25 m (pillar + hull) of the axis: |x - 6| < sqrt(1.25^2 - 1.1^2) =
+    # 0.594 m, i.e. 1.19 s of 10 s.
+    world = World(bounds=[0, 12, 0, 10, 0, 6], pillars=[[6.0, 6.6, 1.0], [6.0, 3.4, 1.0]],
+                  start=[1.0, 5.0], goal=[11.0, 5.0])
+    t = np.linspace(0.0, 10.0, 2001)
+    x = np.zeros((17, len(t)))
+    x[0], x[1], x[2], x[3], x[6] = 1.0 + t, 5.0, 3.0, 1.0, 1.0
+    res = route_exposure(world, t, x, _pure_lateral_library(0.5), 0.25, margin=0.0, dt=0.01)
+    half = math.sqrt(1.25 ** 2 - (1.6 - 0.5) ** 2)
+    expected = 2 * half / 10.0
+    assert res["exposure"] == pytest.approx(expected, abs=0.003)
+    (a, b), = res["intervals"]
+    assert a == pytest.approx(5.0 - half, abs=0.02) and b == pytest.approx(5.0 + half, abs=0.02)
+    # A swing of 0.3 m leaves 0.05 m to the pillars: nothing is exposed.
+    assert route_exposure(world, t, x, _pure_lateral_library(0.3), 0.25)["exposure"] == 0.0
+
+
+def test_first_strike_names_pillar_and_wall():
+    world = World(bounds=[0, 10, 0, 10, 0, 6], pillars=[[5.0, 5.0, 1.0]])
+    t = np.array([0.0, 1.0, 2.0])
+    x = np.zeros((17, 3))
+    x[2] = 3.0
+    x[0], x[1] = [2.0, 3.9, 2.0], [5.0, 5.0, 5.0]  # hull 0.25 enters the pillar at t = 1
+    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "pillar")
+    x[0], x[1] = [2.0, 0.1, 2.0], [2.0, 2.0, 2.0]  # and the wall x = 0
+    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "wall")
+    x[0] = [2.0, 2.0, 2.0]
+    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (None, None)
+
+
+def test_landing_spot_keeps_clear_of_pillars_and_walls():
+    world = World(bounds=[0, 10, 0, 10, 0, 6], pillars=[[5.0, 5.0, 1.0]])
+    spot, clear = landing_spot(world, (0.3, 5.0), 0.25, 0.5, 2.0)
+    assert clear >= 0.5 and spot[0] >= 0.75 - 1e-9  # moved off the wall, just enough
+    assert spot[0] == pytest.approx(0.8, abs=0.051)
+    spot, clear = landing_spot(world, (6.3, 5.0), 0.25, 0.5, 2.0)
+    assert np.hypot(spot[0] - 5.0, spot[1] - 5.0) >= 1.75 - 1e-9
+
+
+def test_wilson_interval():
+    lo, hi = wilson(95, 100)
+    assert lo == pytest.approx(0.888, abs=0.001) and hi == pytest.approx(0.978, abs=0.001)
+
+
+def _pillar_pass_world():
+    # A straight route past one pillar whose surface is 0.2 m from the hull
+    # at the closest approach (x = 5, between the stops at x = 4 and 6).
+    return World(bounds=[0, 12, 0, 8, 0, 6], pillars=[[5.0, 3.0 + 1.0 + 0.25 + 0.2, 1.0]],
+                 start=[1.0, 3.0], goal=[9.0, 3.0],
+                 route=[[1.0, 3.0], [4.0, 3.0], [6.0, 3.0], [9.0, 3.0]])
+
+
+@pytest.mark.parametrize("rotor", [4, pytest.param(1, marks=pytest.mark.slow),
+                                   pytest.param(2, marks=pytest.mark.slow),
+                                   pytest.param(3, marks=pytest.mark.slow)])
+def test_failure_0_2_m_from_a_pillar_does_not_strike(rotor):
+    cfg, world = Config(), _pillar_pass_world()
+    rp = prepare_route(cfg, world)
+    k = int(np.argmin(np.hypot(rp.x[0] - 5.0, rp.x[1] - 4.45)))
+    assert rp.info["route_min_clearance_m"] == pytest.approx(0.2, abs=0.01)
+    assert np.hypot(*rp.x[3:5, k]) > 0.3  # cruising past it, not stopped
+    r = run_mission(cfg, world, [RotorFailure([rotor], float(rp.t[k]))], route=rp)
+    assert r.outcome == "reached_goal" and r.info["strike_time_s"] is None
+    # Measured 0.16-0.20 m (rotor 4: 0.159 m): it never closes more than 0.05 m.
+    assert r.min_clearance_m > 0.15
+
+
+def test_reported_pillar_strike_now_clear():
+    # The issue: rotor 1 at 9.03 s, seed 49 entered a pillar 0.94 m deep.
+    r = run_mission(Config(), load_world(), [RotorFailure([1], 9.03)], seed=49)
+    assert r.outcome == "reached_goal" and r.info["strike_with"] is None
+    assert r.min_clearance_m > 0.0
+
+
+def test_reported_wall_strike_now_clear():
+    # The issue's rotor 3 at 6.88 s, seed 22 struck the wall y = 0 on "another
+    # ten-pillar field" (not given); flown on both of the study's fields.
+    for field in ("field_a", "field_b"):
+        r = run_mission(Config(), load_world(_world_path(field)), [RotorFailure([3], 6.88)],
+                        seed=22)
+        assert r.outcome == "reached_goal", (field, r.info.get("strike_with"))
+
+
+def test_staged_three_rotor_landing_is_clear():
+    r = run_mission(Config(), load_world(), [RotorFailure([2, 4], 10.0), RotorFailure([3], 25.0)],
+                    seed=0)
+    assert r.outcome == "landed" and r.info["strike_time_s"] is None
+    assert r.info["touchdown_speed_m_s"] < Config().planner.safe_touchdown_speed
+    assert r.info["landing_target_clearance_m"] >= Config().planner.land_clearance
+
+
+def test_levers_can_be_turned_off():
+    from rotorloss_drake.mission_study import lever_config
+    cfg = lever_config("none")
+    assert not (cfg.planner.track_yaw or cfg.planner.failure_aware_route
+                or cfg.planner.hold_from_walls)
+    assert math.isinf(cfg.controller.position.cruise_speed)
+    assert dc.replace(lever_config("no_track_yaw").planner, track_yaw=True) == Config().planner
+    with pytest.raises(ValueError, match="allowed"):
+        lever_config("some")

@@ -212,28 +212,55 @@ def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: fl
                    dt: float = 0.1, track_yaw_offset: float | None = None):
     """Exposure of a healthy flight (t (N,), plant state (17, N)) in ``world``.
 
-    At every ``dt`` of the flight, each rotor's loss is predicted by the
-    library (turned to the velocity heading, or to the body heading less the
-    offset when nearly still) and checked against the world with the hull
-    ``radius`` + ``margin``.  Returns a dict: ``exposure`` (exposed fraction
-    of the flight time), ``samples`` (t, exposed, worst predicted clearance
-    [m]) and ``intervals`` [[t0, t1], ...] of exposed time.
+    At rest (below 0.05 m/s) the track heading is taken as the body heading
+    less the offset.  See :func:`exposure` for the rest and the result.
     """
     off = library.track_yaw_offset if track_yaw_offset is None else track_yaw_offset
+    rest = np.array([math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+                     for q in x[6:10].T]) - off
+    return exposure(world, t, x[0:3].T, x[3:5].T, rest, library, radius, margin, dt)
+
+
+def planned_exposure(world, flight, library: SwingLibrary, radius: float, margin: float = 0.0,
+                     dt: float = 0.1):
+    """Exposure estimated from a planned flight's positions alone (N, 4: t,
+    x, y, z): velocities by finite differences, at rest the heading of the
+    next motion.  For ranking candidate routes before one is flown."""
+    t, p = flight[:, 0], flight[:, 1:4]
+    ts = np.arange(t[0], t[-1] + 1e-9, 0.05)
+    p = np.column_stack([np.interp(ts, t, p[:, k]) for k in range(3)])
+    v = np.gradient(p[:, 0:2], ts, axis=0)
+    hd = np.arctan2(v[:, 1], v[:, 0])
+    moving = np.hypot(v[:, 0], v[:, 1]) >= 0.05
+    idx = np.flatnonzero(moving)
+    if len(idx):  # at rest: the heading of the next (else last) motion
+        nxt = np.minimum(np.searchsorted(idx, np.arange(len(ts))), len(idx) - 1)
+        hd = np.where(moving, hd, hd[idx[nxt]])
+    return exposure(world, ts, p, v, hd, library, radius, margin, dt)
+
+
+def exposure(world, t, p, v, rest_heading, library: SwingLibrary, radius: float,
+             margin: float = 0.0, dt: float = 0.1):
+    """Exposure of a flight: positions ``p`` (N, 3) [m], horizontal
+    velocities ``v`` (N, 2) [m/s] and the track heading used at rest [rad]
+    (N,), at times ``t`` (N,) [s].
+
+    At every ``dt`` each rotor's loss is predicted by the library (turned to
+    the velocity heading) and checked against the world with the hull
+    ``radius``; the sample is exposed if some prediction keeps less than
+    ``margin`` [m].  Returns a dict: ``exposure`` (exposed fraction of the
+    flight time), ``samples`` (t, exposed, worst predicted clearance [m]) and
+    ``intervals`` [[t0, t1], ...] of exposed time.
+    """
     ts = np.arange(t[0], t[-1] + 1e-9, dt)
     rows = []
     for tk in ts:
         j = min(int(np.searchsorted(t, tk)), len(t) - 1)
-        p, v = x[0:3, j], x[3:5, j]
-        speed = math.hypot(v[0], v[1])
-        if speed < 0.05:
-            R = dynamics.rotation_matrix(list(x[6:10, j]))
-            heading = math.atan2(R[1][0], R[0][0]) - off
-        else:
-            heading = math.atan2(v[1], v[0])
+        speed = math.hypot(v[j][0], v[j][1])
+        heading = float(rest_heading[j]) if speed < 0.05 else math.atan2(v[j][1], v[j][0])
         worst = np.inf
-        for path in library.predict(p[0:2], heading, speed):
-            pts = np.column_stack([path, np.full(len(path), p[2])])
+        for path in library.predict(p[j][0:2], heading, speed):
+            pts = np.column_stack([path, np.full(len(path), p[j][2])])
             worst = min(worst, float(np.min(world.clearance(pts, radius))))
         rows.append((float(tk), worst < margin, worst))
     exposed = np.array([r[1] for r in rows], bool)

@@ -148,12 +148,11 @@ def yaw_offset(config: Config):
     return swing_library(config).track_yaw_offset if config.planner.track_yaw else None
 
 
-def healthy_route(config: Config, world: World, seed, lateral: float):
-    """The failure-aware healthy route: RRT_FLY on four rotors whose edges
-    keep ``lateral`` [m] (the measured sideways swing), then half of it, then
-    the plain ``planner.clearance_margin``, beyond the hull - the first tier
-    that finds a path within ``planner.route_tier_time`` s.  Returns
-    (route (N, 2), tree, margin used [m])."""
+def _tiered_plan(config: Config, world: World, seed, lateral: float):
+    """RRT_FLY on four rotors whose edges keep ``lateral`` [m] (the measured
+    sideways swing), then half of it, then the plain
+    ``planner.clearance_margin``, beyond the hull: the first tier that finds
+    a path within ``planner.route_tier_time`` s.  Returns (plan, margin)."""
     pp = config.planner
     base = pp.clearance_margin
     tiers = [m for m in (base + lateral, base + 0.5 * lateral) if m > base] + [base]
@@ -163,11 +162,37 @@ def healthy_route(config: Config, world: World, seed, lateral: float):
         if k < len(tiers) - 1:  # the last tier has the full budget
             cfg = dc.replace(config, planner=dc.replace(
                 pp, max_time=min(pp.max_time, pp.route_tier_time)))
-        hp = plan_case(cfg, world, (), seed=seed, margin=m)
+        last = plan_case(cfg, world, (), seed=seed, margin=m)
+        if last.result.success:
+            return last, m
+    return last, None
+
+
+def healthy_route(config: Config, world: World, seed, lateral: float, library=None):
+    """The failure-aware healthy route: of ``planner.route_candidates``
+    tiered plans (planner seeds derived from ``seed``), the one of least
+    exposure estimated on its planned flight (ties: the shorter).  Returns
+    (route (N, 2), tree, margin used [m], candidates [(seed, margin,
+    exposure, length)])."""
+    from .envelope import planned_exposure
+    pp = config.planner
+    best, table, last = None, [], None
+    for k in range(max(1, pp.route_candidates)):
+        s = seed if k == 0 else int(np.random.default_rng([seed, k]).integers(0, 2 ** 31))
+        hp, m = _tiered_plan(config, world, s, lateral)
         last = hp
-        if hp.result.success:
-            return np.vstack([hp.start, waypoint_targets(hp)]), hp.result.tree, m
-    raise ValueError(f"no healthy route within budget: {last.result.message}")
+        if m is None:
+            continue
+        e = (planned_exposure(world, hp.result.flight(), library, config.vehicle.radius,
+                              pp.exposure_margin)["exposure"] if library is not None else 0.0)
+        table.append({"seed": s, "margin_m": m, "planned_exposure": e,
+                      "length_m": hp.result.path_length_m})
+        if best is None or (e, hp.result.path_length_m) < (best[2], best[0].result.path_length_m):
+            best = (hp, m, e)
+    if best is None:
+        raise ValueError(f"no healthy route within budget: {last.result.message}")
+    hp, m, _ = best
+    return np.vstack([hp.start, waypoint_targets(hp)]), hp.result.tree, m, table
 
 
 def _first_strike(world, segments, radius, interval):
@@ -217,7 +242,8 @@ def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
         info["route_margin_m"] = None
     else:
         lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
-        route, tree, margin = healthy_route(config, world, seed, lateral)
+        route, tree, margin, cands = healthy_route(config, world, seed, lateral, lib)
+        info["route_candidates"] = cands
         info["healthy_plan_nodes"] = tree.n
         info["route_margin_m"] = margin
     info["route"] = route.tolist()

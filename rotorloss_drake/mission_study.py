@@ -57,7 +57,8 @@ _ROUTES = {}
 
 # Named lever sets: "all" is the default configuration; "none" turns every
 # mission-safety lever off (the behaviour before them); "no_X" all but X.
-LEVERS = ("cruise_speed", "track_yaw", "failure_aware_route", "hold_from_walls")
+LEVERS = ("cruise_speed", "track_yaw", "failure_aware_route", "hold_from_walls",
+          "stiff_nominal", "route_candidates", "land_guidance")
 
 
 def lever_config(levers: str):
@@ -69,10 +70,16 @@ def lever_config(levers: str):
         {levers[3:]} if levers.startswith("no_") else set())
     if levers not in ("all", "none") and not (levers.startswith("no_") and levers[3:] in LEVERS):
         raise ValueError(f"--levers {levers!r}: allowed all, none, or no_ + one of {LEVERS}")
-    pp = cfg.planner
-    cfg.planner = dc.replace(pp, **{k: False for k in off if k != "cruise_speed"})
+    flags = ("track_yaw", "failure_aware_route", "hold_from_walls")
+    cfg.planner = dc.replace(cfg.planner, **{k: False for k in off if k in flags})
     if "cruise_speed" in off:
         cfg.controller.position.cruise_speed = float("inf")
+    if "stiff_nominal" in off:  # the four-rotor weights flown before (Q on n: 100)
+        cfg.controller.nominal.Q[0:2] = [100.0, 100.0]
+    if "route_candidates" in off:
+        cfg.planner.route_candidates = 1
+    if "land_guidance" in off:
+        cfg.controller.position.land_accel_xy = 0.0
     return cfg
 
 
@@ -204,7 +211,7 @@ def main(argv=None):
             with open(p) as f:
                 rows = [json.loads(line) for line in f if line.strip()]
             break
-    rows = [r for r in rows if r.get("levers") == a.levers]
+    rows = [r for r in rows if r.get("levers") == a.levers and r["outcome"] != "error"]
     done = {r["case_id"] for r in rows}
     specs = [s for s in specs if s["case_id"] not in done]
     with cf.ProcessPoolExecutor(a.workers) as ex, open(path + ".part", "w") as f:

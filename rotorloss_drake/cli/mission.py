@@ -89,7 +89,13 @@ def format_human(r):
     lines = [f"outcome {r['outcome']} ({'success' if r['success'] else 'failure'}); rotors "
              f"{','.join(map(str, r['failed']))} lost from {r['failure_time']:g} s",
              f"replanning {r['replan_time_s']:.2f} s; closest approach to a pillar "
-             f"{r['min_clearance_m']:.3f} m; flight {r['flight'][-1][0]:.1f} s"]
+             + ("-" if r['min_clearance_m'] is None else f"{r['min_clearance_m']:.3f} m")
+             + f"; flight {r['flight'][-1][0]:.1f} s",
+             f"route exposure {r['exposure']:.2f} (failure "
+             f"{'inside' if r['failure_in_exposure'] else 'outside'} it); transition swing "
+             f"{r.get('transition_excursion_m') or 0.0:.2f} m"]
+    if r.get("strike_time_s") is not None:
+        lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
     if "touchdown_speed_m_s" in r:
         lines.append(f"touchdown speed {r['touchdown_speed_m_s']:.2f} m/s at "
                      f"({r['landing_spot'][0]:.2f}, {r['landing_spot'][1]:.2f})")

@@ -48,7 +48,13 @@ def _three():  # paper: 100 on attitude, 1 s^2 on rates, R = 4
 
 def _nominal():
     # Four healthy rotors: (n_x, n_y, yaw, p, q, r), inputs (roll, pitch, yaw) [N].
-    return LqrWeights(Q=[100.0, 100.0, 4.0, 1.0, 1.0, 0.5], R=[1.0, 1.0, 1.0])
+    # 1000 on the reduced attitude: during the detection delay a stiffer
+    # four-rotor loop lets a lost rotor tip the vehicle less, which shrinks
+    # the transition swing (docs/planning.md, "The transition envelope";
+    # 100 was flown before).  The attitude poles move to about 41 rad/s,
+    # below the 67 rad/s motors: the loop stays stable with the motor time
+    # constant doubled, not tripled (3000 would not survive a doubling).
+    return LqrWeights(Q=[1000.0, 1000.0, 4.0, 1.0, 1.0, 0.5], R=[1.0, 1.0, 1.0])
 
 
 @dc.dataclass

@@ -49,7 +49,10 @@ class PlannerParams(PlannerSettings):
     safe_touchdown_speed: float = 1.0
     # Failure-aware route: wall time per reduced-clearance tier before the
     # next, smaller one is tried [s]; the last tier has max_time.
-    route_tier_time: float = 10.0
+    route_tier_time: float = 4.0
+    # Healthy routes planned (planner seeds derived from the mission's); the
+    # one of least exposure, estimated on its planned flight, is flown.
+    route_candidates: int = 4
     # Longest healthy route flight measured for the exposure [s].
     max_route_time: float = 240.0
     # A route sample is exposed if some rotor's predicted swing keeps less

@@ -145,6 +145,9 @@ def test_levers_can_be_turned_off():
     assert not (cfg.planner.track_yaw or cfg.planner.failure_aware_route
                 or cfg.planner.hold_from_walls)
     assert math.isinf(cfg.controller.position.cruise_speed)
+    assert cfg.controller.nominal.Q[0] == 100.0 and cfg.planner.route_candidates == 1
+    assert cfg.controller.position.land_accel_xy == 0.0
+    assert Config().controller.nominal.Q[0] == 1000.0  # lever_config copies, never mutates
     assert dc.replace(lever_config("no_track_yaw").planner, track_yaw=True) == Config().planner
     with pytest.raises(ValueError, match="allowed"):
         lever_config("some")

@@ -3,8 +3,8 @@ first seconds, measured by closed-loop flights, and the exposure of a route.
 
 After a single-rotor loss the four-rotor controller flies a three-rotor
 vehicle for the detection delay; the switch then flies the spin-up.  In
-those first ~1.5 s the vehicle swings sideways (0.95 m at hover with the
-paper's 0.1 s delay) before the position loop brings it back.  The swing is
+those first ~1.5 s the vehicle swings sideways (most of a metre at hover
+with the paper's 0.1 s delay) before the position loop brings it back.  The swing is
 a property of the closed loop, so it is measured here, not modelled: each
 :class:`SwingFlight` is a real Drake simulation of the mission's own
 closed loop (waypoint follower, hold on failure, detector, switch) from a
@@ -19,8 +19,8 @@ loss anywhere on a route: :meth:`SwingLibrary.predict`.  A route sample is
 of its flight time (:func:`route_exposure`).
 
 The swing axis: at hover the four rotors' swings lie close to one line in
-the body frame (for the default vehicle within +/-24 deg of the diagonal
-between rotors 1 and 2).  :attr:`SwingLibrary.track_yaw_offset` turns that
+the body frame (for the default vehicle, the diagonal between rotors 1 and
+2; tests/planning/test_mission_safety.py).  :attr:`SwingLibrary.track_yaw_offset` turns that
 measured axis along the track, so a loss swings the vehicle forward or back
 along its route rather than sideways into the pillars it passes.
 """

@@ -37,8 +37,8 @@ def _spinup():
     # Two opposing lost, along the level spin-up (r < r_bar); see design.py.
     # Light rate weights and a costlier input keep the low-r gains (where
     # roll is reached only through the rotor gyroscope) from over-tilting:
-    # measured after a rotor-4 loss at hover, 0.95 m horizontal excursion
-    # against 1.31 m with (100, 100, 1, 1) / 0.75 (docs/control.md).
+    # a smaller swing after a rotor loss at hover than (100, 100, 1, 1) /
+    # 0.75 (measured in docs/control.md).
     return LqrWeights(Q=[100.0, 100.0, 0.2, 0.2], R=[5.0])
 
 

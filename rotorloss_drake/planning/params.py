@@ -29,7 +29,8 @@ class PlannerParams(PlannerSettings):
     use_library: bool = True
     # After a failure on the route, the hold point retreats (within 1 m) to
     # keep this distance from the nearest pillar surface [m]: the vehicle
-    # radius 0.25 m + the measured single-loss excursion at hover, 0.95 m.
+    # radius 0.25 m + about the measured single-loss swing at hover
+    # (docs/planning.md, "The transition envelope").
     hold_clearance: float = 1.2
     # Levers of mission safety (docs/planning.md measures each): turn the
     # four-rotor heading so the swing axis lies along each leg; plan the

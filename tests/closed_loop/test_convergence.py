@@ -106,9 +106,11 @@ def test_in_flight_failure_from_healthy_hover(rotors):
     m = res.metrics
     assert not m["crashed"]
     assert m["final_case"] == rotors
-    # Measured: single loss 0.95 m excursion, 0.21 m altitude lost, settled
-    # 2.2 s after the failure; opposing pair 0.00 m (symmetric) and 0.15 m.
-    assert m["horizontal_excursion_m"] <= 1.0
+    # Measured: single loss 0.68 m excursion, 0.18 m altitude lost, settled
+    # 1.9 s after the failure; opposing pair 0.00 m (symmetric) and 0.15 m.
+    # Bound: the measured swing plus 10 % (it was 0.95 m with the earlier
+    # four-rotor weights, which this bound rejects).
+    assert m["horizontal_excursion_m"] <= 0.75
     assert m["altitude_lost_m"] < 0.5
     assert m["settling_time_after_failure"] is not None
     assert m["settling_time_after_failure"] < 6.0

@@ -217,18 +217,3 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
         handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)
-
-
-def start_simulator(config: Config, diagram, handles: ClosedLoopHandles, state, filt=None,
-                    t0: float = 0.0):
-    """A Simulator of ``diagram`` at the FLY accuracy (``planner.integrator_accuracy``),
-    at time ``t0`` [s], from the plant state (17) and filter state (6).
-    Returns (simulator, root context); call Initialize / AdvanceTo."""
-    from pydrake.systems.analysis import Simulator
-
-    sim = Simulator(diagram)
-    sim.get_mutable_integrator().set_target_accuracy(config.planner.integrator_accuracy)
-    ctx = sim.get_mutable_context()
-    ctx.SetTime(t0)
-    set_initial_conditions(diagram, handles, ctx, state, filt=filt)
-    return sim, ctx

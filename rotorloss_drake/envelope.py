@@ -65,10 +65,9 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     The set-point leads the vehicle by the distance at which the PD holds
     ``speed`` (kd v / kp), as on a route leg; at detection it holds.
     """
-    from pydrake.systems.analysis import Simulator
-
-    from .builders import build_closed_loop, set_initial_conditions
+    from .builders import build_closed_loop
     from .failure import RotorFailure
+    from .run import advance, start_simulator
 
     cfg = config
     if detection_delay is not None:
@@ -86,18 +85,13 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     x0 = np.array(dynamics.hover_state(cfg.vehicle, (0.0, 0.0, alt)))
     x0[3] = speed
     x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]
-    sim = Simulator(diagram)
-    sim.get_mutable_integrator().set_target_accuracy(cfg.planner.integrator_accuracy)
-    ctx = sim.get_mutable_context()
-    set_initial_conditions(diagram, h, ctx, x0)
+    sim, ctx = start_simulator(cfg, diagram, h, x0)
     sp = h.setpoint.GetMyContextFromRoot(ctx)
     s = sp.get_discrete_state(0).get_value().copy()
     s[5], s[6] = yaw_in_track, 0.0  # the first leg's heading is the track's
     sp.SetDiscreteState(0, s)
-    sim.Initialize()
-    sim.AdvanceTo(T_FAIL + duration)
-    log = h.state_log.FindLog(ctx)
-    t, x = log.sample_times(), log.data()
+    tr = advance(sim, h, T_FAIL + duration).trajectory
+    t, x = tr.t, tr.x
     i0 = int(np.searchsorted(t, T_FAIL))
     p0 = x[0:3, i0]
     d = (x[0:2, i0:] - p0[0:2, None]).T

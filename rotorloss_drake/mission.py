@@ -34,9 +34,8 @@ import time
 from typing import List, Sequence
 
 import numpy as np
-from pydrake.systems.framework import EventStatus
 
-from .builders import build_closed_loop, start_simulator
+from .builders import build_closed_loop
 from .config import Config
 from .envelope import in_intervals, route_exposure, swing_library
 from .failure import RotorFailure
@@ -45,7 +44,7 @@ from .planning.execute import execute
 from .planning.fly import NodeState
 from .planning.planner import plan_case, waypoint_targets
 from .planning.world import World, densify
-
+from .run import advance, ground_contact, resample, start_simulator
 
 
 @dc.dataclass
@@ -60,12 +59,11 @@ class MissionResult:
     info: dict
 
     def flight(self, dt=0.05) -> np.ndarray:
+        """(t, x, y, z) rows every ``dt`` s over all segments."""
         t = np.concatenate([s[1] for s in self.segments])
         x = np.concatenate([s[2] for s in self.segments], axis=1)
         order = np.argsort(t, kind="stable")
-        t, x = t[order], x[:, order]
-        ts = np.arange(t[0], t[-1] + 1e-9, dt)
-        return np.column_stack([ts] + [np.interp(ts, t, x[i]) for i in range(3)])
+        return resample(t[order], x[0:3, order], dt)
 
 
 def _route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offset):
@@ -101,22 +99,10 @@ def _land_phase(config, world, lost, start: NodeState, t0, spot, max_time=30.0):
                              goal=(spot[0], spot[1], -100.0), name="mission_land")
     # The set-point far below the ground keeps the descent at land_speed down
     # to contact (the altitude loop's speed limit), instead of slowing to 0.
-    sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
-    pctx = h.plant.GetMyContextFromRoot(ctx)
-    touch = {}
-
-    def monitor(_):
-        x = pctx.get_continuous_state_vector().CopyToVector()
-        if x[2] <= 0.0:
-            touch["v"] = x[3:6].copy()
-            return EventStatus.ReachedTermination(h.plant, "touchdown")
-        return EventStatus.DidNothing()
-
-    sim.set_monitor(monitor)
-    sim.Initialize()
-    sim.AdvanceTo(t0 + max_time)
-    log = h.state_log.FindLog(ctx)
-    return log.sample_times().copy(), log.data().copy(), touch.get("v")
+    sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
+    fl = advance(sim, h, t0 + max_time, [ground_contact()])
+    v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None
+    return fl.trajectory.t, fl.trajectory.x, v
 
 
 def _hold_point(t, x, window: float = 1.0):

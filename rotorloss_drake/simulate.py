@@ -5,14 +5,13 @@ import math
 from typing import List, Optional, Sequence
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
 from . import dynamics
-from .builders import build_closed_loop, set_initial_conditions
+from .builders import build_closed_loop
 from .config import Config
 from .equilibrium import equilibrium_state, solve_equilibrium
 from .failure import RotorFailure
+from .run import advance, ground_contact, resample, start_simulator
 
 ERROR_BAND_M = 0.3  # [m] the paper's steady-state error band (Fig. 18: 0.25-0.3 m)
 
@@ -36,10 +35,7 @@ class FlightResult:
 
     def resampled(self, dt: float = 0.05) -> np.ndarray:
         """(t, x, y, z) rows at a fixed step [s] (linear interpolation)."""
-        ts = np.arange(self.t[0], self.t[-1] + 1e-9, dt)
-        if ts[-1] < self.t[-1] - 1e-9:
-            ts = np.append(ts, self.t[-1])
-        return np.column_stack([ts] + [np.interp(ts, self.t, self.x[i]) for i in range(3)])
+        return resample(self.t, self.x[0:3], dt)
 
 
 def start_state(config: Config, start=(0.0, 0.0, 3.0), failed: Sequence[int] = ()):
@@ -81,24 +77,10 @@ def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     diagram, h = build_closed_loop(config, failures, initial_failed, goal)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
-    sim = Simulator(diagram)
-    ctx = sim.get_mutable_context()
-    set_initial_conditions(diagram, h, ctx, x0)
-    sim.get_mutable_integrator().set_target_accuracy(accuracy)
-    plant_ctx = h.plant.GetMyContextFromRoot(ctx)
-    crashed = [False]
-
-    def monitor(root_ctx):
-        if plant_ctx.get_continuous_state_vector().GetAtIndex(2) < 0.0:
-            crashed[0] = True
-            return EventStatus.ReachedTermination(h.plant, "ground contact")
-        return EventStatus.DidNothing()
-
-    sim.set_monitor(monitor)
-    sim.Initialize()
-    sim.AdvanceTo(duration)
-    log = h.state_log.FindLog(ctx)
-    t, x = log.sample_times(), log.data()
+    sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)
+    flight = advance(sim, h, duration, [ground_contact()])
+    crashed = [flight.reason == "ground contact"]
+    t, x = flight.trajectory.t, flight.trajectory.x
     sat = h.saturation_log.FindLog(ctx).data()
 
     # Reduced-attitude error at the end: |R^T n_des - n_bar| of the active case.

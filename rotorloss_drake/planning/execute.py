@@ -4,10 +4,10 @@ import dataclasses as dc
 from typing import Optional, Sequence
 
 import numpy as np
-from pydrake.systems.framework import EventStatus
 
-from ..builders import build_closed_loop, start_simulator
+from ..builders import build_closed_loop
 from ..config import Config
+from ..run import advance, arrived, ground_contact, resample, start_simulator
 from .fly import NodeState
 from .world import World, densify
 
@@ -24,8 +24,8 @@ class Execution:
     goal_error_m: float
 
     def flight(self, dt: float = 0.05) -> np.ndarray:
-        ts = np.arange(self.t[0], self.t[-1] + 1e-9, dt)
-        return np.column_stack([ts] + [np.interp(ts, self.t, self.x[i]) for i in range(3)])
+        """(t, x, y, z) rows every ``dt`` s."""
+        return resample(self.t, self.x[0:3], dt)
 
 
 def execute(config: Config, world: World, failed: Sequence[int], start: NodeState,
@@ -55,35 +55,17 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
                              track_yaw_offset=track_yaw_offset,
                              name="execute_plan")
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
-    fctx = h.measurement_filter.GetMyContextFromRoot(ctx)
-    pctx = h.plant.GetMyContextFromRoot(ctx)
-    wctx = h.setpoint.GetMyContextFromRoot(ctx)
-    flags = {"crashed": False, "reached": False}
     last = len(wps) - 1
-
-    def monitor(_):
-        x = pctx.get_continuous_state_vector().CopyToVector()
-        if x[2] < 0.0:
-            flags["crashed"] = True
-            return EventStatus.ReachedTermination(h.plant, "ground contact")
-        if stop_at_goal and h.setpoint.GetOutputPort("waypoint_index").Eval(wctx)[0] == last:
-            f = h.measurement_filter.get_output_port().Eval(fctx)
-            e = x[0:3] - wps[last]
-            if e.dot(e) < delta ** 2 and f[3:6].dot(f[3:6]) < sb ** 2:
-                flags["reached"] = True
-                return EventStatus.ReachedTermination(h.plant, "goal")
-        return EventStatus.DidNothing()
-
-    sim.set_monitor(monitor)
-    sim.Initialize()
-    sim.AdvanceTo(t0 + duration)
-    log = h.state_log.FindLog(ctx)
-    t, x = log.sample_times(), log.data()
+    stops = [ground_contact()]
+    if stop_at_goal:
+        stops.append(arrived(wps[last], delta, sb, last_waypoint=last))
+    fl = advance(sim, h, t0 + duration, stops)
+    t, x = fl.trajectory.t, fl.trajectory.x
     radius = config.vehicle.radius
     pts = densify(x[0:3].T, config.planner.check_interval)
     clear = world.clearance(pts, radius)
     pillar = world.pillar_clearance(pts, radius)
-    end = NodeState(pctx.get_continuous_state_vector().CopyToVector(),
-                    fctx.get_continuous_state_vector().CopyToVector())
-    return Execution(t, x, end, flags["reached"], flags["crashed"], bool(np.all(clear >= 0)),
+    end = NodeState(fl.x_end, fl.filt_end)
+    return Execution(t, x, end, fl.reason == "arrived", fl.reason == "ground contact",
+                     bool(np.all(clear >= 0)),
                      float(np.min(pillar)), float(np.linalg.norm(x[0:3, -1] - wps[last])))

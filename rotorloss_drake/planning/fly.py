@@ -28,13 +28,12 @@ import math
 from typing import Optional
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import EventStatus
 
 from .. import dynamics
 from ..builders import build_closed_loop, set_initial_conditions
 from ..config import Config
 from ..control.detector import FailureDetector
+from ..run import advance, arrived, ground_contact, start_simulator
 from ..simulate import settling_time, start_state
 from .rrt import SteerResult
 
@@ -105,37 +104,15 @@ class ClosedLoopFlyer:
         self.config = config
         self.failed = tuple(sorted(failed))
         self.altitude = float(altitude)
-        pp = config.planner
         label = "_".join(map(str, self.failed)) or "nominal"
         self.diagram, self.h = build_closed_loop(config, initial_failed=self.failed,
                                                  goal=(0.0, 0.0, altitude), log=True,
                                                  name=f"fly_{label}")
-        self.sim = Simulator(self.diagram)
-        self.sim.get_mutable_integrator().set_target_accuracy(pp.integrator_accuracy)
-        self.ctx = self.sim.get_mutable_context()
-        self._plant_ctx = self.h.plant.GetMyContextFromRoot(self.ctx)
-        self._filt_ctx = self.h.measurement_filter.GetMyContextFromRoot(self.ctx)
+        self.sim, self.ctx = start_simulator(config, self.diagram, self.h,
+                                             self.hover_node((0.0, 0.0)).x)
         self._log = self.h.state_log.FindMutableLog(self.ctx)
-        self._stop = None
-        self.sim.set_monitor(self._monitor)
         self.calls = 0
         self.sim_time = 0.0
-
-    def _monitor(self, root_ctx):
-        x = self._plant_ctx.get_continuous_state_vector()
-        if x.GetAtIndex(2) < 0.0:
-            self._status = "crashed"
-            return EventStatus.ReachedTermination(self.h.plant, "ground contact")
-        if self._stop is not None:
-            w, delta, vmax = self._stop
-            dx, dy = x.GetAtIndex(0) - w[0], x.GetAtIndex(1) - w[1]
-            dz = x.GetAtIndex(2) - self.altitude
-            if dx * dx + dy * dy + dz * dz < delta * delta:
-                f = self.h.measurement_filter.get_output_port().Eval(self._filt_ctx)
-                if f[3] * f[3] + f[4] * f[4] + f[5] * f[5] < vmax * vmax:
-                    self._status = "reached"
-                    return EventStatus.ReachedTermination(self.h.plant, "reached")
-        return EventStatus.DidNothing()
 
     def hover_node(self, xy) -> NodeState:
         """The case's relaxed (or level) hover at ``xy``, at rest."""
@@ -158,19 +135,16 @@ class ClosedLoopFlyer:
                                          self.h.designs[self.failed].case.health,
                                          FailureDetector.NEVER)
         self._log.Clear()
-        self._stop = None if stop is None else (np.asarray(target_xy, float), stop[0], stop[1])
-        self._status = "timeout"
-        self.sim.Initialize()
-        self.sim.AdvanceTo(horizon)
+        stops = [ground_contact()]
+        if stop is not None:
+            stops.append(arrived((target_xy[0], target_xy[1], self.altitude), stop[0], stop[1]))
+        fl = advance(self.sim, self.h, horizon, stops, log=self._log)
         self.calls += 1
         self.sim_time += ctx.get_time()
-        data = self._log.data()
-        traj = np.column_stack([self._log.sample_times(), data[0:3].T])
-        xs = self._plant_ctx.get_continuous_state_vector().CopyToVector()
-        fs = self._filt_ctx.get_continuous_state_vector().CopyToVector()
-        if self._status == "timeout" and stop is None:
-            self._status = "done"
-        return self._status, traj, NodeState(xs, fs)
+        traj = np.column_stack([fl.trajectory.t, fl.trajectory.x[0:3].T])
+        status = {"ground contact": "crashed", "arrived": "reached"}.get(
+            fl.reason, "timeout" if stop is not None else "done")
+        return status, traj, NodeState(fl.x_end, fl.filt_end)
 
 
 @dc.dataclass

@@ -17,7 +17,7 @@ from .control.setpoint import PositionSetpoint
 from .control.switch import ControllerSwitch
 from .control.waypoints import WaypointFollower
 from .failure import FailureSchedule, RotorFailure
-from .failure_cases import FailureCase
+from .failure_cases import FailureCase, port_label
 from .plant import RotorLossQuadrotor
 
 
@@ -153,7 +153,7 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
 
     att, mix = {}, {}
     for c, d in designs.items():
-        label = "nominal" if not c else "lost_" + "_".join(map(str, c))
+        label = port_label(c)
         a = b.AddNamedSystem(f"attitude_{label}",
                              ReducedAttitudeController(d, cp.transition))
         m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))

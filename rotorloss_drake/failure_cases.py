@@ -28,6 +28,16 @@ from .failure import parse_rotor_set
 KINDS = ("none", "one", "two_opposing", "two_adjacent", "three")
 
 
+def lost_rotors(health) -> Tuple[int, ...]:
+    """The rotor numbers whose health (4 values, a list is fastest) is <= 0."""
+    return tuple(i + 1 for i in range(4) if health[i] <= 0.0)
+
+
+def port_label(failed) -> str:
+    """A lost-rotor set as a port/system name part: "nominal" or "lost_2_4"."""
+    return "nominal" if not failed else "lost_" + "_".join(map(str, failed))
+
+
 def _next(i: int, step: int = 1) -> int:
     return (i - 1 + step) % 4 + 1
 
@@ -42,6 +52,11 @@ class FailureCase:
     def of(failed) -> "FailureCase":
         """From an iterable of rotor numbers or a comma list ("2,4")."""
         return FailureCase(parse_rotor_set(failed))
+
+    @staticmethod
+    def from_health(health) -> "FailureCase":
+        """The case of a health vector (4): rotors at health <= 0 are lost."""
+        return FailureCase(lost_rotors(list(health)))
 
     @property
     def kind(self) -> str:
@@ -139,4 +154,9 @@ class FailureCase:
         return M, c, names
 
     def label(self) -> str:
+        """"none" or the comma list ("2,4")."""
         return "none" if not self.failed else ",".join(map(str, self.failed))
+
+    def port_label(self) -> str:
+        """"nominal" or "lost_2_4" (system and port names)."""
+        return port_label(self.failed)

@@ -12,8 +12,6 @@ from .config import Config
 
 
 def _angles_figure(t, x, path, title):
-    import matplotlib
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     from . import dynamics
@@ -38,7 +36,7 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     """Write Figs. 2-21 into ``out_dir``; returns the file paths."""
     from .control.design import design_case
     from .equilibrium import minimum_rate_equilibrium, sweep_lambda
-    from .openloop import CASES, simulate_case
+    from .openloop import CASES, equilibrium_open_loop, simulate_case
     from .planning.planner import plan_case
     from .planning.world import load_world
     from .plotting.closed_loop_figures import plot_flight
@@ -46,7 +44,6 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     from .plotting.openloop_figures import write_case_figures
     from .plotting.planning_figures import plot_plan
     from .simulate import fly, start_state
-    from .studies import equilibrium_open_loop
 
     cfg = config or Config()
     os.makedirs(out_dir, exist_ok=True)

@@ -207,25 +207,31 @@ def build_openloop_diagram(case: str, vehicle: VehicleParams,
         settings.profile, z_amplitude=0.0, roll_amplitude=0.0, pitch_amplitude=0.0,
         yaw_amplitude=0.0)
     period = settings.log_period if case == "profile" else settings.rotor_off_log_period
+    command = RotorSpeedProfile(vehicle.hover_rotor_speed(), params, lost)
+    return open_loop_diagram(vehicle, command, lost, period, f"openloop_{case}")
+
+
+def open_loop_diagram(vehicle: VehicleParams, command, lost, period: float, name: str):
+    """Plant fed by the source system ``command`` (its ``rotor_speed_command``
+    port), the ``lost`` rotors failed from t = 0, and loggers of the state and
+    the command every ``period`` s.  Returns ``(diagram, handles)``."""
     builder = DiagramBuilder()
     plant = builder.AddNamedSystem("plant", RotorLossQuadrotor(vehicle))
-    command = builder.AddNamedSystem(
-        "command", RotorSpeedProfile(vehicle.hover_rotor_speed(), params, lost))
+    command = builder.AddNamedSystem("command", command)
     failures = [RotorFailure(rotors=list(lost), time=0.0, health=0.0)] if lost else []
     failure = builder.AddNamedSystem("failure", FailureSchedule(failures))
     state_logger = builder.AddNamedSystem(
         "state_logger", VectorLogSink(dynamics.STATE_SIZE, period))
     command_logger = builder.AddNamedSystem(
         "command_logger", VectorLogSink(4, period))
-    builder.Connect(command.get_rotor_speed_command_output_port(),
-                    plant.get_rotor_speed_command_input_port())
+    cmd = command.GetOutputPort("rotor_speed_command")
+    builder.Connect(cmd, plant.get_rotor_speed_command_input_port())
     builder.Connect(failure.GetOutputPort("rotor_health"),
                     plant.get_rotor_health_input_port())
     builder.Connect(plant.get_state_output_port(), state_logger.get_input_port())
-    builder.Connect(command.get_rotor_speed_command_output_port(),
-                    command_logger.get_input_port())
+    builder.Connect(cmd, command_logger.get_input_port())
     diagram = builder.Build()
-    diagram.set_name(f"openloop_{case}")
+    diagram.set_name(name)
     handles = {"plant": plant, "command": command, "failure": failure,
                "state_logger": state_logger, "command_logger": command_logger}
     return diagram, handles
@@ -304,3 +310,48 @@ def write_csv(result: OpenLoopResult, path) -> None:
                              result.commands])
     np.savetxt(path, table, delimiter=",", header=",".join(CSV_COLUMNS), comments="",
                fmt="%.9g")
+
+
+class ConstantRotorCommand(LeafSystem):
+    """Constant rotor-speed command [rad/s] on a named port.
+
+    .. pydrake_system::
+
+        name: ConstantRotorCommand
+        output_ports:
+        - rotor_speed_command
+    """
+
+    def __init__(self, speeds):
+        super().__init__()
+        self._speeds = np.asarray(speeds, dtype=float)
+        self.DeclareVectorOutputPort("rotor_speed_command", 4,
+                                     lambda ctx, out: out.SetFromVector(self._speeds))
+
+
+def equilibrium_open_loop(failed, config, duration: float = 5.0, lam=None,
+                          level_start: bool = False):
+    """From the relaxed hover of ``failed``, hold its rotor speeds (no
+    feedback) for ``duration`` s (paper Figs. 12-13).  Returns (t, x (17, N),
+    equilibrium).
+
+    ``level_start``: start level (roll = pitch = 0) with the equilibrium's
+    body rates and rotor speeds - the paper's Figs. 12-13 appear to start
+    so (their roll and pitch oscillate); from the exact equilibrium
+    attitude the Z-Y-X roll and pitch are constant."""
+    from .equilibrium import equilibrium_state, solve_equilibrium
+    eq = solve_equilibrium(failed, config.vehicle, lam)
+    d, h = open_loop_diagram(config.vehicle, ConstantRotorCommand(eq.rotor_speeds),
+                             eq.case.failed, 0.005, "equilibrium_open_loop")
+    sim = Simulator(d)
+    sim.get_mutable_integrator().set_target_accuracy(1e-6)
+    ctx = sim.get_mutable_context()
+    x0 = equilibrium_state(eq, (0.0, 0.0, 3.0), config.vehicle)
+    if level_start:
+        x0[3:6] = 0.0
+        x0[6:10] = [1.0, 0.0, 0.0, 0.0]
+    h["plant"].GetMyContextFromRoot(ctx).SetContinuousState(x0)
+    sim.Initialize()
+    sim.AdvanceTo(duration)
+    lg = h["state_logger"].FindLog(ctx)
+    return lg.sample_times(), lg.data(), eq

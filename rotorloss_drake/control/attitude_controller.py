@@ -7,6 +7,7 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from .. import dynamics
+from ..failure_cases import lost_rotors
 from .design import CaseDesign
 from .params import TransitionParams
 
@@ -66,7 +67,7 @@ class ReducedAttitudeController(LeafSystem):
         if not self._k_int:
             return
         h = self._health_in.Eval(context).tolist()
-        if tuple(i + 1 for i in range(4) if h[i] <= 0.0) != self.design.case.failed:
+        if lost_rotors(h) != self.design.case.failed:
             derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
             return
         d, pt = self.phase(context)

@@ -5,6 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
+from ..failure_cases import lost_rotors
 from ..params import VehicleParams
 from .params import PositionGains
 
@@ -62,7 +63,7 @@ class PositionController(LeafSystem):
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
         h = self._health.Eval(context).tolist()
-        failed = tuple(i + 1 for i in range(4) if h[i] <= 0.0)
+        failed = lost_rotors(h)
         g = self._g
         vp = self._vp
         ez = goal[2] - x[2]

@@ -2,6 +2,8 @@
 
 from pydrake.systems.framework import LeafSystem
 
+from ..failure_cases import FailureCase, lost_rotors, port_label
+
 
 class ControllerSwitch(LeafSystem):
     """Passes on the rotor-speed command of the controller matching the
@@ -27,7 +29,7 @@ class ControllerSwitch(LeafSystem):
         self._cmd = {}
         self._sat = {}
         for case in cases:
-            label = "nominal" if not case else "lost_" + "_".join(map(str, case))
+            label = port_label(case)
             self._cmd[tuple(case)] = self.DeclareVectorInputPort(f"rotor_speed_command_{label}", 4)
             self._sat[tuple(case)] = self.DeclareVectorInputPort(f"saturation_{label}", 4)
         self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_cmd)
@@ -35,9 +37,9 @@ class ControllerSwitch(LeafSystem):
 
     def active_case(self, context) -> tuple:
         h = self._health.Eval(context).tolist()
-        case = tuple(i + 1 for i in range(4) if h[i] <= 0.0)
+        case = lost_rotors(h)
         if case not in self._cmd:
-            known = ", ".join("none" if not c else ",".join(map(str, c)) for c in self._cmd)
+            known = ", ".join(FailureCase(c).label() for c in self._cmd)
             raise RuntimeError(f"no controller for lost rotors {case} in this diagram "
                                f"(it has: {known})")
         return case

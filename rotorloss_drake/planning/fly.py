@@ -33,6 +33,7 @@ from .. import dynamics
 from ..builders import build_closed_loop, set_initial_conditions
 from ..config import Config
 from ..control.detector import FailureDetector
+from ..failure_cases import port_label
 from ..run import advance, arrived, ground_contact, start_simulator
 from ..simulate import settling_time, start_state
 from .rrt import SteerResult
@@ -104,7 +105,7 @@ class ClosedLoopFlyer:
         self.config = config
         self.failed = tuple(sorted(failed))
         self.altitude = float(altitude)
-        label = "_".join(map(str, self.failed)) or "nominal"
+        label = port_label(self.failed)
         self.diagram, self.h = build_closed_loop(config, initial_failed=self.failed,
                                                  goal=(0.0, 0.0, altitude), log=True,
                                                  name=f"fly_{label}")

@@ -16,14 +16,11 @@ from __future__ import annotations
 import math
 import os
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Circle, FancyArrowPatch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, FancyArrowPatch  # noqa: E402
-
-from ..params import VehicleParams  # noqa: E402
+from ..params import VehicleParams
 
 _DPI = 130  # [dots per inch] of the saved PNG
 _ZERO = 1e-9  # coefficients below this are left out of a formula

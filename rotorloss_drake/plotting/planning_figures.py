@@ -1,9 +1,6 @@
 """Figs. 20-21: the explored RRT_FLY tree, the solution and the pillars."""
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 
 def _field_axes(world):

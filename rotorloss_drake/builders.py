@@ -74,14 +74,32 @@ def _measurement_filter(time_constant: float):
     return d, filt
 
 
-def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
+@dc.dataclass
+class WaypointOptions:
+    """A route for the closed loop: a WaypointFollower replaces the fixed
+    set-point (see :class:`rotorloss_drake.control.waypoints.WaypointFollower`)."""
+
+    waypoints: np.ndarray  # (N, 3) positions [m]
+    # The next waypoint once within this distance [m] ...
+    radius: float = 0.3
+    # ... with a filtered speed below this [m/s] (inf: pass through).
+    speed: float = np.inf
+    # Freeze the set-point where the vehicle is when a failure is detected.
+    hold_on_failure: bool = False
+    # The hold point retreats from these pillars ([x, y, r] rows) and walls
+    # ([x_min, x_max, y_min, y_max]) up to this clearance [m].
+    hold_pillars: Optional[object] = None
+    hold_walls: Optional[object] = None
+    hold_clearance: float = 0.0
+    # Four-rotor heading = leg heading + this [rad]; None: the fixed heading.
+    track_yaw_offset: Optional[float] = None
+
+
+def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                       initial_failed: Sequence[int] = (), goal=(0.0, 0.0, 3.0),
                       extra_cases: Sequence[Sequence[int]] = (), log: bool = True,
                       meshcat=None, name: str = "rotorloss_closed_loop",
-                      waypoints=None, waypoint_radius: float = 0.3,
-                      waypoint_speed: float = np.inf, hold_on_failure: bool = False,
-                      hold_pillars=None, hold_clearance: float = 0.0,
-                      track_yaw_offset=None, hold_walls=None):
+                      route: Optional[WaypointOptions] = None):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -92,14 +110,8 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
       log: add per-step loggers of the plant state, command and saturation.
       meshcat: a pydrake Meshcat to draw the vehicle in while simulating
         (a QuadrotorVisualizer named "visualizer"); None: no visualisation.
-      waypoints: (N, 3) positions [m]; if given, a WaypointFollower replaces
-        the fixed set-point (next waypoint within ``waypoint_radius`` with a
-        filtered speed below ``waypoint_speed``; ``hold_on_failure`` freezes
-        the set-point where the vehicle is when a failure is detected, moved
-        away from ``hold_pillars`` and ``hold_walls`` ([x_min, x_max, y_min,
-        y_max]) up to ``hold_clearance`` [m]);
-        ``track_yaw_offset`` [rad], if given, turns the four-rotor heading
-        with each leg (see WaypointFollower).
+      route: if given, a WaypointFollower on its waypoints replaces the
+        fixed set-point (see :class:`WaypointOptions`).
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
@@ -124,14 +136,15 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
     schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
     detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay))
-    if waypoints is None:
+    if route is None:
         setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal, cp.yaw_desired))
     else:
         h0 = FailureCase(tuple(sorted(initial_failed))).health
+        r = route
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
-            waypoints, waypoint_radius, waypoint_speed, hold_on_failure, h0, hold_pillars,
-            hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=track_yaw_offset,
-            walls=hold_walls))
+            r.waypoints, r.radius, r.speed, r.hold_on_failure, h0, r.hold_pillars,
+            r.hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=r.track_yaw_offset,
+            walls=r.hold_walls))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
@@ -142,7 +155,7 @@ def build_closed_loop(config: Config, failures: Sequence[RotorFailure] = (),
     b.AddSystem(meas)
     b.Connect(plant.get_state_output_port(), meas.GetInputPort("state"))
     b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
-    if waypoints is not None:
+    if route is not None:
         b.Connect(meas.GetOutputPort("position_velocity"),
                   setpoint.GetInputPort("position_velocity"))
         b.Connect(detector.GetOutputPort("detected_health"),

@@ -1,6 +1,7 @@
-"""Rendered block diagrams of every builder, kept in ``diagrams/``.
+"""Rendered block diagrams of every builder, kept in the repository's ``diagrams/``.
 
-``rotorloss diagrams`` rewrites ``diagrams/<name>.dot`` (Drake's
+``rotorloss diagrams`` writes ``<out>/<name>.dot`` (default ``./diagrams``,
+relative to the working directory - never inside the installed package; Drake's
 ``GetGraphvizString``, with Drake's run-dependent system ids renumbered in
 order of appearance so the file is reproducible) and ``<name>.svg``
 (Graphviz ``dot``).  ``tests/unit/test_diagrams.py`` fails when a
@@ -15,8 +16,7 @@ import subprocess
 from .config import Config
 from .failure import RotorFailure
 
-DIAGRAMS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))),
-                            "diagrams")
+DIAGRAMS_DIR = "diagrams"  # default output, relative to the working directory
 
 
 def _closed_loop_nominal(cfg):

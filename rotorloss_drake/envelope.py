@@ -65,7 +65,7 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     The set-point leads the vehicle by the distance at which the PD holds
     ``speed`` (kd v / kp), as on a route leg; at detection it holds.
     """
-    from .builders import build_closed_loop
+    from .builders import WaypointOptions, build_closed_loop
     from .failure import RotorFailure
     from .run import advance, start_simulator
 
@@ -77,11 +77,11 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     lead = g.kd_xy * speed / g.kp_xy
     alt = 3.0
     wps = np.array([[lead, 0.0, alt], [lead + 10.0, 0.0, alt]])
+    route = WaypointOptions(wps, 0.0, hold_on_failure=True,
+                            track_yaw_offset=(yaw_in_track if track_yaw_offset is None
+                                              else track_yaw_offset))
     diagram, h = build_closed_loop(cfg, failures=[RotorFailure([rotor], T_FAIL)], log=True,
-                                   waypoints=wps, waypoint_radius=0.0, hold_on_failure=True,
-                                   track_yaw_offset=(yaw_in_track if track_yaw_offset is None
-                                                     else track_yaw_offset),
-                                   name="swing")
+                                   route=route, name="swing")
     x0 = np.array(dynamics.hover_state(cfg.vehicle, (0.0, 0.0, alt)))
     x0[3] = speed
     x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]

@@ -42,7 +42,7 @@ from .failure import RotorFailure
 from .failure_cases import FailureCase
 from .planning.execute import execute
 from .planning.fly import NodeState
-from .planning.planner import plan_case, waypoint_targets
+from .planning.planner import plan_case, prune_tree, waypoint_targets
 from .planning.world import World, densify
 from .run import advance, ground_contact, resample, start_simulator
 
@@ -113,20 +113,6 @@ def _hold_point(t, x, window: float = 1.0):
         return x[0:2, -1].copy()
     dt = np.diff(t[i])
     return (x[0:2, i][:, :-1] * dt).sum(axis=1) / dt.sum()
-
-
-def prune_tree(tree, world, radius, keep_clearance, interval):
-    """Invalidate healthy-tree nodes whose edge (or an ancestor's) comes
-    closer than ``keep_clearance`` to an obstacle.  Returns surviving xy."""
-    bad = set()
-    for i in range(1, tree.n):
-        e = tree.edges[i]
-        if e is not None and not world.segment_free(e[:, 1:4], radius + keep_clearance,
-                                                    interval):
-            bad.update(tree.descendants(i))
-    for i in bad:
-        tree.valid[i] = False
-    return np.array([tree.xy[i] for i in range(tree.n) if tree.valid[i]]).reshape(-1, 2), len(bad)
 
 
 def yaw_offset(config: Config):
@@ -210,9 +196,11 @@ class RoutePlan:
     x: np.ndarray  # ... and plant states (17, N)
 
 
-def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
+def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     """Plan the failure-aware healthy route, fly it without failures and
-    compute its exposure (steps 0 of the module docstring)."""
+    compute its exposure (step 0 of the module docstring); ``seed`` defaults
+    to ``planner.seed``."""
+    seed = config.planner.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     pp, cp = config.planner, config.controller
@@ -248,10 +236,12 @@ def prepare_route(config: Config, world: World, seed=0) -> RoutePlan:
     return RoutePlan(route, tree, info, free.t, free.x)
 
 
-def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=0,
+def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
                 progress=None, route: RoutePlan | None = None) -> MissionResult:
     """The whole mission (see the module docstring).  ``route``: a
-    :func:`prepare_route` result for this world and seed, to reuse."""
+    :func:`prepare_route` result for this world and seed, to reuse;
+    ``seed`` defaults to ``planner.seed``."""
+    seed = config.planner.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     if not failures:

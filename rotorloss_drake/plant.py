@@ -23,7 +23,6 @@ def RotorLossQuadrotor_(T):
         - rotor_health
         output_ports:
         - state
-        - pose
 
     - ``rotor_speed_command`` (4) [rad/s]: commanded rotor speeds; the motors
       saturate them to [0, max_rotor_speed] and follow with a first-order lag.
@@ -31,7 +30,6 @@ def RotorLossQuadrotor_(T):
       no drag torque, no rotor inertia, spins down).  Unconnected = healthy.
     - ``state`` (17): p_W [m], v_W [m/s], q_WB (w, x, y, z), w_B [rad/s],
       actual rotor speeds [rad/s]; see :mod:`rotorloss_drake.dynamics`.
-    - ``pose`` (7): p_W [m] and the normalised q_WB, for visualisation.
     """
 
     class Impl(LeafSystem_[T]):
@@ -46,8 +44,6 @@ def RotorLossQuadrotor_(T):
             self._state_index = self.DeclareContinuousState(
                 BasicVector_[T](np.array(x0)), num_q=0, num_v=0, num_z=dynamics.STATE_SIZE)
             self._state_out = self.DeclareStateOutputPort("state", self._state_index)
-            self._pose_out = self.DeclareVectorOutputPort(
-                "pose", 7, self._calc_pose, prerequisites_of_calc={self.all_state_ticket()})
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, vehicle=other.vehicle, converter=converter)
@@ -62,9 +58,6 @@ def RotorLossQuadrotor_(T):
         def get_state_output_port(self):
             return self._state_out
 
-        def get_pose_output_port(self):
-            return self._pose_out
-
         # Dynamics -----------------------------------------------------------
         def _health(self, context):
             if self._health_port.HasValue(context):
@@ -76,12 +69,6 @@ def RotorLossQuadrotor_(T):
             cmd = self._cmd_port.Eval(context).tolist()
             xd = dynamics.plant_derivatives(x, cmd, self._health(context), self.vehicle, self._geo)
             derivatives.get_mutable_vector().SetFromVector(np.array(xd))
-
-        def _calc_pose(self, context, output):
-            x = context.get_continuous_state_vector().CopyToVector()
-            q = x[dynamics.QUAT]
-            out = np.concatenate([x[dynamics.POS], q / np.sqrt(q.dot(q))])
-            output.SetFromVector(out)
 
         def set_state(self, context, x):
             """Write a 17-vector into this plant's state in ``context``."""

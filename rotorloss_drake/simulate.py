@@ -74,7 +74,8 @@ def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     """
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
-    diagram, h = build_closed_loop(config, failures, initial_failed, goal)
+    diagram, h = build_closed_loop(config, failures=failures, initial_failed=initial_failed,
+                                   goal=goal)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
     sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)

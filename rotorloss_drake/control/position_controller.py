@@ -17,10 +17,9 @@ class PositionController(LeafSystem):
     The attitude controller of the active case turns F_des into the desired
     thrust direction ``n_des = F_des / |F_des|`` and magnitude
     ``T_des = |F_des| / n_z_bar`` (eq. 36).  Horizontal and vertical gains are
-    separate.  The loop is slower than the attitude loop: its poles are at
-    -1.10 +/- 0.51j (sqrt(kp_xy) = 1.22 rad/s) against slowest attitude
-    decay rates of 1.9-2.8 1/s and thrust-direction modes at 10-36 rad/s
-    (docs/control.md) - a separation of about 2x in decay rate, not more.
+    separate.  The loop is slower than the attitude loop (s^2 + kd s + kp
+    per axis; the separation from the attitude modes is measured in
+    docs/control.md).
 
     Its input is the position and velocity through a first-order low-pass
     filter (``velocity_filter_time_constant``, built in the diagram from

@@ -5,7 +5,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from ..builders import build_closed_loop
+from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
 from ..run import advance, arrived, ground_contact, resample, start_simulator
 from .fly import NodeState
@@ -45,15 +45,13 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
     sb = config.planner.speed_bound if speed_bound is None else speed_bound
     wps = np.column_stack([np.asarray(waypoints_xy, float),
                            np.full(len(waypoints_xy), world.altitude)])
+    route = WaypointOptions(
+        wps, delta, sb, hold_on_failure,
+        hold_pillars=world.pillars if hold_on_failure else None,
+        hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls else None,
+        hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)
     d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
-                             waypoints=wps, waypoint_radius=delta, waypoint_speed=sb,
-                             hold_on_failure=hold_on_failure,
-                             hold_pillars=world.pillars if hold_on_failure else None,
-                             hold_walls=(world.bounds if hold_on_failure and
-                                         config.planner.hold_from_walls else None),
-                             hold_clearance=config.planner.hold_clearance,
-                             track_yaw_offset=track_yaw_offset,
-                             name="execute_plan")
+                             route=route, name="execute_plan")
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     last = len(wps) - 1
     stops = [ground_contact()]

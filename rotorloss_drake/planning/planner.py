@@ -110,13 +110,29 @@ def waypoint_targets(cp: "CasePlan") -> np.ndarray:
                      for i in cp.result.path[1:]], dtype=float).reshape(-1, 2)
 
 
-def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=0,
+def prune_tree(tree, world, radius, keep_clearance, interval):
+    """Invalidate healthy-tree nodes whose edge (or an ancestor's) comes
+    closer than ``keep_clearance`` to an obstacle.  Returns surviving xy."""
+    bad = set()
+    for i in range(1, tree.n):
+        e = tree.edges[i]
+        if e is not None and not world.segment_free(e[:, 1:4], radius + keep_clearance,
+                                                    interval):
+            bad.update(tree.descendants(i))
+    for i in bad:
+        tree.valid[i] = False
+    return np.array([tree.xy[i] for i in range(tree.n) if tree.valid[i]]).reshape(-1, 2), len(bad)
+
+
+def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=None,
               root=None, tree=None, progress=None, guides=None,
               margin: float | None = None) -> CasePlan:
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
     NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
-    ``planner.clearance_margin``) beyond the hull.  Raises WorldError for a
-    bad start/goal."""
+    ``planner.clearance_margin``) beyond the hull; ``seed`` (default
+    ``planner.seed``) seeds the planner.  Raises WorldError for a bad
+    start/goal."""
+    seed = config.planner.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     start = np.asarray(start if start is not None else world.start, float)
@@ -135,4 +151,4 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
 
 
-__all__ = ["plan_case", "steer_for", "CasePlan", "WorldError"]
+__all__ = ["plan_case", "prune_tree", "steer_for", "CasePlan", "WorldError"]

@@ -89,7 +89,7 @@ def test_planner_and_world_import_no_pydrake():
 
 
 def test_tree_repair_prunes_branches_too_close_for_the_damaged_vehicle():
-    from rotorloss_drake.mission import prune_tree
+    from rotorloss_drake.planning.planner import prune_tree
     w = World(pillars=[[5.0, 5.0, 1.0]], start=[1.0, 1.0], goal=[11.0, 11.0])
 
     def edge(a, b):

@@ -6,7 +6,10 @@ import shutil
 import pytest
 
 from rotorloss_drake.config import Config
-from rotorloss_drake.diagrams import BUILDERS, DIAGRAMS_DIR, normalized_dot
+from rotorloss_drake.diagrams import BUILDERS, normalized_dot
+
+# The committed renderings, in the repository (not the installed package).
+DIAGRAMS_DIR = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "diagrams")
 
 
 @pytest.mark.parametrize("name", sorted(BUILDERS))

@@ -178,15 +178,32 @@ class SwingLibrary:
         db = np.column_stack([np.interp(ts, b.t, b.d[:, k]) for k in (0, 1)])
         return (1.0 - w) * da + w * db
 
-    def predict(self, p_xy, heading: float, speed: float, dt: float = 0.05) -> List[np.ndarray]:
+    def momentum(self, speed: float, dt: float = 0.05) -> np.ndarray:
+        """(N,) along-track displacement that a cruise ``speed`` [m/s] adds to
+        the hover swing, averaged over the four rotors [m]."""
+        m = [self.displacement(r, speed, dt)[:, 0] - self.displacement(r, 0.0, dt)[:, 0]
+             for r in (1, 2, 3, 4)]
+        n = min(len(x) for x in m)
+        return np.mean([x[:n] for x in m], axis=0)
+
+    def predict(self, p_xy, heading: float, speed: float, dt: float = 0.05,
+                lateral_speed: float = 0.0) -> List[np.ndarray]:
         """Predicted horizontal positions (N, 2) after each rotor's loss at
         ``p_xy`` [m], moving at ``speed`` [m/s] along the track ``heading``
-        [rad] (the velocity's, or for a vehicle nearly at rest the body
-        heading less ``track_yaw_offset``)."""
+        [rad] (the body heading less ``track_yaw_offset``) and at
+        ``lateral_speed`` [m/s] to its left (that momentum is carried
+        sideways as the library's along-track momentum is, on average)."""
         c, s = math.cos(heading), math.sin(heading)
+        side = None
+        if abs(lateral_speed) > 1e-3:
+            side = math.copysign(1.0, lateral_speed) * self.momentum(abs(lateral_speed), dt)
         out = []
         for r in (1, 2, 3, 4):
             d = self.displacement(r, speed, dt)
+            if side is not None:
+                n = min(len(d), len(side))
+                d = d[:n].copy()
+                d[:, 1] += side[:n]
             out.append(np.column_stack([p_xy[0] + c * d[:, 0] - s * d[:, 1],
                                         p_xy[1] + s * d[:, 0] + c * d[:, 1]]))
         return out
@@ -204,27 +221,26 @@ def swing_library(config: Config) -> SwingLibrary:
 
 def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: float = 0.0,
                    dt: float = 0.1, track_yaw_offset: float | None = None):
-    """Exposure of a healthy flight (t (N,), plant state (17, N)) in ``world``.
-
-    At rest (below 0.05 m/s) the track heading is taken as the body heading
-    less the offset.  See :func:`exposure` for the rest and the result.
-    """
+    """Exposure of a healthy flight (t (N,), plant state (17, N)) in ``world``:
+    the track heading is the body heading less the offset (the swing turns
+    with the body, whatever the velocity).  See :func:`exposure`."""
     off = library.track_yaw_offset if track_yaw_offset is None else track_yaw_offset
-    rest = np.array([math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
-                     for q in x[6:10].T]) - off
-    return exposure(world, t, x[0:3].T, x[3:5].T, rest, library, radius, margin, dt)
+    track = np.array([math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+                      for q in x[6:10].T]) - off
+    return exposure(world, t, x[0:3].T, x[3:5].T, track, library, radius, margin, dt)
 
 
 def planned_exposure(world, flight, library: SwingLibrary, radius: float, margin: float = 0.0,
                      dt: float = 0.1):
     """Exposure estimated from a planned flight's positions alone (N, 4: t,
-    x, y, z): velocities by finite differences, at rest the heading of the
-    next motion.  For ranking candidate routes before one is flown."""
+    x, y, z): velocities by finite differences, the track heading that of
+    the velocity (at rest: of the next motion), as the track-turned heading
+    flies it.  For ranking candidate routes before one is flown."""
     t, p = flight[:, 0], flight[:, 1:4]
     ts = np.arange(t[0], t[-1] + 1e-9, 0.05)
     p = np.column_stack([np.interp(ts, t, p[:, k]) for k in range(3)])
     v = np.gradient(p[:, 0:2], ts, axis=0)
-    hd = np.arctan2(v[:, 1], v[:, 0])
+    hd = np.arctan2(v[:, 1], v[:, 0])  # aligned: along = speed, across = 0
     moving = np.hypot(v[:, 0], v[:, 1]) >= 0.05
     idx = np.flatnonzero(moving)
     if len(idx):  # at rest: the heading of the next (else last) motion
@@ -233,14 +249,16 @@ def planned_exposure(world, flight, library: SwingLibrary, radius: float, margin
     return exposure(world, ts, p, v, hd, library, radius, margin, dt)
 
 
-def exposure(world, t, p, v, rest_heading, library: SwingLibrary, radius: float,
+def exposure(world, t, p, v, track_heading, library: SwingLibrary, radius: float,
              margin: float = 0.0, dt: float = 0.1):
     """Exposure of a flight: positions ``p`` (N, 3) [m], horizontal
-    velocities ``v`` (N, 2) [m/s] and the track heading used at rest [rad]
-    (N,), at times ``t`` (N,) [s].
+    velocities ``v`` (N, 2) [m/s] and the track heading [rad] (N,), at times
+    ``t`` (N,) [s].
 
     At every ``dt`` each rotor's loss is predicted by the library (turned to
-    the velocity heading) and checked against the world with the hull
+    the track heading, or its reverse when the velocity points backward -
+    the same four swings by the vehicle's half-turn symmetry -, with the
+    velocity split along and across it) and checked against the world with the hull
     ``radius``; the sample is exposed if some prediction keeps less than
     ``margin`` [m].  Returns a dict: ``exposure`` (exposed fraction of the
     flight time), ``samples`` (t, exposed, worst predicted clearance [m]) and
@@ -250,10 +268,13 @@ def exposure(world, t, p, v, rest_heading, library: SwingLibrary, radius: float,
     rows = []
     for tk in ts:
         j = min(int(np.searchsorted(t, tk)), len(t) - 1)
-        speed = math.hypot(v[j][0], v[j][1])
-        heading = float(rest_heading[j]) if speed < 0.05 else math.atan2(v[j][1], v[j][0])
+        h = float(track_heading[j])
+        along = v[j][0] * math.cos(h) + v[j][1] * math.sin(h)
+        across = -v[j][0] * math.sin(h) + v[j][1] * math.cos(h)
+        if along < 0.0:
+            h, along, across = h + math.pi, -along, -across
         worst = np.inf
-        for path in library.predict(p[j][0:2], heading, speed):
+        for path in library.predict(p[j][0:2], h, along, lateral_speed=across):
             pts = np.column_stack([path, np.full(len(path), p[j][2])])
             worst = min(worst, float(np.min(world.clearance(pts, radius))))
         rows.append((float(tk), worst < margin, worst))

@@ -194,6 +194,8 @@ class RoutePlan:
     info: dict  # margin, exposure, exposed intervals, route time, swing library
     t: np.ndarray  # the route flown without failures: times [s] (N,)
     x: np.ndarray  # ... and plant states (17, N)
+    # (M, 2): sample time [s] and the worst predicted clearance of a loss there [m]
+    predicted: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 2)))
 
 
 def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
@@ -233,7 +235,8 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     info["route_time_s"] = float(free.t[-1])
     info["route_reached_goal"] = free.reached_goal
     info["route_min_clearance_m"] = free.min_clearance_m
-    return RoutePlan(route, tree, info, free.t, free.x)
+    pred = np.array([(r[0], r[2]) for r in exp["samples"]]).reshape(-1, 2)
+    return RoutePlan(route, tree, info, free.t, free.x, pred)
 
 
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
@@ -273,6 +276,15 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         w = (tA >= t_fail) & (tA <= t_fail + 3.0)
         info["transition_excursion_m"] = float(np.max(np.hypot(
             xA[0, w] - xA[0, i0], xA[1, w] - xA[1, i0]))) if np.any(w) else 0.0
+        # The prediction against what happened: the worst clearance predicted
+        # for a loss within 0.1 s of this one, and the clearance flown in the
+        # 3 s after it (a finite number only when there are obstacles).
+        pts = densify(xA[0:3, w].T, pp.check_interval) if np.any(w) else np.zeros((0, 3))
+        flown = float(np.min(world.clearance(pts, radius))) if len(pts) else None
+        near = np.abs(rp0.predicted[:, 0] - t_fail) <= 0.1 + 1e-9 if len(rp0.predicted) else []
+        pred = float(np.min(rp0.predicted[near, 1])) if np.any(near) else None
+        info["transition_min_clearance_m"] = flown
+        info["predicted_clearance_m"] = pred if pred is None or np.isfinite(pred) else None
     replan_time = 0.0
 
     def finish(outcome, **extra):

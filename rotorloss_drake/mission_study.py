@@ -114,6 +114,8 @@ def run_case(spec: dict) -> dict:
             "exposure": i.get("exposure"), "route_time_s": T,
             "route_margin_m": i.get("route_margin_m"),
             "transition_excursion_m": i.get("transition_excursion_m"),
+            "predicted_clearance_m": i.get("predicted_clearance_m"),
+            "transition_min_clearance_m": i.get("transition_min_clearance_m"),
             "min_clearance_m": r.min_clearance_m,
             "touchdown_speed_m_s": i.get("touchdown_speed_m_s"), "error": None,
         })
@@ -155,6 +157,16 @@ def summarise(rows) -> dict:
             "errors": sum(1 for r in rs if r["outcome"] == "error"),
             "mean_route_exposure": float(np.mean(exp)) if exp else None,
         }
+    err = [r["transition_min_clearance_m"] - r["predicted_clearance_m"] for r in rows
+           if r.get("predicted_clearance_m") is not None
+           and r.get("transition_min_clearance_m") is not None]
+    if err:
+        e = np.array(err)
+        out["prediction_error_m"] = {
+            "n": len(e), "median": float(np.median(e)), "p05": float(np.percentile(e, 5)),
+            "p01": float(np.percentile(e, 1)), "min": float(np.min(e)),
+            "note": "flown minus predicted clearance in the 3 s after the first loss "
+                    "(negative: the loss came closer than predicted)"}
     out["failures"] = [{k: r.get(k) for k in ("case_id", "kind", "field", "outcome",
                                                "strike_with", "strike_time_s",
                                                "failure_in_exposure", "error", "command")}
@@ -170,6 +182,11 @@ def to_markdown(s: dict) -> str:
         lines.append(f"| {g} | {v['n']} | {v['success']} | {v['rate']:.3f} | "
                      f"{v['ci95'][0]:.3f}-{v['ci95'][1]:.3f} | {v['crashed']} | "
                      f"{v['unpredicted_strikes']} | {v['no_path']} | {v['errors']} | {me} |")
+    pe = s.get("prediction_error_m")
+    if pe:
+        lines += ["", f"Exposure predictor, flown minus predicted clearance after the loss over "
+                  f"{pe['n']} cases: median {pe['median']:+.3f} m, 5th percentile "
+                  f"{pe['p05']:+.3f} m, 1st {pe['p01']:+.3f} m, worst {pe['min']:+.3f} m."]
     lines += ["", "Every case that did not reach the goal (or land):", ""]
     for f in s["failures"]:
         why = f["error"] or (f"{f['outcome']}, {f['strike_with'] or '-'} at "

@@ -41,8 +41,8 @@ from .envelope import in_intervals, route_exposure, swing_library
 from .failure import RotorFailure
 from .failure_cases import FailureCase
 from .planning.execute import execute
-from .planning.fly import NodeState
 from .planning.planner import plan_case, prune_tree, waypoint_targets
+from .planning.symmetry import NodeState
 from .planning.world import World, densify
 from .run import advance, ground_contact, resample, start_simulator
 

@@ -8,7 +8,7 @@ import numpy as np
 from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
 from ..run import advance, arrived, ground_contact, resample, start_simulator
-from .fly import NodeState
+from .symmetry import NodeState
 from .world import World, densify
 
 

@@ -11,8 +11,8 @@ import numpy as np
 
 from ..config import Config
 from ..failure_cases import FailureCase
-from .fly import SimulatorSteer
 from .rrt import PlanResult, plan
+from .steer import SimulatorSteer
 from .world import World, WorldError
 
 

@@ -4,7 +4,7 @@ The planner knows nothing of physics: it is given
 
 - ``steer(node_payload, target_xy) -> SteerResult``: the two-point BVP
   solver.  Here: fly the closed loop toward ``target_xy`` (see
-  :mod:`rotorloss_drake.planning.fly`); the new node is the state actually
+  :mod:`rotorloss_drake.planning.steer`); the new node is the state actually
   reached, not the target.
 - ``sample(rng) -> xy``: a free-space sampler (goal bias is the planner's).
 - ``edge_free(result) -> bool``: collision check of the flown segment.

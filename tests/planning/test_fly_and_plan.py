@@ -12,8 +12,8 @@ from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
 from rotorloss_drake.planning.execute import execute
-from rotorloss_drake.planning.fly import NodeState, transform_state
 from rotorloss_drake.planning.planner import plan_case, steer_for, waypoint_targets
+from rotorloss_drake.planning.symmetry import NodeState, transform_state
 from rotorloss_drake.planning.world import load_world
 
 
@@ -26,7 +26,7 @@ def test_reused_flight_equals_a_fresh_simulation(failed):
     x, f = transform_state(lib.canonical.x, lib.canonical.filt, center, psi)
     node = NodeState(x, f, (center, psi))
     target = (center[0] + math.cos(1.2), center[1] + math.sin(1.2))
-    reused = lib.fly(node, target)
+    reused = lib.reuse(node, target)
     # The same flight simulated afresh from the moved state to the moved target.
     k = lib.nearest_direction(node, target)
     w = lib.flights[k][0]

@@ -94,13 +94,13 @@ def landing_spot(world: World, xy, radius: float, clearance: float, search: floa
     return c[k, 0:2].copy(), float(clear[k])
 
 
-def _land_phase(config, world, lost, start: NodeState, t0, spot, max_time=30.0):
+def _land_phase(config, world, lost, start: NodeState, t0, spot):
     d, h = build_closed_loop(config, initial_failed=lost, log=True,
                              goal=(spot[0], spot[1], -100.0), name="mission_land")
     # The set-point far below the ground keeps the descent at land_speed down
     # to contact (the altitude loop's speed limit), instead of slowing to 0.
     sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
-    fl = advance(sim, h, t0 + max_time, [ground_contact()])
+    fl = advance(sim, h, t0 + config.planner.max_land_time, [ground_contact()])
     v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None
     return fl.trajectory.t, fl.trajectory.x, v
 

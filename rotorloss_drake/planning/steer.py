@@ -85,7 +85,7 @@ class FlyLibrary:
             t = traj[:, 0]
             e = np.hypot(traj[:, 1] - w[0], traj[:, 2] - w[1])
             resid = max(resid, float(np.max(e[t >= t[-1] - 2.0])))
-        delta = max(pp.min_delta, 4.0 * resid)
+        delta = max(pp.min_delta, pp.delta_residual_factor * resid)
         for w, traj, _ in flights:
             e = np.hypot(traj[:, 1] - w[0], traj[:, 2] - w[1])
             st = settling_time(traj[:, 0], e, delta)
@@ -126,6 +126,10 @@ class SimulatorSteer:
         self.use_library = use_library
         cal = self.library.calibration
         self.delta, self.horizon, self.speed_bound = cal.delta, cal.horizon, cal.speed_bound
+        self.reuse_fraction = pp.reuse_step_fraction
+        # "This state is the converged hover, moved" (see PlannerParams.match_*).
+        self.match_tol = {"position": pp.match_position, "velocity": pp.match_velocity,
+                          "rates": pp.match_rates, "rotors": pp.match_rotors, "n": pp.match_n}
         self.library_calls = 0
         self.simulated_calls = 0
 
@@ -133,11 +137,6 @@ class SimulatorSteer:
         """The converged hover at ``xy`` (a library frame: yaw 0)."""
         x, f = transform_state(self.library.canonical.x, self.library.canonical.filt, xy, 0.0)
         return NodeState(x, f, (tuple(xy), 0.0))
-
-    # Tolerances for "this state is the converged hover, moved": position of
-    # the hover centre [m], velocity [m/s], body rates [rad/s], rotor speeds
-    # [rad/s], reduced attitude [-].
-    MATCH_TOL = {"position": 0.05, "velocity": 0.1, "rates": 0.5, "rotors": 10.0, "n": 0.02}
 
     def as_library_node(self, node: NodeState, center_xy) -> NodeState:
         """``node`` with a library frame if it is the converged hover about
@@ -153,7 +152,7 @@ class SimulatorSteer:
                "rates": float(np.linalg.norm(node.x[10:13] - x_ref[10:13])),
                "rotors": float(np.max(np.abs(node.x[13:17] - x_ref[13:17]))),
                "n": float(np.linalg.norm(np.array(n_act) - n_ref))}
-        ok = all(err[k] <= self.MATCH_TOL[k] for k in err)
+        ok = all(err[k] <= self.match_tol[k] for k in err)
         self.last_match = {"matched": ok, **err}
         if not ok:
             return node
@@ -163,7 +162,7 @@ class SimulatorSteer:
         target_xy = np.asarray(target_xy, float)
         if self.use_library and node.frame is not None:
             d = math.hypot(target_xy[0] - node.frame[0][0], target_xy[1] - node.frame[0][1])
-            if d >= 0.9 * self.library.step:  # a full extension step
+            if d >= self.reuse_fraction * self.library.step:  # a full extension step
                 self.library_calls += 1
                 return self.library.reuse(node, target_xy)
         self.simulated_calls += 1

@@ -1,15 +1,14 @@
 """Meshcat visualisation (opt-in: nothing else in the package imports this).
 
 The vehicle, the world and the plan are built from Meshcat primitives in code
-(no downloaded models).  See :mod:`.meshcat_vis`.
+(no downloaded models).  The modules: :mod:`.style` (paths, colours,
+sizes), :mod:`.vehicle` (the vehicle drawer and the live visualiser
+system), :mod:`.scene` (world, tree, path, delta-ball) and :mod:`.replay`
+(replays of logged flights, self-contained HTML).
 """
 
-from .meshcat_vis import (
-    PREFIX,
-    QuadrotorVisualizer,
-    VehicleDrawer,
-    VisualStyle,
-    add_visualizer,
+from .replay import replay_flight, wait_for_connection, write_replay
+from .scene import (
     draw_delta_ball,
     draw_path,
     draw_tree,
@@ -17,10 +16,9 @@ from .meshcat_vis import (
     frame_points,
     frame_world,
     light_world,
-    replay_flight,
-    wait_for_connection,
-    write_replay,
 )
+from .style import PREFIX, VisualStyle
+from .vehicle import QuadrotorVisualizer, VehicleDrawer, add_visualizer
 
 __all__ = [
     "PREFIX",

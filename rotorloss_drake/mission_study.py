@@ -205,8 +205,17 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--levers", default="all", help="all, none, or no_<lever>")
-    ap.add_argument("--out", required=True)
+    ap.add_argument("--out", help="output directory of the study")
+    ap.add_argument("--figure", metavar="PNG",
+                    help="only write the transition-envelope figure (default field, seed 0)")
     a = ap.parse_args(argv)
+    if a.figure:
+        from .plotting.envelope_figures import write_envelope_figure
+        path, e = write_envelope_figure(a.figure, lever_config(a.levers))
+        print(f"wrote {path} (route exposure {e:.3f})")
+        return
+    if not a.out:
+        ap.error("--out is required (or --figure)")
     lever_config(a.levers)
     os.makedirs(a.out, exist_ok=True)
     specs = [case_spec(a.seed, i, "single") for i in range(a.single)]

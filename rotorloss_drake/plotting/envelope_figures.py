@@ -53,3 +53,21 @@ def plot_envelope(lib, path_out, world=None, route=None, exposed=None):
     fig.savefig(path_out, dpi=110)
     plt.close(fig)
     return path_out
+
+
+def write_envelope_figure(path_out, config=None, world=None, seed: int = 0):
+    """The envelope figure of ``config`` with the exposure of the route that
+    the mission flies on ``world`` (default field) with ``seed``."""
+    from ..config import Config
+    from ..envelope import route_exposure, swing_library
+    from ..mission import prepare_route
+    from ..planning.world import load_world
+    cfg = config or Config()
+    world = world or load_world()
+    lib = swing_library(cfg)
+    rp = prepare_route(cfg, world, seed)
+    exp = route_exposure(world, rp.t, rp.x, lib, cfg.vehicle.radius, cfg.planner.exposure_margin)
+    ts = np.array([s[0] for s in exp["samples"]])
+    ex = np.array([s[1] for s in exp["samples"]], bool)
+    xy = np.array([np.interp(ts, rp.t, rp.x[i]) for i in (0, 1)])
+    return plot_envelope(lib, path_out, world, (ts, xy, ex)), exp["exposure"]

@@ -7,7 +7,7 @@ import argparse
 
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
-from rotorloss_drake.simulate import fly
+from rotorloss_drake.simulate import simulate_flight
 
 
 def main():
@@ -16,8 +16,8 @@ def main():
     ap.add_argument("--time", type=float, default=2.0)
     ap.add_argument("--plot", default=None, help="directory for the flight's figures")
     args = ap.parse_args()
-    result = fly(Config(), goal=(0.0, 0.0, 3.0), failures=[RotorFailure(args.rotors, args.time)],
-                 duration=12.0)
+    result = simulate_flight(Config(), goal=(0.0, 0.0, 3.0),
+                             failures=[RotorFailure(args.rotors, args.time)], duration=12.0)
     m = result.metrics
     print(f"rotors {args.rotors} lost at {args.time} s: altitude lost "
           f"{m['altitude_lost_m']:.2f} m, horizontal excursion {m['horizontal_excursion_m']:.2f} m,"

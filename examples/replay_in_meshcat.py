@@ -12,12 +12,16 @@ time slider, which opens offline in a browser::
 import argparse
 import sys
 
-from pydrake.geometry import Meshcat
-
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
-from rotorloss_drake.simulate import ERROR_BAND_M, fly
-from rotorloss_drake.visualization import PREFIX, draw_delta_ball, replay_flight, write_replay
+from rotorloss_drake.simulate import ERROR_BAND_M, simulate_flight
+from rotorloss_drake.visualization import (
+    PREFIX,
+    create_meshcat,
+    draw_delta_ball,
+    replay_flight,
+    write_replay,
+)
 
 START = (0.0, 0.0, 3.0)  # [m]
 GOAL = (1.5, -1.0, 3.0)  # [m]
@@ -42,9 +46,9 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
 
     config = Config()
-    res = fly(config, goal=GOAL, start=START, failures=[RotorFailure([4], args.failure_time)],
-              duration=args.duration)
-    meshcat = Meshcat()
+    res = simulate_flight(config, goal=GOAL, start=START,
+                          failures=[RotorFailure([4], args.failure_time)], duration=args.duration)
+    meshcat = create_meshcat()  # loopback only
     print(f"Meshcat: {meshcat.web_url()}")
     # The goal and the paper's 0.3 m error band around it.
     draw_delta_ball(meshcat, GOAL, ERROR_BAND_M, path=PREFIX + "/goal_band")

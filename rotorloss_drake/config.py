@@ -10,7 +10,7 @@ Unknown keys are an error (naming the key), so a typo never goes unnoticed.
 """
 
 import dataclasses as dc
-import typing
+import os
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
@@ -18,7 +18,7 @@ from pydrake.common.yaml import yaml_load_typed
 from .control.params import ControllerParams
 from .params import VehicleParams
 from .planning.params import PlannerParams
-from .yamlio import read_yaml
+from .yamlio import check_types, one_line, read_yaml_text
 
 
 class ConfigError(ValueError):
@@ -39,40 +39,40 @@ class Config:
         self.planner.validate()
 
 
-def _check_keys(data, schema, path=""):
-    """Raise ConfigError for the first key of ``data`` that ``schema`` lacks."""
-    if not isinstance(data, dict):
-        raise ConfigError(f"config {path or 'file'} must be a mapping of keys, got {data!r}")
-    hints = typing.get_type_hints(schema)
-    names = [f.name for f in dc.fields(schema)]
-    for key, value in data.items():
-        where = f"{path}.{key}" if path else str(key)
-        if key not in names:
-            raise ConfigError(f"unknown config key {where!r}: allowed keys"
-                              f"{' under ' + repr(path) if path else ''} are {', '.join(names)}")
-        sub = hints[key]
-        if dc.is_dataclass(sub) and value is not None:
-            _check_keys(value, sub, where)
+def _check_keys(data, schema, path="", where="config file"):
+    """Raise ConfigError for the first key of ``data`` that ``schema`` lacks
+    or whose value has the wrong type (a mapping for a group, a number, an
+    integer, a list of numbers, ...)."""
+    check_types(data, schema, where, ConfigError, path)
 
 
 def load_config(filename=None) -> Config:
-    """Defaults, overridden by ``filename`` (YAML) when given; validated."""
+    """Defaults, overridden by ``filename`` (YAML) when given; validated.
+
+    The file is read once, by the strict reader (size cap, UTF-8, no
+    aliases or duplicate keys), its keys and types checked against the
+    schema, and its text handed to Drake's ``yaml_load_typed``.  An empty
+    file (or one of comments only) means the defaults.
+    """
     cfg = Config()
+    where = None
     if filename is not None:
-        raw = read_yaml(filename, "config file", ConfigError)
+        where = f"config file {one_line(os.fspath(filename), 160)}"
+        text, raw = read_yaml_text(filename, "config file", ConfigError)
         if raw is None:
             raw = {}
-        _check_keys(raw, Config)
-        try:
-            cfg = yaml_load_typed(schema=Config, filename=str(filename), defaults=cfg)
-        except RuntimeError as e:
-            raise ConfigError(f"{filename!s}: {str(e).splitlines()[0]}")
-        except (ValueError, TypeError, AssertionError) as e:
-            raise ConfigError(f"{filename!s}: bad value ({e})")
+        _check_keys(raw, Config, where=where)
+        if raw:
+            try:
+                cfg = yaml_load_typed(schema=Config, data=text, defaults=cfg)
+            except RuntimeError as e:
+                raise ConfigError(f"{where}: {one_line(str(e).splitlines()[0], 200)}")
+            except (ValueError, TypeError, AssertionError, OverflowError) as e:
+                raise ConfigError(f"{where}: bad value ({one_line(e, 200)})")
     try:
         cfg.validate()
     except ValueError as e:
-        raise ConfigError(str(e))
+        raise ConfigError(f"{where}: {e}" if where else str(e))
     return cfg
 
 

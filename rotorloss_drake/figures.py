@@ -43,7 +43,7 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     from .plotting.equilibrium_figures import plot_lambda_sweep
     from .plotting.openloop_figures import write_case_figures
     from .plotting.planning_figures import plot_plan
-    from .simulate import fly, start_state
+    from .simulate import simulate_flight, start_state
 
     cfg = config or Config()
     os.makedirs(out_dir, exist_ok=True)
@@ -73,16 +73,18 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
                                 "level start"))
     tick(k + 2)
     # Figs. 14, 15, 18: one lost, perturbed start, then to (1.5, -1, 3).
-    res = fly(cfg, goal=(1.5, -1.0, 3.0), start=(0, 0, 3), initial_failed=[4], duration=10.0)
+    res = simulate_flight(cfg, goal=(1.5, -1.0, 3.0), start=(0, 0, 3), initial_failed=[4],
+                          duration=10.0)
     files += plot_flight(res, out_dir, design_case((4,), cfg.vehicle, cfg.controller).final.n_bar)
     tick(k + 3)
-    res = fly(cfg, goal=(0.0, -1.0, 3.0), start=(0, 0, 3), initial_failed=[2, 4], duration=10.0)
+    res = simulate_flight(cfg, goal=(0.0, -1.0, 3.0), start=(0, 0, 3), initial_failed=[2, 4],
+                          duration=10.0)
     files += plot_flight(res, out_dir,  # Figs. 16, 19
                          design_case((2, 4), cfg.vehicle, cfg.controller).final.n_bar)
     tick(k + 4)
     x0 = start_state(cfg, (0, 0, 3), (2, 3, 4))  # Fig. 17, with a body-rate kick
     x0[10:13] += [2.0, -2.0, 0.0]
-    res = fly(cfg, goal=(0, 0, 3), x0=x0, initial_failed=[2, 3, 4], duration=15.0)
+    res = simulate_flight(cfg, goal=(0, 0, 3), x0=x0, initial_failed=[2, 3, 4], duration=15.0)
     files += plot_flight(res, out_dir, design_case((2, 3, 4), cfg.vehicle, cfg.controller)
                          .final.n_bar)
     tick(k + 5)

@@ -13,6 +13,8 @@ import dataclasses as dc
 import math
 from typing import List
 
+from .yamlio import check_number, check_numbers, is_number, short
+
 
 @dc.dataclass
 class VehicleParams:
@@ -80,21 +82,24 @@ class VehicleParams:
         return math.sqrt(self.mass * self.gravity / (4.0 * self.k_thrust))
 
     def validate(self) -> None:
-        """Raise ValueError naming the first bad field."""
+        """Raise ValueError naming the first bad field (finite, in range; NaN fails)."""
         for name in ("mass", "arm_length", "Jxx", "Jyy", "Jzz", "k_thrust", "gravity",
                      "motor_time_constant", "max_rotor_speed", "radius"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v > 0 and math.isfinite(v)):
-                raise ValueError(f"vehicle.{name} = {v!r}: must be a finite number > 0")
+            check_number(f"vehicle.{name}", getattr(self, name), 0.0, lo_open=True)
         for name in ("Jr", "d_drag", "gamma_yaw", "quaternion_stabilization"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and v >= 0 and math.isfinite(v)):
-                raise ValueError(f"vehicle.{name} = {v!r}: must be a finite number >= 0")
-        if len(self.b_drag) != 3 or any(b < 0 for b in self.b_drag):
-            raise ValueError(f"vehicle.b_drag = {self.b_drag!r}: must be 3 numbers >= 0")
-        if len(self.rotor_azimuth_deg) != 4:
-            raise ValueError(f"vehicle.rotor_azimuth_deg = {self.rotor_azimuth_deg!r}: "
-                             "must list 4 angles")
-        if len(self.rotor_spin) != 4 or any(s not in (-1.0, 1.0) for s in self.rotor_spin):
-            raise ValueError(f"vehicle.rotor_spin = {self.rotor_spin!r}: "
+            check_number(f"vehicle.{name}", getattr(self, name), 0.0)
+        check_numbers("vehicle.b_drag", self.b_drag, 3, 0.0)
+        check_numbers("vehicle.rotor_azimuth_deg", self.rotor_azimuth_deg, 4, -360.0, 360.0,
+                      unit="deg")
+        if len({round(float(a) % 360.0, 6) for a in self.rotor_azimuth_deg}) != 4:
+            raise ValueError(f"vehicle.rotor_azimuth_deg = {short(self.rotor_azimuth_deg)}: "
+                             "the four rotors need four different azimuths")
+        if not (isinstance(self.rotor_spin, (list, tuple)) and len(self.rotor_spin) == 4
+                and all(is_number(s) and s in (-1.0, 1.0) for s in self.rotor_spin)):
+            raise ValueError(f"vehicle.rotor_spin = {short(self.rotor_spin)}: "
                              "must be 4 values of +1 or -1")
+        hover = self.hover_rotor_speed()
+        if not self.max_rotor_speed > hover:
+            raise ValueError(f"vehicle.max_rotor_speed = {self.max_rotor_speed:g} rad/s: "
+                             f"below the four-rotor hover speed {hover:.1f} rad/s of this "
+                             "mass and k_thrust; the vehicle could not even hover")

@@ -29,10 +29,6 @@ class FlightResult:
     reduced_attitude_error: float
     metrics: dict
 
-    def euler_deg(self) -> np.ndarray:
-        return np.degrees(np.array([dynamics.euler_angles(self.x[6:10, i].tolist())
-                                    for i in range(self.x.shape[1])])).T
-
     def resampled(self, dt: float = 0.05) -> np.ndarray:
         """(t, x, y, z) rows at a fixed step [s] (linear interpolation)."""
         return resample(self.t, self.x[0:3], dt)
@@ -65,7 +61,7 @@ def settling_time(t, err, band) -> Optional[float]:
     return float(t[outside[-1] + 1])
 
 
-def fly(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
+def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
         failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
         duration: float = 10.0, accuracy: float = 1e-4) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.

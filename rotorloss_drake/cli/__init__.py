@@ -1,17 +1,25 @@
 """The ``rotorloss`` command line: one module per subcommand.
 
 Each subcommand module defines ``NAME``, ``HELP``, ``EXAMPLE``,
-``add_arguments(parser)``, ``run(args, config) -> dict`` (the JSON result) and
-``format_human(result) -> str``.  Errors raised as ``ValueError`` become one
-line on stderr and exit status 2.
+``add_arguments(parser)``, ``check(args, config, outputs)`` (every argument
+checked and every output path declared, before any work),
+``run(args, config, outputs) -> dict`` (the JSON result; files written into
+the outputs' staging area) and ``format_human(result) -> str``.
+
+The contract (docs/input_contract.md): a bad input is one line on stderr
+and exit status 2, found before any simulation or planning starts; Ctrl-C
+is one line and exit status 130; outputs are written all or none; ``--json``
+prints strict JSON (no NaN or Infinity: null, listed under ``non_finite``).
 """
 
 import argparse
+import contextlib
 import importlib
 import json
+import math
+import signal
 import sys
-
-from ..config import load_config
+import warnings
 
 SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
                "diagrams"]
@@ -19,14 +27,15 @@ SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figure
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
 
 
 def build_parser():
     parser = _Parser(
         prog="rotorloss",
         description="Fly, plan and replan for a quadrotor that has lost one, two or three rotors.",
-        epilog="Example: rotorloss mission --failed 4 --failure-time 15 --json",
+        epilog="Example: rotorloss mission --failed 4 --failure-time 15 --json.  Inputs, limits "
+               "and errors: docs/input_contract.md",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
@@ -36,39 +45,122 @@ def build_parser():
                            epilog=f"Example: {mod.EXAMPLE}",
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("--config", metavar="FILE.yaml",
-                       help="YAML file overriding any parameter (vehicle, controller, planner)")
+                       help="YAML file overriding any parameter (vehicle, controller, planner; "
+                            "at most 1 MB, no anchors/aliases or duplicate keys)")
         p.add_argument("--json", action="store_true",
-                       help="print one JSON object on stdout instead of the human table")
+                       help="print one strict JSON object on stdout instead of the human table "
+                            "(NaN/infinity as null, listed under non_finite)")
         p.add_argument("--quiet", action="store_true",
                        help="no progress bar (it is shown only when stderr is a terminal)")
         mod.add_arguments(p)
-        p.set_defaults(_module=mod)
+        p.set_defaults(_module=mod, _parser=p)
     return parser
 
 
-def _json_default(o):
+def _plain(o, path: str, nulls: dict):
+    """``o`` as JSON-able Python: numpy to lists and scalars, non-finite floats
+    to None (their paths and values recorded in ``nulls``)."""
     import numpy as np
+    if isinstance(o, dict):
+        return {str(k): _plain(v, f"{path}.{k}" if path else str(k), nulls) for k, v in o.items()}
     if isinstance(o, np.ndarray):
-        return o.tolist()
+        o = o.tolist()
+    if isinstance(o, (list, tuple)):
+        return [_plain(v, f"{path}[{i}]", nulls) for i, v in enumerate(o)]
     if isinstance(o, (np.floating, np.integer, np.bool_)):
-        return o.item()
+        o = o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        nulls[path] = "nan" if math.isnan(o) else ("inf" if o > 0 else "-inf")
+        return None
+    return o
+
+
+def to_json(result: dict) -> str:
+    """Strict JSON of a result: no NaN/Infinity token; each value that was
+    not finite is null and named in ``non_finite`` (path -> "inf"/"nan")."""
+    nulls = {}
+    plain = _plain(result, "", nulls)
+    if nulls:
+        keys = sorted(nulls)
+        plain["non_finite"] = {k: nulls[k] for k in keys[:50]}
+        if len(keys) > 50:
+            plain["non_finite_count"] = len(keys)
+    return json.dumps(plain, allow_nan=False, default=_json_default)
+
+
+def _json_default(o):
+    import os
+    if isinstance(o, os.PathLike):
+        return os.fspath(o)
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    mod = args._module
+@contextlib.contextmanager
+def _sigint_deferred():
+    """Hold Ctrl-C while the outputs are moved into place and the result is
+    printed, so that they are all written or none (a Ctrl-C arriving then
+    comes too late to stop anything and is dropped)."""
     try:
-        config = load_config(args.config)
-        result = mod.run(args, config)
-    except ValueError as e:
-        print(f"rotorloss {mod.NAME}: error: {e}", file=sys.stderr)
+        previous = signal.signal(signal.SIGINT, lambda *a: None)
+    except ValueError:  # not the main thread: nothing to defer
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _os_message(e: OSError) -> str:
+    from ..yamlio import one_line
+    name = f" {one_line(e.filename, 160)}" if getattr(e, "filename", None) else ""
+    return f"cannot write or read{name}: {e.strerror or one_line(e, 120)}"
+
+
+def main(argv=None) -> int:
+    import os
+
+    from ..yamlio import one_line
+    os.environ.setdefault("MPLBACKEND", "Agg")  # figures are files: no GUI backend
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)  # a usage error is SystemExit(2), one line
+    except KeyboardInterrupt:
+        print("rotorloss: interrupted (Ctrl-C)", file=sys.stderr)
+        return 130
+    mod = args._module
+    prefix = f"rotorloss {mod.NAME}"
+    from ..config import load_config
+    from .checks import check_numbers
+    from .outputs import Outputs
+    caught = []
+    try:
+        with Outputs() as outputs, warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("default")
+            check_numbers(args._parser, args)  # finite and in range, naming the option
+            config = load_config(args.config)
+            mod.check(args, config, outputs)  # every input, before any work
+            result = mod.run(args, config, outputs)
+            text = to_json(result) if args.json else mod.format_human(result)
+            with _sigint_deferred():
+                outputs.commit()
+                print(text, flush=True)
+    except KeyboardInterrupt:
+        print(f"{prefix}: interrupted (Ctrl-C); no output written", file=sys.stderr)
+        return 130
+    except ValueError as e:  # ConfigError, WorldError, OutputError, bad values
+        print(f"{prefix}: error: {one_line(e, 600)}", file=sys.stderr)
         return 2
-    if args.json:
-        print(json.dumps(result, default=_json_default))
-    else:
-        print(mod.format_human(result))
+    except BrokenPipeError:  # stdout closed early (`| head`): the outputs are written
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except OSError as e:
+        print(f"{prefix}: error: {_os_message(e)}", file=sys.stderr)
+        return 2
+    for w in {str(w.message): w for w in caught}.values():  # after success only
+        print(f"{prefix}: warning: {one_line(w.message, 300)}", file=sys.stderr)
+    from .viz import hold_server
+    hold_server(args)
     return 0
 
 

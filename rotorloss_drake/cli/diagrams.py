@@ -1,7 +1,5 @@
 """``rotorloss diagrams``: regenerate the rendered system diagrams."""
 
-from ..diagrams import DIAGRAMS_DIR, write_diagrams
-
 NAME = "diagrams"
 HELP = ("Render the block diagram of every builder (Drake's GetGraphvizString) as .dot and "
         ".svg (needs Graphviz's dot for the .svg).")
@@ -9,12 +7,20 @@ EXAMPLE = "rotorloss diagrams --out diagrams/"
 
 
 def add_arguments(p):
-    p.add_argument("--out", metavar="DIR", default=DIAGRAMS_DIR,
-                   help="output directory (default: the repository's diagrams/)")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory, created if missing (default: the repository's "
+                        "diagrams/)")
 
 
-def run(args, config):
-    return {"files": write_diagrams(args.out, config)}
+def check(args, config, outputs):
+    from ..diagrams import DIAGRAMS_DIR
+    args.out_target = outputs.directory("--out", args.out or DIAGRAMS_DIR)
+
+
+def run(args, config, outputs):
+    from ..diagrams import write_diagrams
+    t = args.out_target
+    return {"files": [t.final_of(f) for f in write_diagrams(outputs.stage(t), config)]}
 
 
 def format_human(r):

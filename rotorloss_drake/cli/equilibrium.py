@@ -1,8 +1,6 @@
 """``rotorloss equilibrium``: the relaxed hover after losing rotors."""
 
-from ..controllability import reduced_linearization
-from ..equilibrium import DEFAULT_LAMBDAS, minimum_rate_equilibrium, solve_equilibrium, sweep_lambda
-from ..failure_cases import FailureCase
+from .checks import MAX_LAMBDA, number, rotor_case
 
 NAME = "equilibrium"
 HELP = ("Solve the relaxed-hover equilibrium (paper eqs. 7-12) for a set of lost rotors, "
@@ -14,24 +12,44 @@ def add_arguments(p):
     p.add_argument("--failed", default="4", metavar="LIST",
                    help="comma list of lost rotors 1-4, e.g. 4 or 2,4 or 2,3,4 (default 4)")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--lambda", dest="lam", type=float, default=None, metavar="L",
-                   help="speed ratio lambda in (0, inf): of the rotor opposite the lost one "
+    g.add_argument("--lambda", dest="lam", type=number(0.0, MAX_LAMBDA, lo_open=True),
+                   default=None, metavar="L",
+                   help=f"speed ratio lambda in (0, {MAX_LAMBDA:g}]: of the rotor opposite the "
+                        "lost one "
                         "(one lost), or of the second rotor after the lost pair (two adjacent "
                         "lost); default: the lambda of minimum |w|")
     g.add_argument("--sweep", action="store_true",
                    help="sweep lambda (Figs. 9-11) and report the lambda of minimum |w|")
     p.add_argument("--plot", metavar="DIR", default=None,
-                   help="with --sweep, write Figs. 9-11 as PNG into DIR")
+                   help="with --sweep, write Figs. 9-11 as PNG into DIR (created if missing)")
 
 
-def run(args, config):
+def check(args, config, outputs):
+    case = args.case = rotor_case("--failed", args.failed, allow_none=False)
+    if args.sweep and not case.needs_lambda:
+        raise ValueError(f"--sweep needs one lost rotor or two adjacent lost rotors; "
+                         f"rotors {case.label()} lost have no free speed ratio")
+    if args.lam is not None and not case.needs_lambda:
+        raise ValueError(f"--lambda is not used for the {case.kind.replace('_', ' ')} case "
+                         f"(rotors {case.label()} lost); leave it out")
+    if args.plot is not None:
+        if not args.sweep:
+            raise ValueError("--plot needs --sweep (it writes the sweep's Figs. 9-11)")
+        args.plot_target = outputs.directory("--plot", args.plot)
+
+
+def run(args, config, outputs):
+    from ..controllability import reduced_linearization
+    from ..equilibrium import (
+        DEFAULT_LAMBDAS,
+        minimum_rate_equilibrium,
+        solve_equilibrium,
+        sweep_lambda,
+    )
     vp = config.vehicle
-    case = FailureCase.of(args.failed)
+    case = args.case
     sweep = None
     if args.sweep:
-        if not case.needs_lambda:
-            raise ValueError(f"--sweep needs one lost rotor or two adjacent lost rotors; "
-                             f"rotors {case.label()} lost have no free speed ratio")
         from .progress import progress_bar
         with progress_bar("lambda sweep", len(DEFAULT_LAMBDAS), args.quiet) as bar:
             sweep = sweep_lambda(case, vp, progress=bar)
@@ -53,7 +71,9 @@ def run(args, config):
         out["lambda_min"] = eq.lam
         if args.plot:
             from ..plotting.equilibrium_figures import plot_lambda_sweep
-            out["files"] = plot_lambda_sweep(sweep, eq.lam, args.plot, case.failed)
+            t = args.plot_target
+            files = plot_lambda_sweep(sweep, eq.lam, outputs.stage(t), case.failed)
+            out["files"] = [t.final_of(f) for f in files]
     return out
 
 

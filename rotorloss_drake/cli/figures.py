@@ -1,6 +1,6 @@
 """``rotorloss figures``: regenerate every paper figure our code produces."""
 
-from ..figures import generate_all
+from .checks import seed_type
 
 NAME = "figures"
 HELP = ("Regenerate the paper's Figs. 2-21 (open loop, equilibria, LQR convergence, position "
@@ -9,14 +9,24 @@ EXAMPLE = "rotorloss figures --out docs/figures"
 
 
 def add_arguments(p):
-    p.add_argument("--out", metavar="DIR", default="figures", help="output directory")
-    p.add_argument("--seed", type=int, default=0, help="seed of the RRT figures")
+    p.add_argument("--out", metavar="DIR", default="figures",
+                   help="output directory (created if missing)")
+    p.add_argument("--seed", type=seed_type(), default=None,
+                   help="seed of the RRT figures (>= 0; default: planner.seed of --config, 0)")
 
 
-def run(args, config):
+def check(args, config, outputs):
+    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.out_target = outputs.directory("--out", args.out)
+
+
+def run(args, config, outputs):
+    from ..figures import generate_all
     from .progress import progress_bar
+    t = args.out_target
     with progress_bar("figures", 14, args.quiet) as bar:
-        return {"files": generate_all(args.out, config, args.seed, progress=bar)}
+        files = generate_all(outputs.stage(t), config, args.seed, progress=bar)
+    return {"files": [t.final_of(f) for f in files]}
 
 
 def format_human(r):

@@ -1,34 +1,38 @@
 """``rotorloss mission``: route on four rotors, rotor loss, switch, replan, goal or landing."""
 
-import numpy as np
-
-from ..failure import RotorFailure
-from ..failure_cases import FailureCase
-from ..mission import run_mission
-from ..planning.world import load_world
+from ..planning.params import MAX_PLAN_ITERATIONS, MAX_PLAN_TIME
+from .checks import MAX_FAILURE_TIME, number, rotor_case, seed_type
 
 NAME = "mission"
 HELP = ("The whole mission: fly the route on four rotors; at --failure-time the rotors of "
         "--failed are lost; after the detection delay the controller switches, the vehicle "
         "spins up, and RRT_FLY replans from the current state (repairing the healthy tree) "
         "to the goal - or, with three rotors lost, it hovers and lands.  --failed and "
-        "--failure-time may be repeated for staged failures.")
+        "--failure-time may be repeated for staged failures.  Limits: --failure-time <= "
+        f"{MAX_FAILURE_TIME:g} s; planner.max_iterations <= {MAX_PLAN_ITERATIONS}, "
+        f"planner.max_time <= {MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss mission --failed 4 --failure-time 15 --seed 0 --json"
 
 
 def add_arguments(p):
     p.add_argument("--failed", action="append", default=None, metavar="LIST",
                    help="comma list of rotors that fail (default 4); repeat for staged failures")
-    p.add_argument("--failure-time", action="append", type=float, default=None, metavar="T",
-                   help="time of each failure [s] (default 15); one per --failed")
+    p.add_argument("--failure-time", action="append",
+                   type=number(0.0, MAX_FAILURE_TIME, unit="s"), default=None, metavar="T",
+                   help=f"time of each failure [s], 0-{MAX_FAILURE_TIME:g} (default 15); one per "
+                        "--failed, in increasing order")
     p.add_argument("--world", metavar="FILE", default=None, help="world YAML")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--plot", metavar="FILE", default=None, help="write the mission figure (PNG)")
+    p.add_argument("--seed", type=seed_type(), default=None,
+                   help="seed of the planner (>= 0; default: planner.seed of --config, 0)")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="write the mission figure (PNG; .png is added to a name without suffix)")
     from .viz import add_viz_arguments
     add_viz_arguments(p)
 
 
 def failures_from_args(failed, times):
+    from ..failure import RotorFailure
+    from ..failure_cases import FailureCase
     failed = failed or ["4"]
     times = times or [15.0] * len(failed)
     if len(times) != len(failed):
@@ -36,17 +40,44 @@ def failures_from_args(failed, times):
                          "time per failure")
     out = []
     for f, t in zip(failed, times):
-        if not (t >= 0 and np.isfinite(t)):
-            raise ValueError(f"--failure-time {t}: must be a finite time >= 0 s")
-        out.append(RotorFailure(list(FailureCase.of(f).failed), float(t)))
+        if not (0 <= t <= MAX_FAILURE_TIME):
+            raise ValueError(f"--failure-time {t}: must be a finite time >= 0 s and <= "
+                             f"{MAX_FAILURE_TIME:g} s")
+        case = rotor_case("--failed", f, allow_none=False)
+        if out and not t > out[-1].time:
+            raise ValueError(f"--failure-time {t:g}: staged failures must come in increasing "
+                             f"time (the one before is at {out[-1].time:g} s)")
+        again = sorted(set(case.failed) & {r for o in out for r in o.rotors})
+        if again:
+            raise ValueError(f"--failed {f}: rotor {','.join(map(str, again))} already failed "
+                             "at an earlier stage")
+        out.append(RotorFailure(list(case.failed), float(t)))
     all_lost = sorted({r for f in out for r in f.rotors})
-    FailureCase.of(all_lost)  # all four lost is an error
+    try:
+        FailureCase.of(all_lost)  # all four lost is an error
+    except ValueError as e:
+        raise ValueError(f"--failed {' --failed '.join(failed)}: {e}")
     return out
 
 
-def run(args, config):
-    world = load_world(args.world)
-    failures = failures_from_args(args.failed, args.failure_time)
+def check(args, config, outputs):
+    from ..planning.world import load_world
+    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.failures = failures_from_args(args.failed, args.failure_time)
+    world = args.world_data = load_world(args.world)
+    world.validate(config.vehicle.radius)
+    if args.plot is not None:
+        args.plot_target = outputs.file("--plot", args.plot, image=True)
+        args.plot = args.plot_target.final  # with .png added to a name without suffix
+    from .viz import check_viz_arguments
+    check_viz_arguments(args, outputs)
+
+
+def run(args, config, outputs):
+    import numpy as np
+
+    from ..mission import run_mission
+    world, failures = args.world_data, args.failures
     from .progress import progress_bar
     with progress_bar("replanning", config.planner.max_iterations, args.quiet) as bar:
         r = run_mission(config, world, failures, args.seed, progress=bar)
@@ -67,18 +98,20 @@ def run(args, config):
         "seed": args.seed,
     }
     out.update({k: v for k, v in r.info.items()})
+    if out["min_clearance_m"] is None and not world.pillars:
+        out["min_clearance_note"] = "no pillars in the world: no closest approach to measure"
     from .viz import show, wanted
     if wanted(args):
         t = np.concatenate([s[1] for s in r.segments])
         x = np.concatenate([s[2] for s in r.segments], axis=1)
         path = r.info.get("replan_path")
-        out.update(show(args, t, x, failures, config.vehicle, world,
+        out.update(show(args, outputs, t, x, failures, config.vehicle, world,
                         path if path else None, None, r.info.get("delta_m")))
     if args.plot:
         from ..plotting.planning_figures import plot_mission
         colours = ["tab:blue", "tab:orange", "tab:green"]
         segs = [(x[0:2].T, label, colours[i % 3]) for i, (label, t, x) in enumerate(r.segments)]
-        plot_mission(world, segs, args.plot,
+        plot_mission(world, segs, outputs.stage(args.plot_target),
                      f"Mission: rotors {','.join(map(str, r.lost))} lost at "
                      f"{r.failure_time:g} s -> {r.outcome}")
         out["files"] = [args.plot]

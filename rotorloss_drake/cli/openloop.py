@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from ..openloop import CASES, simulate_case, summarize, write_csv
+from ..openloop import CASES
 
 NAME = "openloop"
 HELP = ("Simulate an open-loop case of the paper's section V.B - the Fig. 2 input profile "
@@ -18,19 +18,22 @@ def add_arguments(p):
                    help="directory for the PNGs and <case>.csv (created if missing)")
 
 
-def run(args, config):
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {out}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+def check(args, config, outputs):
+    args.out_target = outputs.directory("--out", args.out)
+
+
+def run(args, config, outputs):
+    from ..openloop import simulate_case, summarize, write_csv
+    t = args.out_target
+    out = Path(outputs.stage(t))
     result = simulate_case(args.case, config)
     from ..plotting.openloop_figures import write_case_figures  # matplotlib only when needed
     files = [str(f) for f in write_case_figures(result, out)]
     csv = out / f"{args.case}.csv"
     write_csv(result, csv)
     files.append(str(csv))
-    return {"case": args.case, "lost_rotors": list(result.lost_rotors), "files": files,
-            "summary": summarize(result)}
+    return {"case": args.case, "lost_rotors": list(result.lost_rotors),
+            "files": [t.final_of(f) for f in files], "summary": summarize(result)}
 
 
 def format_human(r):

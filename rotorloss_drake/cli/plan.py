@@ -1,13 +1,13 @@
 """``rotorloss plan``: RRT_FLY for a failure case in a pillar field."""
 
-from ..failure import RotorFailure
-from ..failure_cases import FailureCase
-from ..planning.planner import plan_case
-from ..planning.world import load_world
+from ..planning.params import MAX_PLAN_ITERATIONS, MAX_PLAN_TIME
+from .checks import number, rotor_case, seed_type
 
 NAME = "plan"
 HELP = ("Plan a collision-free path with RRT_FLY: every edge is a closed-loop flight of the "
-        "damaged vehicle simulated by Drake, collision-checked along the flight.")
+        "damaged vehicle simulated by Drake, collision-checked along the flight.  Budgets: "
+        f"planner.max_iterations <= {MAX_PLAN_ITERATIONS} and planner.max_time <= "
+        f"{MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss plan --failed 4 --seed 1 --plot out/fig20.png"
 
 
@@ -17,22 +17,58 @@ def add_arguments(p):
                         "'none' for four healthy rotors)")
     p.add_argument("--world", metavar="FILE", default=None,
                    help="world YAML (bounds, pillars, start, goal); default: the built-in field")
-    p.add_argument("--start", type=float, nargs=2, default=None, metavar=("X", "Y"))
-    p.add_argument("--goal", type=float, nargs=2, default=None, metavar=("X", "Y"))
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--start", type=number(), nargs=2, default=None, metavar=("X", "Y"),
+                   help="start [m] (default: the world's); must be free in the workspace")
+    p.add_argument("--goal", type=number(), nargs=2, default=None, metavar=("X", "Y"),
+                   help="goal [m] (default: the world's); must be free in the workspace")
+    p.add_argument("--seed", type=seed_type(), default=None,
+                   help="seed of the planner (>= 0; default: planner.seed of --config, 0)")
     p.add_argument("--rrt-star", action="store_true", help="asymptotically optimal variant")
-    p.add_argument("--plot", metavar="FILE", default=None, help="write the tree figure (PNG)")
+    p.add_argument("--plot", metavar="FILE", default=None,
+                   help="write the tree figure (PNG; .png is added to a name without suffix)")
     from .viz import add_viz_arguments
     add_viz_arguments(p)
 
 
 def failed_from_arg(text):
-    return () if text.strip().lower() in ("", "none") else FailureCase.of(text).failed
+    if text.strip().lower() in ("", "none"):
+        return ()
+    case = rotor_case("--failed", text)
+    if case.kind == "three":
+        raise ValueError(f"--failed {text}: rotors {case.label()} lost: position control is "
+                         "infeasible (thrust margin below controller.position.min_thrust_margin)"
+                         "; the planner cannot steer - use `rotorloss mission` for "
+                         "hover-and-land")
+    if case.kind == "two_adjacent":
+        try:
+            case.input_map()  # raises the clear error
+        except ValueError as e:
+            raise ValueError(f"--failed {text}: {e}")
+    return case.failed
 
 
-def run(args, config):
-    world = load_world(args.world)
-    failed = failed_from_arg(args.failed)
+def check(args, config, outputs):
+    from ..planning.world import load_world
+    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.failed_set = failed_from_arg(args.failed)
+    world = args.world_data = load_world(args.world)
+    radius = config.vehicle.radius
+    world.validate(radius)
+    for name in ("start", "goal"):
+        if getattr(args, name) is not None:
+            world.check_point(getattr(args, name), radius, f"--{name}")
+    if args.plot is not None:
+        args.plot_target = outputs.file("--plot", args.plot, image=True)
+        args.plot = args.plot_target.final  # with .png added to a name without suffix
+    from .viz import check_viz_arguments
+    check_viz_arguments(args, outputs)
+
+
+def run(args, config, outputs):
+    from ..failure import RotorFailure
+    from ..planning.planner import plan_case
+    world = args.world_data
+    failed = args.failed_set
     if args.rrt_star:
         config.planner.rrt_star = True
     from .progress import progress_bar
@@ -53,14 +89,14 @@ def run(args, config):
         out["executed"] = {"reached_goal": ex.reached_goal, "collision_free": ex.collision_free,
                            "min_clearance_m": ex.min_clearance_m, "duration_s": float(ex.t[-1])}
         health = [RotorFailure(list(failed), 0.0)] if failed else None
-        out.update(show(args, ex.t, ex.x, health, config.vehicle, world,
+        out.update(show(args, outputs, ex.t, ex.x, health, config.vehicle, world,
                         cp.result.waypoints, cp.result.tree.edges[:cp.result.tree.n],
                         cp.steer.delta))
     if args.plot:
         from ..plotting.planning_figures import plot_plan
         label = ",".join(map(str, failed)) or "none"
         fig = {(4,): "Fig. 20", (2, 4): "Fig. 21"}.get(failed, "RRT_FLY")
-        plot_plan(world, cp.result.tree, cp.result.path, args.plot,
+        plot_plan(world, cp.result.tree, cp.result.path, outputs.stage(args.plot_target),
                   f"{fig}: rotors lost {label}; {cp.result.tree.n} nodes, "
                   f"delta = {cp.steer.delta:.2f} m")
         out["files"] = [args.plot]

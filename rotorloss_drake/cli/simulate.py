@@ -1,59 +1,82 @@
 """``rotorloss simulate``: one closed-loop flight, healthy or after rotor loss."""
 
-import math
-
-from ..failure import RotorFailure
-from ..failure_cases import FailureCase
-from ..simulate import fly
+from .checks import MAX_COORDINATE, MAX_DURATION, MAX_FAILURE_TIME, number, rotor_case
 
 NAME = "simulate"
 HELP = ("Fly the closed loop (Drake Simulator) to a goal.  With --failed the vehicle starts at "
         "the relaxed hover of those lost rotors; with --failed and --failure-time it starts "
-        "healthy and loses them in flight (detected after controller.detection_delay).")
+        "healthy and loses them in flight (detected after controller.detection_delay).  "
+        f"Limits: --duration <= {MAX_DURATION:g} s.")
 EXAMPLE = "rotorloss simulate --failed 4 --failure-time 2 --goal 1.5 -1 3 --html out/replay.html"
+
+_coordinate = number(-MAX_COORDINATE, MAX_COORDINATE, unit="m")
 
 
 def add_arguments(p):
     p.add_argument("--failed", default="", metavar="LIST",
                    help="comma list of lost rotors 1-4 (default: none)")
-    p.add_argument("--failure-time", type=float, default=None, metavar="T",
-                   help="time of the in-flight failure [s] (default: lost from the start)")
-    p.add_argument("--goal", type=float, nargs=3, default=None, metavar=("X", "Y", "Z"),
+    p.add_argument("--failure-time", type=number(0.0, MAX_FAILURE_TIME, unit="s"), default=None,
+                   metavar="T",
+                   help="time of the in-flight failure [s], in [0, duration) (default: lost "
+                        "from the start)")
+    p.add_argument("--goal", type=_coordinate, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="goal position [m] (default: the start)")
-    p.add_argument("--start", type=float, nargs=3, default=(0.0, 0.0, 3.0),
-                   metavar=("X", "Y", "Z"), help="start position [m] (default 0 0 3)")
-    p.add_argument("--duration", type=float, default=10.0, metavar="S",
-                   help="simulated time [s] (default 10)")
-    p.add_argument("--plot", metavar="DIR", default=None, help="write the flight's figures")
+    p.add_argument("--start", type=_coordinate, nargs=3, default=(0.0, 0.0, 3.0),
+                   metavar=("X", "Y", "Z"),
+                   help=f"start position [m] (default 0 0 3; |x|, |y|, z <= "
+                        f"{MAX_COORDINATE:g}, z > 0)")
+    p.add_argument("--duration", type=number(0.0, MAX_DURATION, lo_open=True, unit="s"),
+                   default=10.0, metavar="S",
+                   help=f"simulated time [s] (default 10, at most {MAX_DURATION:g})")
+    p.add_argument("--plot", metavar="DIR", default=None,
+                   help="write the flight's figures into DIR (created if missing)")
     from .viz import add_viz_arguments
     add_viz_arguments(p)
 
 
-def run(args, config):
-    case = FailureCase.of(args.failed) if args.failed else FailureCase(())
+def check(args, config, outputs):
+    from ..failure import RotorFailure
+    from ..failure_cases import FailureCase
+    case = args.case = rotor_case("--failed", args.failed) if args.failed.strip() \
+        else FailureCase(())
+    if case.kind == "two_adjacent":
+        try:
+            case.input_map()  # the clear error of the unsupported case
+        except ValueError as e:
+            raise ValueError(f"--failed {args.failed}: {e}")
     for name, v in (("--start", args.start), ("--goal", args.goal or args.start)):
-        if not all(math.isfinite(c) for c in v) or v[2] <= 0:
-            raise ValueError(f"{name} {' '.join(map(str, v))}: must be finite with z > 0 "
+        if not v[2] > 0:
+            raise ValueError(f"{name} {' '.join(f'{c:g}' for c in v)}: must have z > 0 "
                              "(above the ground)")
     if args.failure_time is not None:
         if not case.failed:
             raise ValueError("--failure-time needs --failed (which rotors fail)")
         if not 0 <= args.failure_time < args.duration:
-            raise ValueError(f"--failure-time {args.failure_time}: must be in [0, duration = "
-                             f"{args.duration}) s")
-        failures, initial = [RotorFailure(list(case.failed), args.failure_time)], ()
+            raise ValueError(f"--failure-time {args.failure_time:g}: must be in [0, duration = "
+                             f"{args.duration:g}) s")
+        args.failures, args.initial = [RotorFailure(list(case.failed), args.failure_time)], ()
     else:
-        failures, initial = [], case.failed
+        args.failures, args.initial = [], case.failed
+    if args.plot is not None:
+        args.plot_target = outputs.directory("--plot", args.plot)
+    from .viz import check_viz_arguments
+    check_viz_arguments(args, outputs)
+
+
+def run(args, config, outputs):
+    from ..failure import RotorFailure
+    from ..simulate import simulate_flight
+    case, failures, initial = args.case, args.failures, args.initial
     goal = args.goal or args.start
-    res = fly(config, goal=goal, start=args.start, failures=failures, initial_failed=initial,
-              duration=args.duration)
+    res = simulate_flight(config, goal=goal, start=args.start, failures=failures,
+                          initial_failed=initial, duration=args.duration)
     out = dict(res.metrics)
     out["failed"] = list(case.failed)
     out["goal"] = list(goal)
     out["start"] = list(args.start)
     from .viz import show
     health = list(failures) + ([RotorFailure(list(initial), 0.0)] if initial else [])
-    out.update(show(args, res.t, res.x, health, config.vehicle))
+    out.update(show(args, outputs, res.t, res.x, health, config.vehicle))
     if args.plot:
         from ..control.design import design_case
         from ..plotting.closed_loop_figures import plot_flight
@@ -61,7 +84,9 @@ def run(args, config):
         # Paper figure names only for the paper's scenarios (a start at the
         # relaxed hover); an in-flight failure gets plain names.
         prefix = ("", "", "") if failures else None
-        out["files"] = plot_flight(res, args.plot, n_bar=d.final.n_bar, prefix=prefix)
+        t = args.plot_target
+        files = plot_flight(res, outputs.stage(t), n_bar=d.final.n_bar, prefix=prefix)
+        out["files"] = [t.final_of(f) for f in files]
     return out
 
 

@@ -1,48 +1,107 @@
-"""``--meshcat``, ``--html`` and ``--rate`` for simulate, plan and mission."""
+"""``--meshcat``, ``--host``, ``--html``, ``--rate`` and ``--wait`` for simulate, plan
+and mission.
 
+Meshcat is a web server with no authentication: anyone who can reach its
+port can watch and change the scene.  It therefore listens on the loopback
+interface only (``localhost``) unless ``--host`` asks otherwise, which prints
+a warning.  ``--html`` needs a Meshcat instance too - pydrake produces the
+static replay with ``Meshcat.StaticHtml()`` from a live recording; there is no
+server-less exporter - so it gets a quiet one on localhost, on an ephemeral
+port, for the few seconds the replay takes to record.
+"""
+
+import re
 import sys
+
+from ..visualization.server import create_meshcat
+from .checks import MAX_RATE, MAX_WAIT, number
+
+LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "::1")
 
 
 def add_viz_arguments(p):
     p.add_argument("--meshcat", action="store_true",
-                   help="start a Meshcat server, print its URL and play the flight in it")
+                   help="start a Meshcat server (on localhost; see --host), print its URL and "
+                        "play the flight in it")
+    p.add_argument("--host", metavar="HOST", default=None,
+                   help="with --meshcat, the interface Meshcat listens on (default localhost). "
+                        "Meshcat has no authentication: '*' or an external address lets "
+                        "anyone on that network watch and control it (a warning is printed)")
     p.add_argument("--html", metavar="FILE", default=None,
                    help="write a self-contained HTML replay (opens offline, with a time slider)")
-    p.add_argument("--rate", type=float, default=1.0,
-                   help="playback rate for --meshcat (1 = real time, 2 = twice as fast)")
-    p.add_argument("--wait", type=float, default=10.0, metavar="S",
-                   help="with --meshcat, wait up to S s for a browser before playing")
+    p.add_argument("--rate", type=number(0.0, MAX_RATE, lo_open=True), default=1.0,
+                   help="playback rate for --meshcat (1 = real time, 2 = twice as fast; "
+                        f"> 0 and <= {MAX_RATE:g})")
+    p.add_argument("--wait", type=number(0.0, MAX_WAIT, unit="s"), default=10.0, metavar="S",
+                   help="with --meshcat, wait up to S s for a browser before playing "
+                        f"(0-{MAX_WAIT:g})")
 
 
 def wanted(args) -> bool:
     return bool(getattr(args, "meshcat", False) or getattr(args, "html", None))
 
 
-def show(args, t, x, health=None, vehicle=None, world=None, path=None, tree_edges=None,
-         delta=None) -> dict:
-    """Replay a computed flight in Meshcat (live) and/or write the HTML replay.
+def check_viz_arguments(args, outputs) -> None:
+    """Check --host and --html before any work; with --meshcat, start the
+    server now (a bad --host is then an error before any work) and print its
+    URL (and the warning for a non-loopback --host) on stderr."""
+    host = getattr(args, "host", None)
+    if host is not None:
+        if not args.meshcat:
+            raise ValueError(f"--host {host[:80]}: only used with --meshcat")
+        if not re.fullmatch(r"\*|[A-Za-z0-9_.:%-]{1,253}", host):
+            raise ValueError(f"--host {host[:80]!r}: give a host name or address "
+                             "(e.g. localhost, 0.0.0.0, 192.168.1.5) or '*' for all interfaces")
+    if args.html is not None:
+        args.html_target = outputs.file("--html", args.html)
+    args.meshcat_server = None
+    if args.meshcat:
+        host = host or "localhost"
+        try:
+            meshcat = create_meshcat(host)
+        except ValueError as e:
+            raise ValueError(f"--{e}")
+        args.meshcat_server = meshcat
+        if host not in LOOPBACK_HOSTS:
+            print(f"rotorloss: warning: Meshcat listens on {host} port {meshcat.port()} with "
+                  "no authentication: anyone who can reach it can watch and control the "
+                  "scene", file=sys.stderr)
+        print(f"Meshcat: {meshcat.web_url()} (open it to watch)", file=sys.stderr)
+
+
+def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,
+         tree_edges=None, delta=None) -> dict:
+    """Replay a computed flight in Meshcat (live) and/or write the HTML replay
+    (staged; committed with the command's other outputs).
 
     Returns the entries to add to the command's JSON (``meshcat_url``, ``html``).
     """
     if not wanted(args):
         return {}
-    if not args.rate > 0:
-        raise ValueError(f"--rate {args.rate}: must be > 0")
-    from pydrake.geometry import Meshcat
-
     from ..visualization import draw_tree, replay_flight, wait_for_connection, write_replay
-    meshcat = Meshcat()
+    meshcat = args.meshcat_server if args.meshcat else create_meshcat("localhost", 0)
     out = {}
     if args.meshcat:
         out["meshcat_url"] = meshcat.web_url()
-        print(f"Meshcat: {meshcat.web_url()} (open it to watch)", file=sys.stderr)
         wait_for_connection(meshcat, args.wait)
     if tree_edges is not None:
         draw_tree(meshcat, tree_edges, None, altitude=getattr(world, "altitude", None))
     replay_flight(meshcat, t, x, health, vehicle, world=world, path=path, rate=args.rate,
                   realtime=bool(args.meshcat), delta=delta)
     if args.html:
-        out["html"] = write_replay(meshcat, args.html)
-    if args.meshcat and sys.stdin.isatty():
-        input("Press Enter to stop the Meshcat server ")
+        write_replay(meshcat, outputs.stage(args.html_target))
+        out["html"] = args.html_target.final
     return out
+
+
+def hold_server(args) -> None:
+    """After the outputs are written: with a live Meshcat and a terminal,
+    keep the server up until Enter (or Ctrl-C).  The prompt goes to stderr,
+    so that --json output on stdout stays one JSON object."""
+    if getattr(args, "meshcat_server", None) is None or not sys.stdin.isatty():
+        return
+    print("Press Enter to stop the Meshcat server ", end="", file=sys.stderr, flush=True)
+    try:
+        sys.stdin.readline()
+    except KeyboardInterrupt:
+        print(file=sys.stderr)

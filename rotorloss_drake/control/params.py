@@ -3,6 +3,8 @@
 import dataclasses as dc
 from typing import List
 
+from ..yamlio import check_number, check_numbers, short
+
 
 @dc.dataclass
 class LqrWeights:
@@ -150,14 +152,37 @@ class ControllerParams:
     lqr_horizon: float = 0.0
 
     def validate(self):
+        """Raise ValueError naming the first bad field (finite, in range; NaN fails)."""
         if self.linearization not in ("consistent", "paper"):
-            raise ValueError(f"controller.linearization = {self.linearization!r}: "
+            raise ValueError(f"controller.linearization = {short(self.linearization)}: "
                              "allowed 'consistent' or 'paper'")
-        if self.detection_delay < 0:
-            raise ValueError(f"controller.detection_delay = {self.detection_delay!r}: "
-                             "must be >= 0 s")
-        if not self.lqr_horizon >= 0:
-            raise ValueError(f"controller.lqr_horizon = {self.lqr_horizon!r}: must be >= 0 s")
-        if not 0 <= self.lambda_one:
-            raise ValueError(f"controller.lambda_one = {self.lambda_one!r}: must be > 0 "
-                             "(or 0 for the lambda of minimum |w|)")
+        check_number("controller.lambda_one", self.lambda_one, 0.0, 100.0)
+        check_number("controller.detection_delay", self.detection_delay, 0.0, 10.0, unit="s")
+        check_number("controller.yaw_desired", self.yaw_desired, -100.0, 100.0, unit="rad")
+        check_number("controller.lqr_horizon", self.lqr_horizon, 0.0, 600.0, unit="s")
+        # Sizes of the reduced state and input of each case (failure_cases.py,
+        # controllability.py): (Q entries, R entries).
+        for name, (n, m) in (("one", (5, 2)), ("two_opposing", (4, 1)), ("three", (4, 1)),
+                             ("spinup", (4, 1)), ("nominal", (6, 3))):
+            w = getattr(self, name)
+            check_numbers(f"controller.{name}.Q", w.Q, n, 0.0)
+            check_numbers(f"controller.{name}.R", w.R, m, 0.0, lo_open=True)
+            check_numbers(f"controller.{name}.Q_integral", w.Q_integral, None, 0.0)
+            if len(w.Q_integral) > min(2, m):
+                raise ValueError(f"controller.{name}.Q_integral = {short(w.Q_integral)}: at "
+                                 f"most {min(2, m)} entries (one per integrated attitude "
+                                 "error the inputs can zero)")
+        p = self.position
+        for name in ("kp_xy", "kd_xy", "kp_z", "kd_z", "max_accel_xy", "max_accel_z",
+                     "max_position_error", "land_speed", "velocity_filter_time_constant"):
+            check_number(f"controller.position.{name}", getattr(p, name), 0.0, lo_open=True)
+        for name in ("min_thrust_margin", "land_accel_xy"):
+            check_number(f"controller.position.{name}", getattr(p, name), 0.0)
+        check_number("controller.position.cruise_speed", p.cruise_speed, 0.0, lo_open=True,
+                     allow_inf=True, unit="m/s")
+        t = self.transition
+        check_number("controller.transition.lambda_start", t.lambda_start, 0.0, 100.0,
+                     lo_open=True)
+        check_number("controller.transition.hold_time", t.hold_time, 0.0, 600.0, unit="s")
+        check_number("controller.transition.ramp_time", t.ramp_time, 0.0, 600.0, unit="s")
+        check_number("controller.transition.samples", t.samples, 2, 100, integer=True)

@@ -2,7 +2,13 @@
 
 import dataclasses as dc
 
+from ..yamlio import check_number, short
 from .rrt import PlannerSettings
+
+# Upper limits of the planner's budgets (docs/input_contract.md): wall time
+# of one plan [s] and samples of one plan [-].
+MAX_PLAN_TIME = 3600.0
+MAX_PLAN_ITERATIONS = 100_000
 
 
 @dc.dataclass
@@ -58,7 +64,7 @@ class PlannerParams(PlannerSettings):
     max_route_time: float = 240.0
     # A route sample is exposed if some rotor's predicted swing keeps less
     # than this clearance from an obstacle [m] (covers the prediction error).
-    exposure_margin: float = 0.05
+    exposure_margin: float = 0.1
     # Tree repair: probability of sampling a surviving node of the old tree [-].
     guide_bias: float = 0.3
     # Collision checks: largest gap between checked points of a flight [m].
@@ -67,6 +73,21 @@ class PlannerParams(PlannerSettings):
     # measured deviation (<= 0.04 m) between chained reused flights and the
     # continuous execution of the plan.
     clearance_margin: float = 0.05
+    # delta = max(min_delta, this x the calibration flights' residual error) [-].
+    delta_residual_factor: float = 4.0
+    # A FLY of at least this fraction of the step from a converged hover is
+    # a reusable library flight [-].
+    reuse_step_fraction: float = 0.9
+    # "This state is the case's converged hover, moved": tolerances on the
+    # hover centre [m], velocity [m/s], body rates [rad/s], rotor speeds
+    # [rad/s] and reduced attitude [-].
+    match_position: float = 0.05
+    match_velocity: float = 0.1
+    match_rates: float = 0.5
+    match_rotors: float = 10.0
+    match_n: float = 0.02
+    # Longest hover-and-land descent simulated [s].
+    max_land_time: float = 30.0
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -75,12 +96,46 @@ class PlannerParams(PlannerSettings):
         return PlannerSettings(**fields)
 
     def validate(self):
-        for name in ("step", "max_time", "integrator_accuracy", "min_delta", "speed_bound",
-                     "calibration_time", "converge_time", "check_interval"):
-            v = getattr(self, name)
-            if not v > 0:
-                raise ValueError(f"planner.{name} = {v!r}: must be > 0")
-        if not 0 <= self.goal_bias < 1:
-            raise ValueError(f"planner.goal_bias = {self.goal_bias!r}: must be in [0, 1)")
-        if self.max_iterations < 1 or self.directions < 4:
-            raise ValueError("planner.max_iterations must be >= 1 and planner.directions >= 4")
+        """Raise ValueError naming the first bad field (finite, in range; NaN
+        fails).  The budgets have upper limits so that no run is unbounded."""
+        for name, hi in (("step", 100.0), ("goal_tolerance", 100.0), ("star_radius", 100.0),
+                         ("min_delta", 100.0), ("speed_bound", 100.0),
+                         ("check_interval", 10.0), ("safe_touchdown_speed", 100.0)):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True)
+        for name, hi in (("max_time", MAX_PLAN_TIME), ("route_tier_time", MAX_PLAN_TIME),
+                         ("max_route_time", MAX_PLAN_TIME), ("calibration_time", 600.0),
+                         ("converge_time", 600.0)):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
+                         unit="s")
+        for name, hi in (("settle_margin", 600.0), ("settle_after_transition", 600.0)):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, unit="s")
+        for name in ("hold_clearance", "land_clearance", "land_search_radius",
+                     "exposure_margin", "clearance_margin"):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, 100.0, unit="m")
+        check_number("planner.integrator_accuracy", self.integrator_accuracy, 0.0, 1.0,
+                     lo_open=True)
+        check_number("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
+        check_number("planner.guide_bias", self.guide_bias, 0.0, 1.0)
+        check_number("planner.max_iterations", self.max_iterations, 1, MAX_PLAN_ITERATIONS,
+                     integer=True)
+        check_number("planner.star_extra_iterations", self.star_extra_iterations, 0,
+                     MAX_PLAN_ITERATIONS, integer=True)
+        check_number("planner.seed", self.seed, 0, 2**32 - 1, integer=True)
+        check_number("planner.directions", self.directions, 4, 360, integer=True)
+        check_number("planner.calibration_directions", self.calibration_directions, 1, 360,
+                     integer=True)
+        check_number("planner.route_candidates", self.route_candidates, 1, 64, integer=True)
+        check_number("planner.delta_residual_factor", self.delta_residual_factor, 0.0, 100.0,
+                     lo_open=True)
+        check_number("planner.reuse_step_fraction", self.reuse_step_fraction, 0.0, 1.0,
+                     lo_open=True)
+        for name in ("match_position", "match_velocity", "match_rates", "match_rotors",
+                     "match_n"):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, 1e3)
+        check_number("planner.max_land_time", self.max_land_time, 0.0, 600.0, lo_open=True,
+                     unit="s")
+        for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
+                     "hold_from_walls"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"planner.{name} = {short(getattr(self, name))}: must be "
+                                 "true or false")

@@ -13,7 +13,7 @@ from typing import List
 
 import numpy as np
 
-from ..yamlio import read_yaml
+from ..yamlio import check_types, is_finite, one_line, read_yaml, short
 
 DEFAULT_WORLD = os.path.join(os.path.dirname(os.path.dirname(__file__)), "worlds", "default.yaml")
 
@@ -42,34 +42,42 @@ class World:
     def __post_init__(self):
         self._p = np.array(self.pillars, dtype=float).reshape(-1, 3)
 
-    @property
-    def pillar_array(self) -> np.ndarray:
-        return self._p
-
-    def to_dict(self) -> dict:
-        return {"bounds": list(self.bounds), "pillars": [list(p) for p in self.pillars],
-                "start": list(self.start), "goal": list(self.goal), "altitude": self.altitude}
-
     # -- validation ---------------------------------------------------------
     def validate(self, radius: float) -> None:
+        """Raise WorldError naming the first bad key: types, finiteness,
+        min < max, radii > 0, and start, goal and route free in the workspace."""
         b = self.bounds
-        if len(b) != 6 or not all(math.isfinite(v) for v in b) or b[0] >= b[1] or \
-                b[2] >= b[3] or b[4] >= b[5]:
-            raise WorldError(f"world bounds {b}: need [x_min, x_max, y_min, y_max, z_min, "
-                             "z_max] with each min < max")
-        for p in self.pillars:
-            if len(p) != 3 or not all(math.isfinite(v) for v in p) or p[2] <= 0:
-                raise WorldError(f"pillar {p}: need [x, y, radius] with radius > 0")
-        if not b[4] + radius <= self.altitude <= b[5] - radius:
-            raise WorldError(f"altitude {self.altitude} m: must keep the vehicle (radius "
-                             f"{radius} m) inside z in [{b[4]}, {b[5]}]")
+        if not (isinstance(b, (list, tuple)) and len(b) == 6 and all(is_finite(v) for v in b)
+                and b[0] < b[1] and b[2] < b[3] and b[4] < b[5]):
+            raise WorldError(f"world bounds = {short(b)}: need [x_min, x_max, y_min, y_max, "
+                             "z_min, z_max], finite numbers with each min < max")
+        if not isinstance(self.pillars, (list, tuple)):
+            raise WorldError(f"world pillars = {short(self.pillars)}: need a list of "
+                             "[x, y, radius] (or [])")
+        for i, p in enumerate(self.pillars):
+            if not (isinstance(p, (list, tuple)) and len(p) == 3
+                    and all(is_finite(v) for v in p) and p[2] > 0):
+                raise WorldError(f"world pillars[{i}] = {short(p)}: need [x, y, radius], "
+                                 "finite numbers with radius > 0")
+        if not (is_finite(self.altitude) and b[4] + radius <= self.altitude <= b[5] - radius):
+            raise WorldError(f"world altitude = {short(self.altitude)} m: must keep the vehicle "
+                             f"(radius {radius} m) inside z in [{b[4]:g}, {b[5]:g}]")
         for name in ("start", "goal"):
-            self.check_point(getattr(self, name), radius, name)
+            self.check_point(getattr(self, name), radius, f"world {name}")
+        if not isinstance(self.route, (list, tuple)):
+            raise WorldError(f"world route = {short(self.route)}: need a list of [x, y] "
+                             "waypoints (or [] to plan one)")
+        if len(self.route) == 1:
+            raise WorldError(f"world route = {short(self.route)}: need at least two "
+                             "waypoints (or [] to plan one)")
+        for i, p in enumerate(self.route):
+            self.check_point(p, radius, f"world route[{i}]")
 
     def check_point(self, xy, radius: float, name: str = "point") -> None:
         """Raise WorldError if the plane point ``xy`` is not free."""
-        if len(xy) != 2 or not all(math.isfinite(v) for v in xy):
-            raise WorldError(f"{name} {xy}: need two finite numbers [x, y]")
+        if not (isinstance(xy, (list, tuple, np.ndarray)) and len(xy) == 2
+                and all(is_finite(v) for v in xy)):
+            raise WorldError(f"{name} = {short(_plain(xy))}: need two finite numbers [x, y]")
         b = self.bounds
         inside_x = b[0] + radius <= xy[0] <= b[1] - radius
         if not (inside_x and b[2] + radius <= xy[1] <= b[3] - radius):
@@ -127,27 +135,47 @@ def densify(xyz: np.ndarray, max_gap: float) -> np.ndarray:
     return np.vstack(out)
 
 
+def _plain(v):
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
 def load_world(path=None) -> World:
-    """A world from YAML (keys: bounds, pillars, start, goal, altitude, route)."""
+    """A world from YAML (keys: bounds, pillars, start, goal, altitude, route, name).
+
+    Read by the strict reader (size cap, UTF-8, no aliases or duplicate
+    keys); every key's type is checked (a list of 6 numbers for ``bounds``,
+    ...).  The geometry (start, goal and route free, altitude inside the
+    box) needs the vehicle radius: :meth:`World.validate`.
+    """
     path = path or DEFAULT_WORLD
+    where = f"world file {one_line(os.fspath(path), 160)}"
     data = read_yaml(path, "world file", WorldError)
     if not isinstance(data, dict) or not data:
-        raise WorldError(f"world file {path} is empty or not a mapping; needs at least "
+        raise WorldError(f"{where} is empty or not a mapping; needs at least "
                          "'pillars' (list of [x, y, radius])")
-    allowed = {f.name for f in dc.fields(World)}
-    for k in data:
-        if k not in allowed:
-            raise WorldError(f"world file {path}: unknown key {k!r}; allowed: "
-                             f"{', '.join(sorted(allowed))}")
+    check_types(data, World, where, WorldError)
     if "pillars" not in data:
-        raise WorldError(f"world file {path} has no 'pillars' (list of [x, y, radius])")
-    try:
-        w = World(**{k: v for k, v in data.items()})
-        w.name = data.get("name", os.path.splitext(os.path.basename(path))[0])
-        float(w.altitude)
-        _ = np.array(w.pillars, dtype=float).reshape(-1, 3)
-    except (TypeError, ValueError) as e:
-        raise WorldError(f"world file {path} is malformed: {e}")
+        raise WorldError(f"{where} has no 'pillars' (list of [x, y, radius], or [])")
+    shapes = {"bounds": (6, "[x_min, x_max, y_min, y_max, z_min, z_max]"),
+              "start": (2, "[x, y]"), "goal": (2, "[x, y]")}
+    for key, (n, text) in shapes.items():
+        v = data.get(key)
+        if v is not None and not (len(v) == n and all(is_finite(x) for x in v)):
+            raise WorldError(f"{where} is malformed: {key} = {short(v)}: need {text}, {n} "
+                             "finite numbers")
+    for key, (n, text) in {"pillars": (3, "[x, y, radius]"), "route": (2, "[x, y]")}.items():
+        for i, p in enumerate(data.get(key) or []):
+            if not (len(p) == n and all(is_finite(x) for x in p)):
+                raise WorldError(f"{where} is malformed: {key}[{i}] = {short(p)}: need {text}, "
+                                 f"{n} finite numbers")
+    if "altitude" in data and not is_finite(data["altitude"]):
+        raise WorldError(f"{where} is malformed: altitude = {short(data['altitude'])}: must "
+                         "be a finite number [m]")
+    data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route") else
+                [float(x) for x in v] if isinstance(v, list) else
+                float(v) if k == "altitude" else v) for k, v in data.items()}
+    w = World(**data)
+    w.name = data.get("name", os.path.splitext(os.path.basename(os.fspath(path)))[0])
     return w
 
 

@@ -17,10 +17,12 @@ from .scene import (
     frame_world,
     light_world,
 )
+from .server import create_meshcat
 from .style import PREFIX, VisualStyle
 from .vehicle import QuadrotorVisualizer, VehicleDrawer, add_visualizer
 
 __all__ = [
+    "create_meshcat",
     "PREFIX",
     "QuadrotorVisualizer",
     "VehicleDrawer",

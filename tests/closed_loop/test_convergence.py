@@ -9,7 +9,7 @@ from rotorloss_drake.builders import build_closed_loop
 from rotorloss_drake.config import Config
 from rotorloss_drake.control.design import design_case
 from rotorloss_drake.failure import RotorFailure
-from rotorloss_drake.simulate import fly, start_state
+from rotorloss_drake.simulate import simulate_flight, start_state
 
 
 def _n_body(res, i=-1):
@@ -24,7 +24,8 @@ def _perturbed(cfg, failed, dw=(1.0, -1.0, 0.0)):
 
 def test_fig14_15_one_lost_reduced_attitude_converges_and_yaw_spins():
     cfg = Config()
-    res = fly(cfg, goal=(0, 0, 3), x0=_perturbed(cfg, [4]), initial_failed=[4], duration=8.0)
+    res = simulate_flight(cfg, goal=(0, 0, 3), x0=_perturbed(cfg, [4]), initial_failed=[4],
+                          duration=8.0)
     n_bar = design_case([4], cfg.vehicle, cfg.controller).final.n_bar
     # The printed n = (0, 0.45, 0.89); ours, w/|w| = (0, 0.444, 0.896).
     np.testing.assert_allclose(n_bar, [0.0, 0.45, 0.89], atol=0.01)
@@ -41,8 +42,8 @@ def test_fig14_15_one_lost_reduced_attitude_converges_and_yaw_spins():
 @pytest.mark.parametrize("failed", [[2, 4], [2, 3, 4]])
 def test_fig16_17_reduced_attitude_converges(failed):
     cfg = Config()
-    res = fly(cfg, goal=(0, 0, 3), x0=_perturbed(cfg, failed, (0.5, -0.5, 0.0)),
-              initial_failed=failed, duration=10.0)
+    res = simulate_flight(cfg, goal=(0, 0, 3), x0=_perturbed(cfg, failed, (0.5, -0.5, 0.0)),
+                          initial_failed=failed, duration=10.0)
     n_bar = design_case(failed, cfg.vehicle, cfg.controller).final.n_bar
     # n_des = e3 in the world; in the body it settles on the equilibrium's n.
     assert np.linalg.norm(_n_body(res) - n_bar) < 0.01
@@ -50,8 +51,8 @@ def test_fig16_17_reduced_attitude_converges(failed):
 
 
 def test_fig18_one_lost_position_converges_within_10s():
-    res = fly(Config(), goal=(1.5, -1.0, 3.0), start=(0, 0, 3), initial_failed=[4],
-              duration=10.0)
+    res = simulate_flight(Config(), goal=(1.5, -1.0, 3.0), start=(0, 0, 3), initial_failed=[4],
+                          duration=10.0)
     m = res.metrics
     # The paper: converged after 7-8 s with 0.25-0.3 m steady-state error.
     # Ours (measured): settled into the 0.3 m band at 2.1 s, 0.014 m error.
@@ -61,8 +62,8 @@ def test_fig18_one_lost_position_converges_within_10s():
 
 
 def test_fig19_two_opposing_position_converges():
-    res = fly(Config(), goal=(0.0, -1.0, 3.0), start=(0, 0, 3), initial_failed=[2, 4],
-              duration=10.0)
+    res = simulate_flight(Config(), goal=(0.0, -1.0, 3.0), start=(0, 0, 3), initial_failed=[2, 4],
+                          duration=10.0)
     m = res.metrics
     # Measured: 0.010 m final error, settled at 1.5 s (paper: larger/longer
     # than the one-rotor case; ours is not - docs/control.md).
@@ -73,8 +74,8 @@ def test_fig19_two_opposing_position_converges():
 
 def test_three_lost_holds_hover_with_only_gentle_guidance():
     cfg = Config()
-    res = fly(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
-              duration=10.0)
+    res = simulate_flight(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
+                          duration=10.0)
     m = res.metrics
     # One rotor hovers at Omega_1 = 915.6 rad/s: margin (1000 / 915.6)^2 - 1.
     assert m["thrust_margin"] == pytest.approx((1000.0 / 915.62) ** 2 - 1.0, abs=0.005)
@@ -85,15 +86,15 @@ def test_three_lost_holds_hover_with_only_gentle_guidance():
     assert np.hypot(res.x[0, -1] - 1.0, res.x[1, -1]) < 0.05
     # Without guidance there is no horizontal command: it stays near the start.
     cfg.controller.position.land_accel_xy = 0.0
-    res = fly(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
-              duration=10.0)
+    res = simulate_flight(cfg, goal=(1.0, 0.0, 3.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
+                          duration=10.0)
     assert np.hypot(*res.x[0:2, -1]) < 0.2
 
 
 def test_three_lost_descends_at_the_land_speed():
     cfg = Config()
-    res = fly(cfg, goal=(0.0, 0.0, 0.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
-              duration=4.0)
+    res = simulate_flight(cfg, goal=(0.0, 0.0, 0.0), start=(0, 0, 3), initial_failed=[2, 3, 4],
+                          duration=4.0)
     vz = res.x[5]
     late = vz[res.t > 2.0]
     assert np.all(np.abs(late + cfg.controller.position.land_speed) < 0.1)
@@ -102,7 +103,8 @@ def test_three_lost_descends_at_the_land_speed():
 @pytest.mark.parametrize("rotors", [[1], [2], [3], [4], [1, 3], [2, 4]])
 def test_in_flight_failure_from_healthy_hover(rotors):
     """Hover at 3 m, rotors fail at t = 2 s, detected 0.1 s later."""
-    res = fly(Config(), goal=(0, 0, 3), failures=[RotorFailure(rotors, 2.0)], duration=12.0)
+    res = simulate_flight(Config(), goal=(0, 0, 3), failures=[RotorFailure(rotors, 2.0)],
+                          duration=12.0)
     m = res.metrics
     assert not m["crashed"]
     assert m["final_case"] == rotors
@@ -121,7 +123,7 @@ def test_nominal_recovers_from_a_perturbed_start():
     cfg = Config()
     x0 = start_state(cfg, (0.5, -0.4, 2.6))
     x0[10:13] = [2.0, -2.0, 1.0]
-    res = fly(cfg, goal=(0, 0, 3), x0=x0, duration=6.0)
+    res = simulate_flight(cfg, goal=(0, 0, 3), x0=x0, duration=6.0)
     assert res.metrics["position_error"] < 0.05
 
 

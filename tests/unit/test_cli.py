@@ -40,14 +40,17 @@ def test_equilibrium_sweep_json(capsys, tmp_path):
     (["equilibrium", "--failed", "5"], "out of range"),
     (["equilibrium", "--failed", "2,2"], "repeats"),
     (["equilibrium", "--failed", "1,2,3,4"], "all four"),
-    (["equilibrium", "--lambda", "-1"], "(0, inf)"),
-    (["equilibrium", "--lambda", "0"], "(0, inf)"),
+    (["equilibrium", "--lambda", "-1"], "must be a finite number > 0"),
+    (["equilibrium", "--lambda", "0"], "must be a finite number > 0"),
     (["simulate", "--failed", "3,4"], "adjacent"),
     (["simulate", "--failure-time", "1"], "needs --failed"),
     (["simulate", "--goal", "0", "0", "-1"], "z > 0"),
 ])
 def test_bad_input_is_one_line_exit_2(capsys, args, fragment):
-    rc, out, err = _run(args, capsys)
+    try:
+        rc, out, err = _run(args, capsys)
+    except SystemExit as e:  # rejected by the argument parser
+        rc, (out, err) = e.code, capsys.readouterr()
     assert rc == 2 and out == ""
     assert fragment in err and err.count("\n") == 1, err
 

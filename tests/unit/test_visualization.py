@@ -18,7 +18,6 @@ import sys
 
 import numpy as np
 import pytest
-from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
@@ -32,6 +31,7 @@ from rotorloss_drake.visualization import (
     PREFIX,
     VisualStyle,
     add_visualizer,
+    create_meshcat,
     draw_delta_ball,
     draw_tree,
     draw_world,
@@ -139,7 +139,7 @@ def replay(tmp_path_factory):
     """Open loop at hover speed; rotor 4 lost at 0.2 s; recorded at 30 fps
     over the default world; camera close to the vehicle."""
     vp = VehicleParams()
-    meshcat = Meshcat()
+    meshcat = create_meshcat()  # loopback only
     draw_world(meshcat, load_world(), camera=False)
     b = DiagramBuilder()
     plant = b.AddNamedSystem("plant", RotorLossQuadrotor(vp))
@@ -263,7 +263,7 @@ def test_replay_flight_of_a_logged_flight(tmp_path):
     """replay_flight animates logged samples at fixed frame times, with the
     health from a failure list, the path and the delta-ball."""
     vp = VehicleParams()
-    meshcat = Meshcat()
+    meshcat = create_meshcat()  # loopback only
     t = np.linspace(0.0, 2.0, 57)  # [s], not on the frame grid
     x = np.repeat(np.array(dynamics.hover_state(vp, (1.0, 1.0, 3.0)))[:, None], len(t), axis=1)
     x[0] = 1.0 + t  # 1 m/s along x
@@ -294,7 +294,7 @@ def test_trail_is_capped_and_restarts():
     first); time going back (a new flight) clears the trail."""
     from rotorloss_drake.visualization import VehicleDrawer
     vp = VehicleParams()
-    meshcat = Meshcat()
+    meshcat = create_meshcat()  # loopback only
     style = VisualStyle(trail_chunk_points=10, trail_max_points=50)
     d = VehicleDrawer(meshcat, vp, style)
     d.setup()
@@ -316,7 +316,7 @@ def test_trail_is_capped_and_restarts():
 
 
 def test_tree_and_ball_drawing(tmp_path):
-    meshcat = Meshcat()
+    meshcat = create_meshcat()  # loopback only
     # A planner edge: rows t [s], x, y, z [m].
     edge = np.array([[0.0, 1.0, 1.0, 3.0], [0.5, 1.5, 1.2, 3.0], [1.0, 2.0, 1.5, 3.0]])
     draw_tree(meshcat, [None, edge], np.array([[1.0, 1.0, 3.0], [2.0, 1.5, 3.0]]))

@@ -132,8 +132,8 @@ def _tiered_plan(config: Config, world: World, seed, lateral: float):
     for k, m in enumerate(tiers):
         cfg = config
         if k < len(tiers) - 1:  # the last tier has the full budget
-            cfg = dc.replace(config, planner=dc.replace(
-                pp, max_time=min(pp.max_time, pp.route_tier_time)))
+            cfg = dc.replace(config, planner=dc.replace(pp, rrt=dc.replace(
+                pp.rrt, max_time=min(pp.rrt.max_time, pp.route_tier_time))))
         last = plan_case(cfg, world, (), seed=seed, margin=m)
         if last.result.success:
             return last, m
@@ -201,8 +201,8 @@ class RoutePlan:
 def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     """Plan the failure-aware healthy route, fly it without failures and
     compute its exposure (step 0 of the module docstring); ``seed`` defaults
-    to ``planner.seed``."""
-    seed = config.planner.seed if seed is None else int(seed)
+    to ``planner.rrt.seed``."""
+    seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     pp, cp = config.planner, config.controller
@@ -243,8 +243,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                 progress=None, route: RoutePlan | None = None) -> MissionResult:
     """The whole mission (see the module docstring).  ``route``: a
     :func:`prepare_route` result for this world and seed, to reuse;
-    ``seed`` defaults to ``planner.seed``."""
-    seed = config.planner.seed if seed is None else int(seed)
+    ``seed`` defaults to ``planner.rrt.seed``."""
+    seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     if not failures:

@@ -12,11 +12,11 @@ def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default="figures",
                    help="output directory (created if missing)")
     p.add_argument("--seed", type=seed_type(), default=None,
-                   help="seed of the RRT figures (>= 0; default: planner.seed of --config, 0)")
+                   help="seed of the RRT figures (>= 0; default: planner.rrt.seed of --config, 0)")
 
 
 def check(args, config, outputs):
-    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.out_target = outputs.directory("--out", args.out)
 
 

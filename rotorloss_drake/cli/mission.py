@@ -9,8 +9,8 @@ HELP = ("The whole mission: fly the route on four rotors; at --failure-time the 
         "spins up, and RRT_FLY replans from the current state (repairing the healthy tree) "
         "to the goal - or, with three rotors lost, it hovers and lands.  --failed and "
         "--failure-time may be repeated for staged failures.  Limits: --failure-time <= "
-        f"{MAX_FAILURE_TIME:g} s; planner.max_iterations <= {MAX_PLAN_ITERATIONS}, "
-        f"planner.max_time <= {MAX_PLAN_TIME:g} s (--config).")
+        f"{MAX_FAILURE_TIME:g} s; planner.rrt.max_iterations <= {MAX_PLAN_ITERATIONS}, "
+        f"planner.rrt.max_time <= {MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss mission --failed 4 --failure-time 15 --seed 0 --json"
 
 
@@ -23,7 +23,7 @@ def add_arguments(p):
                         "--failed, in increasing order")
     p.add_argument("--world", metavar="FILE", default=None, help="world YAML")
     p.add_argument("--seed", type=seed_type(), default=None,
-                   help="seed of the planner (>= 0; default: planner.seed of --config, 0)")
+                   help="seed of the planner (>= 0; default: planner.rrt.seed of --config, 0)")
     p.add_argument("--plot", metavar="FILE", default=None,
                    help="write the mission figure (PNG; .png is added to a name without suffix)")
     from .viz import add_viz_arguments
@@ -62,7 +62,7 @@ def failures_from_args(failed, times):
 
 def check(args, config, outputs):
     from ..planning.world import load_world
-    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.failures = failures_from_args(args.failed, args.failure_time)
     world = args.world_data = load_world(args.world)
     world.validate(config.vehicle.radius)
@@ -79,7 +79,7 @@ def run(args, config, outputs):
     from ..mission import run_mission
     world, failures = args.world_data, args.failures
     from .progress import progress_bar
-    with progress_bar("replanning", config.planner.max_iterations, args.quiet) as bar:
+    with progress_bar("replanning", config.planner.rrt.max_iterations, args.quiet) as bar:
         r = run_mission(config, world, failures, args.seed, progress=bar)
     flight = r.flight()
     out = {

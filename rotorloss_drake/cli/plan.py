@@ -6,7 +6,7 @@ from .checks import number, rotor_case, seed_type
 NAME = "plan"
 HELP = ("Plan a collision-free path with RRT_FLY: every edge is a closed-loop flight of the "
         "damaged vehicle simulated by Drake, collision-checked along the flight.  Budgets: "
-        f"planner.max_iterations <= {MAX_PLAN_ITERATIONS} and planner.max_time <= "
+        f"planner.rrt.max_iterations <= {MAX_PLAN_ITERATIONS} and planner.rrt.max_time <= "
         f"{MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss plan --failed 4 --seed 1 --plot out/fig20.png"
 
@@ -22,7 +22,7 @@ def add_arguments(p):
     p.add_argument("--goal", type=number(), nargs=2, default=None, metavar=("X", "Y"),
                    help="goal [m] (default: the world's); must be free in the workspace")
     p.add_argument("--seed", type=seed_type(), default=None,
-                   help="seed of the planner (>= 0; default: planner.seed of --config, 0)")
+                   help="seed of the planner (>= 0; default: planner.rrt.seed of --config, 0)")
     p.add_argument("--rrt-star", action="store_true", help="asymptotically optimal variant")
     p.add_argument("--plot", metavar="FILE", default=None,
                    help="write the tree figure (PNG; .png is added to a name without suffix)")
@@ -49,7 +49,7 @@ def failed_from_arg(text):
 
 def check(args, config, outputs):
     from ..planning.world import load_world
-    args.seed = config.planner.seed if args.seed is None else args.seed
+    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.failed_set = failed_from_arg(args.failed)
     world = args.world_data = load_world(args.world)
     radius = config.vehicle.radius
@@ -70,13 +70,13 @@ def run(args, config, outputs):
     world = args.world_data
     failed = args.failed_set
     if args.rrt_star:
-        config.planner.rrt_star = True
+        config.planner.rrt.rrt_star = True
     from .progress import progress_bar
-    with progress_bar("planning", config.planner.max_iterations, args.quiet) as bar:
+    with progress_bar("planning", config.planner.rrt.max_iterations, args.quiet) as bar:
         cp = plan_case(config, world, failed, args.start, args.goal, args.seed, progress=bar)
     out = cp.to_dict(config.vehicle.radius)
     out["seed"] = args.seed
-    out["rrt_star"] = bool(config.planner.rrt_star)
+    out["rrt_star"] = bool(config.planner.rrt.rrt_star)
     from .viz import show, wanted
     if wanted(args) and cp.result.success:
         # Replay the plan flown in one continuous closed-loop simulation (the

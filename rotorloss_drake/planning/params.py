@@ -9,12 +9,16 @@ from .rrt import PlannerSettings
 # of one plan [s] and samples of one plan [-].
 MAX_PLAN_TIME = 3600.0
 MAX_PLAN_ITERATIONS = 100_000
+_RRT_FIELDS = {f.name for f in dc.fields(PlannerSettings)}
 
 
 @dc.dataclass
-class PlannerParams(PlannerSettings):
-    """RRT_FLY settings (inherited: step, goal bias and tolerance, budgets,
-    RRT*, seed) and FLY settings."""
+class PlannerParams:
+    """RRT_FLY's own settings (``rrt``: the pure planner's step, goal bias
+    and tolerance, budgets, RRT*, seed), FLY settings and the mission's."""
+
+    # The pure planner's settings (rotorloss_drake.planning.rrt.PlannerSettings).
+    rrt: PlannerSettings = dc.field(default_factory=PlannerSettings)
 
     # Integrator accuracy of FLY simulations [-]: 1e-2 leaves a 3 s flight
     # unchanged to 1 mm against 1e-4 with 4.4x fewer derivative evaluations.
@@ -91,9 +95,14 @@ class PlannerParams(PlannerSettings):
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
-        fields = {f.name: getattr(self, f.name) for f in dc.fields(PlannerSettings)}
-        fields.update(seed=seed, goal_tolerance=goal_tolerance or self.goal_tolerance)
-        return PlannerSettings(**fields)
+        return dc.replace(self.rrt, seed=seed,
+                          goal_tolerance=goal_tolerance or self.rrt.goal_tolerance)
+
+    def _field(self, name: str):
+        """(dotted config name, value) of a field here or in ``rrt``."""
+        if name in _RRT_FIELDS:
+            return f"planner.rrt.{name}", getattr(self.rrt, name)
+        return f"planner.{name}", getattr(self, name)
 
     def validate(self):
         """Raise ValueError naming the first bad field (finite, in range; NaN
@@ -101,26 +110,26 @@ class PlannerParams(PlannerSettings):
         for name, hi in (("step", 100.0), ("goal_tolerance", 100.0), ("star_radius", 100.0),
                          ("min_delta", 100.0), ("speed_bound", 100.0),
                          ("check_interval", 10.0), ("safe_touchdown_speed", 100.0)):
-            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True)
+            check_number(*self._field(name), 0.0, hi, lo_open=True)
         for name, hi in (("max_time", MAX_PLAN_TIME), ("route_tier_time", MAX_PLAN_TIME),
                          ("max_route_time", MAX_PLAN_TIME), ("calibration_time", 600.0),
                          ("converge_time", 600.0)):
-            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
+            check_number(*self._field(name), 0.0, hi, lo_open=True,
                          unit="s")
         for name, hi in (("settle_margin", 600.0), ("settle_after_transition", 600.0)):
-            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, unit="s")
+            check_number(*self._field(name), 0.0, hi, unit="s")
         for name in ("hold_clearance", "land_clearance", "land_search_radius",
                      "exposure_margin", "clearance_margin"):
-            check_number(f"planner.{name}", getattr(self, name), 0.0, 100.0, unit="m")
+            check_number(*self._field(name), 0.0, 100.0, unit="m")
         check_number("planner.integrator_accuracy", self.integrator_accuracy, 0.0, 1.0,
                      lo_open=True)
-        check_number("planner.goal_bias", self.goal_bias, 0.0, 1.0, hi_open=True)
+        check_number(*self._field("goal_bias"), 0.0, 1.0, hi_open=True)
         check_number("planner.guide_bias", self.guide_bias, 0.0, 1.0)
-        check_number("planner.max_iterations", self.max_iterations, 1, MAX_PLAN_ITERATIONS,
+        check_number(*self._field("max_iterations"), 1, MAX_PLAN_ITERATIONS,
                      integer=True)
-        check_number("planner.star_extra_iterations", self.star_extra_iterations, 0,
+        check_number(*self._field("star_extra_iterations"), 0,
                      MAX_PLAN_ITERATIONS, integer=True)
-        check_number("planner.seed", self.seed, 0, 2**32 - 1, integer=True)
+        check_number(*self._field("seed"), 0, 2**32 - 1, integer=True)
         check_number("planner.directions", self.directions, 4, 360, integer=True)
         check_number("planner.calibration_directions", self.calibration_directions, 1, 360,
                      integer=True)
@@ -131,11 +140,11 @@ class PlannerParams(PlannerSettings):
                      lo_open=True)
         for name in ("match_position", "match_velocity", "match_rates", "match_rotors",
                      "match_n"):
-            check_number(f"planner.{name}", getattr(self, name), 0.0, 1e3)
+            check_number(*self._field(name), 0.0, 1e3)
         check_number("planner.max_land_time", self.max_land_time, 0.0, 600.0, lo_open=True,
                      unit="s")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls"):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"planner.{name} = {short(getattr(self, name))}: must be "
-                                 "true or false")
+            label, value = self._field(name)
+            if not isinstance(value, bool):
+                raise ValueError(f"{label} = {short(value)}: must be true or false")

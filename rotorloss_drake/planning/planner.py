@@ -130,9 +130,9 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
     NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
     ``planner.clearance_margin``) beyond the hull; ``seed`` (default
-    ``planner.seed``) seeds the planner.  Raises WorldError for a bad
+    ``planner.rrt.seed``) seeds the planner.  Raises WorldError for a bad
     start/goal."""
-    seed = config.planner.seed if seed is None else int(seed)
+    seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
     start = np.asarray(start if start is not None else world.start, float)
@@ -142,7 +142,7 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     st = steer_for(config, failed, world.altitude)
     if root is None:
         root = st.root(start)
-    settings = config.planner.rrt_settings(seed, max(config.planner.goal_tolerance, st.delta))
+    settings = config.planner.rrt_settings(seed, max(config.planner.rrt.goal_tolerance, st.delta))
     res = plan(start, root, goal, st, sampler(world, radius, guides, config.planner.guide_bias),
                edge_checker(world, radius, config.planner.check_interval,
                             config.planner.clearance_margin if margin is None else margin),

@@ -122,7 +122,7 @@ class SimulatorSteer:
     def __init__(self, config: Config, failed=(), altitude=3.0, use_library=True):
         pp = config.planner
         self.flyer = ClosedLoopFlyer(config, failed, altitude)
-        self.library = FlyLibrary(self.flyer, pp.step, pp.directions, pp.calibration_time)
+        self.library = FlyLibrary(self.flyer, pp.rrt.step, pp.directions, pp.calibration_time)
         self.use_library = use_library
         cal = self.library.calibration
         self.delta, self.horizon, self.speed_bound = cal.delta, cal.horizon, cal.speed_bound

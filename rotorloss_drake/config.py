@@ -12,7 +12,6 @@ Unknown keys are an error (naming the key), so a typo never goes unnoticed.
 import dataclasses as dc
 import os
 
-import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from .control.params import ControllerParams
@@ -76,19 +75,36 @@ def load_config(filename=None) -> Config:
     return cfg
 
 
-def dataclass_key(obj) -> str:
-    """A hashable text of a parameter dataclass (for caches of designs)."""
-    return yaml.safe_dump(dc.asdict(obj), sort_keys=True)
+def dataclass_key(obj):
+    """A hashable plain key of a parameter dataclass (nested tuples of its
+    field values; lists become tuples), for caches of designs and steers."""
+    def plain(v):
+        if dc.is_dataclass(v):
+            return (type(v).__name__,) + tuple((f.name, plain(getattr(v, f.name)))
+                                                for f in dc.fields(v))
+        if isinstance(v, (list, tuple)):
+            return tuple(plain(x) for x in v)
+        if isinstance(v, dict):
+            return tuple(sorted((k, plain(x)) for k, x in v.items()))
+        return v
+    return plain(obj)
 
 
-def dataclass_from_key(cls, key: str):
-    """The dataclass ``cls`` back from :func:`dataclass_key`."""
-    return yaml_load_typed(schema=cls, data=key, defaults=cls())
+class KeyedCache:
+    """A small cache keyed by parameter dataclasses: ``get(key, make)``
+    returns the value made once for ``key`` (the oldest entry is dropped
+    beyond ``size``)."""
 
+    def __init__(self, size: int):
+        self.size = size
+        self._d = {}
 
-def config_key(cfg: Config) -> str:
-    return dataclass_key(cfg)
+    def get(self, key, make):
+        if key not in self._d:
+            if len(self._d) >= self.size:
+                self._d.pop(next(iter(self._d)))
+            self._d[key] = make()
+        return self._d[key]
 
-
-def config_from_key(key: str) -> Config:
-    return dataclass_from_key(Config, key)
+    def clear(self):
+        self._d.clear()

@@ -25,15 +25,15 @@ measured axis along the track, so a loss swings the vehicle forward or back
 along its route rather than sideways into the pillars it passes.
 """
 
+import copy
 import dataclasses as dc
-import functools
 import math
 from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
 from . import dynamics
-from .config import Config, config_from_key, config_key
+from .config import Config, KeyedCache, dataclass_key
 
 DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
 T_FAIL = 0.05  # [s] failure time within a swing flight (after the start state settles)
@@ -209,14 +209,13 @@ class SwingLibrary:
         return out
 
 
-@functools.lru_cache(maxsize=8)
-def _library_cached(key: str) -> SwingLibrary:
-    return SwingLibrary(config_from_key(key))
+_LIBRARIES = KeyedCache(8)
 
 
 def swing_library(config: Config) -> SwingLibrary:
     """The (per-process cached) swing library of a configuration."""
-    return _library_cached(config_key(config))
+    cfg = copy.deepcopy(config)
+    return _LIBRARIES.get(dataclass_key(config), lambda: SwingLibrary(cfg))
 
 
 def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: float = 0.0,

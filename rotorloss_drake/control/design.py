@@ -5,8 +5,8 @@ reduced state, the input map and the gains; for one lost rotor it holds a
 schedule of them over lambda (see :class:`TransitionParams`).
 """
 
+import copy
 import dataclasses as dc
-import functools
 from typing import List, Optional, Tuple
 
 import numpy as np
@@ -17,7 +17,7 @@ from pydrake.systems.controllers import (
 )
 from pydrake.systems.primitives import LinearSystem
 
-from ..config import dataclass_from_key, dataclass_key
+from ..config import KeyedCache, dataclass_key
 from ..controllability import reduced_linearization, state_indices
 from ..equilibrium import Equilibrium, minimum_rate_equilibrium, solve_equilibrium
 from ..failure_cases import FailureCase
@@ -210,10 +210,10 @@ def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPo
     return DesignPoint(None, n, np.zeros(3), np.zeros(3), 1.0, K, K_i, A, B, np.full(4, Oh))
 
 
-@functools.lru_cache(maxsize=64)
-def _design_cached(failed: tuple, vp_key, cp_key, horizon: float) -> CaseDesign:
-    vp = dataclass_from_key(VehicleParams, vp_key)
-    cp = dataclass_from_key(ControllerParams, cp_key)
+_DESIGNS = KeyedCache(64)
+
+
+def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: float) -> CaseDesign:
     case = FailureCase(failed)
     kind = case.kind
     if kind == "two_adjacent":
@@ -293,5 +293,6 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if horizon is None:
         horizon = controller.lqr_horizon
-    return _design_cached(case.failed, dataclass_key(vehicle), dataclass_key(controller),
-                          float(horizon))
+    key = (case.failed, dataclass_key(vehicle), dataclass_key(controller), float(horizon))
+    vp, cp = copy.deepcopy(vehicle), copy.deepcopy(controller)  # later edits do not leak in
+    return _DESIGNS.get(key, lambda: _design(case.failed, vp, cp, float(horizon)))

@@ -4,12 +4,12 @@ Glue between the pure planner (:mod:`.rrt`), the world (:mod:`.world`) and
 the simulator-backed FLY (:mod:`.fly`).
 """
 
+import copy
 import dataclasses as dc
-import functools
 
 import numpy as np
 
-from ..config import Config
+from ..config import Config, KeyedCache, dataclass_key
 from ..failure_cases import FailureCase
 from .rrt import PlanResult, plan
 from .steer import SimulatorSteer
@@ -56,16 +56,11 @@ class CasePlan:
         }
 
 
-@functools.lru_cache(maxsize=16)
-def _steer_cached(config_key: str, failed: tuple, altitude: float) -> SimulatorSteer:
-    from .. import config as config_mod
-    cfg = config_mod.config_from_key(config_key)
-    return SimulatorSteer(cfg, failed, altitude, use_library=cfg.planner.use_library)
+_STEERS = KeyedCache(16)
 
 
 def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
     """The (cached, calibrated) steering function of a case."""
-    from .. import config as config_mod
     case = FailureCase.of(failed) if failed else FailureCase(())
     if case.kind == "three":
         raise ValueError(f"rotors {case.label()} lost: position control is infeasible (thrust "
@@ -73,7 +68,10 @@ def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
                          "cannot steer - use `rotorloss mission` for hover-and-land")
     if case.kind == "two_adjacent":
         case.input_map()  # raises the clear error
-    st = _steer_cached(config_mod.config_key(config), case.failed, float(altitude))
+    cfg = copy.deepcopy(config)  # later edits of ``config`` do not leak into the cache
+    st = _STEERS.get((dataclass_key(config), case.failed, float(altitude)),
+                     lambda: SimulatorSteer(cfg, case.failed, float(altitude),
+                                            use_library=cfg.planner.use_library))
     st.simulated_calls = st.library_calls = 0
     return st
 

@@ -1,3 +1,5 @@
+"""``python -m rotorloss_drake``: the ``rotorloss`` command line."""
+
 import sys
 
 from .cli import main

@@ -86,8 +86,9 @@ def lever_config(levers: str):
 def run_case(spec: dict) -> dict:
     """Fly one case (in a worker process); returns its row."""
     from .failure import RotorFailure
-    from .mission import prepare_route, run_mission
+    from .mission import run_mission
     from .planning.world import load_world
+    from .route import prepare_route
 
     t0 = time.perf_counter()
     row = dict(spec)

@@ -15,6 +15,9 @@ roll M_phi = k l (O2^2 - O4^2), pitch M_theta = k l (O3^2 - O1^2),
 yaw M_psi = d (O1^2 + O3^2 - O2^2 - O4^2).  World frame W is z up.
 
 No plotting here: see :mod:`rotorloss_drake.plotting.openloop_figures`.
+
+About 350 lines: the Fig. 2 profile, the rotor-off cases and the
+equilibrium open loop (Figs. 12-13) share one diagram builder here.
 """
 
 from __future__ import annotations

@@ -1,0 +1,119 @@
+"""The mission's healthy route, known before any loss: failure-aware
+RRT_FLY tiers, candidates ranked by exposure, and the route flown once
+without failures for its exposure (step 0 of :mod:`rotorloss_drake.mission`)."""
+
+import dataclasses as dc
+
+import numpy as np
+
+from . import dynamics
+from .config import Config
+from .envelope import planned_exposure, route_exposure, swing_library
+from .planning.execute import execute
+from .planning.planner import plan_case, waypoint_targets
+from .planning.symmetry import NodeState
+from .planning.world import World
+
+
+def yaw_offset(config: Config):
+    """The four-rotor heading offset from the track [rad] (None: fixed heading)."""
+    return swing_library(config).track_yaw_offset if config.planner.track_yaw else None
+
+
+def _tiered_plan(config: Config, world: World, seed, lateral: float):
+    """RRT_FLY on four rotors whose edges keep ``lateral`` [m] (the measured
+    sideways swing), then half of it, then the plain
+    ``planner.clearance_margin``, beyond the hull: the first tier that finds
+    a path within ``planner.route_tier_time`` s.  Returns (plan, margin)."""
+    pp = config.planner
+    base = pp.clearance_margin
+    tiers = [m for m in (base + lateral, base + 0.5 * lateral) if m > base] + [base]
+    last = None
+    for k, m in enumerate(tiers):
+        cfg = config
+        if k < len(tiers) - 1:  # the last tier has the full budget
+            cfg = dc.replace(config, planner=dc.replace(pp, rrt=dc.replace(
+                pp.rrt, max_time=min(pp.rrt.max_time, pp.route_tier_time))))
+        last = plan_case(cfg, world, (), seed=seed, margin=m)
+        if last.result.success:
+            return last, m
+    return last, None
+
+
+def healthy_route(config: Config, world: World, seed, lateral: float, library=None):
+    """The failure-aware healthy route: of ``planner.route_candidates``
+    tiered plans (planner seeds derived from ``seed``), the one of least
+    exposure estimated on its planned flight (ties: the shorter).  Returns
+    (route (N, 2), tree, margin used [m], candidates [(seed, margin,
+    exposure, length)])."""
+    pp = config.planner
+    best, table, last = None, [], None
+    for k in range(max(1, pp.route_candidates)):
+        s = seed if k == 0 else int(np.random.default_rng([seed, k]).integers(0, 2 ** 31))
+        hp, m = _tiered_plan(config, world, s, lateral)
+        last = hp
+        if m is None:
+            continue
+        e = (planned_exposure(world, hp.result.flight(), library, config.vehicle.radius,
+                              pp.exposure_margin)["exposure"] if library is not None else 0.0)
+        table.append({"seed": s, "margin_m": m, "planned_exposure": e,
+                      "length_m": hp.result.path_length_m})
+        if best is None or (e, hp.result.path_length_m) < (best[2], best[0].result.path_length_m):
+            best = (hp, m, e)
+    if best is None:
+        raise ValueError(f"no healthy route within budget: {last.result.message}")
+    hp, m, _ = best
+    return np.vstack([hp.start, waypoint_targets(hp)]), hp.result.tree, m, table
+
+
+@dc.dataclass
+class RoutePlan:
+    """The healthy route of a mission and what is known of it before a loss."""
+
+    route: np.ndarray  # (N, 2) waypoints [m], the start first
+    tree: object  # the healthy RRT_FLY tree (None for a given world.route)
+    info: dict  # margin, exposure, exposed intervals, route time, swing library
+    t: np.ndarray  # the route flown without failures: times [s] (N,)
+    x: np.ndarray  # ... and plant states (17, N)
+    # (M, 2): sample time [s] and the worst predicted clearance of a loss there [m]
+    predicted: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 2)))
+
+
+def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
+    """Plan the failure-aware healthy route, fly it without failures and
+    compute its exposure (step 0 of the module docstring); ``seed`` defaults
+    to ``planner.rrt.seed``."""
+    seed = config.planner.rrt.seed if seed is None else int(seed)
+    radius = config.vehicle.radius
+    world.validate(radius)
+    pp, cp = config.planner, config.controller
+    info = {}
+    lib = swing_library(config)
+    info["swing_library"] = {"track_yaw_offset_deg": float(np.degrees(lib.track_yaw_offset)),
+                             "hover_excursion_m": max(f.excursion_m for f in
+                                                      lib.hover_flights_yaw0),
+                             "lateral_m": lib.lateral_m(), "excursion_m": lib.excursion_m()}
+    tree = None
+    if world.route:
+        route = np.asarray(world.route, float)
+        info["route_margin_m"] = None
+    else:
+        lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
+        route, tree, margin, cands = healthy_route(config, world, seed, lateral, lib)
+        info["route_candidates"] = cands
+        info["healthy_plan_nodes"] = tree.n
+        info["route_margin_m"] = margin
+    info["route"] = route.tolist()
+    x0 = np.array(dynamics.hover_state(config.vehicle, (route[0][0], route[0][1],
+                                                        world.altitude)))
+    free = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route, pp.min_delta,
+                   pp.max_route_time, track_yaw_offset=yaw_offset(config))
+    exp = route_exposure(world, free.t, free.x, lib, radius, pp.exposure_margin,
+                         track_yaw_offset=yaw_offset(config))
+    info["exposure"] = exp["exposure"]
+    info["exposed_intervals_s"] = [[round(a, 2), round(b, 2)] for a, b in exp["intervals"]]
+    info["route_time_s"] = float(free.t[-1])
+    info["route_reached_goal"] = free.reached_goal
+    info["route_min_clearance_m"] = free.min_clearance_m
+    pred = np.array([(r[0], r[2]) for r in exp["samples"]]).reshape(-1, 2)
+    return RoutePlan(route, tree, info, free.t, free.x, pred)

@@ -39,12 +39,24 @@ def test_reused_flight_equals_a_fresh_simulation(failed):
 
 
 @pytest.mark.parametrize("failed", [(4,), (2, 4)])
-def test_calibration_comes_from_the_measured_closed_loop(failed):
-    st = steer_for(Config(), failed, 3.0)
-    cal = st.library.calibration
-    assert cal.residual_error > 0 and cal.settling_time > 0.5
-    assert st.delta == max(Config().planner.min_delta, 4 * cal.residual_error)
-    assert st.horizon == pytest.approx(cal.settling_time + Config().planner.settle_margin)
+def test_calibration_holds_on_an_unseen_flight(failed):
+    """delta and T are measured on epsilon-steps in 4 directions; an
+    epsilon-step in a direction the calibration never flew (22.5 deg), by a
+    different path (a fresh closed loop with a fixed set-point), must enter
+    the delta-ball within T and then stay in it, and its residual over the
+    last 2 s of 8 s must lie well inside delta."""
+    from rotorloss_drake.simulate import simulate_flight
+    cfg = Config()
+    st = steer_for(cfg, failed, 3.0)
+    node = st.root((0.0, 0.0))
+    a = math.radians(22.5)
+    goal = (cfg.planner.rrt.step * math.cos(a), cfg.planner.rrt.step * math.sin(a), 3.0)
+    res = simulate_flight(cfg, goal=goal, x0=node.x, initial_failed=failed, duration=8.0,
+                          accuracy=cfg.planner.integrator_accuracy)
+    err = np.linalg.norm(res.x[0:3] - np.array(goal)[:, None], axis=0)
+    outside = np.flatnonzero(err > st.delta)
+    assert len(outside) and res.t[outside[-1]] <= st.horizon  # settled into delta within T
+    assert np.max(err[res.t >= 6.0]) < 0.5 * st.delta
 
 
 @pytest.mark.parametrize("failed", [(4,), (2, 4)])

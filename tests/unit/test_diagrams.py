@@ -1,4 +1,9 @@
-"""diagrams/ holds the current rendering of every builder."""
+"""diagrams/ holds the current rendering of every builder.
+
+Changed on purpose in the code-health round: the set-points gained a
+``yaw_desired`` output wired to the four-rotor attitude controller (the
+track-turned heading of the mission), and the plant lost its ``pose``
+output, which nothing read."""
 
 import os
 import shutil

@@ -431,7 +431,11 @@ def test_sigint_during_a_mission_exits_130_and_leaves_nothing(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "rotorloss_drake", "mission", "--failed", "4",
                           "--failure-time", "15", "--html", "OUT.html", "--plot", "OUT.png",
                           "--json"], cwd=tmp_path, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
+                         stderr=subprocess.PIPE, text=True,
+                         # A CI shell may start us with SIGINT ignored, which the
+                         # child would inherit: give it the default back, as a
+                         # terminal would.
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(5.0)  # imports and checks take ~1 s; the mission ~25 s
     assert p.poll() is None, p.communicate()
     p.send_signal(signal.SIGINT)

@@ -15,7 +15,8 @@ import os
 from pydrake.common.yaml import yaml_load_typed
 
 from .control.params import ControllerParams
-from .params import VehicleParams
+from .openloop import OpenLoopSettings
+from .params import SimulationParams, VehicleParams
 from .planning.params import PlannerParams
 from .yamlio import check_types, one_line, read_yaml_text
 
@@ -31,11 +32,15 @@ class Config:
     vehicle: VehicleParams = dc.field(default_factory=VehicleParams)
     controller: ControllerParams = dc.field(default_factory=ControllerParams)
     planner: PlannerParams = dc.field(default_factory=PlannerParams)
+    simulation: SimulationParams = dc.field(default_factory=SimulationParams)
+    openloop: OpenLoopSettings = dc.field(default_factory=OpenLoopSettings)
 
     def validate(self) -> None:
         self.vehicle.validate()
         self.controller.validate()
         self.planner.validate()
+        self.simulation.validate()
+        self.openloop.validate()
 
 
 def _check_keys(data, schema, path="", where="config file"):

@@ -20,10 +20,10 @@ About 350 lines: the Fig. 2 profile, the rotor-off cases and the
 equilibrium open loop (Figs. 12-13) share one diagram builder here.
 """
 
-from __future__ import annotations
 
 import dataclasses as dc
 import math
+from typing import List
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -89,7 +89,7 @@ class OpenLoopSettings:
     # Length of the rotor-off runs (paper: 0.25 s) [s].
     rotor_off_duration: float = 0.25
     # Start position p_W, level and at rest [m].
-    start_position: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 3.0])
+    start_position: List[float] = dc.field(default_factory=lambda: [0.0, 0.0, 3.0])
     # Logging period of state and command in the profile case; the paper's step [s].
     log_period: float = 0.005
     # Logging period in the rotor-off cases [s]: finer, because near pitch
@@ -101,6 +101,23 @@ class OpenLoopSettings:
     integrator_accuracy: float = 1e-6
     # Largest integrator step [s]: the paper's step.
     max_step: float = 0.005
+
+    def validate(self):
+        """Raise ValueError naming the first bad field (NaN fails)."""
+        from .yamlio import check_number, check_numbers
+        pr = self.profile
+        check_number("openloop.profile.interval", pr.interval, 0.0, 60.0, lo_open=True,
+                     unit="s")
+        for name in ("z_amplitude", "roll_amplitude", "pitch_amplitude", "yaw_amplitude"):
+            check_number(f"openloop.profile.{name}", getattr(pr, name), -1e4, 1e4,
+                         unit="rad/s")
+        for name, hi in (("rotor_off_duration", 60.0), ("log_period", 1.0),
+                         ("rotor_off_log_period", 1.0), ("max_step", 1.0)):
+            check_number(f"openloop.{name}", getattr(self, name), 0.0, hi, lo_open=True,
+                         unit="s")
+        check_number("openloop.integrator_accuracy", self.integrator_accuracy, 0.0, 1.0,
+                     lo_open=True)
+        check_numbers("openloop.start_position", self.start_position, 3, -1e3, 1e3, unit="m")
 
 
 def profile_speeds(t: float, hover_speed: float, params: ProfileParams) -> np.ndarray:
@@ -257,7 +274,7 @@ def simulate_case(case: str, config, settings: OpenLoopSettings | None = None) -
       config: a :class:`rotorloss_drake.config.Config` (its ``vehicle`` is used).
     """
     lost = check_case(case)
-    settings = settings or OpenLoopSettings()
+    settings = settings or config.openloop
     vehicle = config.vehicle
     diagram, h = build_openloop_diagram(case, vehicle, settings)
     simulator = Simulator(diagram)

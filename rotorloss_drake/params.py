@@ -103,3 +103,16 @@ class VehicleParams:
             raise ValueError(f"vehicle.max_rotor_speed = {self.max_rotor_speed:g} rad/s: "
                              f"below the four-rotor hover speed {hover:.1f} rad/s of this "
                              "mass and k_thrust; the vehicle could not even hover")
+
+
+@dc.dataclass
+class SimulationParams:
+    """How ``simulate`` and the paper figures integrate a flight."""
+
+    # Target accuracy of Drake's error-controlled integrator [-] (the FLYs of
+    # the planner use planner.integrator_accuracy; docs/control.md measures
+    # both).
+    accuracy: float = 1e-4
+
+    def validate(self):
+        check_number("simulation.accuracy", self.accuracy, 0.0, 1.0, lo_open=True)

@@ -62,11 +62,12 @@ def settling_time(t, err, band) -> Optional[float]:
 
 
 def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
-        failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
-        duration: float = 10.0, accuracy: float = 1e-4) -> FlightResult:
+                    failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
+                    duration: float = 10.0, accuracy: float | None = None) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
-    The simulation stops early on ground contact (z < 0).
+    The simulation stops early on ground contact (z < 0).  ``accuracy``
+    defaults to ``simulation.accuracy``.
     """
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
@@ -74,6 +75,8 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                                    goal=goal)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
+    if accuracy is None:
+        accuracy = config.simulation.accuracy
     sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)
     flight = advance(sim, h, duration, [ground_contact()])
     crashed = [flight.reason == "ground contact"]

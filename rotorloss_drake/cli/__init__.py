@@ -45,8 +45,9 @@ def build_parser():
                            epilog=f"Example: {mod.EXAMPLE}",
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("--config", metavar="FILE.yaml",
-                       help="YAML file overriding any parameter (vehicle, controller, planner; "
-                            "at most 1 MB, no anchors/aliases or duplicate keys)")
+                       help="YAML file overriding any parameter (vehicle, controller, planner, "
+                            "simulation, openloop; at most 1 MB, no anchors/aliases or "
+                            "duplicate keys)")
         p.add_argument("--json", action="store_true",
                        help="print one strict JSON object on stdout instead of the human table "
                             "(NaN/infinity as null, listed under non_finite)")

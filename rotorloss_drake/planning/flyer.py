@@ -30,8 +30,6 @@ class ClosedLoopFlyer:
         self.sim, self.ctx = start_simulator(config, self.diagram, self.h,
                                              self.hover_node((0.0, 0.0)).x)
         self._log = self.h.state_log.FindMutableLog(self.ctx)
-        self.calls = 0
-        self.sim_time = 0.0
 
     def hover_node(self, xy) -> NodeState:
         """The case's relaxed (or level) hover at ``xy``, at rest."""
@@ -58,8 +56,6 @@ class ClosedLoopFlyer:
         if stop is not None:
             stops.append(arrived((target_xy[0], target_xy[1], self.altitude), stop[0], stop[1]))
         fl = advance(self.sim, self.h, horizon, stops, log=self._log)
-        self.calls += 1
-        self.sim_time += ctx.get_time()
         traj = np.column_stack([fl.trajectory.t, fl.trajectory.x[0:3].T])
         status = {"ground contact": "crashed", "arrived": "reached"}.get(
             fl.reason, "timeout" if stop is not None else "done")

@@ -20,8 +20,8 @@ class PlannerParams:
     # The pure planner's settings (rotorloss_drake.planning.rrt.PlannerSettings).
     rrt: PlannerSettings = dc.field(default_factory=PlannerSettings)
 
-    # Integrator accuracy of FLY simulations [-]: 1e-2 leaves a 3 s flight
-    # unchanged to 1 mm against 1e-4 with 4.4x fewer derivative evaluations.
+    # Integrator accuracy of FLY simulations [-] (its error against 1e-4 is
+    # measured in docs/control.md, "Integrator accuracy").
     integrator_accuracy: float = 1e-2
     # Smallest delta-ball radius [m]; the measured residual error rules when larger.
     min_delta: float = 0.1
@@ -74,8 +74,8 @@ class PlannerParams:
     # Collision checks: largest gap between checked points of a flight [m].
     check_interval: float = 0.05
     # Extra clearance a planned edge must keep from obstacles [m]: covers the
-    # measured deviation (<= 0.04 m) between chained reused flights and the
-    # continuous execution of the plan.
+    # deviation between chained reused flights and the continuous execution
+    # of the plan (measured in docs/planning.md).
     clearance_margin: float = 0.05
     # delta = max(min_delta, this x the calibration flights' residual error) [-].
     delta_residual_factor: float = 4.0

@@ -97,7 +97,7 @@ class WaypointOptions:
 
 def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                       initial_failed: Sequence[int] = (), goal=(0.0, 0.0, 3.0),
-                      extra_cases: Sequence[Sequence[int]] = (), log: bool = True,
+                      extra_cases: Sequence[Sequence[int]] = (), log=True,
                       meshcat=None, name: str = "rotorloss_closed_loop",
                       route: Optional[WaypointOptions] = None):
     """Plant + failure schedule + detector + per-case controllers + switch.
@@ -107,7 +107,9 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
       initial_failed: rotors already lost (and detected) at the start.
       goal: initial position setpoint p_W [m].
       extra_cases: further lost-rotor sets to build controllers for.
-      log: add per-step loggers of the plant state, command and saturation.
+      log: True: per-step loggers of the plant state, command and saturation;
+        "state": of the plant state only (what planning and missions read);
+        False: none.
       meshcat: a pydrake Meshcat to draw the vehicle in while simulating
         (a QuadrotorVisualizer named "visualizer"); None: no visualisation.
       route: if given, a WaypointFollower on its waypoints replaces the
@@ -191,6 +193,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     if log:
         handles.state_log = LogVectorOutput(plant.get_state_output_port(), b)
         handles.state_log.set_name("state_log")
+    if log is True:
         handles.saturation_log = LogVectorOutput(switch.GetOutputPort("saturation"), b)
         handles.saturation_log.set_name("saturation_log")
         handles.command_log = LogVectorOutput(switch.GetOutputPort("rotor_speed_command"), b)

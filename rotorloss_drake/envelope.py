@@ -80,7 +80,7 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     route = WaypointOptions(wps, 0.0, hold_on_failure=True,
                             track_yaw_offset=(yaw_in_track if track_yaw_offset is None
                                               else track_yaw_offset))
-    diagram, h = build_closed_loop(cfg, failures=[RotorFailure([rotor], T_FAIL)], log=True,
+    diagram, h = build_closed_loop(cfg, failures=[RotorFailure([rotor], T_FAIL)], log="state",
                                    route=route, name="swing")
     x0 = np.array(dynamics.hover_state(cfg.vehicle, (0.0, 0.0, alt)))
     x0[3] = speed

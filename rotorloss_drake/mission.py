@@ -96,7 +96,7 @@ def landing_spot(world: World, xy, radius: float, clearance: float, search: floa
 
 
 def _land_phase(config, world, lost, start: NodeState, t0, spot):
-    d, h = build_closed_loop(config, initial_failed=lost, log=True,
+    d, h = build_closed_loop(config, initial_failed=lost, log="state",
                              goal=(spot[0], spot[1], -100.0), name="mission_land")
     # The set-point far below the ground keeps the descent at land_speed down
     # to contact (the altitude loop's speed limit), instead of slowing to 0.

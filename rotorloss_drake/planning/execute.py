@@ -50,7 +50,7 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
         hold_pillars=world.pillars if hold_on_failure else None,
         hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls else None,
         hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)
-    d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log=True,
+    d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log="state",
                              route=route, name="execute_plan")
     sim, ctx = start_simulator(config, d, h, start.x, start.filt, t0)
     last = len(wps) - 1

@@ -25,7 +25,7 @@ class ClosedLoopFlyer:
         self.altitude = float(altitude)
         label = port_label(self.failed)
         self.diagram, self.h = build_closed_loop(config, initial_failed=self.failed,
-                                                 goal=(0.0, 0.0, altitude), log=True,
+                                                 goal=(0.0, 0.0, altitude), log="state",
                                                  name=f"fly_{label}")
         self.sim, self.ctx = start_simulator(config, self.diagram, self.h,
                                              self.hover_node((0.0, 0.0)).x)

@@ -86,10 +86,8 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     x0[3] = speed
     x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]
     sim, ctx = start_simulator(cfg, diagram, h, x0)
-    sp = h.setpoint.GetMyContextFromRoot(ctx)
-    s = sp.get_discrete_state(0).get_value().copy()
-    s[5], s[6] = yaw_in_track, 0.0  # the first leg's heading is the track's
-    sp.SetDiscreteState(0, s)
+    # The first leg's heading is the track's (also at rest, where the leg is too short).
+    h.setpoint.set_heading(h.setpoint.GetMyContextFromRoot(ctx), yaw_in_track)
     tr = advance(sim, h, T_FAIL + duration).trajectory
     t, x = tr.t, tr.x
     i0 = int(np.searchsorted(t, T_FAIL))
@@ -171,12 +169,20 @@ class SwingLibrary:
         speed = min(max(speed, sp[0]), sp[-1])
         j = min(int(np.searchsorted(sp, speed, side="right")), len(sp) - 1)
         i = max(j - 1, 0)
-        a, b = self.flights[(rotor, sp[i])], self.flights[(rotor, sp[j])]
         w = 0.0 if j == i else (speed - sp[i]) / (sp[j] - sp[i])
-        ts = np.arange(0.0, min(a.t[-1], b.t[-1]) + 1e-9, dt)
-        da = np.column_stack([np.interp(ts, a.t, a.d[:, k]) for k in (0, 1)])
-        db = np.column_stack([np.interp(ts, b.t, b.d[:, k]) for k in (0, 1)])
-        return (1.0 - w) * da + w * db
+        n = min(len(self._on_grid(rotor, sp[i], dt)), len(self._on_grid(rotor, sp[j], dt)))
+        return (1.0 - w) * self._on_grid(rotor, sp[i], dt)[:n] + \
+            w * self._on_grid(rotor, sp[j], dt)[:n]
+
+    def _on_grid(self, rotor: int, speed: float, dt: float) -> np.ndarray:
+        """A measured flight resampled every ``dt`` s (N, 2), made once."""
+        cache = self.__dict__.setdefault("_grid", {})
+        key = (rotor, speed, dt)
+        if key not in cache:
+            f = self.flights[(rotor, speed)]
+            ts = np.arange(0.0, f.t[-1] + 1e-9, dt)
+            cache[key] = np.column_stack([np.interp(ts, f.t, f.d[:, k]) for k in (0, 1)])
+        return cache[key]
 
     def momentum(self, speed: float, dt: float = 0.05) -> np.ndarray:
         """(N,) along-track displacement that a cruise ``speed`` [m/s] adds to
@@ -214,8 +220,7 @@ _LIBRARIES = KeyedCache(8)
 
 def swing_library(config: Config) -> SwingLibrary:
     """The (per-process cached) swing library of a configuration."""
-    cfg = copy.deepcopy(config)
-    return _LIBRARIES.get(dataclass_key(config), lambda: SwingLibrary(cfg))
+    return _LIBRARIES.get(dataclass_key(config), lambda: SwingLibrary(copy.deepcopy(config)))
 
 
 def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: float = 0.0,

@@ -155,12 +155,11 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     route, healthy_tree = rp0.route, rp0.tree
     if healthy_tree is not None:  # the repair prunes a copy; the plan stays reusable
         healthy_tree = dc.replace(healthy_tree, valid=list(healthy_tree.valid))
-    exp = {"intervals": info["exposed_intervals_s"]}
 
     # Phase A: the route, the failures, the switch and the spin-up.
     t_fail = min(f.time for f in failures)
     t_last = max(f.time for f in failures)
-    info["failure_in_exposure"] = in_intervals(t_fail, exp["intervals"], 0.1)
+    info["failure_in_exposure"] = in_intervals(t_fail, info["exposed_intervals_s"], 0.1)
     tr = cp.transition
     t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + pp.settle_after_transition
     tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta, t_end,

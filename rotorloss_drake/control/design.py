@@ -294,5 +294,6 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
     if horizon is None:
         horizon = controller.lqr_horizon
     key = (case.failed, dataclass_key(vehicle), dataclass_key(controller), float(horizon))
-    vp, cp = copy.deepcopy(vehicle), copy.deepcopy(controller)  # later edits do not leak in
-    return _DESIGNS.get(key, lambda: _design(case.failed, vp, cp, float(horizon)))
+    # A new entry holds copies: later edits of the caller's objects do not leak in.
+    return _DESIGNS.get(key, lambda: _design(case.failed, copy.deepcopy(vehicle),
+                                             copy.deepcopy(controller), float(horizon)))

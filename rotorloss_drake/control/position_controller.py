@@ -58,6 +58,31 @@ class PositionController(LeafSystem):
     def position_feasible(self, failed) -> bool:
         return self._feasible.get(tuple(failed), False)
 
+    def _horizontal(self, goal, x, accel_limit: float, speed_limit: float):
+        """The horizontal PD (35) on the carrot-clipped error, in velocity
+        form with the commanded speed limited when ``speed_limit`` is finite,
+        its acceleration clipped to ``accel_limit`` [m/s^2]."""
+        g = self._g
+        ex, ey = goal[0] - x[0], goal[1] - x[1]
+        e = math.hypot(ex, ey)
+        if e > g.max_position_error:
+            ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
+        if math.isfinite(speed_limit):
+            # Velocity form of the same PD, the commanded speed limited:
+            # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= speed_limit.
+            vx, vy = g.kp_xy / g.kd_xy * ex, g.kp_xy / g.kd_xy * ey
+            vd = math.hypot(vx, vy)
+            if vd > speed_limit:
+                vx, vy = vx * speed_limit / vd, vy * speed_limit / vd
+            ax, ay = g.kd_xy * (vx - x[3]), g.kd_xy * (vy - x[4])
+        else:
+            ax = g.kp_xy * ex - g.kd_xy * x[3]
+            ay = g.kp_xy * ey - g.kd_xy * x[4]
+        a = math.hypot(ax, ay)
+        if a > accel_limit:
+            ax, ay = ax * accel_limit / a, ay * accel_limit / a
+        return ax, ay
+
     def _calc(self, context, output):
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
@@ -67,24 +92,8 @@ class PositionController(LeafSystem):
         vp = self._vp
         ez = goal[2] - x[2]
         if self._feasible.get(failed, False):
-            ex, ey = goal[0] - x[0], goal[1] - x[1]
-            e = math.hypot(ex, ey)
-            if e > g.max_position_error:
-                ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
-            if not failed and math.isfinite(g.cruise_speed):
-                # Velocity form of the same PD, the commanded speed limited:
-                # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= cruise_speed.
-                vx, vy = g.kp_xy / g.kd_xy * ex, g.kp_xy / g.kd_xy * ey
-                vd = math.hypot(vx, vy)
-                if vd > g.cruise_speed:
-                    vx, vy = vx * g.cruise_speed / vd, vy * g.cruise_speed / vd
-                ax, ay = g.kd_xy * (vx - x[3]), g.kd_xy * (vy - x[4])
-            else:
-                ax = g.kp_xy * ex - g.kd_xy * x[3]
-                ay = g.kp_xy * ey - g.kd_xy * x[4]
-            a = math.hypot(ax, ay)
-            if a > g.max_accel_xy:
-                ax, ay = ax * g.max_accel_xy / a, ay * g.max_accel_xy / a
+            ax, ay = self._horizontal(goal, x, g.max_accel_xy,
+                                      g.cruise_speed if not failed else math.inf)
             ez = max(-g.max_position_error, min(g.max_position_error, ez))
             az = g.kp_z * ez - g.kd_z * x[5]
         else:
@@ -92,15 +101,7 @@ class PositionController(LeafSystem):
             # and a gentle pull toward the desired landing spot.
             ax = ay = 0.0
             if g.land_accel_xy > 0:
-                ex, ey = goal[0] - x[0], goal[1] - x[1]
-                e = math.hypot(ex, ey)
-                if e > g.max_position_error:
-                    ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
-                ax = g.kp_xy * ex - g.kd_xy * x[3]
-                ay = g.kp_xy * ey - g.kd_xy * x[4]
-                a = math.hypot(ax, ay)
-                if a > g.land_accel_xy:
-                    ax, ay = ax * g.land_accel_xy / a, ay * g.land_accel_xy / a
+                ax, ay = self._horizontal(goal, x, g.land_accel_xy, math.inf)
             vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
             az = g.kd_z * (vz_des - x[5])
         az = max(-g.max_accel_z, min(g.max_accel_z, az))

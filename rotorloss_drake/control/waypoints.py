@@ -113,6 +113,12 @@ class WaypointFollower(LeafSystem):
     def _calc_yaw(self, context, output):
         output.SetFromVector([context.get_discrete_state(self._s).get_value()[5]])
 
+    def set_heading(self, context, yaw: float) -> None:
+        """Set the heading set-point [rad] of the current leg in ``context``."""
+        s = context.get_discrete_state(self._s).get_value().copy()
+        s[5], s[6] = float(yaw), s[0]
+        context.SetDiscreteState(self._s, s)
+
     def leg_yaw(self, p, i: int, previous: float) -> float:
         """The heading set-point for the leg from ``p`` to waypoint ``i`` [rad]."""
         d = self.waypoints[i, 0:2] - np.asarray(p[0:2], dtype=float)

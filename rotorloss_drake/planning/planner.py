@@ -68,10 +68,10 @@ def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
                          "cannot steer - use `rotorloss mission` for hover-and-land")
     if case.kind == "two_adjacent":
         case.input_map()  # raises the clear error
-    cfg = copy.deepcopy(config)  # later edits of ``config`` do not leak into the cache
+    # A new entry holds a copy: later edits of ``config`` do not leak in.
     st = _STEERS.get((dataclass_key(config), case.failed, float(altitude)),
-                     lambda: SimulatorSteer(cfg, case.failed, float(altitude),
-                                            use_library=cfg.planner.use_library))
+                     lambda: SimulatorSteer(copy.deepcopy(config), case.failed, float(altitude),
+                                            use_library=config.planner.use_library))
     st.simulated_calls = st.library_calls = 0
     return st
 

@@ -210,6 +210,15 @@ def main(argv=None):
     ap.add_argument("--figure", metavar="PNG",
                     help="only write the transition-envelope figure (default field, seed 0)")
     a = ap.parse_args(argv)
+    try:
+        lever_config(a.levers)
+    except ValueError as e:
+        ap.error(str(e))
+    for name in ("single", "staged", "seed"):
+        if getattr(a, name) < 0:
+            ap.error(f"--{name} {getattr(a, name)}: must be >= 0")
+    if a.workers < 1:
+        ap.error(f"--workers {a.workers}: must be >= 1")
     if a.figure:
         from .plotting.envelope_figures import write_envelope_figure
         path, e = write_envelope_figure(a.figure, lever_config(a.levers))
@@ -217,7 +226,6 @@ def main(argv=None):
         return
     if not a.out:
         ap.error("--out is required (or --figure)")
-    lever_config(a.levers)
     os.makedirs(a.out, exist_ok=True)
     specs = [case_spec(a.seed, i, "single") for i in range(a.single)]
     specs += [case_spec(a.seed, a.single + i, "staged") for i in range(a.staged)]

@@ -18,6 +18,7 @@ from .control.switch import ControllerSwitch
 from .control.waypoints import WaypointFollower
 from .failure import FailureSchedule, RotorFailure
 from .failure_cases import FailureCase, port_label
+from .params import VehicleParams
 from .plant import RotorLossQuadrotor
 
 
@@ -99,7 +100,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                       initial_failed: Sequence[int] = (), goal=(0.0, 0.0, 3.0),
                       extra_cases: Sequence[Sequence[int]] = (), log=True,
                       meshcat=None, name: str = "rotorloss_closed_loop",
-                      route: Optional[WaypointOptions] = None):
+                      route: Optional[WaypointOptions] = None,
+                      plant_vehicle: Optional[VehicleParams] = None):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -114,6 +116,9 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         (a QuadrotorVisualizer named "visualizer"); None: no visualisation.
       route: if given, a WaypointFollower on its waypoints replaces the
         fixed set-point (see :class:`WaypointOptions`).
+      plant_vehicle: the vehicle the plant simulates, when it differs from
+        ``config.vehicle`` that the controllers are designed for (model
+        uncertainty: a heavier vehicle, a weaker propeller); None: the same.
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
@@ -132,7 +137,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             raise ValueError(f"the flight reaches lost rotors {list(c)}: {e}") from None
 
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", RotorLossQuadrotor(vp))
+    plant = b.AddNamedSystem("plant", RotorLossQuadrotor(plant_vehicle or vp))
     all_failures = list(failures)
     if initial_failed:
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))

@@ -63,16 +63,19 @@ def settling_time(t, err, band) -> Optional[float]:
 
 def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
-                    duration: float = 10.0, accuracy: float | None = None) -> FlightResult:
+                    duration: float = 10.0, accuracy: float | None = None,
+                    plant_vehicle=None) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
     The simulation stops early on ground contact (z < 0).  ``accuracy``
-    defaults to ``simulation.accuracy``.
+    defaults to ``simulation.accuracy``.  ``plant_vehicle`` (a
+    VehicleParams) is the vehicle simulated when it differs from the
+    ``config.vehicle`` the controllers are designed for.
     """
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
     diagram, h = build_closed_loop(config, failures=failures, initial_failed=initial_failed,
-                                   goal=goal)
+                                   goal=goal, plant_vehicle=plant_vehicle)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
     if accuracy is None:

@@ -63,11 +63,16 @@ def is_spinning(health) -> float:
 
 
 class RotorGeometry:
-    """Rotor data of a vehicle pre-computed as floats: positions and spins."""
+    """Rotor data of a vehicle pre-computed as floats: positions, spins and
+    the per-rotor wrench coefficients (read once by the hot loop)."""
 
     def __init__(self, vp: VehicleParams):
         self.xy = vp.rotor_positions()
         self.spin = [float(s) for s in vp.rotor_spin]
+        k, d = float(vp.k_thrust), float(vp.d_drag)
+        # Per rotor, per unit h O^2: thrust k, roll moment y k, pitch moment
+        # -x k, yaw moment -s d; and the spin sign s of the net rotor speed.
+        self.coef = [(k, y * k, -x * k, -s * d, s) for (x, y), s in zip(self.xy, self.spin)]
 
 
 def rotor_wrench(omega_rotors, health, vp: VehicleParams, geo: RotorGeometry | None = None):
@@ -81,21 +86,15 @@ def rotor_wrench(omega_rotors, health, vp: VehicleParams, geo: RotorGeometry | N
       ``Omega_net = sum_i s_i h_i Omega_i`` enters the gyroscopic term.
     """
     geo = geo or RotorGeometry(vp)
-    T = 0.0
-    Mx = 0.0
-    My = 0.0
-    Mz = 0.0
-    Onet = 0.0
-    for i in range(4):
-        O = omega_rotors[i]
-        hO2 = health[i] * O * O
-        f = vp.k_thrust * hO2
-        x, y = geo.xy[i]
-        T = T + f
-        Mx = Mx + y * f
-        My = My - x * f
-        Mz = Mz - geo.spin[i] * vp.d_drag * hO2
-        Onet = Onet + geo.spin[i] * health[i] * O
+    T = Mx = My = Mz = Onet = 0.0
+    for O, h, (k, yk, mxk, msd, s) in zip(omega_rotors, health, geo.coef):
+        hO = h * O
+        hO2 = hO * O
+        T = T + k * hO2
+        Mx = Mx + yk * hO2
+        My = My + mxk * hO2
+        Mz = Mz + msd * hO2
+        Onet = Onet + s * hO
     return T, (Mx, My, Mz), Onet
 
 
@@ -106,8 +105,14 @@ def body_rate_derivatives(w, omega_rotors, health, vp: VehicleParams,
     ``J w_dot = -w x J w - w x (Jr Omega_net e3) - gamma r e3 + M``, with J
     diagonal.  Returns (p_dot, q_dot, r_dot) [rad/s^2] in B.
     """
-    T, (Mx, My, Mz), Onet = rotor_wrench(omega_rotors, health, vp, geo)
-    del T
+    _, M, Onet = rotor_wrench(omega_rotors, health, vp, geo)
+    return _euler_equation(w, M, Onet, vp)
+
+
+def _euler_equation(w, M, Onet, vp: VehicleParams):
+    """(p_dot, q_dot, r_dot) [rad/s^2] from the body rates, the rotor moments
+    M [N m] and the net rotor speed Omega_net [rad/s]."""
+    Mx, My, Mz = M
     p, q, r = w[0], w[1], w[2]
     Jx, Jy, Jz, Jr = vp.Jxx, vp.Jyy, vp.Jzz, vp.Jr
     pd = ((Jy - Jz) * q * r - Jr * q * Onet + Mx) / Jx
@@ -152,8 +157,9 @@ def motor_derivatives(omega_rotors, omega_cmd, health, vp: VehicleParams):
     A lost rotor (health 0) spins down towards zero whatever it is commanded.
     """
     tau, top = vp.motor_time_constant, vp.max_rotor_speed
-    if all(type(c) is float for c in omega_cmd) and all(type(h) is float for h in health):
-        # Plain-float fast path (the simulation's hot loop); same equations.
+    if type(omega_cmd[0]) is float and type(health[0]) is float:
+        # Plain-float fast path (the simulation's hot loop, whose ports give
+        # lists of floats); same equations.
         return [((min(max(c, 0.0), top) if h > 0.0 else 0.0) - o) / tau
                 for c, h, o in zip(omega_cmd, health, omega_rotors)]
     out = []
@@ -175,17 +181,18 @@ def plant_derivatives(x, omega_cmd, health, vp: VehicleParams,
     quat = x[6:10]
     w = x[10:13]
     Om = x[13:17]
-    T, _, _ = rotor_wrench(Om, health, vp, geo)
-    R = rotation_matrix(quat)
-    a = T / vp.mass
+    T, M, Onet = rotor_wrench(Om, health, vp, geo)
+    # The thrust axis R_WB e3 (third column of rotation_matrix), / |q|^2.
+    qw, qx, qy, qz = quat
+    a = T / (vp.mass * (qw * qw + qx * qx + qy * qy + qz * qz))
     b = vp.b_drag
     vdot = [
-        R[0][2] * a - b[0] * v[0],
-        R[1][2] * a - b[1] * v[1],
-        R[2][2] * a - b[2] * v[2] - vp.gravity,
+        2.0 * (qx * qz + qw * qy) * a - b[0] * v[0],
+        2.0 * (qy * qz - qw * qx) * a - b[1] * v[1],
+        (qw * qw - qx * qx - qy * qy + qz * qz) * a - b[2] * v[2] - vp.gravity,
     ]
     qdot = quaternion_derivative(quat, w, vp.quaternion_stabilization)
-    wdot = body_rate_derivatives(w, Om, health, vp, geo)
+    wdot = _euler_equation(w, M, Onet, vp)
     Odot = motor_derivatives(Om, omega_cmd, health, vp)
     return list(v) + vdot + qdot + list(wdot) + Odot
 

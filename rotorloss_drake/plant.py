@@ -60,15 +60,22 @@ def RotorLossQuadrotor_(T):
 
         # Dynamics -----------------------------------------------------------
         def _health(self, context):
-            if self._health_port.HasValue(context):
+            # Connected in every diagram of the tool: one Eval, no HasValue.
+            try:
                 return self._health_port.Eval(context).tolist()
-            return [1.0, 1.0, 1.0, 1.0]
+            except RuntimeError:
+                if self._health_port.HasValue(context):
+                    raise
+                return [1.0, 1.0, 1.0, 1.0]
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            x = context.get_continuous_state_vector().CopyToVector().tolist()
+            # Ports and state read once each, as lists (the float fast path
+            # of dynamics); no numpy round trip on the way out.
+            v = context.get_continuous_state_vector()
+            x = (v.get_value() if T is float else v.CopyToVector()).tolist()
             cmd = self._cmd_port.Eval(context).tolist()
             xd = dynamics.plant_derivatives(x, cmd, self._health(context), self.vehicle, self._geo)
-            derivatives.get_mutable_vector().SetFromVector(np.array(xd))
+            derivatives.SetFromVector(xd if T is float else np.array(xd))
 
         def set_state(self, context, x):
             """Write a 17-vector into this plant's state in ``context``."""

@@ -18,7 +18,8 @@ from pydrake.examples import QuadrotorPlant, StabilizingLQRController
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from rotorloss_drake.builders import build_closed_loop, set_initial_conditions
+from rotorloss_drake.builders import build_closed_loop
+from rotorloss_drake.run import start_simulator
 from rotorloss_drake.config import Config
 from rotorloss_drake.simulate import start_state
 
@@ -63,13 +64,11 @@ def drake_reference():
 def ours(failed=(), goal=(0.0, 0.0, 3.0), perturb=True):
     cfg = Config()
     d, h = build_closed_loop(cfg, initial_failed=failed, goal=goal, log=False)
-    sim = Simulator(d)
-    ctx = sim.get_mutable_context()
     x0 = start_state(cfg, (0.0, 0.0, 3.0), failed)
     if perturb:
         x0[0:3] += PERTURB_POS
         x0[10:13] += PERTURB_RATES
-    set_initial_conditions(d, h, ctx, x0)
+    sim, ctx = start_simulator(cfg, d, h, x0)
     r = _timed(sim, DURATION)
     p = h.plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()[0:3]
     r["final_error_m"] = float(np.linalg.norm(p - goal))

@@ -5,7 +5,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import FirstOrderLowPassFilter, LogVectorOutput, MatrixGain
+from pydrake.systems.primitives import (FirstOrderLowPassFilter, LogVectorOutput, MatrixGain,
+                                        ZeroOrderHold)
 
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
@@ -41,6 +42,9 @@ class ClosedLoopHandles:
     command_log: Optional[object] = None
     initial_failed: tuple = ()
     visualizer: Optional[object] = None
+    # The sampled-data controller's zero-order holds (None when continuous).
+    command_hold: Optional[ZeroOrderHold] = None
+    saturation_hold: Optional[ZeroOrderHold] = None
 
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = ()) -> List[tuple]:
@@ -109,9 +113,10 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
       initial_failed: rotors already lost (and detected) at the start.
       goal: initial position setpoint p_W [m].
       extra_cases: further lost-rotor sets to build controllers for.
-      log: True: per-step loggers of the plant state, command and saturation;
+      log: True: loggers of the plant state, command and saturation;
         "state": of the plant state only (what planning and missions read);
-        False: none.
+        False: none.  They publish every ``simulation.log_period`` s (0:
+        every integrator step).
       meshcat: a pydrake Meshcat to draw the vehicle in while simulating
         (a QuadrotorVisualizer named "visualizer"); None: no visualisation.
       route: if given, a WaypointFollower on its waypoints replaces the
@@ -122,6 +127,14 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (e.g. two adjacent rotors).
+
+    With ``controller.rate_hz`` > 0 the flight controller is sampled: a
+    zero-order hold ("command_hold", Drake's C++ ZeroOrderHold) between the
+    switch and the plant samples the whole chain (position controller,
+    attitude controller, mixer, switch) every period and holds the
+    rotor-speed command; the detector, waypoint follower and integral
+    action update at the same instants.  Only the plant, its motors and
+    the measurement filter are integrated.
     """
     vp, cp = config.vehicle, config.controller
     cases = reachable_cases(failures, initial_failed)
@@ -142,7 +155,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     if initial_failed:
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
     schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
-    detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay))
+    period = cp.period
+    detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay, period))
     if route is None:
         setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal, cp.yaw_desired))
     else:
@@ -151,7 +165,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
             r.waypoints, r.radius, r.speed, r.hold_on_failure, h0, r.hold_pillars,
             r.hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=r.track_yaw_offset,
-            walls=r.hold_walls))
+            walls=r.hold_walls, period=period))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
@@ -175,7 +189,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     for c, d in designs.items():
         label = port_label(c)
         a = b.AddNamedSystem(f"attitude_{label}",
-                             ReducedAttitudeController(d, cp.transition))
+                             ReducedAttitudeController(d, cp.transition, period))
         m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))
         b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
@@ -190,19 +204,33 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                   switch.GetInputPort(f"rotor_speed_command_{label}"))
         b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
         att[c], mix[c] = a, m
-    b.Connect(switch.GetOutputPort("rotor_speed_command"),
-              plant.get_rotor_speed_command_input_port())
-
     handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, filt, att,
                                 mix, designs, initial_failed=tuple(sorted(initial_failed)))
+    command = switch.GetOutputPort("rotor_speed_command")
+    saturation = switch.GetOutputPort("saturation")
+    if period > 0:
+        handles.command_hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4))
+        b.Connect(command, handles.command_hold.get_input_port())
+        command = handles.command_hold.get_output_port()
+        if log is True:
+            handles.saturation_hold = b.AddNamedSystem("saturation_hold",
+                                                       ZeroOrderHold(period, 4))
+            b.Connect(saturation, handles.saturation_hold.get_input_port())
+            saturation = handles.saturation_hold.get_output_port()
+    b.Connect(command, plant.get_rotor_speed_command_input_port())
+
+    lp = config.simulation.log_period
+
+    def logger(port, name):
+        sink = LogVectorOutput(port, b, publish_period=lp) if lp > 0 else \
+            LogVectorOutput(port, b)
+        sink.set_name(name)
+        return sink
     if log:
-        handles.state_log = LogVectorOutput(plant.get_state_output_port(), b)
-        handles.state_log.set_name("state_log")
+        handles.state_log = logger(plant.get_state_output_port(), "state_log")
     if log is True:
-        handles.saturation_log = LogVectorOutput(switch.GetOutputPort("saturation"), b)
-        handles.saturation_log.set_name("saturation_log")
-        handles.command_log = LogVectorOutput(switch.GetOutputPort("rotor_speed_command"), b)
-        handles.command_log.set_name("command_log")
+        handles.saturation_log = logger(saturation, "saturation_log")
+        handles.command_log = logger(command, "command_log")
     if meshcat is not None:
         from .visualization import add_visualizer
         handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
@@ -234,7 +262,15 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     # Integral action starts from zero (also on every reuse of a context).
     for a in handles.attitude_controllers.values():
         if a.has_integral:
-            a.GetMyContextFromRoot(context).SetContinuousState(np.zeros(a._k_int))
+            a.reset_integral(a.GetMyContextFromRoot(context))
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
         handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)
+    # The holds start with what the controller computes in the initial state
+    # (its first sample), not with zeros.
+    for hold, port in ((handles.command_hold, "rotor_speed_command"),
+                       (handles.saturation_hold, "saturation")):
+        if hold is not None:
+            value = handles.switch.GetOutputPort(port).Eval(
+                handles.switch.GetMyContextFromRoot(context))
+            hold.SetVectorState(hold.GetMyContextFromRoot(context), value)

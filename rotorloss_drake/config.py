@@ -9,6 +9,7 @@ A YAML file overrides any subset of fields, e.g.::
 Unknown keys are an error (naming the key), so a typo never goes unnoticed.
 """
 
+import copy
 import dataclasses as dc
 import os
 
@@ -80,6 +81,20 @@ def load_config(filename=None) -> Config:
     return cfg
 
 
+def continuous_form(config: "Config | None" = None) -> Config:
+    """A copy of ``config`` (default: the defaults) with the continuous-time
+    flight controller (``controller.rate_hz`` = 0: the chain evaluated at
+    every integrator stage) integrated as the paper reproductions were
+    before sampling: Drake's error-controlled RK3 at accuracy 1e-4."""
+    from pydrake.systems.analysis import SimulatorConfig
+    cfg = copy.deepcopy(config) if config is not None else Config()
+    cfg.controller.rate_hz = 0.0
+    cfg.simulation.simulator = SimulatorConfig(integration_scheme="runge_kutta3",
+                                               max_step_size=0.1, accuracy=1e-4,
+                                               use_error_control=True)
+    return cfg
+
+
 def dataclass_key(obj):
     """A hashable plain key of a parameter dataclass (nested tuples of its
     field values; lists become tuples), for caches of designs and steers."""
@@ -87,6 +102,9 @@ def dataclass_key(obj):
         if dc.is_dataclass(v):
             return (type(v).__name__,) + tuple((f.name, plain(getattr(v, f.name)))
                                                 for f in dc.fields(v))
+        if hasattr(type(v), "__fields__"):  # a pydrake struct (SimulatorConfig)
+            return (type(v).__name__,) + tuple((f.name, plain(getattr(v, f.name)))
+                                                for f in type(v).__fields__)
         if isinstance(v, (list, tuple)):
             return tuple(plain(x) for x in v)
         if isinstance(v, dict):

@@ -13,6 +13,8 @@ import dataclasses as dc
 import math
 from typing import List
 
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
+
 from .yamlio import check_number, check_numbers, is_number, short
 
 
@@ -107,12 +109,35 @@ class VehicleParams:
 
 @dc.dataclass
 class SimulationParams:
-    """How ``simulate`` and the paper figures integrate a flight."""
+    """How every closed-loop flight is integrated (simulate, missions, the
+    planner's FLYs, campaigns)."""
 
-    # Target accuracy of Drake's error-controlled integrator [-] (the FLYs of
-    # the planner use planner.integrator_accuracy; docs/control.md measures
-    # both).
-    accuracy: float = 1e-4
+    # Drake's own integrator schema, applied with ApplySimulatorConfig.
+    # Default: second-order Runge-Kutta at a fixed 2 ms step, one step per
+    # sample of the 500 Hz controller: the measured error-versus-cost curve
+    # of docs/control.md ("Integrator") puts it within 0.4 mm of a 1e-9
+    # RK5 reference over 10 s, at two derivatives per step.  ``start_time``
+    # must stay 0 (each flight sets its own start).
+    simulator: SimulatorConfig = dc.field(default_factory=lambda: SimulatorConfig(
+        integration_scheme="runge_kutta2", max_step_size=0.002, accuracy=1e-4,
+        use_error_control=False))
+    # Publish period of the closed loop's loggers [s]; 0: every integrator
+    # step.  A multiple of the controller period keeps the integrator's
+    # steps on the controller's sample instants.
+    log_period: float = 0.01
 
     def validate(self):
-        check_number("simulation.accuracy", self.accuracy, 0.0, 1.0, lo_open=True)
+        s = self.simulator
+        schemes = GetIntegrationSchemes()
+        if s.integration_scheme not in schemes:
+            raise ValueError(f"simulation.simulator.integration_scheme = "
+                             f"{short(s.integration_scheme)}: allowed {', '.join(schemes)}")
+        check_number("simulation.simulator.max_step_size", s.max_step_size, 0.0, 10.0,
+                     lo_open=True, unit="s")
+        check_number("simulation.simulator.accuracy", s.accuracy, 0.0, 1.0, lo_open=True)
+        check_number("simulation.simulator.target_realtime_rate", s.target_realtime_rate,
+                     0.0, 1e6)
+        if s.start_time != 0.0:
+            raise ValueError(f"simulation.simulator.start_time = {short(s.start_time)}: must "
+                             "be 0 (each flight sets its own start time)")
+        check_number("simulation.log_period", self.log_period, 0.0, 1.0, unit="s")

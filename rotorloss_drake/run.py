@@ -107,14 +107,20 @@ class Flight:
 def start_simulator(config, diagram, handles, state, filt=None, t0: float = 0.0,
                     accuracy: Optional[float] = None):
     """A Simulator of ``diagram`` at time ``t0`` [s] from the plant state (17)
-    and filter state (6); integrator accuracy ``accuracy`` (default the FLY
-    accuracy ``planner.integrator_accuracy``).  Returns (simulator, context)."""
-    from pydrake.systems.analysis import Simulator
+    and filter state (6), its integrator set by ``simulation.simulator``
+    (Drake's ApplySimulatorConfig); ``accuracy`` overrides that config's
+    accuracy.  Returns (simulator, context)."""
+    import copy
+
+    from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     from .builders import set_initial_conditions
     sim = Simulator(diagram)
-    sim.get_mutable_integrator().set_target_accuracy(
-        config.planner.integrator_accuracy if accuracy is None else accuracy)
+    sc = config.simulation.simulator
+    if accuracy is not None:
+        sc = copy.copy(sc)
+        sc.accuracy = float(accuracy)
+    ApplySimulatorConfig(sc, sim)
     ctx = sim.get_mutable_context()
     ctx.SetTime(t0)
     set_initial_conditions(diagram, handles, ctx, state, filt=filt)
@@ -145,5 +151,13 @@ def advance(sim, handles, until: float, stops: Sequence[StopCondition] = (),
         sim.Initialize()
     sim.AdvanceTo(until)
     log = handles.state_log.FindLog(ctx) if log is None else log
-    traj = Trajectory(log.sample_times().copy(), log.data().copy())
-    return Flight(traj, why["reason"], view.x, view.filter_state())
+    t, x = log.sample_times(), log.data()
+    x_end = view.x
+    if len(t) == 0 or t[-1] < ctx.get_time() - 1e-12:
+        # The logger publishes every simulation.log_period: the flight's
+        # final state (a stop between publishes) is its last sample.
+        t = np.append(t, ctx.get_time())
+        x = np.column_stack([x, x_end]) if len(t) > 1 else x_end[:, None]
+    else:
+        t, x = t.copy(), x.copy()
+    return Flight(Trajectory(t, x), why["reason"], x_end, view.filter_state())

@@ -67,8 +67,9 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     plant_vehicle=None) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
-    The simulation stops early on ground contact (z < 0).  ``accuracy``
-    defaults to ``simulation.accuracy``.  ``plant_vehicle`` (a
+    The simulation stops early on ground contact (z < 0).  The integrator
+    is ``simulation.simulator``; ``accuracy`` overrides its accuracy (which
+    only matters with error control).  ``plant_vehicle`` (a
     VehicleParams) is the vehicle simulated when it differs from the
     ``config.vehicle`` the controllers are designed for.
     """
@@ -78,8 +79,6 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                                    goal=goal, plant_vehicle=plant_vehicle)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
-    if accuracy is None:
-        accuracy = config.simulation.accuracy
     sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)
     flight = advance(sim, h, duration, [ground_contact()])
     crashed = [flight.reason == "ground contact"]

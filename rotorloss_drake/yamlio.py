@@ -209,15 +209,20 @@ def check_types(data, schema, where: str, error=ValueError, path: str = "") -> N
     if not isinstance(data, dict):
         raise error(f"{where}: {path or 'the file'} must be a mapping of keys"
                     f"{' (or left out)' if path else ''}, got {short(data)}")
-    hints = typing.get_type_hints(schema)
-    names = [f.name for f in dc.fields(schema)]
+    if hasattr(schema, "__fields__") and not dc.is_dataclass(schema):
+        # A pydrake struct (e.g. SimulatorConfig): its fields and types.
+        hints = {f.name: f.type for f in schema.__fields__}
+        names = list(hints)
+    else:
+        hints = typing.get_type_hints(schema)
+        names = [f.name for f in dc.fields(schema)]
     for key, value in data.items():
         here = f"{path}.{key}" if path else str(key)
         if key not in names:
             raise error(f"{where}: unknown key {short(here)}: allowed keys"
                         f"{' under ' + repr(path) if path else ''} are {', '.join(names)}")
         t = hints[key]
-        if dc.is_dataclass(t):
+        if dc.is_dataclass(t) or hasattr(t, "__fields__"):
             check_types(value, t, where, error, here)
         else:
             bad = _mismatch(value, t, here)

@@ -37,9 +37,14 @@ class ReducedAttitudeController(LeafSystem):
 
     ``reduced_command`` (m + 1): the reduced inputs u [N] followed by T_des
     [N], one port so that the mixer reads both with one evaluation.
+
+    With ``period`` > 0 (the sampled-data controller) the integral action
+    is discrete state, advanced by forward Euler every ``period`` seconds;
+    with 0 it is continuous state.  The law itself is memoryless: the
+    diagram's zero-order hold samples it (builders.py).
     """
 
-    def __init__(self, design: CaseDesign, transition: TransitionParams):
+    def __init__(self, design: CaseDesign, transition: TransitionParams, period: float = 0.0):
         super().__init__()
         self.design = design
         self._tp = transition
@@ -54,28 +59,52 @@ class ReducedAttitudeController(LeafSystem):
         # reduced-state errors, integrated only while this case is detected.
         self._k_int = design.final.K_i.shape[1]
         self._health_in = None
+        self._period = float(period)
+        self._int_index = None
         if self._k_int:
             self._health_in = self.DeclareVectorInputPort("detected_health", 4)
-            self.DeclareContinuousState(self._k_int)
+            if self._period > 0:
+                self._int_index = self.DeclareDiscreteState(self._k_int)
+                self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
+            else:
+                self.DeclareContinuousState(self._k_int)
         self.DeclareVectorOutputPort("reduced_command", m + 1, self._calc)
 
     @property
     def has_integral(self) -> bool:
         return self._k_int > 0
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
-        if not self._k_int:
-            return
+    def _integral_rate(self, context) -> np.ndarray:
+        """d/dt of the integral action: the integrated errors while this
+        case is detected and its point has integral action, else zero."""
         h = self._health_in.Eval(context).tolist()
         if lost_rotors(h) != self.design.case.failed:
-            derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
-            return
+            return np.zeros(self._k_int)
         d, pt = self.phase(context)
         if pt.C_int is None:  # spin-up points: hold the integral
-            derivatives.get_mutable_vector().SetFromVector(np.zeros(self._k_int))
-            return
-        err = self._error(context, d, pt)[0]
-        derivatives.get_mutable_vector().SetFromVector(pt.C_int @ err)
+            return np.zeros(self._k_int)
+        return pt.C_int @ self._error(context, d, pt)[0]
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        if self._k_int and self._int_index is None:
+            derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
+
+    def _integrate(self, context, discrete_state):
+        z = context.get_discrete_state(self._int_index).get_value()
+        discrete_state.set_value(self._int_index, z + self._period * self._integral_rate(context))
+
+    def integral(self, context) -> np.ndarray:
+        """The integral action's state (k) in ``context``."""
+        if self._int_index is not None:
+            return context.get_discrete_state(self._int_index).get_value()
+        return context.get_continuous_state_vector().CopyToVector()
+
+    def reset_integral(self, context) -> None:
+        """Zero the integral action in ``context``."""
+        if self._int_index is not None:
+            context.SetDiscreteState(self._int_index, np.zeros(self._k_int))
+        elif self._k_int:
+            context.SetContinuousState(np.zeros(self._k_int))
 
     def lam_at(self, t_since_switch: float):
         """The scheduled lambda at a time since the switch [s] (None if unscheduled)."""
@@ -103,27 +132,32 @@ class ReducedAttitudeController(LeafSystem):
         u, T = self._law(context, d, pt)
         if d is not self.design:  # spin-up: map into this case's inputs
             u = self.design.spinup_L @ u + self.design.spinup_l * T
-        output.SetFromVector(np.append(u, T))
+        v = output.get_mutable_value()
+        v[:-1] = u
+        v[-1] = T
 
     def _law(self, context, d, pt):
         err, T = self._error(context, d, pt)
         u = pt.u_rel * T - pt.K @ err
         if self._k_int and pt.K_i.shape[1] == self._k_int:
-            u = u - pt.K_i @ context.get_continuous_state_vector().CopyToVector()
+            u = u - pt.K_i @ self.integral(context)
         return u, T
 
     def _error(self, context, d, pt):
-        """(reduced-state error x - x_bar, T_des [N])."""
+        """(reduced-state error x - x_bar, T_des [N]).  Plain floats: it runs
+        at every controller sample."""
         x = self._state.Eval(context).tolist()
-        F = self._force.Eval(context).tolist()
-        Fn = math.sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
-        nd = [F[0] / Fn, F[1] / Fn, F[2] / Fn]
-        R = dynamics.rotation_matrix(x[6:10])
-        n = [R[0][j] * nd[0] + R[1][j] * nd[1] + R[2][j] * nd[2] for j in range(3)]
-        full = [n[0] - pt.n_bar[0], n[1] - pt.n_bar[1], n[2] - pt.n_bar[2],
-                x[10] - pt.w_bar[0], x[11] - pt.w_bar[1], x[12] - pt.w_bar[2], 0.0]
-        if 6 in d.state_idx:
-            yaw = math.atan2(R[1][0], R[0][0]) - self._yaw_in.Eval(context)[0]
+        f0, f1, f2 = self._force.Eval(context).tolist()
+        Fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+        r0, r1, r2 = dynamics.rotation_matrix(x[6:10])
+        nb = pt.n_bar.tolist()
+        wb = pt.w_bar.tolist()
+        full = [(r0[0] * f0 + r1[0] * f1 + r2[0] * f2) / Fn - nb[0],
+                (r0[1] * f0 + r1[1] * f1 + r2[1] * f2) / Fn - nb[1],
+                (r0[2] * f0 + r1[2] * f1 + r2[2] * f2) / Fn - nb[2],
+                x[10] - wb[0], x[11] - wb[1], x[12] - wb[2], 0.0]
+        if self._yaw_in is not None and 6 in d.state_idx:
+            yaw = math.atan2(r1[0], r0[0]) - self._yaw_in.Eval(context)[0]
             full[6] = math.atan2(math.sin(yaw), math.cos(yaw))
         err = np.array([full[i] for i in d.state_idx])
         return err, Fn / pt.n_z

@@ -8,9 +8,10 @@ class FailureDetector(LeafSystem):
     """Reports the true rotor health ``delay`` seconds after it changes.
 
     Discrete state: the detected health (4), the time a change was first
-    seen (NaN if none pending) and the time of the last switch.  A per-step
-    event compares the true health with the detected one, so detection lands
-    on the first integrator step at or after ``t_change + delay``.
+    seen (NaN if none pending) and the time of the last switch.  An update
+    every ``period`` seconds (the flight controller's rate; 0: every
+    integrator step) compares the true health with the detected one, so
+    detection lands on the first update at or after ``t_change + delay``.
 
     .. pydrake_system::
 
@@ -24,7 +25,7 @@ class FailureDetector(LeafSystem):
 
     NEVER = -1.0e9  # [s] switch time meaning "long ago": schedules are complete
 
-    def __init__(self, delay: float):
+    def __init__(self, delay: float, period: float = 0.0):
         super().__init__()
         if delay < 0:
             raise ValueError(f"detection delay {delay!r} s is negative: must be >= 0")
@@ -35,7 +36,10 @@ class FailureDetector(LeafSystem):
         self._sw = self.DeclareDiscreteState(np.array([self.NEVER]))
         self.DeclareStateOutputPort("detected_health", self._h)
         self.DeclareStateOutputPort("switch_time", self._sw)
-        self.DeclarePerStepDiscreteUpdateEvent(self._update)
+        if period > 0:
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        else:
+            self.DeclarePerStepDiscreteUpdateEvent(self._update)
 
     def set_detected(self, context, health, switch_time=NEVER):
         """Start with ``health`` already detected (e.g. a planner's FLY)."""
@@ -44,14 +48,17 @@ class FailureDetector(LeafSystem):
         context.SetDiscreteState(self._sw, np.array([float(switch_time)]))
 
     def _update(self, context, discrete_state):
-        true = self._in.Eval(context)
-        det = context.get_discrete_state(self._h).get_value()
-        t = context.get_time()
-        if np.array_equal(true, det):
-            discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
-            return EventStatus.Succeeded()
+        # Lists, not numpy: this runs at every controller sample.
+        true = self._in.Eval(context).tolist()
+        det = context.get_discrete_state(self._h).get_value().tolist()
         pending = context.get_discrete_state(self._pending).get_value()[0]
-        if np.isnan(pending):
+        if true == det:
+            if pending == pending:  # a change that reverted: nothing pending
+                discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
+                return EventStatus.Succeeded()
+            return EventStatus.DidNothing()  # the state carries over
+        t = context.get_time()
+        if pending != pending:  # NaN: a new change
             discrete_state.get_mutable_vector(self._pending).SetFromVector([t])
             pending = t
         if t >= pending + self.delay - 1e-12:

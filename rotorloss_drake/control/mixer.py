@@ -36,14 +36,15 @@ class Mixer(LeafSystem):
         self._k = vehicle.k_thrust
         self._fmax = vehicle.k_thrust * vehicle.max_rotor_speed ** 2
         self._m = self._M.shape[1]
+        # f = [M c] [u; T]: one product per evaluation.
+        self._Mc = np.hstack([self._M, self._c[:, None]])
         self._cmd = self.DeclareVectorInputPort("reduced_command", self._m + 1)
         self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_speeds)
         self.DeclareVectorOutputPort("saturation", 4, self._calc_saturation)
 
     def thrusts(self, context) -> np.ndarray:
         """The unclipped rotor thrusts asked for [N]."""
-        uT = self._cmd.Eval(context)
-        return self._M @ uT[:self._m] + self._c * uT[self._m]
+        return self._Mc @ self._cmd.Eval(context)
 
     def _calc_speeds(self, context, output):
         f = self.thrusts(context).tolist()

@@ -150,6 +150,18 @@ class ControllerParams:
     # finite-horizon form (28)-(31) through Drake's
     # FiniteHorizonLinearQuadraticRegulator, its gain at t = 0.
     lqr_horizon: float = 0.0
+    # Update rate of the flight controller [Hz]: the position loop, attitude
+    # controllers, mixers, switch, detector and waypoint follower are
+    # evaluated at this rate and their rotor-speed command held between
+    # updates (zero-order hold), as on a vehicle's flight computer.  0: the
+    # continuous-time form (every integrator stage; docs/control.md
+    # compares the two).
+    rate_hz: float = 500.0
+
+    @property
+    def period(self) -> float:
+        """The controller's sample period [s] (0 = continuous)."""
+        return 1.0 / self.rate_hz if self.rate_hz > 0 else 0.0
 
     def validate(self):
         """Raise ValueError naming the first bad field (finite, in range; NaN fails)."""
@@ -160,6 +172,11 @@ class ControllerParams:
         check_number("controller.detection_delay", self.detection_delay, 0.0, 10.0, unit="s")
         check_number("controller.yaw_desired", self.yaw_desired, -100.0, 100.0, unit="rad")
         check_number("controller.lqr_horizon", self.lqr_horizon, 0.0, 600.0, unit="s")
+        check_number("controller.rate_hz", self.rate_hz, 0.0, 1.0e5, unit="Hz")
+        if 0 < self.rate_hz < 10:
+            raise ValueError(f"controller.rate_hz = {self.rate_hz:g} Hz: allowed 0 "
+                             "(continuous) or >= 10 Hz (the attitude loop is not stable "
+                             "sampled slower; docs/control.md)")
         # Sizes of the reduced state and input of each case (failure_cases.py,
         # controllability.py): (Q entries, R entries).
         for name, (n, m) in (("one", (5, 2)), ("two_opposing", (4, 1)), ("three", (4, 1)),

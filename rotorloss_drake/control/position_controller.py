@@ -2,7 +2,6 @@
 
 import math
 
-import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..failure_cases import lost_rotors
@@ -86,8 +85,7 @@ class PositionController(LeafSystem):
     def _calc(self, context, output):
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
-        h = self._health.Eval(context).tolist()
-        failed = lost_rotors(h)
+        failed = lost_rotors(self._health.Eval(context).tolist())
         g = self._g
         vp = self._vp
         ez = goal[2] - x[2]
@@ -106,4 +104,4 @@ class PositionController(LeafSystem):
             az = g.kd_z * (vz_des - x[5])
         az = max(-g.max_accel_z, min(g.max_accel_z, az))
         m = vp.mass
-        output.SetFromVector(np.array([m * ax, m * ay, m * (az + vp.gravity)]))
+        output.SetFromVector([m * ax, m * ay, m * (az + vp.gravity)])

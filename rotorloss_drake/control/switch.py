@@ -36,8 +36,7 @@ class ControllerSwitch(LeafSystem):
         self.DeclareVectorOutputPort("saturation", 4, self._calc_sat)
 
     def active_case(self, context) -> tuple:
-        h = self._health.Eval(context).tolist()
-        case = lost_rotors(h)
+        case = lost_rotors(self._health.Eval(context).tolist())
         if case not in self._cmd:
             known = ", ".join(FailureCase(c).label() for c in self._cmd)
             raise RuntimeError(f"no controller for lost rotors {case} in this diagram "

@@ -30,7 +30,9 @@ class WaypointFollower(LeafSystem):
     (:mod:`rotorloss_drake.envelope`): a loss then swings the vehicle forward
     or back along its route, not sideways into what it passes.
 
-    Discrete state: [index, held (0/1), hold x, hold y, hold z, yaw].
+    Discrete state: [index, held (0/1), hold x, hold y, hold z, yaw, index
+    of the heading's leg], updated every ``period`` seconds (the flight
+    controller's rate; 0: every integrator step).
 
     .. pydrake_system::
 
@@ -50,7 +52,8 @@ class WaypointFollower(LeafSystem):
     def __init__(self, waypoints, radius: float, speed_bound: float = np.inf,
                  hold_on_failure: bool = False, initial_health=(1.0, 1.0, 1.0, 1.0),
                  pillars=None, hold_clearance: float = 0.0, retreat_radius: float = 1.0,
-                 yaw_desired: float = 0.0, track_yaw_offset=None, walls=None):
+                 yaw_desired: float = 0.0, track_yaw_offset=None, walls=None,
+                 period: float = 0.0):
         super().__init__()
         self.track_yaw_offset = None if track_yaw_offset is None else float(track_yaw_offset)
         self._pillars = np.zeros((0, 3)) if pillars is None else \
@@ -80,7 +83,10 @@ class WaypointFollower(LeafSystem):
                                      prerequisites_of_calc={self.xd_ticket()})
         self.DeclareVectorOutputPort("yaw_desired", 1, self._calc_yaw,
                                      prerequisites_of_calc={self.xd_ticket()})
-        self.DeclarePerStepDiscreteUpdateEvent(self._update)
+        if period > 0:
+            self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        else:
+            self.DeclarePerStepDiscreteUpdateEvent(self._update)
 
     def hold_point(self, p) -> np.ndarray:
         """Where to hold after a failure detected at position ``p`` [m]."""

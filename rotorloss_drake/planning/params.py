@@ -20,9 +20,6 @@ class PlannerParams:
     # The pure planner's settings (rotorloss_drake.planning.rrt.PlannerSettings).
     rrt: PlannerSettings = dc.field(default_factory=PlannerSettings)
 
-    # Integrator accuracy of FLY simulations [-] (its error against 1e-4 is
-    # measured in docs/control.md, "Integrator accuracy").
-    integrator_accuracy: float = 1e-2
     # Smallest delta-ball radius [m]; the measured residual error rules when larger.
     min_delta: float = 0.1
     # Added to the measured settling time to form the FLY horizon T [s].
@@ -121,8 +118,6 @@ class PlannerParams:
         for name in ("hold_clearance", "land_clearance", "land_search_radius",
                      "exposure_margin", "clearance_margin"):
             check_number(*self._field(name), 0.0, 100.0, unit="m")
-        check_number("planner.integrator_accuracy", self.integrator_accuracy, 0.0, 1.0,
-                     lo_open=True)
         check_number(*self._field("goal_bias"), 0.0, 1.0, hi_open=True)
         check_number("planner.guide_bias", self.guide_bias, 0.0, 1.0)
         check_number(*self._field("max_iterations"), 1, MAX_PLAN_ITERATIONS,

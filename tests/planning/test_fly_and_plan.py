@@ -51,8 +51,7 @@ def test_calibration_holds_on_an_unseen_flight(failed):
     node = st.root((0.0, 0.0))
     a = math.radians(22.5)
     goal = (cfg.planner.rrt.step * math.cos(a), cfg.planner.rrt.step * math.sin(a), 3.0)
-    res = simulate_flight(cfg, goal=goal, x0=node.x, initial_failed=failed, duration=8.0,
-                          accuracy=cfg.planner.integrator_accuracy)
+    res = simulate_flight(cfg, goal=goal, x0=node.x, initial_failed=failed, duration=8.0)
     err = np.linalg.norm(res.x[0:3] - np.array(goal)[:, None], axis=0)
     outside = np.flatnonzero(err > st.delta)
     assert len(outside) and res.t[outside[-1]] <= st.horizon  # settled into delta within T

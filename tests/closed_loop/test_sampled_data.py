@@ -1,0 +1,80 @@
+"""The sampled-data flight controller (controller.rate_hz, default 500 Hz)
+against the continuous-time form (rate_hz 0) on the same flights.
+
+Tolerances (measured in docs/control.md, "Sampled-data control"): final
+positions within 1 cm of each other; the in-flight swing and altitude lost
+within 6 % (measured +4.6 % and +5.0 % at 500 Hz: the hold's half-period lag
+on the stiff four-rotor loop); the settling time within 0.2 s.
+"""
+
+import numpy as np
+import pytest
+
+from rotorloss_drake.builders import build_closed_loop
+from rotorloss_drake.config import Config, continuous_form
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.simulate import simulate_flight
+
+
+def _both(**kw):
+    return simulate_flight(continuous_form(), **kw), simulate_flight(Config(), **kw)
+
+
+def test_default_controller_is_sampled_at_500_hz_behind_a_zero_order_hold():
+    cfg = Config()
+    assert cfg.controller.rate_hz == 500.0
+    d, h = build_closed_loop(cfg, initial_failed=[4])
+    assert h.command_hold is not None and h.command_hold.get_name() == "command_hold"
+    assert h.command_hold.period() == pytest.approx(0.002)
+    # The chain feeds the hold, the hold feeds the plant.
+    _, h0 = build_closed_loop(continuous_form(), initial_failed=[4])
+    assert h0.command_hold is None
+
+
+def test_one_lost_step_same_both_ways():
+    a, b = _both(goal=(1.5, -1.0, 3.0), start=(0, 0, 3), initial_failed=[4], duration=10.0)
+    assert np.linalg.norm(a.x[0:3, -1] - b.x[0:3, -1]) < 0.01
+    assert abs(a.metrics["settling_time"] - b.metrics["settling_time"]) < 0.2
+    assert b.metrics["position_error"] < 0.1 and not b.crashed
+
+
+@pytest.mark.parametrize("rotors", [[1], [2], [3], [4], [1, 3], [2, 4]])
+def test_in_flight_loss_same_both_ways(rotors):
+    a, b = _both(goal=(0, 0, 3), failures=[RotorFailure(rotors, 2.0)], duration=12.0)
+    ma, mb = a.metrics, b.metrics
+    assert not a.crashed and not b.crashed
+    assert np.linalg.norm(a.x[0:3, -1] - b.x[0:3, -1]) < 0.01
+    assert mb["horizontal_excursion_m"] <= 1.06 * ma["horizontal_excursion_m"] + 1e-3
+    assert mb["altitude_lost_m"] <= 1.06 * ma["altitude_lost_m"]
+    assert abs(ma["settling_time_after_failure"] - mb["settling_time_after_failure"]) < 0.2
+
+
+def test_detection_lands_on_a_controller_sample():
+    cfg = Config()
+    cfg.controller.detection_delay = 0.1003  # between two 2 ms samples
+    res = simulate_flight(cfg, goal=(0, 0, 3), failures=[RotorFailure([4], 1.0)], duration=1.2)
+    assert not res.crashed
+    d, h = build_closed_loop(cfg, failures=[RotorFailure([4], 1.0)])
+    from rotorloss_drake.run import advance, start_simulator
+    from rotorloss_drake.simulate import start_state
+    sim, ctx = start_simulator(cfg, d, h, start_state(cfg, (0, 0, 3)))
+    advance(sim, h, 1.2)
+    sw = h.detector.GetOutputPort("switch_time").Eval(h.detector.GetMyContextFromRoot(ctx))[0]
+    # The loss at 1.000 s coincides with a sample, whose updates all read the
+    # state before it: the detector first sees it at the next sample (1.002
+    # s) and decides at the first sample at or after 1.002 + 0.1003 s.
+    assert sw == pytest.approx(1.104, abs=1e-9)
+
+
+def test_rate_is_validated():
+    import os
+    import tempfile
+
+    from rotorloss_drake.config import ConfigError, load_config
+    with tempfile.TemporaryDirectory() as d:
+        p = os.path.join(d, "c.yaml")
+        for bad in ("-5", "5", ".nan"):
+            with open(p, "w") as f:
+                f.write(f"controller:\n  rate_hz: {bad}\n")
+            with pytest.raises(ConfigError, match="rate_hz"):
+                load_config(p)

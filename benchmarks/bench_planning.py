@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from rotorloss_drake.config import Config
+from rotorloss_drake.config import Config, continuous_form
 from rotorloss_drake.planning.planner import edge_checker, plan_case, sampler, steer_for
 from rotorloss_drake.planning.rrt import SteerResult, plan
 from rotorloss_drake.planning.world import load_world, random_field
@@ -53,27 +53,41 @@ def summarize(name, results):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--no-reuse-only", action="store_true",
+                    help="only the no-reuse comparison (the speed issue's target)")
     args = ap.parse_args()
     cfg = Config()
     # A denser random field (16 pillars against 10; seed 1 leaves a passage:
     # the geometric RRT finds it in 10/10 seeds).
     fields = [load_world(), random_field(16, np.random.default_rng(1))]
-    for case in [(4,), (2, 4), ()]:
+    for case in [] if args.no_reuse_only else [(4,), (2, 4), ()]:
         t0 = time.perf_counter()
         steer_for(cfg, case, 3.0)
         print(f"calibration of FLY for lost {case or 'none'}: {time.perf_counter() - t0:.1f} s")
-    for world in fields:
+    for world in [] if args.no_reuse_only else fields:
         print(f"field {world.name}: {len(world.pillars)} pillars")
         summarize("geometric RRT (ref)", [run_geometric(cfg, world, s) for s in range(args.seeds)])
         for case in [(4,), (2, 4), ()]:
             res = [plan_case(cfg, world, case, seed=s).result for s in range(args.seeds)]
             summarize(f"RRT_FLY lost {','.join(map(str, case)) or 'none'}", res)
-    # Without reuse: every FLY a fresh Simulator run (fewer seeds: slow).
+    # Without reuse: every FLY a fresh Simulator run (fewer seeds: slow), with
+    # the 500 Hz sampled controller (default) and, as the reference, the
+    # continuous controller with the former FLY integrator (error-controlled
+    # RK3 at accuracy 1e-2).
+    world = fields[0]
+    n = min(args.seeds, 5)
     slow = Config()
     slow.planner.use_library = False
-    world = fields[0]
-    res = [plan_case(slow, world, (4,), seed=s).result for s in range(min(args.seeds, 5))]
-    summarize("RRT_FLY lost 4, no reuse", res)
+    ref = continuous_form(slow)
+    ref.simulation.simulator.accuracy = 1e-2
+    out = {}
+    for name, cfg_i in (("continuous, RK3 1e-2 (ref)", ref), ("sampled 500 Hz (default)", slow)):
+        steer_for(cfg_i, (4,), 3.0)  # calibration outside the timing
+        res = [plan_case(cfg_i, world, (4,), seed=s).result for s in range(n)]
+        out[name] = summarize(f"no reuse, {name}", res)
+    a, b = out.values()
+    print(f"  no-reuse median ratio sampled / continuous = {b['median_s'] / a['median_s']:.2f} "
+          "(target: median <= 5 s)")
 
 
 if __name__ == "__main__":

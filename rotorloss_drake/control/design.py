@@ -13,6 +13,7 @@ import numpy as np
 from pydrake.systems.controllers import (
     FiniteHorizonLinearQuadraticRegulator,
     FiniteHorizonLinearQuadraticRegulatorOptions,
+    DiscreteTimeLinearQuadraticRegulator,
     LinearQuadraticRegulator,
 )
 from pydrake.systems.primitives import LinearSystem
@@ -104,14 +105,28 @@ class CaseDesign:
                            mix(a.rotor_speeds, b.rotor_speeds))
 
 
+def zoh_discretize(A, B, period: float):
+    """(Ad, Bd) of x' = A x + B u with u held over ``period`` [s]: the
+    exponential of [[A, B], [0, 0]] period."""
+    from scipy.linalg import expm
+    n, m = A.shape[0], B.shape[1]
+    E = np.zeros((n + m, n + m))
+    E[:n, :n], E[:n, n:] = A, B
+    F = expm(E * period)
+    return F[:n, :n], F[:n, n:]
+
+
 def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float = 0.0,
-             C_int=None):
+             C_int=None, period: float = 0.0):
     """K (and K_i for the integrals of ``C_int x``, k = len(Q_integral) rows,
     default the first k states) by Drake's LQR on the augmented system.
 
     ``horizon`` > 0 uses Drake's FiniteHorizonLinearQuadraticRegulator on
     the same (A, B) over [0, horizon] with zero terminal cost (eqs. 28-31),
-    and returns its gain at t = 0.
+    and returns its gain at t = 0.  ``period`` > 0 uses Drake's
+    DiscreteTimeLinearQuadraticRegulator on the zero-order-hold
+    discretisation at that period [s], with Q and R times the period (the
+    same cost per second).
     """
     n, m = A.shape[0], B.shape[1]
     if len(weights.Q) != n or len(weights.R) != m:
@@ -130,7 +145,14 @@ def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float =
         Qa[:n, :n] = Q
         Qa[n:, n:] = np.diag(weights.Q_integral)
         A, B, Q = Aa, Ba, Qa
-    if horizon > 0:
+    if period > 0:
+        Ad, Bd = zoh_discretize(A, B, period)
+        try:
+            K, _ = DiscreteTimeLinearQuadraticRegulator(Ad, Bd, Q * period, R * period)
+        except RuntimeError as e:
+            raise ValueError(f"discrete LQR design failed at period {period:g} s: "
+                             f"{str(e).splitlines()[0][:80]}") from None
+    elif horizon > 0:
         sys = LinearSystem(A, B, np.zeros((0, A.shape[0])), np.zeros((0, m)))
         ctx = sys.CreateDefaultContext()
         sys.get_input_port().FixValue(ctx, np.zeros(m))
@@ -149,6 +171,11 @@ def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float =
     return K, np.zeros((m, 0))
 
 
+def _lqr_period(cp: ControllerParams) -> float:
+    """The period a discrete LQR design is made at [s]; 0: continuous."""
+    return cp.period if cp.lqr_form == "discrete" else 0.0
+
+
 def _weights(cp: ControllerParams, kind: str) -> LqrWeights:
     return {"one": cp.one, "two_opposing": cp.two_opposing, "three": cp.three,
             "none": cp.nominal}[kind]
@@ -158,7 +185,7 @@ def _point_from_equilibrium(eq: Equilibrium, vp, cp, weights, form, horizon) -> 
     lin = reduced_linearization(eq, vp, form=form)
     integral = len(weights.Q_integral) > 0
     C_int = integrated_outputs(lin.A, lin.B, len(weights.Q_integral)) if integral else None
-    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon, C_int)
+    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon, C_int, _lqr_period(cp))
     M, c, _ = eq.case.input_map()
     f_bar = vp.k_thrust * eq.case.health * eq.rotor_speeds ** 2
     T_bar = float(np.sum(f_bar))
@@ -206,7 +233,7 @@ def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPo
             if rj is not None:
                 A[i, j] = A6[idx[ri], idx[rj]]
         B[i] = B6[idx[ri]]
-    K, K_i = lqr_gain(A, B, cp.nominal, False, horizon)
+    K, K_i = lqr_gain(A, B, cp.nominal, False, horizon, period=_lqr_period(cp))
     return DesignPoint(None, n, np.zeros(3), np.zeros(3), 1.0, K, K_i, A, B, np.full(4, Oh))
 
 
@@ -271,7 +298,7 @@ def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, h
     for r in np.linspace(0.1 * r_bar, r_bar, samples)[:-1]:
         pseudo = dc.replace(eq, omega_body=np.array([0.0, 0.0, sign * r]))
         lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
-        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon)
+        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(cp))
         out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(r),
                               w_bar=pseudo.omega_body))
     out.append(dc.replace(final, r=float(r_bar)))
@@ -293,7 +320,10 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if horizon is None:
         horizon = controller.lqr_horizon
-    key = (case.failed, dataclass_key(vehicle), dataclass_key(controller), float(horizon))
+    # A continuous design does not depend on the rate it is flown at.
+    designed = controller if controller.lqr_form == "discrete" else \
+        dc.replace(controller, rate_hz=0.0)
+    key = (case.failed, dataclass_key(vehicle), dataclass_key(designed), float(horizon))
     # A new entry holds copies: later edits of the caller's objects do not leak in.
     return _DESIGNS.get(key, lambda: _design(case.failed, copy.deepcopy(vehicle),
                                              copy.deepcopy(controller), float(horizon)))

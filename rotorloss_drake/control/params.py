@@ -157,6 +157,12 @@ class ControllerParams:
     # continuous-time form (every integrator stage; docs/control.md
     # compares the two).
     rate_hz: float = 500.0
+    # LQR synthesis: "continuous" (LinearQuadraticRegulator on the
+    # continuous linearisation, flown sampled or not) or "discrete"
+    # (DiscreteTimeLinearQuadraticRegulator on its zero-order-hold
+    # discretisation at rate_hz, Q and R scaled by the period; needs
+    # rate_hz > 0).  docs/control.md compares them at 500 and 100 Hz.
+    lqr_form: str = "continuous"
 
     @property
     def period(self) -> float:
@@ -173,10 +179,19 @@ class ControllerParams:
         check_number("controller.yaw_desired", self.yaw_desired, -100.0, 100.0, unit="rad")
         check_number("controller.lqr_horizon", self.lqr_horizon, 0.0, 600.0, unit="s")
         check_number("controller.rate_hz", self.rate_hz, 0.0, 1.0e5, unit="Hz")
+        if self.lqr_form not in ("continuous", "discrete"):
+            raise ValueError(f"controller.lqr_form = {short(self.lqr_form)}: allowed "
+                             "'continuous' or 'discrete'")
+        if self.lqr_form == "discrete" and not self.rate_hz > 0:
+            raise ValueError("controller.lqr_form = 'discrete' needs controller.rate_hz > 0 "
+                             "(the period it discretises at)")
+        if self.lqr_form == "discrete" and self.lqr_horizon > 0:
+            raise ValueError("controller.lqr_form = 'discrete' is infinite-horizon only: "
+                             "set controller.lqr_horizon to 0")
         if 0 < self.rate_hz < 10:
             raise ValueError(f"controller.rate_hz = {self.rate_hz:g} Hz: allowed 0 "
-                             "(continuous) or >= 10 Hz (the attitude loop is not stable "
-                             "sampled slower; docs/control.md)")
+                             "(continuous) or >= 10 Hz (docs/control.md: with the "
+                             "continuous LQR gains the four-rotor loop needs >= 100 Hz)")
         # Sizes of the reduced state and input of each case (failure_cases.py,
         # controllability.py): (Q entries, R entries).
         for name, (n, m) in (("one", (5, 2)), ("two_opposing", (4, 1)), ("three", (4, 1)),

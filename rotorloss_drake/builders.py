@@ -5,8 +5,12 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (FirstOrderLowPassFilter, LogVectorOutput, MatrixGain,
-                                        ZeroOrderHold)
+from pydrake.systems.primitives import (
+    FirstOrderLowPassFilter,
+    LogVectorOutput,
+    MatrixGain,
+    ZeroOrderHold,
+)
 
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController

@@ -11,9 +11,9 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 from pydrake.systems.controllers import (
+    DiscreteTimeLinearQuadraticRegulator,
     FiniteHorizonLinearQuadraticRegulator,
     FiniteHorizonLinearQuadraticRegulatorOptions,
-    DiscreteTimeLinearQuadraticRegulator,
     LinearQuadraticRegulator,
 )
 from pydrake.systems.primitives import LinearSystem

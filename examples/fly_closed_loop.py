@@ -6,7 +6,7 @@
 import argparse
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
 from rotorloss_drake.builders import build_closed_loop, set_initial_conditions
 from rotorloss_drake.config import Config
@@ -22,6 +22,8 @@ def main():
     config = Config()
     diagram, parts = build_closed_loop(config, initial_failed=args.failed, goal=args.goal)
     simulator = Simulator(diagram)
+    # The integrator is data: Drake's SimulatorConfig (RK2 at the 2 ms controller period).
+    ApplySimulatorConfig(config.simulation.simulator, simulator)
     context = simulator.get_mutable_context()
     set_initial_conditions(diagram, parts, context, start_state(config, (0, 0, 3), args.failed))
     simulator.AdvanceTo(args.duration)

@@ -84,6 +84,14 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     crashed = [flight.reason == "ground contact"]
     t, x = flight.trajectory.t, flight.trajectory.x
     sat = h.saturation_log.FindLog(ctx).data()
+    if sat.shape[1] < len(t):
+        # The trajectory ends on the final state (a stop between two log
+        # publishes): the saturation flags held then complete the record.
+        port = (h.saturation_hold.get_output_port() if h.saturation_hold is not None
+                else h.switch.GetOutputPort("saturation"))
+        sys_ = h.saturation_hold if h.saturation_hold is not None else h.switch
+        last = port.Eval(sys_.GetMyContextFromRoot(ctx))
+        sat = np.column_stack([sat] + [last] * (len(t) - sat.shape[1]))
 
     # Reduced-attitude error at the end: |R^T n_des - n_bar| of the active case.
     case = h.switch.active_case(h.switch.GetMyContextFromRoot(ctx))

@@ -78,3 +78,12 @@ def test_rate_is_validated():
                 f.write(f"controller:\n  rate_hz: {bad}\n")
             with pytest.raises(ConfigError, match="rate_hz"):
                 load_config(p)
+
+
+def test_a_flight_stopped_between_log_publishes_keeps_its_records_aligned():
+    # 1.234 s is not a multiple of simulation.log_period (0.01 s): the
+    # trajectory ends on the final state and the saturation record with it.
+    res = simulate_flight(Config(), goal=(0, 0, 3), failures=[RotorFailure([4], 0.5)],
+                          duration=1.234)
+    assert res.t[-1] == pytest.approx(1.234)
+    assert res.x.shape[1] == len(res.t) == res.saturation.shape[1]

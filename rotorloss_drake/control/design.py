@@ -85,7 +85,12 @@ class CaseDesign:
         i = max(0, int(np.searchsorted(rs, r)) - 1)
         a, b = pts[i], pts[i + 1]
         s = (r - a.r) / (b.r - a.r)
-        return dc.replace(b, K=(1 - s) * a.K + s * b.K, r=r)
+        # b with K interpolated and r set; a shallow copy, not dc.replace
+        # (which re-runs __init__): this runs at every controller sample.
+        p = copy.copy(b)
+        p.K = a.K + s * (b.K - a.K)
+        p.r = r
+        return p
 
     def at(self, lam: Optional[float]) -> DesignPoint:
         """The design point at ``lam``, interpolated linearly between samples."""

@@ -317,6 +317,16 @@ def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
     return T_max * pt.n_z / (vp.mass * vp.gravity) - 1.0
 
 
+def design_key(cp: ControllerParams) -> tuple:
+    """The controller settings a design reads (weights, linearisation,
+    lambda, the transition schedule, the LQR form and horizon, and the rate
+    only for a discrete design), as a cache key: flights that differ only in
+    detection delay, position gains or heading share their designs."""
+    return dataclass_key((cp.linearization, cp.lambda_one, cp.one, cp.two_opposing, cp.three,
+                          cp.spinup, cp.nominal, cp.transition, cp.lqr_horizon, cp.lqr_form,
+                          cp.rate_hz if cp.lqr_form == "discrete" else 0.0))
+
+
 def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
                 horizon: float | None = None) -> CaseDesign:
     """The (cached) controller design of a failure case; raises ValueError for
@@ -325,10 +335,7 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if horizon is None:
         horizon = controller.lqr_horizon
-    # A continuous design does not depend on the rate it is flown at.
-    designed = controller if controller.lqr_form == "discrete" else \
-        dc.replace(controller, rate_hz=0.0)
-    key = (case.failed, dataclass_key(vehicle), dataclass_key(designed), float(horizon))
+    key = (case.failed, dataclass_key(vehicle), design_key(controller), float(horizon))
     # A new entry holds copies: later edits of the caller's objects do not leak in.
     return _DESIGNS.get(key, lambda: _design(case.failed, copy.deepcopy(vehicle),
                                              copy.deepcopy(controller), float(horizon)))

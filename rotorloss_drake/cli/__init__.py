@@ -22,7 +22,7 @@ import sys
 import warnings
 
 SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
-               "diagrams"]
+               "diagrams", "campaign"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,26 @@
+# The documented in-flight campaign (issue 8, docs/reliability.md): 2400 losses of every
+# single rotor and both opposing pairs while cruising at 0-3 m/s in any direction, with
+# detection delays of 0.05-0.2 s and a vehicle the controllers do not know exactly
+# (+-10 % mass and inertia, +-5 % thrust coefficient).
+#   rotorloss campaign examples/campaigns/inflight.yaml --out out/inflight --plot
+#   rotorloss campaign examples/campaigns/inflight.yaml --out out/inflight --dask tcp://HOST:8786
+# Rerun one case alone: rotorloss campaign examples/campaigns/inflight.yaml --case ID --json
+cases: 2400
+seed: 2024
+# One rotor lost: spin-up (4 s) and lambda ramp (3 s) after the detection, then 3 s more,
+# of which the last recovery.settle_window must be inside the 0.3 m band.
+duration: 12.0
+sampler: random
+recovery:
+  settle_window: 1.0
+factors:
+  failed: [[1], [2], [3], [4], [1, 3], [2, 4]]
+  # The flight starts in trimmed cruise; the four-rotor controller starts braking toward
+  # its own 0.4 m/s cruise limit, so the failure comes early (the state met is recorded).
+  failure_time: [0.0, 0.3]
+  speed: [0.0, 3.0]
+  heading_deg: [0.0, 360.0]
+  detection_delay: [0.05, 0.2]
+  mass_scale: [0.9, 1.1]
+  inertia_scale: [0.9, 1.1]
+  thrust_coefficient_scale: [0.95, 1.05]

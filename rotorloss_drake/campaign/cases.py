@@ -1,0 +1,299 @@
+"""One case: its task (a small picklable dict) and its flight, in a worker.
+
+Drake objects do not pickle, so a worker receives only a *task*: the case
+id, its sampled parameters, the duration, the recovery thresholds and the
+configuration as YAML text (the world's text too, for missions).  The worker
+parses the configuration once per campaign and caches it; the controller
+designs are cached by :func:`rotorloss_drake.control.design.design_case`
+(per failure case, vehicle and controller settings), mission routes here
+per (configuration, world, route seed), so that the cases of one failure
+case reuse the same designs.  Each flight builds its own diagram through
+:func:`rotorloss_drake.simulate.simulate_flight` (the plant's parameters and
+the detection delay are fixed when a diagram is built, and they vary per
+case), taking the integrator and controller rates from the configuration.
+
+How a single flight is set up (physically): the vehicle starts in *trimmed
+cruise* (:func:`.trim.cruise_state`) at ``speed`` along ``heading_deg`` at
+``altitude``, with the body rates perturbed by ``body_rate``; the four-rotor
+controller flies it; ``failure_time`` s later the rotors of ``failed`` are
+lost and, after ``detection_delay``, the controller switches.  The set-point
+all along is the *hold point*: the position the cruise reaches at the
+failure time.  The four-rotor controller starts braking at once (its own
+speed limit is ``controller.position.cruise_speed``), so a short
+``failure_time`` (0-0.3 s) meets the vehicle close to the cruise state; the
+state actually met is in the row (``speed_at_failure_m_s``).
+"""
+
+import copy
+import dataclasses as dc
+import hashlib
+import math
+import os
+import tempfile
+import time
+import traceback
+
+import numpy as np
+
+from ..config import KeyedCache
+from ..yamlio import one_line
+from .outcome import flight_outcome, mission_outcome
+from .results import empty_row, versions
+from .sampler import case_parameters
+from .trim import cruise_state
+
+_CONFIGS = {}  # config hash -> Config (a worker flies one or two campaigns)
+_ROUTES = KeyedCache(16)  # (config hash, world hash, route seed) -> RoutePlan
+_WORLD_FILES = {}  # world text hash -> a file holding it (load_world reads files)
+
+
+class WorkerMismatch(RuntimeError):
+    """A worker whose project or Drake version differs from the campaign's:
+    not a property of the case, so it stops the campaign instead of
+    becoming an error row."""
+
+
+@dc.dataclass
+class CaseFlight:
+    """A flown case: its row, the time spent simulating [s], and what a
+    replay needs."""
+
+    row: dict
+    sim_s: float
+    t: np.ndarray
+    x: np.ndarray
+    failures: list
+    vehicle: object
+    world: object = None
+    path: object = None
+
+
+def make_task(campaign, case_id: int) -> dict:
+    """The task of case ``case_id``: plain data, a few kB."""
+    spec = campaign.spec
+    p = case_parameters(spec, case_id)
+    task = {"case_id": int(case_id), "params": p, "duration": float(spec.duration),
+            "mission": bool(spec.mission),
+            "settle_window": float(spec.recovery.settle_window),
+            "max_altitude_loss": float(spec.recovery.max_altitude_loss),
+            "config_text": campaign.config_text, "config_hash": campaign.config_hash,
+            "versions": versions()}
+    if spec.mission:
+        task["world_text"] = campaign.worlds[p["world"]]
+    return task
+
+
+def _finite(v):
+    if v is None:
+        return None
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+def _config(task):
+    key = task["config_hash"]
+    if key not in _CONFIGS:
+        from pydrake.common.yaml import yaml_load_typed
+
+        from ..config import Config
+        cfg = yaml_load_typed(schema=Config, data=task["config_text"], defaults=Config())
+        cfg.validate()
+        _CONFIGS.clear()
+        _CONFIGS[key] = cfg
+    return _CONFIGS[key]
+
+
+def _world_file(text: str):
+    key = hashlib.sha256(text.encode()).hexdigest()
+    path = _WORLD_FILES.get(key)
+    if path is None or not os.path.exists(path):
+        d = tempfile.mkdtemp(prefix="rotorloss-campaign-world-")
+        path = os.path.join(d, "world.yaml")
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(text)
+        _WORLD_FILES[key] = path
+    return path, key
+
+
+def input_row(task) -> dict:
+    """The input columns of a case's row (outcome columns None)."""
+    p = task["params"]
+    row = empty_row()
+    row.update({k: p.get(k) for k in ("failure_time", "speed", "heading_deg", "detection_delay",
+                                      "mass_scale", "inertia_scale", "thrust_coefficient_scale",
+                                      "body_rate", "altitude", "world", "route_seed",
+                                      "route_fraction")})
+    row["case_id"] = task["case_id"]
+    row["failed"] = ",".join(map(str, p["failed"]))
+    axis = p.get("body_rate_axis")
+    if axis is not None:
+        w = p["body_rate"] * np.asarray(axis)
+        row["body_rate_x"], row["body_rate_y"], row["body_rate_z"] = (float(c) for c in w)
+    return row
+
+
+def plant_vehicle(vehicle, p):
+    """The simulated vehicle: a deep copy of the design vehicle with mass,
+    inertia (Jxx, Jyy, Jzz) and thrust coefficient scaled; None when every
+    scale is 1 (the plant is the design vehicle)."""
+    ms, js, ks = p["mass_scale"], p["inertia_scale"], p["thrust_coefficient_scale"]
+    if ms == 1.0 and js == 1.0 and ks == 1.0:
+        return None
+    v = copy.deepcopy(vehicle)
+    v.mass *= ms
+    v.Jxx, v.Jyy, v.Jzz = v.Jxx * js, v.Jyy * js, v.Jzz * js
+    v.k_thrust *= ks
+    v.validate()
+    return v
+
+
+def _fraction_after(t, flags, t0) -> float:
+    """Share of the time from ``t0`` to the end with ``flags`` set (sample-and-hold)."""
+    n = min(len(t), len(flags))
+    t, flags = t[:n], flags[:n]
+    i = int(np.searchsorted(t, t0))
+    if n - i < 2 or t[-1] <= t[i]:
+        return 0.0
+    dt = np.diff(t[i:])
+    return float(np.sum(dt * flags[i:-1]) / (t[-1] - t[i]))
+
+
+def _fly_single(task, base) -> CaseFlight:
+    from ..failure import RotorFailure
+    from ..simulate import simulate_flight
+    p = task["params"]
+    cfg = copy.deepcopy(base)
+    cfg.controller.detection_delay = float(p["detection_delay"])
+    vehicle = plant_vehicle(cfg.vehicle, p)
+    real = vehicle or cfg.vehicle
+    heading = math.radians(p["heading_deg"])
+    start = np.array([0.0, 0.0, p["altitude"]])
+    x0 = cruise_state(real, start, p["speed"], heading, cfg.controller.yaw_desired)
+    x0[10:13] += p["body_rate"] * np.asarray(p["body_rate_axis"])
+    tf = float(p["failure_time"])
+    goal = start + p["speed"] * tf * np.array([math.cos(heading), math.sin(heading), 0.0])
+    failures = [RotorFailure(list(p["failed"]), tf)]
+    t0 = time.perf_counter()
+    res = simulate_flight(cfg, goal=goal, x0=x0, failures=failures,
+                          duration=tf + task["duration"], plant_vehicle=vehicle)
+    sim_s = time.perf_counter() - t0
+    m = res.metrics
+    t, x = res.t, res.x
+    i0 = int(np.searchsorted(t, tf))
+    failed_in_flight = i0 < len(t)
+    feasible = bool(m["position_control_feasible"])
+    settle = m.get("settling_time_after_failure")
+    alt_lost = m.get("altitude_lost_m")
+    row = input_row(task)
+    row.update({
+        "crashed": bool(res.crashed),
+        "altitude_lost_m": _finite(alt_lost),
+        "min_altitude_m": float(np.min(x[2, i0:])) if failed_in_flight else None,
+        "max_excursion_m": _finite(m.get("horizontal_excursion_m")),
+        "settle_time_s": _finite(settle),
+        "final_error_m": _finite(m["position_error"]),
+        "saturation_fraction": _fraction_after(t, np.max(res.saturation, axis=0) > 0.5, tf),
+        "speed_at_failure_m_s": float(np.linalg.norm(x[3:6, i0])) if failed_in_flight
+        else None,
+        "position_control": feasible,
+    })
+    row["outcome"] = flight_outcome(
+        crashed=bool(res.crashed) or not failed_in_flight, position_control=feasible,
+        settle_time_s=settle, flown_after_failure_s=float(t[-1] - tf),
+        altitude_lost_m=alt_lost, final_descent_speed=float(-x[5, -1]),
+        settle_window=task["settle_window"], max_altitude_loss=task["max_altitude_loss"],
+        safe_descent_speed=cfg.planner.safe_touchdown_speed)
+    return CaseFlight(row, sim_s, t, x, failures, real)
+
+
+def _fly_mission(task, base) -> CaseFlight:
+    from ..failure import RotorFailure
+    from ..mission import run_mission
+    from ..planning.world import load_world
+    from ..route import prepare_route
+    p = task["params"]
+    path, wkey = _world_file(task["world_text"])
+    world = load_world(path)
+    cfg = copy.deepcopy(base)
+    cfg.controller.detection_delay = float(p["detection_delay"])
+    seed = int(p["route_seed"])
+    t0 = time.perf_counter()
+    # The route is planned with the campaign's configuration (its nominal
+    # detection delay): the planner does not know the case's delay.
+    rp = _ROUTES.get((task["config_hash"], wkey, seed),
+                     lambda: prepare_route(base, load_world(path), seed))
+    T = float(rp.info["route_time_s"])
+    tfail = round(2.0 + p["route_fraction"] * max(T - 2.0, 0.0), 2)
+    failures = [RotorFailure(list(p["failed"]), tfail)]
+    r = run_mission(cfg, world, failures, seed=seed, route=rp)
+    sim_s = time.perf_counter() - t0
+    info = r.info
+    t = np.concatenate([s[1] for s in r.segments])
+    x = np.concatenate([s[2] for s in r.segments], axis=1)
+    order = np.argsort(t, kind="stable")
+    t, x = t[order], x[:, order]
+    i0 = int(np.searchsorted(t, tfail))
+    row = input_row(task)
+    row.update({
+        "failure_time": tfail, "route_time_s": T,
+        "crashed": r.outcome == "crashed",
+        "altitude_lost_m": float(x[2, i0] - np.min(x[2, i0:])) if i0 < len(t) else None,
+        "min_altitude_m": float(np.min(x[2, i0:])) if i0 < len(t) else None,
+        "max_excursion_m": _finite(info.get("transition_excursion_m")),
+        "final_error_m": _finite(info.get("goal_error_m")),
+        "speed_at_failure_m_s": float(np.linalg.norm(x[3:6, i0])) if i0 < len(t) else None,
+        "mission_outcome": r.outcome, "goal_reached": r.outcome == "reached_goal",
+        "strike": info.get("strike_time_s") is not None,
+        "strike_with": info.get("strike_with"),
+        "strike_time_s": _finite(info.get("strike_time_s")),
+        "failure_in_exposure": info.get("failure_in_exposure"),
+        "outcome": mission_outcome(r.outcome),
+    })
+    path_xy = info.get("replan_path") or None
+    return CaseFlight(row, sim_s, t, x, failures, cfg.vehicle, world, path_xy)
+
+
+def fly_case(task) -> CaseFlight:
+    """Fly one case (raises what the flight raises)."""
+    base = _config(task)
+    return _fly_mission(task, base) if task["mission"] else _fly_single(task, base)
+
+
+def error_row(task, e: BaseException) -> dict:
+    """The row of a case that raised: its inputs, outcome ``error``, the message."""
+    row = input_row(task)
+    where = ""
+    tb = traceback.extract_tb(e.__traceback__)
+    if tb:
+        f = tb[-1]
+        where = f" (at {os.path.basename(f.filename)}:{f.lineno} in {f.name})"
+    row["outcome"] = "error"
+    row["error"] = one_line(f"{type(e).__name__}: {e}{where}", 500)
+    return row
+
+
+def check_versions(task) -> None:
+    mine = versions()
+    if task.get("versions") != mine:
+        raise WorkerMismatch(f"a worker runs {mine}, the campaign {task.get('versions')}: "
+                             "install the same rotorloss_drake and drake on every worker")
+
+
+def execute_case(task) -> dict:
+    """Run one case in a worker: ``{"row": ..., "sim_s": ...}``.  A case that
+    raises becomes an ``error`` row; KeyboardInterrupt (and the like) and a
+    worker of another version are not rows."""
+    check_versions(task)
+    t0 = time.perf_counter()
+    try:
+        fl = fly_case(task)
+        row, sim_s = fl.row, fl.sim_s
+    except Exception as e:  # a case that raises is a finding, not a stop
+        row, sim_s = error_row(task, e), 0.0
+    row["wall_s"] = time.perf_counter() - t0
+    return {"row": row, "sim_s": sim_s}
+
+
+def run_case(task) -> dict:
+    """The row of one case (as :func:`execute_case`, without the timing)."""
+    return execute_case(task)["row"]

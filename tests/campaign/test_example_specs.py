@@ -1,0 +1,35 @@
+"""The example specs load, and the documented ones describe what issue 8 asks for."""
+
+import os
+
+import pytest
+
+from rotorloss_drake.campaign.sampler import case_parameters
+from rotorloss_drake.campaign.spec import load_campaign
+
+HERE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(
+    __file__)))), "examples", "campaigns")
+
+
+@pytest.mark.parametrize("name", sorted(n for n in os.listdir(HERE) if n.endswith(".yaml")))
+def test_example_spec_loads(name):
+    camp = load_campaign(os.path.join(HERE, name))
+    assert case_parameters(camp.spec, camp.spec.cases - 1)["failed"]
+
+
+def test_documented_inflight_campaign():
+    s = load_campaign(os.path.join(HERE, "inflight.yaml")).spec
+    f = s.factors
+    assert s.cases >= 2000 and not s.mission
+    assert sorted(map(tuple, f.failed)) == [(1,), (1, 3), (2,), (2, 4), (3,), (4,)]
+    assert f.speed == [0.0, 3.0] and f.heading_deg == [0.0, 360.0]
+    assert f.detection_delay == [0.05, 0.2]
+    assert f.mass_scale == [0.9, 1.1] and f.inertia_scale == [0.9, 1.1]
+    assert f.thrust_coefficient_scale == [0.95, 1.05]
+
+
+def test_documented_mission_campaign():
+    camp = load_campaign(os.path.join(HERE, "missions.yaml"))
+    s = camp.spec
+    assert s.cases >= 200 and s.mission and all(len(r) == 1 for r in s.factors.failed)
+    assert "default" in camp.world_labels and len(camp.world_labels) >= 2

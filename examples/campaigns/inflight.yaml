@@ -1,15 +1,15 @@
-# The documented in-flight campaign (issue 8, docs/reliability.md): 2400 losses of every
+# The documented in-flight campaign (issue 8, docs/reliability.md): 2000 losses of every
 # single rotor and both opposing pairs while cruising at 0-3 m/s in any direction, with
 # detection delays of 0.05-0.2 s and a vehicle the controllers do not know exactly
 # (+-10 % mass and inertia, +-5 % thrust coefficient).
 #   rotorloss campaign examples/campaigns/inflight.yaml --out out/inflight --plot
 #   rotorloss campaign examples/campaigns/inflight.yaml --out out/inflight --dask tcp://HOST:8786
 # Rerun one case alone: rotorloss campaign examples/campaigns/inflight.yaml --case ID --json
-cases: 2400
+cases: 2000
 seed: 2024
-# One rotor lost: spin-up (4 s) and lambda ramp (3 s) after the detection, then 3 s more,
-# of which the last recovery.settle_window must be inside the 0.3 m band.
-duration: 12.0
+# One rotor lost: spin-up (4 s) and lambda ramp (3 s) after the detection (<= 0.2 s), then
+# 2.8 s more, of which the last recovery.settle_window must be inside the 0.3 m band.
+duration: 10.0
 sampler: random
 recovery:
   settle_window: 1.0

@@ -22,7 +22,7 @@ import sys
 import warnings
 
 SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
-               "diagrams", "campaign"]
+               "diagrams", "campaign", "live"]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -64,23 +64,31 @@ def settling_time(t, err, band) -> Optional[float]:
 def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
                     duration: float = 10.0, accuracy: float | None = None,
-                    plant_vehicle=None) -> FlightResult:
+                    plant_vehicle=None, meshcat=None,
+                    realtime_rate: float = 0.0) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
     The simulation stops early on ground contact (z < 0).  The integrator
     is ``simulation.simulator``; ``accuracy`` overrides its accuracy (which
     only matters with error control).  ``plant_vehicle`` (a
     VehicleParams) is the vehicle simulated when it differs from the
-    ``config.vehicle`` the controllers are designed for.
+    ``config.vehicle`` the controllers are designed for.  With ``meshcat``
+    the vehicle is drawn while it flies, paced at ``realtime_rate`` (0: as
+    fast as it goes); ``metrics["realtime_factor_achieved"]`` reports the
+    pace reached (simulated / wall seconds).
     """
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
     diagram, h = build_closed_loop(config, failures=failures, initial_failed=initial_failed,
-                                   goal=goal, plant_vehicle=plant_vehicle)
+                                   goal=goal, plant_vehicle=plant_vehicle, meshcat=meshcat)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
     sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)
+    sim.set_target_realtime_rate(float(realtime_rate))
+    import time as _time
+    wall0 = _time.perf_counter()
     flight = advance(sim, h, duration, [ground_contact()])
+    wall = _time.perf_counter() - wall0
     crashed = [flight.reason == "ground contact"]
     t, x = flight.trajectory.t, flight.trajectory.x
     sat = h.saturation_log.FindLog(ctx).data()
@@ -120,6 +128,8 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
         "position_control_feasible": h.position_controller.position_feasible(case),
         "duration_s": float(t[-1]),
     }
+    if meshcat is not None:
+        metrics["realtime_factor_achieved"] = float(t[-1] / wall) if wall > 0 else None
     if failures:
         tf = min(f.time for f in failures)
         i0 = int(np.searchsorted(t, tf))

@@ -1,5 +1,7 @@
 """``rotorloss simulate``: one closed-loop flight, healthy or after rotor loss."""
 
+import sys
+
 from .checks import MAX_COORDINATE, MAX_DURATION, MAX_FAILURE_TIME, number, rotor_case
 
 NAME = "simulate"
@@ -68,15 +70,32 @@ def run(args, config, outputs):
     from ..simulate import simulate_flight
     case, failures, initial = args.case, args.failures, args.initial
     goal = args.goal or args.start
+    live = None
+    if args.meshcat:
+        # Fly with the visualiser in the loop, paced at --rate: the browser
+        # shows the simulation as it runs.
+        from ..visualization import wait_for_connection
+        live = args.meshcat_server
+        wait_for_connection(live, args.wait)
     res = simulate_flight(config, goal=goal, start=args.start, failures=failures,
-                          initial_failed=initial, duration=args.duration)
+                          initial_failed=initial, duration=args.duration, meshcat=live,
+                          realtime_rate=args.rate if live is not None else 0.0)
     out = dict(res.metrics)
     out["failed"] = list(case.failed)
     out["goal"] = list(goal)
     out["start"] = list(args.start)
     from .viz import show
     health = list(failures) + ([RotorFailure(list(initial), 0.0)] if initial else [])
-    out.update(show(args, outputs, res.t, res.x, health, config.vehicle))
+    flown_live = False
+    if live is not None:
+        achieved = res.metrics["realtime_factor_achieved"] or 0.0
+        flown_live = achieved >= 0.9 * args.rate
+        out["meshcat_mode"] = "live" if flown_live else "replay"
+        if not flown_live:
+            print(f"rotorloss: the simulation ran at x{achieved:.2f} of real time, below the "
+                  f"asked x{args.rate:g}: replaying the computed flight", file=sys.stderr)
+    out.update(show(args, outputs, res.t, res.x, health, config.vehicle,
+                    flown_live=flown_live))
     if args.plot:
         from ..control.design import design_case
         from ..plotting.closed_loop_figures import plot_flight

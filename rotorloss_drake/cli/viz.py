@@ -70,24 +70,35 @@ def check_viz_arguments(args, outputs) -> None:
 
 
 def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,
-         tree_edges=None, delta=None) -> dict:
+         tree_edges=None, delta=None, flown_live: bool = False) -> dict:
     """Replay a computed flight in Meshcat (live) and/or write the HTML replay
-    (staged; committed with the command's other outputs).
+    (staged; committed with the command's other outputs).  ``flown_live``:
+    the browser already watched the simulation itself (``simulate``), so no
+    live replay; the HTML is recorded on a quiet local Meshcat.
 
     Returns the entries to add to the command's JSON (``meshcat_url``, ``html``).
     """
     if not wanted(args):
         return {}
     from ..visualization import draw_tree, replay_flight, wait_for_connection, write_replay
-    meshcat = args.meshcat_server if args.meshcat else create_meshcat("localhost", 0)
     out = {}
     if args.meshcat:
-        out["meshcat_url"] = meshcat.web_url()
-        wait_for_connection(meshcat, args.wait)
+        out["meshcat_url"] = args.meshcat_server.web_url()
+    if flown_live:
+        if not args.html:
+            return out
+        meshcat = create_meshcat("localhost", 0)
+    else:
+        meshcat = args.meshcat_server if args.meshcat else create_meshcat("localhost", 0)
+        if args.meshcat:
+            # plan and mission fly many trial flights before the one they
+            # report; simulate falls back here when it could not keep pace.
+            print("rotorloss: Meshcat: replaying the computed flight", file=sys.stderr)
+            wait_for_connection(meshcat, args.wait)
     if tree_edges is not None:
         draw_tree(meshcat, tree_edges, None, altitude=getattr(world, "altitude", None))
     replay_flight(meshcat, t, x, health, vehicle, world=world, path=path, rate=args.rate,
-                  realtime=bool(args.meshcat), delta=delta)
+                  realtime=bool(args.meshcat) and not flown_live, delta=delta)
     if args.html:
         write_replay(meshcat, outputs.stage(args.html_target))
         out["html"] = args.html_target.final

@@ -108,3 +108,24 @@ def test_config_reaches_controller_and_planner(capsys, tmp_path):
     cfg.write_text("planner:\n  stepp: 0.5\n")
     rc, _, err = _run(["plan", "--config", str(cfg)], capsys)
     assert rc == 2 and "planner.stepp" in err and "step" in err
+
+
+def test_simulate_meshcat_flies_live_or_says_it_replays(capsys):
+    import json
+
+    from rotorloss_drake.cli import main
+    base = ["simulate", "--failed", "4", "--failure-time", "0.2", "--duration", "0.6",
+            "--meshcat", "--wait", "0", "--json"]
+    assert main(base + ["--rate", "1"]) == 0
+    cap = capsys.readouterr()
+    r = json.loads(cap.out)
+    # The browser watched the simulation itself, paced at real time.
+    assert r["meshcat_mode"] == "live" and r["meshcat_url"].startswith("http://localhost")
+    assert 0.9 <= r["realtime_factor_achieved"] <= 1.1
+    assert "replaying" not in cap.err
+    # 100 x real time (the limit of --rate) is beyond this loop (about x25):
+    # it says so and replays.
+    assert main(base + ["--rate", "100"]) == 0
+    cap = capsys.readouterr()
+    r = json.loads(cap.out)
+    assert r["meshcat_mode"] == "replay" and "replaying the computed flight" in cap.err

@@ -1,0 +1,129 @@
+"""Breakdown tables of a campaign's rows, as Markdown, for docs/reliability.md:
+recovery by rotor set and by speed at the failure, detection delay and
+vehicle-model error (in-flight campaigns); reached goals and strikes by world
+and by whether the loss fell inside the route's exposure (mission
+campaigns); and every failing case with its factors and cause.
+
+Run ``python -m rotorloss_drake.campaign.tables DIR [DIR ...]``.
+"""
+
+import sys
+
+from ..mission_study import wilson
+from .results import ResultStore
+from .summary import cause
+
+
+def _pct(k: int, n: int) -> str:
+    if n == 0:
+        return "–"
+    lo, hi = wilson(k, n)
+    return f"{k}/{n} = {100 * k / n:.1f} % ({100 * lo:.1f}–{100 * hi:.1f} %)"
+
+
+def _bins(rows, key, edges, fmt):
+    out = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = [r for r in rows if r.get(key) is not None and lo <= r[key] < hi]
+        out.append((fmt(lo, hi), sel))
+    return out
+
+
+def _sets(rows):
+    return sorted({r["failed"] for r in rows}, key=lambda s: (len(s.split(",")), s))
+
+
+def _cross(rows, key, edges, fmt, title):
+    sets = _sets(rows)
+    lines = [f"| {title} | " + " | ".join(f"lost {s}" for s in sets) + " | all |",
+             "|---|" + "---|" * (len(sets) + 1)]
+    for label, sel in _bins(rows, key, edges, fmt):
+        cells = []
+        for s in sets + [None]:
+            sub = [r for r in sel if s is None or r["failed"] == s]
+            k = sum(r["outcome"] == "recovered" for r in sub)
+            cells.append(f"{k}/{len(sub)}" if sub else "–")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def inflight_tables(rows) -> str:
+    rng = lambda lo, hi: f"{lo:g}–{hi:g}"  # noqa: E731
+    parts = ["**Recovered by rotor set** (Wilson 95 % interval):", "",
+             "| lost | recovered | crashed | not settled | errors | rate (95 %) |",
+             "|---|---:|---:|---:|---:|---|"]
+    for s in _sets(rows) + [None]:
+        sub = [r for r in rows if s is None or r["failed"] == s]
+        c = {o: sum(r["outcome"] == o for r in sub)
+             for o in ("recovered", "crashed", "not_settled", "error")}
+        parts.append(f"| {s or 'all'} | {c['recovered']} | {c['crashed']} | "
+                     f"{c['not_settled']} | {c['error']} | {_pct(c['recovered'], len(sub))} |")
+    parts += ["", "**Recovered / cases, by speed at the failure [m/s]:**", "",
+              _cross(rows, "speed_at_failure_m_s", [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.01], rng,
+                     "speed")]
+    parts += ["", "**... by detection delay [s]:**", "",
+              _cross(rows, "detection_delay", [0.05, 0.1, 0.15, 0.2001], rng, "delay")]
+    parts += ["", "**... by mass scale (the controllers assume 1):**", "",
+              _cross(rows, "mass_scale", [0.9, 0.95, 1.0, 1.05, 1.1001], rng, "mass scale")]
+    return "\n".join(parts)
+
+
+def mission_tables(rows) -> str:
+    parts = ["| world | lost | missions | reached goal | strikes | other crashes | no path |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    worlds = sorted({r["world"] for r in rows})
+    for w in worlds + [None]:
+        for s in _sets(rows) + [None]:
+            sub = [r for r in rows if (w is None or r["world"] == w)
+                   and (s is None or r["failed"] == s)]
+            if not sub or (w is None and s is not None):
+                continue
+            strikes = sum(bool(r["strike"]) for r in sub)
+            crashes = sum(r["mission_outcome"] == "crashed" and not r["strike"] for r in sub)
+            reached = sum(r["mission_outcome"] == "reached_goal" for r in sub)
+            parts.append(f"| {w or 'all'} | {s or 'all'} | {len(sub)} | "
+                         f"{_pct(reached, len(sub))} | {strikes} | {crashes} | "
+                         f"{sum(r['mission_outcome'] == 'no_path' for r in sub)} |")
+    inside = [r for r in rows if r["failure_in_exposure"]]
+    outside = [r for r in rows if r["failure_in_exposure"] is False]
+    parts += ["", "| loss | missions | strikes |", "|---|---:|---:|",
+              f"| inside the route's exposure | {len(inside)} | "
+              f"{sum(bool(r['strike']) for r in inside)} |",
+              f"| outside it | {len(outside)} | {sum(bool(r['strike']) for r in outside)} |"]
+    return "\n".join(parts)
+
+
+def failing_table(rows, mission: bool) -> str:
+    bad = sorted((r for r in rows if r["outcome"] != "recovered"), key=lambda r: r["case_id"])
+    if not bad:
+        return "No failing case."
+    if mission:
+        head = ["| case | world | lost | route seed | route fraction | outcome | cause |",
+                "|---:|---|---|---:|---:|---|---|"]
+        body = [f"| {r['case_id']} | {r['world']} | {r['failed']} | {r['route_seed']} | "
+                f"{r['route_fraction']:.3f} | {r['mission_outcome']} | {cause(r)} |" for r in bad]
+    else:
+        head = ["| case | lost | speed at failure [m/s] | heading [°] | delay [s] | mass | "
+                "inertia | k | outcome | cause |",
+                "|---:|---|---:|---:|---:|---:|---:|---:|---|---|"]
+        body = [f"| {r['case_id']} | {r['failed']} | {r['speed_at_failure_m_s']:.2f} | "
+                f"{r['heading_deg']:.0f} | {r['detection_delay']:.3f} | {r['mass_scale']:.3f} | "
+                f"{r['inertia_scale']:.3f} | {r['thrust_coefficient_scale']:.3f} | "
+                f"{r['outcome']} | {cause(r)} |" for r in bad]
+    return "\n".join(head + body)
+
+
+def main(argv=None):
+    for d in (sys.argv[1:] if argv is None else argv):
+        store = ResultStore.reader(d)
+        rows = store.read_rows()
+        mission = bool(store.manifest.get("spec", {}).get("mission"))
+        print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
+        print(mission_tables(rows) if mission else inflight_tables(rows))
+        print()
+        print(failing_table(rows, mission))
+        print()
+
+
+if __name__ == "__main__":
+    main()

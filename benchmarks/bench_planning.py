@@ -50,12 +50,57 @@ def summarize(name, results):
     return {"success": len(ok), "median_s": float(np.median(t))}
 
 
+def exact_directions_check(bearings: int = 8):
+    """Exact extension directions (planner.exact_directions): a reused FLY
+    (hold k controller periods, then library flight j) against the same
+    hold-and-step simulated afresh, and the bearing error of its end point."""
+    import math
+
+    from rotorloss_drake.planning.symmetry import NodeState, transform_state
+    cfg = Config()
+    cfg.planner.exact_directions = True
+    h = cfg.controller.period
+    for failed in [(4,), (2, 4)]:
+        st = steer_for(cfg, failed, 3.0)
+        lib = st.library
+        errs, dirs, dirs_old = [], [], []
+        for bearing in np.linspace(0, 2 * math.pi, bearings + 1)[:-1] + 0.123:
+            center, psi = (4.0, 7.0), 0.7
+            x, f = transform_state(lib.canonical.x, lib.canonical.filt, center, psi)
+            node = NodeState(x, f, (center, psi))
+            target = (center[0] + math.cos(bearing), center[1] + math.sin(bearing))
+            r = lib.reuse(node, target)
+            j, k = lib.aim(node, target)
+            _, _, mid = st.flyer.simulate(NodeState(x, f), center, k * h)
+            w = lib.flights[j][0]
+            rot = psi + lib.yaw_rate * k * h
+            c, s = math.cos(rot), math.sin(rot)
+            _, _, end = st.flyer.simulate(
+                mid, (center[0] + c * w[0] - s * w[1], center[1] + s * w[0] + c * w[1]),
+                st.horizon)
+            errs.append(np.linalg.norm(end.x[0:3] - r.payload.x[0:3]))
+            d = math.atan2(r.payload.x[1] - center[1], r.payload.x[0] - center[0])
+            dirs.append(abs(math.degrees(math.remainder(d - bearing, 2 * math.pi))))
+            rel = bearing - psi
+            K = len(lib.angles)
+            dirs_old.append(abs(math.degrees(math.remainder(
+                rel - lib.angles[int(round(rel / (2 * math.pi) * K)) % K], 2 * math.pi))))
+        print(f"exact directions, lost {failed}: yaw rate {lib.yaw_rate:.3f} rad/s, holds up to "
+              f"{lib.max_hold} periods; |reuse - fresh| max {max(errs):.1e} m; bearing error "
+              f"max {max(dirs):.2f} deg (nearest of {K} directions: {max(dirs_old):.2f} deg)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--no-reuse-only", action="store_true",
                     help="only the no-reuse comparison (the speed issue's target)")
+    ap.add_argument("--exact-directions-only", action="store_true",
+                    help="only the exact-extension-direction check")
     args = ap.parse_args()
+    if args.exact_directions_only:
+        exact_directions_check()
+        return
     cfg = Config()
     # A denser random field (16 pillars against 10; seed 1 leaves a passage:
     # the geometric RRT finds it in 10/10 seeds).

@@ -34,6 +34,15 @@ class PlannerParams:
     converge_time: float = 6.0
     # Reuse flights by symmetry (True) or simulate every FLY (False).
     use_library: bool = True
+    # Aim reused FLYs of a spinning case at their sample's bearing: hold the
+    # converged hover (a relative equilibrium: it only turns) for whole
+    # controller periods, at most one library step, before the library
+    # flight; its set-point's bearing is then met to half a period's yaw
+    # advance (1.07 deg for one lost rotor; the end point within 1.7 deg,
+    # measured) instead of half a library step (11.25 deg).
+    # Off by default until the mission campaign has been flown with it
+    # (docs/planning.md, "Exact extension directions").
+    exact_directions: bool = False
     # After a failure on the route, the hold point retreats (within 1 m) to
     # keep this distance from the nearest pillar surface [m]: the vehicle
     # radius 0.25 m + about the measured single-loss swing at hover

@@ -78,6 +78,7 @@ class FlyLibrary:
             # Yaw of the end state relative to the canonical hover: the
             # rotation about the vertical taking q0 to q_end (tilt unchanged).
             self.end_yaw.append(relative_yaw(q0, end.x[6:10]))
+        self._init_hold(flyer)
 
     def _calibrate(self, flights, pp) -> Calibration:
         resid, settle = 0.0, 0.0
@@ -92,26 +93,69 @@ class FlyLibrary:
             settle = max(settle, st if st is not None else traj[-1, 0])
         return Calibration(delta, settle + pp.settle_margin, resid, settle, pp.speed_bound)
 
-    def nearest_direction(self, node: NodeState, target_xy) -> int:
+    def _init_hold(self, flyer):
+        """The spinning hover as a relative equilibrium: waiting k controller
+        periods only turns it about the vertical by ``yaw_rate * k * h``.
+        ``yaw_rate`` [rad/s] is the world-frame yaw rate n . w of the
+        converged hover; ``hold`` its own flight over the longest hold
+        (rows t, x, y, z at the origin, heading 0) for the trajectory."""
+        self.period = flyer.config.controller.period
+        x = self.canonical.x
+        n = dynamics.vertical_in_body(list(x[6:10]))
+        self.yaw_rate = float(np.dot(n, x[10:13]))
+        self.max_hold = 0
+        self.hold = np.zeros((0, 4))
+        if not (flyer.config.planner.exact_directions and self.rotations and self.period > 0
+                and abs(self.yaw_rate) > 1e-6):
+            return
+        step = 2 * math.pi / len(self.angles)
+        self.max_hold = int(math.ceil(step / (abs(self.yaw_rate) * self.period)))
+        _, self.hold, _ = flyer.simulate(self.canonical, (0.0, 0.0),
+                                         self.max_hold * self.period)
+
+    def aim(self, node: NodeState, target_xy):
+        """(library index j, hold samples k): the library flight and the hold
+        before it whose direction, heading + yaw_rate k h + angle_j, comes
+        nearest to the bearing of ``target_xy`` from the node's centre.  The
+        error is at most half the yaw advance of one controller period (the
+        hold is whole samples) where the hover spins, else half a library
+        step (four rotors: translations only)."""
         center, psi = node.frame
         a = math.atan2(target_xy[1] - center[1], target_xy[0] - center[0])
         rel = a - (psi if self.rotations else 0.0)
-        k = int(round(rel / (2 * math.pi) * len(self.angles))) % len(self.angles)
-        return k
+        K = len(self.angles)
+        best = None
+        for k in range(self.max_hold + 1):
+            r = rel - self.yaw_rate * k * self.period
+            j = int(round(r / (2 * math.pi) * K)) % K
+            err = abs(math.remainder(r - self.angles[j], 2 * math.pi))
+            if best is None or err < best[2] - 1e-12:
+                best = (j, k, err)
+        return best[0], best[1]
+
+    def nearest_direction(self, node: NodeState, target_xy) -> int:
+        """The library index :meth:`aim` picks (without the hold)."""
+        return self.aim(node, target_xy)[0]
 
     def reuse(self, node: NodeState, target_xy) -> SteerResult:
-        """The library flight closest in direction to ``target_xy``, moved to ``node``."""
+        """A hold of k controller periods at ``node`` (the hover turning on
+        its own), then the library flight j, moved to ``node`` (see :meth:`aim`)."""
         center, psi = node.frame
-        k = self.nearest_direction(node, target_xy)
-        w, traj, end = self.flights[k]
-        rot = psi if self.rotations else 0.0
+        j, k = self.aim(node, target_xy)
+        w, traj, end = self.flights[j]
+        t_hold = k * self.period
+        rot = (psi + self.yaw_rate * t_hold) if self.rotations else 0.0
         tr = transform_trajectory(traj, center, rot)
+        tr[:, 0] += t_hold
+        if k:
+            hold = self.hold[self.hold[:, 0] < t_hold - 1e-9]
+            tr = np.vstack([transform_trajectory(hold, center, psi), tr])
         x2, f2 = transform_state(end.x, end.filt, center, rot)
         c, s = math.cos(rot), math.sin(rot)
         new_center = (center[0] + c * w[0] - s * w[1], center[1] + s * w[0] + c * w[1])
         cost = float(np.hypot(*(x2[0:2] - node.x[0:2])))  # straight node-to-node length
         # The library flight's end is the converged hover yawed by the flight.
-        new_psi = psi + (self.end_yaw[k] if self.rotations else 0.0)
+        new_psi = rot + self.end_yaw[j] if self.rotations else psi
         return SteerResult(True, x2[0:2].copy(), NodeState(x2, f2, (new_center, new_psi)), tr,
                            cost, "reached")
 

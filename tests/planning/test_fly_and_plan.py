@@ -19,23 +19,46 @@ from rotorloss_drake.planning.world import load_world
 
 @pytest.mark.parametrize("failed", [(4,), (2, 4)])
 def test_reused_flight_equals_a_fresh_simulation(failed):
+    """Exact extension directions: a reused FLY is a hold of k controller
+    periods (the spinning hover turning on its own) and then a library
+    flight; simulated afresh, hold and step, it ends where the reuse says."""
     cfg = Config()
+    cfg.planner.exact_directions = True
     st = steer_for(cfg, failed, 3.0)
     lib = st.library
     center, psi = (4.0, 7.0), 0.7
     x, f = transform_state(lib.canonical.x, lib.canonical.filt, center, psi)
     node = NodeState(x, f, (center, psi))
-    target = (center[0] + math.cos(1.2), center[1] + math.sin(1.2))
+    bearing = 1.2
+    target = (center[0] + math.cos(bearing), center[1] + math.sin(bearing))
     reused = lib.reuse(node, target)
-    # The same flight simulated afresh from the moved state to the moved target.
-    k = lib.nearest_direction(node, target)
-    w = lib.flights[k][0]
-    c, s = math.cos(psi), math.sin(psi)
+    j, k = lib.aim(node, target)
+    h = cfg.controller.period
+    # The direction flown is the bearing asked for, to half a period's yaw advance.
+    flown = psi + lib.yaw_rate * k * h + lib.angles[j]
+    assert abs(math.remainder(flown - bearing, 2 * math.pi)) <= abs(lib.yaw_rate) * h / 2 + 1e-9
+    assert 0 <= k <= lib.max_hold and lib.max_hold * abs(lib.yaw_rate) * h < 0.5  # <= one step
+    # Afresh: hold at the node for k periods, then the library step, moved.
+    _, hold, mid = st.flyer.simulate(NodeState(x, f), center, k * h)
+    w = lib.flights[j][0]
+    rot = psi + lib.yaw_rate * k * h
+    c, s = math.cos(rot), math.sin(rot)
     tgt = (center[0] + c * w[0] - s * w[1], center[1] + s * w[0] + c * w[1])
-    _, traj, end = st.flyer.simulate(NodeState(x, f), tgt, st.horizon)
-    # Exact symmetry: equal up to integration round-off (measured < 1e-6 m).
-    assert np.linalg.norm(end.x[0:3] - reused.payload.x[0:3]) < 1e-4
-    assert abs(reused.payload.frame[1] - psi - lib.end_yaw[k]) < 1e-12
+    _, traj, end = st.flyer.simulate(mid, tgt, st.horizon)
+    # Measured: within 2.6e-6 m over 8 bearings (the hold is a relative
+    # equilibrium of the sampled closed loop to integration round-off).
+    assert np.linalg.norm(end.x[0:3] - reused.payload.x[0:3]) < 1e-3
+    assert reused.trajectory[-1, 0] == pytest.approx(k * h + st.horizon, abs=1e-6)
+    assert abs(reused.payload.frame[1] - rot - lib.end_yaw[j]) < 1e-12
+
+
+def test_four_rotor_reuse_is_translation_only_and_exact_directions_is_opt_in():
+    cfg = Config()
+    assert not cfg.planner.exact_directions
+    assert steer_for(cfg, (4,), 3.0).library.max_hold == 0  # the default: no holds
+    cfg.planner.exact_directions = True
+    lib = steer_for(cfg, (), 3.0).library
+    assert not lib.rotations and lib.max_hold == 0
 
 
 @pytest.mark.parametrize("failed", [(4,), (2, 4)])

@@ -61,11 +61,42 @@ def inflight_tables(rows) -> str:
     parts += ["", "**Recovered / cases, by speed at the failure [m/s]:**", "",
               _cross(rows, "speed_at_failure_m_s", [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.01], rng,
                      "speed")]
+    parts += ["", "**... by failure time [s] after the start of the cruise (the four-rotor loop "
+              "brakes hardest at the start), at speeds of 1 m/s and above:**", "",
+              _cross([r for r in rows if (r.get("speed_at_failure_m_s") or 0) >= 1.0],
+                     "failure_time", [0.0, 0.025, 0.05, 0.075, 0.1, 0.2, 0.3001], rng,
+                     "failure time")]
     parts += ["", "**... by detection delay [s]:**", "",
               _cross(rows, "detection_delay", [0.05, 0.1, 0.15, 0.2001], rng, "delay")]
     parts += ["", "**... by mass scale (the controllers assume 1):**", "",
               _cross(rows, "mass_scale", [0.9, 0.95, 1.0, 1.05, 1.1001], rng, "mass scale")]
     return "\n".join(parts)
+
+
+def cause_groups(rows) -> str:
+    """The failing in-flight cases grouped by what they share (counts)."""
+    crashed = [r for r in rows if r["outcome"] == "crashed"]
+    early = [r for r in crashed if r["failure_time"] < 0.075
+             and (r.get("speed_at_failure_m_s") or 0) >= 1.0]
+    ns = [r for r in rows if r["outcome"] == "not_settled"]
+    near = [r for r in ns if r["final_error_m"] is not None and r["final_error_m"] < 0.5]
+    heavy = [r for r in near if r["mass_scale"] > 1.05]
+    low = [r for r in rows if r["outcome"] == "recovered"
+           and r["min_altitude_m"] is not None and r["min_altitude_m"] < 0.25]
+    allfast = [r for r in rows if r["failure_time"] < 0.075
+               and (r.get("speed_at_failure_m_s") or 0) >= 1.0]
+    lines = ["| group | cases |", "|---|---:|",
+             f"| crashed | {len(crashed)} |",
+             f"| ... lost within 0.075 s of the start of a brake from >= 1 m/s | {len(early)} "
+             f"(of {len(allfast)} cases there) |",
+             f"| ... other | {len(crashed) - len(early)} |",
+             f"| not settled | {len(ns)} |",
+             f"| ... within 0.5 m of the hold point at the end (band 0.3 m) | {len(near)} |",
+             f"| ... of which heavier than the design by more than 5 % | {len(heavy)} |",
+             f"| ... farther than 0.5 m | {len(ns) - len(near)} |",
+             f"| recovered, but the centre of mass came within the hull radius (0.25 m) of the "
+             f"ground: the hull would touch it | {len(low)} |"]
+    return "\n".join(lines)
 
 
 def mission_tables(rows) -> str:
@@ -120,6 +151,9 @@ def main(argv=None):
         mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
         print(mission_tables(rows) if mission else inflight_tables(rows))
+        if not mission:
+            print()
+            print(cause_groups(rows))
         print()
         print(failing_table(rows, mission))
         print()

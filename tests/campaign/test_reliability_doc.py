@@ -1,0 +1,32 @@
+"""docs/reliability.md quotes the committed campaign results: its tables are
+recomputed here from the Parquet rows under docs/studies/reliability/, so a
+number in the page cannot drift from the data."""
+
+import pathlib
+
+from rotorloss_drake.campaign.results import ResultStore
+from rotorloss_drake.campaign.tables import cause_groups, inflight_tables, mission_tables
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+DOC = (ROOT / "docs" / "reliability.md").read_text()
+STUDY = ROOT / "docs" / "studies" / "reliability"
+
+
+def _rows(name):
+    return ResultStore.reader(STUDY / name).read_rows()
+
+
+def test_inflight_tables_in_the_page_are_the_data():
+    rows = _rows("inflight_run")
+    assert len(rows) == 2000
+    md = inflight_tables(rows)
+    by_set = md.split("\n\n")[1]  # the per-rotor-set table
+    assert by_set in DOC
+    assert cause_groups(rows) in DOC
+
+
+def test_mission_tables_in_the_page_are_the_data():
+    rows = _rows("missions_run")
+    assert len(rows) == 200
+    for table in mission_tables(rows).split("\n\n"):
+        assert table in DOC

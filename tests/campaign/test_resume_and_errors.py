@@ -145,7 +145,10 @@ def test_sigint_to_a_running_pool_saves_whole_parts(tmp_path):
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "rotorloss_drake", "campaign", str(spec),
                              "--out", str(out), "--workers", "2"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            # A CI shell may start us with SIGINT ignored, which the
+                            # child would inherit: give it the default disposition.
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         time.sleep(8.0)  # the pool starts (~2 s) and flies cases
         os.killpg(proc.pid, signal.SIGINT)

@@ -288,7 +288,10 @@ def test_scripted_failure_runs_in_real_time_and_recovers(tmp_path):
 
 def test_ctrl_c_exits_130_and_writes_nothing(tmp_path):
     html = tmp_path / "live.html"
-    p = _live_cli("--json", "--html", str(html))
+    # A CI shell may start us with SIGINT ignored, which the child would
+    # inherit: give it the default disposition.
+    p = _live_cli("--json", "--html", str(html),
+                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     line = p.stderr.readline()  # the URL: the session is starting
     assert "Meshcat:" in line
     time.sleep(3.0)  # into the flight

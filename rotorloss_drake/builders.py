@@ -49,6 +49,10 @@ class ClosedLoopHandles:
     # The sampled-data controller's zero-order holds (None when continuous).
     command_hold: Optional[ZeroOrderHold] = None
     saturation_hold: Optional[ZeroOrderHold] = None
+    # With sensors.enabled: the measured state the controllers read, and
+    # its (noise source, sample hold) pairs.
+    measured_state: Optional[object] = None
+    sensor_sources: tuple = ()
 
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = ()) -> List[tuple]:
@@ -176,9 +180,16 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
     b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
+    # What the controllers read: the true state, or the sensors' measurement.
+    sensed, sensor_sources = plant.get_state_output_port(), ()
+    measured = None
+    if config.sensors.enabled:
+        from .sensors.measurement import add_sensors
+        measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors)
+        sensed = measured.GetOutputPort("measured_state")
     meas, filt = _measurement_filter(cp.position.velocity_filter_time_constant)
     b.AddSystem(meas)
-    b.Connect(plant.get_state_output_port(), meas.GetInputPort("state"))
+    b.Connect(sensed, meas.GetInputPort("state"))
     b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
     if route is not None:
         b.Connect(meas.GetOutputPort("position_velocity"),
@@ -195,7 +206,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         a = b.AddNamedSystem(f"attitude_{label}",
                              ReducedAttitudeController(d, cp.transition, period))
         m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))
-        b.Connect(plant.get_state_output_port(), a.GetInputPort("state"))
+        b.Connect(sensed, a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
         b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
         if a.HasInputPort("yaw_desired"):
@@ -209,7 +220,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
         att[c], mix[c] = a, m
     handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, filt, att,
-                                mix, designs, initial_failed=tuple(sorted(initial_failed)))
+                                mix, designs, initial_failed=tuple(sorted(initial_failed)),
+                                measured_state=measured, sensor_sources=tuple(sensor_sources))
     command = switch.GetOutputPort("rotor_speed_command")
     saturation = switch.GetOutputPort("saturation")
     if period > 0:
@@ -270,6 +282,10 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
         handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)
+    if handles.measured_state is not None:
+        from .sensors.measurement import seed_sensors
+        seed_sensors(context, handles.measured_state, handles.sensor_sources,
+                     handles.measured_state.params, state)
     # The holds start with what the controller computes in the initial state
     # (its first sample), not with zeros.
     for hold, port in ((handles.command_hold, "rotor_speed_command"),

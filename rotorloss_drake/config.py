@@ -19,6 +19,7 @@ from .control.params import ControllerParams
 from .openloop import OpenLoopSettings
 from .params import SimulationParams, VehicleParams
 from .planning.params import PlannerParams
+from .sensors.params import SensorParams
 from .yamlio import check_types, one_line, read_yaml_text
 
 
@@ -35,6 +36,7 @@ class Config:
     planner: PlannerParams = dc.field(default_factory=PlannerParams)
     simulation: SimulationParams = dc.field(default_factory=SimulationParams)
     openloop: OpenLoopSettings = dc.field(default_factory=OpenLoopSettings)
+    sensors: SensorParams = dc.field(default_factory=SensorParams)
 
     def validate(self) -> None:
         self.vehicle.validate()
@@ -42,6 +44,7 @@ class Config:
         self.planner.validate()
         self.simulation.validate()
         self.openloop.validate()
+        self.sensors.validate()
 
 
 def _check_keys(data, schema, path="", where="config file"):

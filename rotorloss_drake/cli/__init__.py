@@ -25,6 +25,10 @@ SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figure
                "diagrams", "campaign", "live"]
 
 
+# Subcommands that fly on the sensors' measurements when asked (--noise).
+NOISE_COMMANDS = ("simulate", "mission")
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, exit status 2
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
@@ -46,13 +50,20 @@ def build_parser():
                            formatter_class=argparse.RawDescriptionHelpFormatter)
         p.add_argument("--config", metavar="FILE.yaml",
                        help="YAML file overriding any parameter (vehicle, controller, planner, "
-                            "simulation, openloop; at most 1 MB, no anchors/aliases or "
+                            "simulation, openloop, sensors; at most 1 MB, no anchors/aliases or "
                             "duplicate keys)")
         p.add_argument("--json", action="store_true",
                        help="print one strict JSON object on stdout instead of the human table "
                             "(NaN/infinity as null, listed under non_finite)")
         p.add_argument("--quiet", action="store_true",
                        help="no progress bar (it is shown only when stderr is a terminal)")
+        if name in NOISE_COMMANDS:
+            p.add_argument("--noise", metavar="none|default|FILE.yaml", default=None,
+                           help="fly on noisy measurements (motion capture, gyro, rotor-speed "
+                                "telemetry; docs/control.md section 10): 'default' noise, a "
+                                "YAML file of sensors settings, or 'none' (the true state)")
+            p.add_argument("--noise-seed", metavar="N", type=int, default=None,
+                           help="seed of the sensor noise (sensors.seed), 0 to 2^32-1")
         mod.add_arguments(p)
         p.set_defaults(_module=mod, _parser=p)
     return parser
@@ -140,6 +151,9 @@ def main(argv=None) -> int:
             warnings.simplefilter("default")
             check_numbers(args._parser, args)  # finite and in range, naming the option
             config = load_config(args.config)
+            if mod.NAME in NOISE_COMMANDS:
+                from .checks import apply_noise
+                apply_noise(args, config)
             mod.check(args, config, outputs)  # every input, before any work
             result = mod.run(args, config, outputs)
             text = to_json(result) if args.json else mod.format_human(result)

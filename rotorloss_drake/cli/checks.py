@@ -83,3 +83,40 @@ def rotor_case(option: str, text: str, allow_none: bool = True) -> FailureCase:
         raise ValueError(f"{option} {short(text)}: name the rotors that fail (1-4), e.g. 4 "
                          "or 2,4")
     return case
+
+
+def apply_noise(args, config) -> None:
+    """``--noise none|default|FILE`` and ``--noise-seed N`` into
+    ``config.sensors`` (ValueError, one line, for a bad value or file)."""
+    import dataclasses as dc
+
+    from ..config import ConfigError
+    from ..sensors.params import SensorParams
+    from ..yamlio import check_types, one_line, read_yaml_text
+    noise, seed = getattr(args, "noise", None), getattr(args, "noise_seed", None)
+    if noise == "none":
+        config.sensors = dc.replace(config.sensors, enabled=False)
+    elif noise == "default":
+        config.sensors = SensorParams(enabled=True, seed=config.sensors.seed)
+    elif noise is not None:
+        from pydrake.common.yaml import yaml_load_typed
+        where = f"--noise file {one_line(noise, 160)}"
+        text, raw = read_yaml_text(noise, "--noise file", ConfigError)
+        raw = raw or {}
+        check_types(raw, SensorParams, where, ConfigError)
+        try:
+            sp = yaml_load_typed(schema=SensorParams, data=text,
+                                 defaults=SensorParams()) if raw else SensorParams()
+        except (RuntimeError, ValueError, TypeError) as e:
+            raise ConfigError(f"{where}: {one_line(str(e).splitlines()[0], 200)}")
+        sp.enabled = True
+        config.sensors = sp
+    if seed is not None:
+        if not config.sensors.enabled:
+            raise ValueError(f"--noise-seed {seed} without noise: give --noise default or "
+                             "--noise FILE (or sensors.enabled in the config)")
+        config.sensors = dc.replace(config.sensors, seed=seed)
+    try:
+        config.sensors.validate()
+    except ValueError as e:
+        raise ValueError(f"--noise: {e}")

@@ -129,3 +129,30 @@ def test_simulate_meshcat_flies_live_or_says_it_replays(capsys):
     cap = capsys.readouterr()
     r = json.loads(cap.out)
     assert r["meshcat_mode"] == "replay" and "replaying the computed flight" in cap.err
+
+
+def test_noise_flags_fly_on_the_sensors_and_bad_ones_are_one_line(capsys, tmp_path):
+    import json
+
+    from rotorloss_drake.cli import main
+    base = ["simulate", "--failed", "4", "--duration", "1", "--json"]
+    assert main(base) == 0
+    clean = json.loads(capsys.readouterr().out)
+    assert main(base + ["--noise", "default", "--noise-seed", "5"]) == 0
+    noisy = json.loads(capsys.readouterr().out)
+    assert noisy["position_error"] != clean["position_error"]  # the noise reached the loop
+    assert main(base + ["--noise", "default", "--noise-seed", "5"]) == 0
+    assert json.loads(capsys.readouterr().out) == noisy  # a seed reproduces the flight
+    f = tmp_path / "n.yaml"
+    f.write_text("position_noise_std: 0.002\nseed: 2\n")
+    assert main(base + ["--noise", str(f)]) == 0
+    capsys.readouterr()
+    for bad, fragment in ((["--noise-seed", "1"], "without noise"),
+                          (["--noise", str(tmp_path / "x.yaml")], "does not exist"),
+                          (["--noise", "default", "--noise-seed", "-1"], "sensors.seed")):
+        assert main(base + bad) == 2
+        err = capsys.readouterr().err
+        assert fragment in err and err.count("\n") == 1
+    f.write_text("gyro: 1\n")
+    assert main(base + ["--noise", str(f)]) == 2
+    assert "unknown key 'gyro'" in capsys.readouterr().err

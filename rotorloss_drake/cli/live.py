@@ -1,6 +1,7 @@
 """``rotorloss live``: fly in real time in Meshcat; fail rotors, steer and plan from the browser."""
 
 from .checks import MAX_DURATION, MAX_WAIT, number
+from .outputs import format_value
 
 NAME = "live"
 HELP = ("Fly the closed loop in real time in a Meshcat browser view (its URL is printed) and "
@@ -122,14 +123,7 @@ def run(args, config, outputs):
 
 
 def format_human(r):
-    def f(v, unit=""):
-        if v is None:
-            return "never"
-        if isinstance(v, list):
-            return "(" + ", ".join(f"{x:.3f}" for x in v) + ")" + unit
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        return f"{v:.3f}{unit}"
+    f = format_value
 
     lines = [f"outcome: {r['outcome']}; lost rotors: {','.join(map(str, r['failed'])) or 'none'}"
              f"; real-time factor {r['realtime_factor_achieved']:.2f} over "

@@ -177,3 +177,15 @@ class Outputs:
     def __exit__(self, *exc):
         self.discard()
         return False
+
+
+def format_value(v, unit: str = "") -> str:
+    """A measure for a human table: None as "never", a list as a 3-decimal
+    tuple, a bool as yes/no, a number to 3 decimals, then ``unit``."""
+    if v is None:
+        return "never"
+    if isinstance(v, list):
+        return "(" + ", ".join(f"{x:.3f}" for x in v) + ")" + unit
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    return f"{v:.3f}{unit}"

@@ -3,6 +3,7 @@
 import sys
 
 from .checks import MAX_COORDINATE, MAX_DURATION, MAX_FAILURE_TIME, number, rotor_case
+from .outputs import format_value
 
 NAME = "simulate"
 HELP = ("Fly the closed loop (Drake Simulator) to a goal.  With --failed the vehicle starts at "
@@ -110,14 +111,7 @@ def run(args, config, outputs):
 
 
 def format_human(r):
-    def f(v, unit=""):
-        if v is None:
-            return "never"
-        if isinstance(v, list):
-            return "(" + ", ".join(f"{x:.3f}" for x in v) + ")" + unit
-        if isinstance(v, bool):
-            return "yes" if v else "no"
-        return f"{v:.3f}{unit}"
+    f = format_value
 
     keys = [("final_position", " m"), ("position_error", " m"), ("settling_time", " s"),
             ("min_altitude", " m"), ("crashed", ""), ("max_rotor_saturation", ""),

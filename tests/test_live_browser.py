@@ -29,11 +29,8 @@ SETTLE_S = 4.0  # from the click to "Stop" [s]
 
 
 def _chromium():
-    for name in ("chromium", "chromium-browser"):
-        p = shutil.which(name)
-        if p:
-            return p
-    return None
+    from conftest import chromium_path
+    return chromium_path()
 
 
 class DevTools:

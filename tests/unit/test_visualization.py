@@ -339,11 +339,8 @@ def test_meshcat_is_opt_in():
 
 # -- the real browser ------------------------------------------------------------------
 def _chromium():
-    for name in ("chromium", "chromium-browser"):
-        p = shutil.which(name)
-        if p:
-            return p
-    return None
+    from conftest import chromium_path
+    return chromium_path()
 
 
 def _chromium_cmd(profile_dir, size, timeout_ms):

@@ -29,8 +29,11 @@ SETTLE_S = 4.0  # from the click to "Stop" [s]
 
 
 def _chromium():
-    from conftest import chromium_path
-    return chromium_path()
+    for name in ("chromium", "chromium-browser"):
+        p = shutil.which(name)
+        if p:
+            return p
+    return None
 
 
 class DevTools:

@@ -339,8 +339,11 @@ def test_meshcat_is_opt_in():
 
 # -- the real browser ------------------------------------------------------------------
 def _chromium():
-    from conftest import chromium_path
-    return chromium_path()
+    for name in ("chromium", "chromium-browser"):
+        p = shutil.which(name)
+        if p:
+            return p
+    return None
 
 
 def _chromium_cmd(profile_dir, size, timeout_ms):

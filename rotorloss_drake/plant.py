@@ -44,6 +44,7 @@ def RotorLossQuadrotor_(T):
             self._state_index = self.DeclareContinuousState(
                 BasicVector_[T](np.array(x0)), num_q=0, num_v=0, num_z=dynamics.STATE_SIZE)
             self._state_out = self.DeclareStateOutputPort("state", self._state_index)
+            self._xd = np.zeros(dynamics.STATE_SIZE)  # the float path's derivative buffer
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, vehicle=other.vehicle, converter=converter)
@@ -70,12 +71,18 @@ def RotorLossQuadrotor_(T):
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             # Ports and state read once each, as lists (the float fast path
-            # of dynamics); no numpy round trip on the way out.
+            # of dynamics).  The result goes back through an array buffer, not
+            # a list: a Ctrl-C during pybind's list conversion would surface
+            # as a TypeError instead of KeyboardInterrupt.
             v = context.get_continuous_state_vector()
             x = (v.get_value() if T is float else v.CopyToVector()).tolist()
             cmd = self._cmd_port.Eval(context).tolist()
             xd = dynamics.plant_derivatives(x, cmd, self._health(context), self.vehicle, self._geo)
-            derivatives.SetFromVector(xd if T is float else np.array(xd))
+            if T is float:
+                self._xd[:] = xd
+                derivatives.SetFromVector(self._xd)
+            else:
+                derivatives.SetFromVector(np.array(xd))
 
         def set_state(self, context, x):
             """Write a 17-vector into this plant's state in ``context``."""

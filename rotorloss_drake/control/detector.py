@@ -59,10 +59,10 @@ class FailureDetector(LeafSystem):
             return EventStatus.DidNothing()  # the state carries over
         t = context.get_time()
         if pending != pending:  # NaN: a new change
-            discrete_state.get_mutable_vector(self._pending).SetFromVector([t])
+            discrete_state.get_mutable_vector(self._pending).SetFromVector(np.array([t]))
             pending = t
         if t >= pending + self.delay - 1e-12:
-            discrete_state.get_mutable_vector(self._h).SetFromVector(true)
+            discrete_state.get_mutable_vector(self._h).SetFromVector(np.array(true))
             discrete_state.get_mutable_vector(self._pending).SetFromVector([np.nan])
-            discrete_state.get_mutable_vector(self._sw).SetFromVector([t])
+            discrete_state.get_mutable_vector(self._sw).SetFromVector(np.array([t]))
         return EventStatus.Succeeded()

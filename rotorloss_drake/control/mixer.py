@@ -51,11 +51,11 @@ class Mixer(LeafSystem):
         k, fmax = self._k, self._fmax
         out = [math.sqrt(min(max(fi, 0.0), fmax) / k) if a else 0.0
                for fi, a in zip(f, self._active)]
-        output.SetFromVector(out)
+        output.SetFromVector(np.array(out))
 
     def _calc_saturation(self, context, output):
         f = self.thrusts(context)
         tol = 1e-9 * self._fmax
         sat = [(1.0 if (fi < -tol or fi > self._fmax + tol) else 0.0) if a else 0.0
                for fi, a in zip(f.tolist(), self._active)]
-        output.SetFromVector(sat)
+        output.SetFromVector(np.array(sat))

@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from ..failure_cases import lost_rotors
@@ -104,4 +105,4 @@ class PositionController(LeafSystem):
             az = g.kd_z * (vz_des - x[5])
         az = max(-g.max_accel_z, min(g.max_accel_z, az))
         m = vp.mass
-        output.SetFromVector([m * ax, m * ay, m * (az + vp.gravity)])
+        output.SetFromVector(np.array([m * ax, m * ay, m * (az + vp.gravity)]))

@@ -77,7 +77,7 @@ class MeasuredState(LeafSystem):
         out += [xg[10 + i] + self.gyro_bias[i] + sg * ng[i] for i in range(3)]
         so = p.rotor_speed_noise_std
         out += [xt[13 + i] + so * nt[i] for i in range(4)]
-        output.SetFromVector(out)
+        output.SetFromVector(np.array(out))
 
 
 def _seed(seed: int, i: int) -> int:

@@ -12,6 +12,7 @@ from pydrake.systems.primitives import (
     ZeroOrderHold,
 )
 
+from . import dynamics
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
@@ -53,14 +54,19 @@ class ClosedLoopHandles:
     # its (noise source, sample hold) pairs.
     measured_state: Optional[object] = None
     sensor_sources: tuple = ()
+    # (log=True) the detector's decided and estimated health.
+    detection_log: Optional[object] = None
+    estimate_log: Optional[object] = None
 
 
-def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = ()) -> List[tuple]:
-    """The lost-rotor sets the flight passes through, starting from ``initial``."""
+def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = (),
+                    hstar: float = 0.0) -> List[tuple]:
+    """The lost-rotor sets the flight passes through, starting from
+    ``initial``: a rotor whose health falls below ``hstar`` (h*) is lost."""
     lost = set(initial)
     out = [tuple(sorted(lost))]
     for f in sorted(failures, key=lambda f: f.time):
-        if f.health <= 0.0:
+        if f.health <= 0.0 or f.health < hstar:
             lost |= set(f.rotors)
             FailureCase.of(sorted(lost))  # validates (e.g. all four lost)
             if tuple(sorted(lost)) not in out:
@@ -145,7 +151,12 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     the measurement filter are integrated.
     """
     vp, cp = config.vehicle, config.controller
-    cases = reachable_cases(failures, initial_failed)
+    from .control.fdi import ResidualDetector, h_star
+    from .failure_cases import controllable_lost_sets
+    hstar = h_star(vp, cp.fdi.effectiveness_margin)
+    cases = reachable_cases(failures, initial_failed, hstar)
+    if cp.detector == "residual":  # it may decide any set: a controller for each
+        extra_cases = list(extra_cases) + list(controllable_lost_sets())
     for c in extra_cases:
         c = FailureCase.of(c).failed
         if c not in cases:
@@ -164,7 +175,13 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
     schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
     period = cp.period
-    detector = b.AddNamedSystem("failure_detector", FailureDetector(cp.detection_delay, period))
+    if cp.detector == "residual":
+        det_period = period if period > 0 else 1.0 / config.sensors.imu_rate_hz
+        detector = b.AddNamedSystem("failure_detector", ResidualDetector(
+            vp, config.sensors, cp.fdi, det_period, allowed_sets=set(designs) - {()}))
+    else:
+        detector = b.AddNamedSystem("failure_detector",
+                                    FailureDetector(cp.detection_delay, period, hstar))
     if route is None:
         setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal, cp.yaw_desired))
     else:
@@ -179,14 +196,27 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
-    b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
     # What the controllers read: the true state, or the sensors' measurement.
     sensed, sensor_sources = plant.get_state_output_port(), ()
     measured = None
     if config.sensors.enabled:
         from .sensors.measurement import add_sensors
-        measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors)
+        measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors,
+                                               plant.get_specific_force_output_port())
         sensed = measured.GetOutputPort("measured_state")
+    if cp.detector == "residual":
+        if measured is not None:
+            imu, force = sensed, measured.GetOutputPort("specific_force")
+        else:  # noiseless measurements, sampled as the sensors would be
+            hs = b.AddNamedSystem("imu_sample", ZeroOrderHold(det_period, 17))
+            hf = b.AddNamedSystem("accel_sample", ZeroOrderHold(det_period, 3))
+            b.Connect(plant.get_state_output_port(), hs.get_input_port())
+            b.Connect(plant.get_specific_force_output_port(), hf.get_input_port())
+            imu, force = hs.get_output_port(), hf.get_output_port()
+        b.Connect(imu, detector.GetInputPort("measured_state"))
+        b.Connect(force, detector.GetInputPort("specific_force"))
+    else:
+        b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
     meas, filt = _measurement_filter(cp.position.velocity_filter_time_constant)
     b.AddSystem(meas)
     b.Connect(sensed, meas.GetInputPort("state"))
@@ -215,6 +245,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             b.Connect(detector.GetOutputPort("detected_health"),
                       a.GetInputPort("detected_health"))
         b.Connect(a.GetOutputPort("reduced_command"), m.GetInputPort("reduced_command"))
+        b.Connect(detector.GetOutputPort("detected_health"), m.GetInputPort("detected_health"))
         b.Connect(m.GetOutputPort("rotor_speed_command"),
                   switch.GetInputPort(f"rotor_speed_command_{label}"))
         b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
@@ -234,6 +265,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             b.Connect(saturation, handles.saturation_hold.get_input_port())
             saturation = handles.saturation_hold.get_output_port()
     b.Connect(command, plant.get_rotor_speed_command_input_port())
+    if cp.detector == "residual":
+        b.Connect(command, detector.GetInputPort("rotor_speed_command"))
 
     lp = config.simulation.log_period
 
@@ -247,6 +280,10 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     if log is True:
         handles.saturation_log = logger(saturation, "saturation_log")
         handles.command_log = logger(command, "command_log")
+        handles.detection_log = logger(detector.GetOutputPort("detected_health"),
+                                       "detection_log")
+        handles.estimate_log = logger(detector.GetOutputPort("estimated_health"),
+                                      "estimate_log")
     if meshcat is not None:
         from .visualization import add_visualizer
         handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
@@ -279,13 +316,25 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     for a in handles.attitude_controllers.values():
         if a.has_integral:
             a.reset_integral(a.GetMyContextFromRoot(context))
+    dctx = handles.detector.GetMyContextFromRoot(context)
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
-        handles.detector.set_detected(handles.detector.GetMyContextFromRoot(context), h)
+        handles.detector.set_detected(dctx, h)
+    if hasattr(handles.detector, "set_initial_speeds"):
+        handles.detector.set_initial_speeds(dctx, state[13:17])
+        if not handles.initial_failed:
+            handles.detector.set_detected(dctx, np.ones(4))
+    health0 = FailureCase(handles.initial_failed).health.tolist()
+    force0 = np.array(dynamics.specific_force(state.tolist(), health0, handles.plant.vehicle))
+    for name in ("imu_sample", "accel_sample"):
+        if diagram.HasSubsystemNamed(name) and handles.measured_state is None:
+            hold = diagram.GetSubsystemByName(name)
+            hold.SetVectorState(hold.GetMyContextFromRoot(context),
+                                state if name == "imu_sample" else force0)
     if handles.measured_state is not None:
         from .sensors.measurement import seed_sensors
         seed_sensors(context, handles.measured_state, handles.sensor_sources,
-                     handles.measured_state.params, state)
+                     handles.measured_state.params, state, force0)
     # The holds start with what the controller computes in the initial state
     # (its first sample), not with zeros.
     for hold, port in ((handles.command_hold, "rotor_speed_command"),

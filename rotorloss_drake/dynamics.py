@@ -197,6 +197,21 @@ def plant_derivatives(x, omega_cmd, health, vp: VehicleParams,
     return list(v) + vdot + qdot + list(wdot) + Odot
 
 
+def specific_force(x, health, vp: VehicleParams, geo: RotorGeometry | None = None):
+    """What an accelerometer at the centre of mass measures: the
+    non-gravitational acceleration in B [m/s^2], ``f_B = e3 T / m - R_WB^T (b * v_W)``
+    (b: the drag per unit velocity [1/s], per world axis)
+    (thrust and translational drag; the same terms as ``plant_derivatives``)."""
+    geo = geo or RotorGeometry(vp)
+    T, _, _ = rotor_wrench(x[13:17], health, vp, geo)
+    R = rotation_matrix(x[6:10])
+    b = vp.b_drag
+    d = [b[0] * x[3], b[1] * x[4], b[2] * x[5]]
+    return [-(R[0][0] * d[0] + R[1][0] * d[1] + R[2][0] * d[2]),
+            -(R[0][1] * d[0] + R[1][1] * d[1] + R[2][1] * d[2]),
+            T / vp.mass - (R[0][2] * d[0] + R[1][2] * d[1] + R[2][2] * d[2])]
+
+
 def reduced_attitude_derivatives(n, w, omega_rotors, health, vp: VehicleParams,
                                  geo: RotorGeometry | None = None):
     """Reduced-attitude dynamics (6) and (4): ``n_dot = -w x n``, w_dot.

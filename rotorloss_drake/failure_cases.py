@@ -160,3 +160,16 @@ class FailureCase:
     def port_label(self) -> str:
         """"nominal" or "lost_2_4" (system and port names)."""
         return port_label(self.failed)
+
+
+def controllable_lost_sets() -> Tuple[Tuple[int, ...], ...]:
+    """Every lost-rotor set with a reduced-attitude controller: the four
+    single losses, the two opposing pairs and the four triples (two
+    adjacent rotors lost have none)."""
+    import itertools
+    out = []
+    for n in (1, 2, 3):
+        for c in itertools.combinations((1, 2, 3, 4), n):
+            if FailureCase(c).kind != "two_adjacent":
+                out.append(c)
+    return tuple(out)

@@ -23,6 +23,7 @@ def RotorLossQuadrotor_(T):
         - rotor_health
         output_ports:
         - state
+        - specific_force
 
     - ``rotor_speed_command`` (4) [rad/s]: commanded rotor speeds; the motors
       saturate them to [0, max_rotor_speed] and follow with a first-order lag.
@@ -30,6 +31,8 @@ def RotorLossQuadrotor_(T):
       no drag torque, no rotor inertia, spins down).  Unconnected = healthy.
     - ``state`` (17): p_W [m], v_W [m/s], q_WB (w, x, y, z), w_B [rad/s],
       actual rotor speeds [rad/s]; see :mod:`rotorloss_drake.dynamics`.
+    - ``specific_force`` (3) [m/s^2]: what an accelerometer at the centre
+      of mass reads, in B (thrust and drag over mass; no gravity).
     """
 
     class Impl(LeafSystem_[T]):
@@ -44,6 +47,10 @@ def RotorLossQuadrotor_(T):
             self._state_index = self.DeclareContinuousState(
                 BasicVector_[T](np.array(x0)), num_q=0, num_v=0, num_z=dynamics.STATE_SIZE)
             self._state_out = self.DeclareStateOutputPort("state", self._state_index)
+            self._force_out = self.DeclareVectorOutputPort(
+                "specific_force", 3, self._calc_specific_force,
+                prerequisites_of_calc={self.xc_ticket(),
+                                       self._health_port.ticket()})
             self._xd = np.zeros(dynamics.STATE_SIZE)  # the float path's derivative buffer
 
         def _construct_copy(self, other, converter=None):
@@ -58,6 +65,9 @@ def RotorLossQuadrotor_(T):
 
         def get_state_output_port(self):
             return self._state_out
+
+        def get_specific_force_output_port(self):
+            return self._force_out
 
         # Dynamics -----------------------------------------------------------
         def _health(self, context):
@@ -83,6 +93,12 @@ def RotorLossQuadrotor_(T):
                 derivatives.SetFromVector(self._xd)
             else:
                 derivatives.SetFromVector(np.array(xd))
+
+        def _calc_specific_force(self, context, output):
+            v = context.get_continuous_state_vector()
+            x = (v.get_value() if T is float else v.CopyToVector()).tolist()
+            f = dynamics.specific_force(x, self._health(context), self.vehicle, self._geo)
+            output.SetFromVector(np.array(f))
 
         def set_state(self, context, x):
             """Write a 17-vector into this plant's state in ``context``."""

@@ -61,6 +61,55 @@ def settling_time(t, err, band) -> Optional[float]:
     return float(t[outside[-1] + 1])
 
 
+def detection_metrics(config: Config, handles, context, failures, initial_failed=()) -> dict:
+    """What the failure detector decided, against the truth.
+
+    - ``detector``: oracle or residual;
+    - ``detected_rotors``: the lost set decided at the end;
+    - ``detected_faulty``: every rotor ever declared faulty (lost or weak);
+    - ``detection_delay_s``: from the first failure to the decision [s]:
+      the last change of the lost set when rotors were lost, else the first
+      declaration; None without a failure or a decision;
+    - ``false_alarms``: rotors declared faulty that did not fail, plus 1 if
+      a declaration came before the first failure;
+    - ``estimated_health`` (4): the detector's last effectiveness estimate;
+    - ``isolation_correct``: the decided lost set is the true one (rotors
+      whose health fell below h*); None without a failure.
+    """
+    from .control.fdi import h_star
+    det = handles.detector
+    dctx = det.GetMyContextFromRoot(context)
+    rec = det.GetOutputPort("decision_record").Eval(dctx)
+    est = det.GetOutputPort("estimated_health").Eval(dctx)
+    decided = det.GetOutputPort("detected_health").Eval(dctx).tolist()
+    sw = float(det.GetOutputPort("switch_time").Eval(dctx)[0])
+    hstar = h_star(config.vehicle, config.controller.fdi.effectiveness_margin)
+    faulty, lost = set(initial_failed), set(initial_failed)
+    for f in failures:
+        if f.health < 1.0:
+            faulty |= set(f.rotors)
+        if f.health <= 0.0 or f.health < hstar:
+            lost |= set(f.rotors)
+    declared = {i + 1 for i in range(4) if rec[2 + i] > 0.5}
+    out = {"detector": config.controller.detector,
+           "detected_rotors": [i + 1 for i in range(4) if decided[i] <= 0.0],
+           "detected_faulty": sorted(declared | set(initial_failed)),
+           "estimated_health": [float(v) for v in est],
+           "false_alarms": len(declared - faulty), "detection_delay_s": None,
+           "isolation_correct": None}
+    if failures:
+        tf = min(f.time for f in failures)
+        first = float(rec[0])
+        if first == first and first < tf - 1e-9:
+            out["false_alarms"] += 1
+        if lost - set(initial_failed) and sw >= tf - 1e-9:
+            out["detection_delay_s"] = sw - tf
+        elif not (lost - set(initial_failed)) and first == first and first >= tf - 1e-9:
+            out["detection_delay_s"] = first - tf
+        out["isolation_correct"] = set(out["detected_rotors"]) == lost
+    return out
+
+
 def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
                     duration: float = 10.0, accuracy: float | None = None,
@@ -128,6 +177,7 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
         "position_control_feasible": h.position_controller.position_feasible(case),
         "duration_s": float(t[-1]),
     }
+    metrics.update(detection_metrics(config, h, ctx, failures, initial_failed))
     if meshcat is not None:
         metrics["realtime_factor_achieved"] = float(t[-1] / wall) if wall > 0 else None
     if failures:

@@ -59,11 +59,17 @@ def build_parser():
                        help="no progress bar (it is shown only when stderr is a terminal)")
         if name in NOISE_COMMANDS:
             p.add_argument("--noise", metavar="none|default|FILE.yaml", default=None,
-                           help="fly on noisy measurements (motion capture, gyro, rotor-speed "
-                                "telemetry; docs/control.md section 10): 'default' noise, a "
+                           help="fly on noisy measurements (motion capture, gyro, accelerometer, "
+                                "rotor-speed telemetry; docs/control.md section 10): 'default' noise, a "
                                 "YAML file of sensors settings, or 'none' (the true state)")
             p.add_argument("--noise-seed", metavar="N", type=int, default=None,
                            help="seed of the sensor noise (sensors.seed), 0 to 2^32-1")
+            p.add_argument("--detector", choices=("oracle", "residual"), default=None,
+                           help="failure detection (controller.detector): 'oracle' reports the "
+                                "true health controller.detection_delay later (the paper's "
+                                "assumption); 'residual' decides from the measured gyro, "
+                                "accelerometer and rotor-speed telemetry (docs/control.md "
+                                "section 11)")
         mod.add_arguments(p)
         p.set_defaults(_module=mod, _parser=p)
     return parser
@@ -154,6 +160,8 @@ def main(argv=None) -> int:
             if mod.NAME in NOISE_COMMANDS:
                 from .checks import apply_noise
                 apply_noise(args, config)
+                if getattr(args, "detector", None):
+                    config.controller.detector = args.detector
             mod.check(args, config, outputs)  # every input, before any work
             result = mod.run(args, config, outputs)
             text = to_json(result) if args.json else mod.format_human(result)

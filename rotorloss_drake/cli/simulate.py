@@ -22,6 +22,10 @@ def add_arguments(p):
                    metavar="T",
                    help="time of the in-flight failure [s], in [0, duration) (default: lost "
                         "from the start)")
+    p.add_argument("--health", type=number(0.0, 1.0, hi_open=True), default=0.0, metavar="H",
+                   help="remaining effectiveness of the --failed rotors in [0, 1) (default 0: "
+                        "lost); below h* (docs/control.md section 11) the vehicle flies the "
+                        "lost-rotor case and stops them")
     p.add_argument("--goal", type=_coordinate, nargs=3, default=None, metavar=("X", "Y", "Z"),
                    help="goal position [m] (default: the start)")
     p.add_argument("--start", type=_coordinate, nargs=3, default=(0.0, 0.0, 3.0),
@@ -51,13 +55,21 @@ def check(args, config, outputs):
         if not v[2] > 0:
             raise ValueError(f"{name} {' '.join(f'{c:g}' for c in v)}: must have z > 0 "
                              "(above the ground)")
+    if not 0.0 <= args.health < 1.0:
+        raise ValueError(f"--health {args.health:g}: must be in [0, 1) (0: lost; 1 would be "
+                         "no failure)")
+    if args.health > 0 and not case.failed:
+        raise ValueError("--health needs --failed (which rotors lose effectiveness)")
+    if args.failure_time is None and args.health > 0:
+        args.failure_time = 0.0  # weak from the start: flown from the four-rotor hover
     if args.failure_time is not None:
         if not case.failed:
             raise ValueError("--failure-time needs --failed (which rotors fail)")
         if not 0 <= args.failure_time < args.duration:
             raise ValueError(f"--failure-time {args.failure_time:g}: must be in [0, duration = "
                              f"{args.duration:g}) s")
-        args.failures, args.initial = [RotorFailure(list(case.failed), args.failure_time)], ()
+        args.failures, args.initial = [RotorFailure(list(case.failed), args.failure_time,
+                                                    args.health)], ()
     else:
         args.failures, args.initial = [], case.failed
     if args.plot is not None:
@@ -117,11 +129,20 @@ def format_human(r):
             ("min_altitude", " m"), ("crashed", ""), ("max_rotor_saturation", ""),
             ("reduced_attitude_error", ""), ("altitude_lost_m", " m"),
             ("horizontal_excursion_m", " m"), ("settling_time_after_failure", " s"),
-            ("thrust_margin", ""), ("position_control_feasible", "")]
+            ("thrust_margin", ""), ("position_control_feasible", ""), ("detector", ""),
+            ("detected_rotors", ""), ("detection_delay_s", " s"), ("false_alarms", ""),
+            ("isolation_correct", ""), ("estimated_health", "")]
     lines = [f"lost rotors: {','.join(map(str, r['failed'])) or 'none'}; goal {f(r['goal'])}"]
     for k, unit in keys:
         if k in r:
-            lines.append(f"{k:<28} {f(r[k], unit)}")
+            v = r[k]
+            if k == "detected_rotors":
+                v = ",".join(map(str, v)) or "none"
+            elif isinstance(v, int) and not isinstance(v, bool):
+                v = str(v)
+            elif not isinstance(v, str):
+                v = f(v, unit)
+            lines.append(f"{k:<28} {v}")
     for p in r.get("files", []) + ([r["html"]] if r.get("html") else []):
         lines.append(f"wrote {p}")
     return "\n".join(lines)

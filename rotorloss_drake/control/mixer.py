@@ -9,8 +9,10 @@ from ..params import VehicleParams
 
 
 class Mixer(LeafSystem):
-    """Rotor thrusts ``f = M u + c T_des`` [N], then ``Omega = sqrt(f / k)``
-    saturated to [0, Omega_max] [rad/s].  A lost rotor is commanded 0.
+    """Rotor thrusts ``f = M u + c T_des`` [N], then ``Omega = sqrt(f / (h k))``
+    saturated to [0, Omega_max] [rad/s], with ``h`` the rotor's detected
+    effectiveness (1 when healthy: the paper's mixer).  A lost rotor is
+    commanded 0.
 
     ``reduced_command`` (m + 1) holds u [N] and then T_des [N].
     ``saturation`` reports, per rotor, 1.0 when the thrust asked for was
@@ -23,6 +25,7 @@ class Mixer(LeafSystem):
         name: Mixer
         input_ports:
         - reduced_command
+        - detected_health
         output_ports:
         - rotor_speed_command
         - saturation
@@ -39,6 +42,7 @@ class Mixer(LeafSystem):
         # f = [M c] [u; T]: one product per evaluation.
         self._Mc = np.hstack([self._M, self._c[:, None]])
         self._cmd = self.DeclareVectorInputPort("reduced_command", self._m + 1)
+        self._health = self.DeclareVectorInputPort("detected_health", 4)
         self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_speeds)
         self.DeclareVectorOutputPort("saturation", 4, self._calc_saturation)
 
@@ -46,16 +50,25 @@ class Mixer(LeafSystem):
         """The unclipped rotor thrusts asked for [N]."""
         return self._Mc @ self._cmd.Eval(context)
 
-    def _calc_speeds(self, context, output):
+    def _full_thrusts(self, context) -> list:
+        """The thrusts asked for, over each rotor's effectiveness: what a
+        healthy rotor would have to make [N] (list)."""
         f = self.thrusts(context).tolist()
+        h = self._health.Eval(context).tolist()
+        if h == [1.0, 1.0, 1.0, 1.0]:
+            return f
+        return [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, h)]
+
+    def _calc_speeds(self, context, output):
+        f = self._full_thrusts(context)
         k, fmax = self._k, self._fmax
         out = [math.sqrt(min(max(fi, 0.0), fmax) / k) if a else 0.0
                for fi, a in zip(f, self._active)]
         output.SetFromVector(np.array(out))
 
     def _calc_saturation(self, context, output):
-        f = self.thrusts(context)
+        f = self._full_thrusts(context)
         tol = 1e-9 * self._fmax
         sat = [(1.0 if (fi < -tol or fi > self._fmax + tol) else 0.0) if a else 0.0
-               for fi, a in zip(f.tolist(), self._active)]
+               for fi, a in zip(f, self._active)]
         output.SetFromVector(np.array(sat))

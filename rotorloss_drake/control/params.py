@@ -126,6 +126,58 @@ class TransitionParams:
 
 
 @dc.dataclass
+class FdiParams:
+    """Failure detection and isolation from measured signals, and the
+    effectiveness threshold h* (see :mod:`rotorloss_drake.control.fdi`).
+
+    Thresholds come from the sensor noise (``sensors:``): the detector
+    computes the standard deviation of its effectiveness estimate at hover
+    from the configured gyro and accelerometer noise, and declares a rotor
+    faulty when its estimate stays below ``1 - (z sigma + model_allowance)``
+    for ``persistence_time``, with z set by ``false_alarm_rate_per_hour``.
+    """
+
+    # Forgetting time constant of the least-squares effectiveness estimate [s].
+    window_time_constant: float = 0.04
+    # Design false-alarm rate per rotor-set decision [1/h]; sets z.
+    false_alarm_rate_per_hour: float = 0.01
+    # Effectiveness error the model may make without a fault (inertia and
+    # motor-model errors in manoeuvres; uniform mass and thrust-coefficient
+    # errors cancel in the normalisation) [-].
+    model_allowance: float = 0.1
+    # A rotor is declared lost after its estimate has stayed below h* (or
+    # its speed residual above the allowance) for this long [s] ...
+    persistence_time: float = 0.01
+    # ... and weak (flown, allocated with its estimate) after it has stayed
+    # below the threshold for this long [s]: a partial loss can wait, and a
+    # loss's transient (the estimate of its neighbours dips while the least
+    # squares sorts out which rotor it was) must not read as one.
+    partial_persistence_time: float = 0.1
+    # Speed-telemetry residual allowed without a fault, as a fraction of
+    # max_rotor_speed [-] (used when sensors.telemetry is on).
+    speed_allowance: float = 0.05
+    # h* = (1 + effectiveness_margin) f_hover / f_max: below it a weak rotor
+    # cannot carry its hover share with this much thrust headroom left for
+    # attitude control, and the vehicle switches to the case with that
+    # rotor lost (the rotor is stopped) [-].
+    effectiveness_margin: float = 0.5
+
+    def validate(self):
+        check_number("controller.fdi.window_time_constant", self.window_time_constant, 0.0,
+                     10.0, lo_open=True, unit="s")
+        check_number("controller.fdi.false_alarm_rate_per_hour", self.false_alarm_rate_per_hour,
+                     0.0, 1e6, lo_open=True, unit="1/h")
+        check_number("controller.fdi.model_allowance", self.model_allowance, 0.0, 0.9)
+        check_number("controller.fdi.persistence_time", self.persistence_time, 0.0, 10.0,
+                     unit="s")
+        check_number("controller.fdi.partial_persistence_time", self.partial_persistence_time,
+                     0.0, 10.0, unit="s")
+        check_number("controller.fdi.speed_allowance", self.speed_allowance, 0.0, 1.0)
+        check_number("controller.fdi.effectiveness_margin", self.effectiveness_margin, 0.0,
+                     10.0)
+
+
+@dc.dataclass
 class ControllerParams:
     """Every controller setting."""
 
@@ -142,8 +194,13 @@ class ControllerParams:
     position: PositionGains = dc.field(default_factory=PositionGains)
     transition: TransitionParams = dc.field(default_factory=TransitionParams)
     # Delay between a rotor failing and the supervisor switching [s] (the
-    # paper asks for 0.1-0.15 s).
+    # paper asks for 0.1-0.15 s), with the oracle detector.
     detection_delay: float = 0.1
+    # Failure detection: "oracle" (the true health, detection_delay later:
+    # the paper's assumption) or "residual" (decided from the measured
+    # gyro, accelerometer and, if on, rotor-speed telemetry: control/fdi.py).
+    detector: str = "oracle"
+    fdi: FdiParams = dc.field(default_factory=FdiParams)
     # Desired yaw of the nominal controller [rad].
     yaw_desired: float = 0.0
     # LQR horizon [s]: 0 = infinite-horizon LQR (flown); > 0 = the
@@ -176,6 +233,10 @@ class ControllerParams:
                              "allowed 'consistent' or 'paper'")
         check_number("controller.lambda_one", self.lambda_one, 0.0, 100.0)
         check_number("controller.detection_delay", self.detection_delay, 0.0, 10.0, unit="s")
+        if self.detector not in ("oracle", "residual"):
+            raise ValueError(f"controller.detector = {short(self.detector)}: allowed 'oracle' "
+                             "or 'residual'")
+        self.fdi.validate()
         check_number("controller.yaw_desired", self.yaw_desired, -100.0, 100.0, unit="rad")
         check_number("controller.lqr_horizon", self.lqr_horizon, 0.0, 600.0, unit="s")
         check_number("controller.rate_hz", self.rate_hz, 0.0, 1.0e5, unit="Hz")

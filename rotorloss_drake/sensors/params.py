@@ -21,10 +21,14 @@ class SensorParams:
       not be read, and would split the integrator's steps); a residual
       bias after calibration of 0.3 deg/s (0.005 rad/s) per axis, drawn
       once per run;
+    - accelerometer: the same IMU's, noise density 175 ug per sqrt(Hz)
+      over 230 Hz -> 0.026 m/s^2 per sample at 500 Hz; a residual bias of
+      5 mg (0.05 m/s^2) per axis after calibration, drawn once per run;
     - motion capture (Vicon/OptiTrack class) at 100 Hz: 0.5 mm position,
       0.002 rad (0.1 deg) attitude, and 0.01 m/s velocity noise (its
       filtered difference);
-    - ESC rotor-speed telemetry at 500 Hz: 5 rad/s.
+    - ESC rotor-speed telemetry at 500 Hz: 5 rad/s (``telemetry: false``:
+      no telemetry; the rotor speeds of ``measured_state`` are then 0).
     """
 
     # Fly on the measurements (True) or on the true state (False).
@@ -35,13 +39,19 @@ class SensorParams:
     imu_rate_hz: float = 500.0
     gyro_noise_std: float = 0.0037
     gyro_bias_std: float = 0.005
+    # Accelerometer (same IMU, same rate): white noise per sample and bias
+    # std of the specific force [m/s^2].
+    accel_noise_std: float = 0.026
+    accel_bias_std: float = 0.05
     # Motion-capture rate [Hz]; position [m], velocity [m/s] and attitude
     # [rad] (a small rotation about a random axis) noise per sample.
     mocap_rate_hz: float = 100.0
     position_noise_std: float = 0.0005
     velocity_noise_std: float = 0.01
     attitude_noise_std: float = 0.002
-    # Rotor-speed telemetry rate [Hz] and noise per sample [rad/s].
+    # Rotor-speed telemetry (ESC feedback) on or off, its rate [Hz] and
+    # noise per sample [rad/s].
+    telemetry: bool = True
     telemetry_rate_hz: float = 500.0
     rotor_speed_noise_std: float = 5.0
 
@@ -51,7 +61,10 @@ class SensorParams:
         for name in ("imu_rate_hz", "mocap_rate_hz", "telemetry_rate_hz"):
             check_number(f"sensors.{name}", getattr(self, name), 0.0, 1e5, lo_open=True,
                          unit="Hz")
+        if not isinstance(self.telemetry, bool):
+            raise ValueError(f"sensors.telemetry = {self.telemetry!r}: allowed true or false")
         for name, unit in (("gyro_noise_std", "rad/s"), ("gyro_bias_std", "rad/s"),
+                           ("accel_noise_std", "m/s^2"), ("accel_bias_std", "m/s^2"),
                            ("position_noise_std", "m"), ("velocity_noise_std", "m/s"),
                            ("attitude_noise_std", "rad"), ("rotor_speed_noise_std", "rad/s")):
             check_number(f"sensors.{name}", getattr(self, name), 0.0, 1e3, unit=unit)

@@ -17,6 +17,7 @@ def test_mixer_clips_and_reports():
     M, c, _ = FailureCase.of([4]).input_map()
     mixer = Mixer(M, c, vp)
     ctx = mixer.CreateDefaultContext()
+    mixer.GetInputPort("detected_health").FixValue(ctx, [1.0, 1.0, 1.0, 0.0])
     mixer.GetInputPort("reduced_command").FixValue(ctx, [0.0, 3.0, 4.0])  # f2 = 4 - 3 = 1 N
     speeds = mixer.GetOutputPort("rotor_speed_command").Eval(ctx)
     np.testing.assert_allclose(speeds, np.sqrt(np.array([1.5, 1.0, 1.5, 0.0]) / vp.k_thrust))
@@ -27,6 +28,21 @@ def test_mixer_clips_and_reports():
     sat = mixer.GetOutputPort("saturation").Eval(ctx)
     assert speeds[1] == 0.0 and speeds[2] == vp.max_rotor_speed and speeds[3] == 0.0
     np.testing.assert_array_equal(sat, [0.0, 1.0, 1.0, 0.0])
+
+
+def test_mixer_allocates_over_the_detected_effectiveness():
+    """A weak rotor (h = 0.5) is asked for its thrust over h: sqrt(2) faster,
+    and saturation is judged on what it must really make."""
+    vp = VehicleParams()
+    M, c, _ = FailureCase.of([4]).input_map()
+    mixer = Mixer(M, c, vp)
+    ctx = mixer.CreateDefaultContext()
+    mixer.GetInputPort("reduced_command").FixValue(ctx, [0.0, 3.0, 4.0])
+    mixer.GetInputPort("detected_health").FixValue(ctx, [1.0, 0.5, 1.0, 0.0])
+    speeds = mixer.GetOutputPort("rotor_speed_command").Eval(ctx)
+    np.testing.assert_allclose(speeds, np.sqrt(np.array([1.5, 2.0, 1.5, 0.0]) / vp.k_thrust))
+    mixer.GetInputPort("reduced_command").FixValue(ctx, [0.0, 3.0, 6.5])  # f2 = 3.5 N / 0.5
+    assert mixer.GetOutputPort("saturation").Eval(ctx)[1] == 1.0
 
 
 def test_detector_reports_after_the_delay():

@@ -11,13 +11,15 @@ from rotorloss_drake.plant import RotorLossQuadrotor, RotorLossQuadrotor_
 
 def test_ports_and_sizes():
     p = RotorLossQuadrotor(VehicleParams())
-    assert p.num_input_ports() == 2 and p.num_output_ports() == 1
+    assert p.num_input_ports() == 2 and p.num_output_ports() == 2
     assert p.get_input_port(0).get_name() == "rotor_speed_command"
     assert p.get_rotor_speed_command_input_port().size() == 4
     assert p.get_rotor_health_input_port().get_name() == "rotor_health"
     assert p.get_rotor_health_input_port().size() == 4
     assert p.get_state_output_port().get_name() == "state"
     assert p.get_state_output_port().size() == 17
+    assert p.get_specific_force_output_port().get_name() == "specific_force"
+    assert p.get_specific_force_output_port().size() == 3
     ctx = p.CreateDefaultContext()
     assert ctx.num_continuous_states() == 17 and ctx.num_discrete_state_groups() == 0
 

@@ -77,7 +77,7 @@ def test_controllers_read_the_measurement_not_the_true_state():
     assert feeds[("measurement_filter", 0)] == "measured_state"
     # The plant's true state reaches the controllers only through the sensors.
     assert {n for (n, _), s in feeds.items() if s == "plant"} == \
-        {"mocap_sample", "gyro_sample", "telemetry_sample"}
+        {"mocap_sample", "gyro_sample", "telemetry_sample", "accel_sample"}
     # Off (the default, the paper's path): no sensor systems at all.
     d0, h0 = build_closed_loop(Config(), log=False)
     assert h0.measured_state is None and "measured_state" not in d0.GetGraphvizString()

@@ -26,7 +26,7 @@ SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figure
 
 
 # Subcommands that fly on the sensors' measurements when asked (--noise).
-NOISE_COMMANDS = ("simulate", "mission")
+NOISE_COMMANDS = ("simulate", "mission", "campaign")
 
 
 class _Parser(argparse.ArgumentParser):

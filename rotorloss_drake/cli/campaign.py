@@ -74,6 +74,16 @@ def check(args, config, outputs):
     if args.spec is None:
         raise ValueError("give the campaign spec (SPEC.yaml), or --report DIR")
     args.campaign = camp = load_campaign(args.spec, args.config)
+    if args.noise is not None or args.noise_seed is not None or args.detector:
+        # --noise, --noise-seed and --detector change the campaign's own
+        # configuration (and so its hash: another results directory).
+        from pydrake.common.yaml import yaml_dump_typed
+
+        from .checks import apply_noise
+        apply_noise(args, camp.config)
+        if args.detector:
+            camp.config.controller.detector = args.detector
+        camp.config_text = yaml_dump_typed(camp.config)
     if args.case is not None:
         if args.case >= camp.spec.cases:
             raise ValueError(f"--case {args.case}: the spec has cases 0-{camp.spec.cases - 1}")

@@ -26,7 +26,8 @@ over and stops it) once its normalised estimate has stayed below h*
 (:func:`h_star`), or its speed residual above the allowance, for
 ``fdi.persistence_time``; it is *weak* once the estimate has stayed below
 ``1 - (z sigma + fdi.model_allowance)`` for ``fdi.partial_persistence_time``,
-and the mixers then allocate with the estimate.  sigma is the
+and the mixers then allocate with the estimate (on four rotors only: with a
+rotor lost, only a further loss is decided).  sigma is the
 standard deviation of the estimate at hover, computed from the configured
 sensor noise (:func:`estimate_sigma`), and z from the false-alarm budget.
 
@@ -176,9 +177,13 @@ class ResidualDetector(LeafSystem):
         self.vehicle, self.fp, self.period = vehicle, fdi, float(period)
         self._geo = dynamics.RotorGeometry(vehicle)
         self.telemetry = bool(sensors.enabled and sensors.telemetry)
-        gstd = sensors.gyro_noise_std if sensors.enabled else 0.0
-        astd = sensors.accel_noise_std if sensors.enabled else 0.0
-        self.sigma = estimate_sigma(vehicle, max(gstd, 1e-6), max(astd, 1e-5), self.period,
+        # Without sensors (the true state, sampled) the filter is weighted
+        # and thresholded for the default sensors: the same detector, noise-free.
+        from ..sensors.params import SensorParams
+        ref = sensors if sensors.enabled else SensorParams()
+        gstd = max(ref.gyro_noise_std, 1e-6)
+        astd = max(ref.accel_noise_std, 1e-5)
+        self.sigma = estimate_sigma(vehicle, gstd, astd, self.period,
                                     fdi.window_time_constant)
         self.threshold, self.z = decision_threshold(self.sigma, 1.0 / self.period, fdi)
         self.hstar = h_star(vehicle, fdi.effectiveness_margin)
@@ -191,7 +196,7 @@ class ResidualDetector(LeafSystem):
                                 + fdi.speed_allowance * vehicle.max_rotor_speed)
         self._lam = lam
         self._alpha = 1.0 - math.exp(-self.period / vehicle.motor_time_constant)
-        self._var = _row_variances(vehicle, max(gstd, 1e-6), max(astd, 1e-5), self.period)
+        self._var = _row_variances(vehicle, gstd, astd, self.period)
         self._W = 1.0 / self._var
         oh = vehicle.hover_rotor_speed()
         Ah = _regressor((0.0, 0.0, 0.0), [oh * oh] * 4, [oh] * 4, vehicle, self._geo) * \
@@ -200,30 +205,30 @@ class ResidualDetector(LeafSystem):
         # weakest direction (the yaw row's (h1 + h3) - (h2 + h4)).
         info = (Ah.T * self._W) @ Ah / (1.0 - self._lam)
         self._mu = 0.01 * float(np.min(np.linalg.eigvalsh(info)))
+        self._muI = self._mu * np.eye(4)
         self._spin_floor = 0.05 * vehicle.max_rotor_speed  # [rad/s]
+        # Per-rotor wrench coefficients as arrays (the update's regressor).
+        coef = np.array(self._geo.coef)
+        self._k, self._yk, self._mxk, self._msd, self._s = (coef[:, j].copy() for j in range(5))
+        self._A = np.empty((4, 4))
+        self._y = np.empty(4)
         self._persist = max(1, int(round(fdi.persistence_time / self.period)))
         self._persist_weak = max(1, int(round(fdi.partial_persistence_time / self.period)))
         self.allowed = set(allowed_sets if allowed_sets is not None else controllable_lost_sets())
         self._meas = self.DeclareVectorInputPort("measured_state", 17)
         self._force = self.DeclareVectorInputPort("specific_force", 3)
         self._cmd = self.DeclareVectorInputPort("rotor_speed_command", 4)
-        # Discrete state.
+        # Discrete state: what the outputs show ...
         self._h = self.DeclareDiscreteState(np.ones(4))            # detected health
         self._sw = self.DeclareDiscreteState(np.array([NEVER]))    # switch time
         self._est = self.DeclareDiscreteState(np.ones(4))          # normalised estimate
-        self._hraw = self.DeclareDiscreteState(np.ones(4))         # least-squares estimate
         self._rec = self.DeclareDiscreteState(np.array([np.nan, 0.0, 0, 0, 0, 0]))
-        # Filter: P (16), r (4), previous gyro (3), modelled speeds at the
-        # last two samples (4 + 4), speed residual EWMA (4), persistence
-        # counters below the threshold and below h* (4 + 4), samples since
-        # the estimate (re)started (1).
-        self._P = self.DeclareDiscreteState(np.zeros(16))
-        self._r = self.DeclareDiscreteState(np.zeros(4))
-        self._w0 = self.DeclareDiscreteState(np.zeros(3))
-        self._om = self.DeclareDiscreteState(np.zeros(8))
-        self._sres = self.DeclareDiscreteState(np.zeros(4))
-        self._cnt = self.DeclareDiscreteState(np.zeros(8))
-        self._age = self.DeclareDiscreteState(np.zeros(1))
+        # ... and the filter, one vector (one read and one write per sample):
+        # least-squares estimate (4), P (16), r (4), previous gyro (3),
+        # modelled speeds at the last two samples (4 + 4), speed residual
+        # EWMA (4), persistence counters below the threshold and below h*
+        # (4 + 4), samples since the estimate (re)started (1).
+        self._f = self.DeclareDiscreteState(self._cold(np.ones(4), np.zeros(4)))
         # No decision before the estimate has seen this many samples.
         self._warmup = int(math.ceil(2.0 * fdi.window_time_constant / self.period))
         self.DeclareStateOutputPort("detected_health", self._h)
@@ -233,102 +238,139 @@ class ResidualDetector(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
 
     # -- set-up -------------------------------------------------------------
+    _HRAW, _P, _R, _W0, _OM, _SRES, _CNT, _AGE = (slice(0, 4), slice(4, 20), slice(20, 24),
+                                                  slice(24, 27), slice(27, 35), slice(35, 39),
+                                                  slice(39, 47), 47)
+    _SIZE = 48
+
+    @classmethod
+    def _cold(cls, hraw, speeds):
+        z = np.zeros(cls._SIZE)
+        z[cls._HRAW] = hraw
+        z[cls._OM] = np.concatenate([speeds, speeds])
+        return z
+
     def set_detected(self, context, health, switch_time=NEVER):
         """Start with ``health`` already decided (rotors lost before the
         flight), the filter cold."""
         h = np.asarray(health, dtype=float)
+        speeds = context.get_discrete_state(self._f).get_value()[self._OM][4:]
         context.SetDiscreteState(self._h, h)
         context.SetDiscreteState(self._sw, np.array([float(switch_time)]))
         context.SetDiscreteState(self._est, np.where(h > 0, 1.0, 0.0))
-        context.SetDiscreteState(self._hraw, np.where(h > 0, 1.0, 0.0))
-        context.SetDiscreteState(self._age, np.zeros(1))
         context.SetDiscreteState(self._rec, np.array([np.nan, 0.0, 0, 0, 0, 0]))
-        for i, n in ((self._P, 16), (self._r, 4), (self._sres, 4), (self._cnt, 8),
-                     (self._w0, 3)):
-            context.SetDiscreteState(i, np.zeros(n))
+        context.SetDiscreteState(self._f, self._cold(np.where(h > 0, 1.0, 0.0), speeds))
 
     def set_initial_speeds(self, context, speeds):
         """The modelled rotor speeds at the start [rad/s] (the plant's)."""
+        z = context.get_discrete_state(self._f).get_value().copy()
         om = np.asarray(speeds, dtype=float)
-        context.SetDiscreteState(self._om, np.concatenate([om, om]))
+        z[self._OM] = np.concatenate([om, om])
+        context.SetDiscreteState(self._f, z)
 
     # -- the update ---------------------------------------------------------
     def _update(self, context, ds):
         vp = self.vehicle
         x = self._meas.Eval(context)
         w = x[10:13]
-        f = self._force.Eval(context)
+        f2 = float(self._force.Eval(context)[2])
         cmd = self._cmd.Eval(context)
         det = context.get_discrete_state(self._h).get_value()
-        lost = tuple(i + 1 for i in range(4) if det[i] <= 0.0)
-        om = context.get_discrete_state(self._om).get_value()
-        om_a, om_b = om[:4], om[4:]  # at the previous and the current sample
-        age = context.get_discrete_state(self._age).get_value()[0]
-        primed = age > 0
-        w0 = context.get_discrete_state(self._w0).get_value()
-        P = context.get_discrete_state(self._P).get_value().reshape(4, 4)
-        r = context.get_discrete_state(self._r).get_value()
+        detl = det.tolist()
+        lost = tuple(i + 1 for i in range(4) if detl[i] <= 0.0)
+        z = context.get_discrete_state(self._f).get_value().copy()
+        om_a, om_b = z[27:31], z[31:35]  # at the previous and the current sample
+        age = z[self._AGE]
+        hraw = z[self._HRAW]
         est = context.get_discrete_state(self._est).get_value().copy()
-        hraw = context.get_discrete_state(self._hraw).get_value()
-        cnt = context.get_discrete_state(self._cnt).get_value().copy()
-        sres = context.get_discrete_state(self._sres).get_value().copy()
         dt, lam = self.period, self._lam
-        active = [i for i in range(4) if det[i] > 0.0]
-        if primed:
-            wm = 0.5 * (w + w0)
-            om2 = 0.5 * (om_a ** 2 + om_b ** 2)
-            A = _regressor(wm, om2, 0.5 * (om_a + om_b), vp, self._geo) * dt
-            Jw = np.array([vp.Jxx * wm[0], vp.Jyy * wm[1], vp.Jzz * wm[2]])
-            y = np.empty(4)
-            y[0:3] = np.array([vp.Jxx, vp.Jyy, vp.Jzz]) * (w - w0) + dt * np.cross(wm, Jw)
-            y[2] += dt * vp.gamma_yaw * wm[2]
+        active = [i for i in range(4) if detl[i] > 0.0]
+        omb = om_b.tolist()
+        if age > 0:
+            P = z[self._P].reshape(4, 4)
+            w0 = z[self._W0]
+            p, q, rr = (0.5 * (w + w0)).tolist()
+            om2 = 0.5 * (om_a * om_a + om_b * om_b)
+            om1 = 0.5 * (om_a + om_b)
+            A = self._A
+            A[0] = (self._yk * om2 - (vp.Jr * q) * self._s * om1) * dt
+            A[1] = (self._mxk * om2 + (vp.Jr * p) * self._s * om1) * dt
+            A[2] = self._msd * om2 * dt
+            A[3] = self._k * (om_b * om_b) * dt
+            Jx, Jy, Jz = vp.Jxx, vp.Jyy, vp.Jzz
+            dw = (w - w0).tolist()
+            y = self._y
+            y[0] = Jx * dw[0] + dt * (Jz - Jy) * q * rr
+            y[1] = Jy * dw[1] + dt * (Jx - Jz) * rr * p
+            y[2] = Jz * dw[2] + dt * ((Jy - Jx) * p * q + vp.gamma_yaw * rr)
             # Thrust: m f_z plus the drag's z_B share (drag from mocap velocity).
-            R = np.array(dynamics.rotation_matrix(x[6:10].tolist()))
-            drag_b = R.T @ (np.asarray(vp.b_drag) * x[3:6])
-            y[3] = dt * vp.mass * (f[2] + drag_b[2])
-            A[3] = _regressor(w, om_b ** 2, om_b, vp, self._geo)[3] * dt
-            P = lam * P + (A.T * self._W) @ A
-            r = lam * r + (A.T * self._W) @ y
+            qw, qx, qy, qz = x[6:10].tolist()
+            n2 = qw * qw + qx * qx + qy * qy + qz * qz
+            b = vp.b_drag
+            vx, vy, vz = x[3:6].tolist()
+            drag_z = (2.0 * (qx * qz + qw * qy) * b[0] * vx + 2.0 * (qy * qz - qw * qx) * b[1] * vy
+                      + (qw * qw - qx * qx - qy * qy + qz * qz) * b[2] * vz) / n2
+            y[3] = dt * vp.mass * (f2 + drag_z)
+            AW = A.T * self._W
+            # A jump of the residual (a rotor failing, chi^2 of the sample
+            # against the current estimate above fdi.reset_chi2) restarts the
+            # least squares on the new data alone: mixed with the samples
+            # before it, the weakly seen direction would swing.
+            e = y - A @ hraw
+            chi2 = float(e @ (self._W * e))
+            if chi2 > self.fp.reset_chi2:
+                P = AW @ A
+                r = AW @ y
+            else:
+                P = lam * P + AW @ A
+                r = lam * z[self._R] + AW @ y
             # Ridge toward the last estimate: a rotor the data do not excite
             # (commanded to rest, or barely turning in a hard manoeuvre) keeps
             # it, instead of the others absorbing what it made meanwhile.
-            hraw = np.linalg.solve(P + self._mu * np.eye(4), r + self._mu * hraw)
-            flown = [i for i in range(4) if det[i] > 0.0 or om_b[i] > self._spin_floor]
-            top = max(max((float(hraw[i]) for i in flown), default=1.0), 1e-6)
-            est = np.clip(hraw / top, -1.0, 1.0)
-            for i in range(4):
-                if det[i] <= 0.0 and om_b[i] <= self._spin_floor:
-                    est[i] = 0.0
+            hraw = np.linalg.solve(P + self._muI, r + self._mu * hraw)
+            hl = hraw.tolist()
+            floor = self._spin_floor
+            flown = [i for i in range(4) if detl[i] > 0.0 or omb[i] > floor]
+            top = max(max((hl[i] for i in flown), default=1.0), 1e-6)
+            est = np.array([0.0 if (detl[i] <= 0.0 and omb[i] <= floor)
+                            else min(1.0, max(-1.0, hl[i] / top)) for i in range(4)])
+            z[self._P] = P.reshape(-1)
+            z[self._R] = r
+            z[self._HRAW] = hraw
             if self.telemetry:
-                sres = lam * sres + (1 - lam) * (x[13:17] - om_b)
+                z[self._SRES] = lam * z[self._SRES] + (1 - lam) * (x[13:17] - om_b)
         # Propagate the motor model with the command held over the next interval.
         c = np.clip(cmd, 0.0, vp.max_rotor_speed)
-        om_next = om_b + self._alpha * (c - om_b)
-        ds.set_value(self._om, np.concatenate([om_b, om_next]))
-        ds.set_value(self._w0, w)
-        ds.set_value(self._age, np.array([age + 1]))
-        ds.set_value(self._P, P.reshape(-1))
-        ds.set_value(self._r, r)
+        z[27:31] = om_b
+        z[31:35] = om_b + self._alpha * (c - om_b)
+        z[self._W0] = w
+        z[self._AGE] = age + 1
         ds.set_value(self._est, est)
-        ds.set_value(self._hraw, hraw)
-        ds.set_value(self._sres, sres)
         if age < self._warmup:
+            ds.set_value(self._f, z)
             return EventStatus.Succeeded()
         # Decide.
+        estl = est.tolist()
+        sres = z[self._SRES].tolist()
+        cnt = z[self._CNT]
         slow = [self.telemetry and abs(sres[i]) > self.speed_threshold for i in range(4)]
-        low = [est[i] < self.threshold or slow[i] for i in range(4)]
-        gone = [est[i] < self.hstar or slow[i] for i in range(4)]
+        low = [estl[i] < self.threshold or slow[i] for i in range(4)]
+        gone = [estl[i] < self.hstar or slow[i] for i in range(4)]
         for i in range(4):
-            cnt[i] = cnt[i] + 1 if (low[i] and det[i] > 0.0) else 0
-            cnt[4 + i] = cnt[4 + i] + 1 if (gone[i] and det[i] > 0.0) else 0
-        ds.set_value(self._cnt, cnt)
-        p = self._persist
+            cnt[i] = cnt[i] + 1 if (low[i] and detl[i] > 0.0) else 0
+            cnt[4 + i] = cnt[4 + i] + 1 if (gone[i] and detl[i] > 0.0) else 0
+        pl = self._persist
         new = det.copy()
-        for i in active:  # weak rotors still flown: allocate with the estimate
-            if det[i] < 1.0 or cnt[i] >= self._persist_weak:
-                new[i] = min(1.0, max(est[i], self.hstar))
-        to_lose = [i + 1 for i in active if cnt[4 + i] >= p]
-        suspect = [i + 1 for i in active if gone[i] and cnt[4 + i] < p]
+        # Weak rotors still flown: allocate with the estimate - on four
+        # rotors only.  With a rotor lost the vehicle spins up, and the yaw
+        # row (the weakest) reads an inertia error times the spin-up as a
+        # loss of effectiveness; the reduced-attitude laws carry a modest
+        # thrust error anyway (docs/control.md section 11).
+        for i in (active if not lost else ()):
+            if detl[i] < 1.0 or cnt[i] >= self._persist_weak:
+                new[i] = min(1.0, max(estl[i], self.hstar))
+        to_lose = [i + 1 for i in active if cnt[4 + i] >= pl]
+        suspect = [i + 1 for i in active if gone[i] and cnt[4 + i] < pl]
         new_lost = decide(lost, to_lose, suspect, self.allowed) if to_lose else lost
         t = context.get_time()
         if new_lost != lost:
@@ -339,10 +381,11 @@ class ResidualDetector(LeafSystem):
                     new[i] = 1.0
             ds.set_value(self._sw, np.array([t]))
             # Restart the estimate of the rotors flown now.
-            ds.set_value(self._P, np.zeros(16))
-            ds.set_value(self._r, np.zeros(4))
-            ds.set_value(self._cnt, np.zeros(8))
-            ds.set_value(self._age, np.ones(1))
+            z[self._P] = 0.0
+            z[self._R] = 0.0
+            z[self._CNT] = 0.0
+            z[self._AGE] = 1
+        ds.set_value(self._f, z)
         if not np.array_equal(new, det):
             rec = context.get_discrete_state(self._rec).get_value().copy()
             if rec[0] != rec[0]:

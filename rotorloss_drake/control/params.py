@@ -141,10 +141,13 @@ class FdiParams:
     window_time_constant: float = 0.04
     # Design false-alarm rate per rotor-set decision [1/h]; sets z.
     false_alarm_rate_per_hour: float = 0.01
-    # Effectiveness error the model may make without a fault (inertia and
-    # motor-model errors in manoeuvres; uniform mass and thrust-coefficient
-    # errors cancel in the normalisation) [-].
-    model_allowance: float = 0.1
+    # Effectiveness error the model may make without a fault [-].  Uniform
+    # errors cancel in the normalisation, but an inertia error scales the
+    # moment rows and a thrust-coefficient error the thrust row, unlike each
+    # other: with +-10 % inertia and +-5 % thrust coefficient the estimate
+    # of a healthy rotor was seen down to 0.8 for 0.15 s in a hard brake
+    # (docs/control.md section 11).  A weaker loss than this is not told.
+    model_allowance: float = 0.3
     # A rotor is declared lost after its estimate has stayed below h* (or
     # its speed residual above the allowance) for this long [s] ...
     persistence_time: float = 0.01
@@ -153,6 +156,10 @@ class FdiParams:
     # loss's transient (the estimate of its neighbours dips while the least
     # squares sorts out which rotor it was) must not read as one.
     partial_persistence_time: float = 0.1
+    # A sample whose residual against the current estimate has chi^2 (4
+    # rows, each over its noise variance) above this restarts the least
+    # squares on the new data [-] (P(chi^2_4 > 100) ~ 1e-20 without a fault).
+    reset_chi2: float = 100.0
     # Speed-telemetry residual allowed without a fault, as a fraction of
     # max_rotor_speed [-] (used when sensors.telemetry is on).
     speed_allowance: float = 0.05
@@ -172,6 +179,7 @@ class FdiParams:
                      unit="s")
         check_number("controller.fdi.partial_persistence_time", self.partial_persistence_time,
                      0.0, 10.0, unit="s")
+        check_number("controller.fdi.reset_chi2", self.reset_chi2, 0.0, 1e12, lo_open=True)
         check_number("controller.fdi.speed_allowance", self.speed_allowance, 0.0, 1.0)
         check_number("controller.fdi.effectiveness_margin", self.effectiveness_margin, 0.0,
                      10.0)

@@ -207,6 +207,9 @@ class ResidualDetector(LeafSystem):
         self._mu = 0.01 * float(np.min(np.linalg.eigvalsh(info)))
         self._muI = self._mu * np.eye(4)
         self._spin_floor = 0.05 * vehicle.max_rotor_speed  # [rad/s]
+        # A rotor is judged only above this modelled speed [rad/s] (0.47 of
+        # the hover thrust for the paper's vehicle).
+        self._obs_floor = 0.3 * vehicle.max_rotor_speed
         # Per-rotor wrench coefficients as arrays (the update's regressor).
         coef = np.array(self._geo.coef)
         self._k, self._yk, self._mxk, self._msd, self._s = (coef[:, j].copy() for j in range(5))
@@ -283,6 +286,7 @@ class ResidualDetector(LeafSystem):
         age = z[self._AGE]
         hraw = z[self._HRAW]
         est = context.get_discrete_state(self._est).get_value().copy()
+        estl0 = est.tolist()
         dt, lam = self.period, self._lam
         active = [i for i in range(4) if detl[i] > 0.0]
         omb = om_b.tolist()
@@ -330,10 +334,15 @@ class ResidualDetector(LeafSystem):
             hraw = np.linalg.solve(P + self._muI, r + self._mu * hraw)
             hl = hraw.tolist()
             floor = self._spin_floor
-            flown = [i for i in range(4) if detl[i] > 0.0 or omb[i] > floor]
+            # Only a rotor turning fast enough is judged: at a few tens of
+            # rad/s (stopped by its case, or starting again) it makes a few
+            # mN, and any model error reads as a large change of h.
+            seen = [omb[i] > self._obs_floor for i in range(4)]
+            flown = [i for i in range(4) if seen[i]]
             top = max(max((hl[i] for i in flown), default=1.0), 1e-6)
-            est = np.array([0.0 if (detl[i] <= 0.0 and omb[i] <= floor)
-                            else min(1.0, max(-1.0, hl[i] / top)) for i in range(4)])
+            est = np.array([min(1.0, max(-1.0, hl[i] / top)) if seen[i]
+                            else (0.0 if (detl[i] <= 0.0 and omb[i] <= floor) else estl0[i])
+                            for i in range(4)])
             z[self._P] = P.reshape(-1)
             z[self._R] = r
             z[self._HRAW] = hraw
@@ -354,8 +363,9 @@ class ResidualDetector(LeafSystem):
         sres = z[self._SRES].tolist()
         cnt = z[self._CNT]
         slow = [self.telemetry and abs(sres[i]) > self.speed_threshold for i in range(4)]
-        low = [estl[i] < self.threshold or slow[i] for i in range(4)]
-        gone = [estl[i] < self.hstar or slow[i] for i in range(4)]
+        seen = [omb[i] > self._obs_floor for i in range(4)]
+        low = [(estl[i] < self.threshold and seen[i]) or slow[i] for i in range(4)]
+        gone = [(estl[i] < self.hstar and seen[i]) or slow[i] for i in range(4)]
         for i in range(4):
             cnt[i] = cnt[i] + 1 if (low[i] and detl[i] > 0.0) else 0
             cnt[4 + i] = cnt[4 + i] + 1 if (gone[i] and detl[i] > 0.0) else 0

@@ -204,9 +204,18 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors,
                                                plant.get_specific_force_output_port())
         sensed = measured.GetOutputPort("measured_state")
+        if config.sensors.attitude_filter:
+            from .sensors.attitude_filter import AttitudeFilter
+            sp = config.sensors
+            att_filter = b.AddNamedSystem("attitude_filter", AttitudeFilter(
+                1.0 / sp.imu_rate_hz, sp.attitude_filter_gain, sp.attitude_filter_bias_gain,
+                1.0 / sp.mocap_rate_hz))
+            b.Connect(sensed, att_filter.GetInputPort("measured_state"))
+            sensed = att_filter.GetOutputPort("filtered_state")
     if cp.detector == "residual":
         if measured is not None:
-            imu, force = sensed, measured.GetOutputPort("specific_force")
+            imu = measured.GetOutputPort("measured_state")
+            force = measured.GetOutputPort("specific_force")
         else:  # noiseless measurements, sampled as the sensors would be
             hs = b.AddNamedSystem("imu_sample", ZeroOrderHold(det_period, 17))
             hf = b.AddNamedSystem("accel_sample", ZeroOrderHold(det_period, 3))
@@ -331,6 +340,9 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
             hold = diagram.GetSubsystemByName(name)
             hold.SetVectorState(hold.GetMyContextFromRoot(context),
                                 state if name == "imu_sample" else force0)
+    if diagram.HasSubsystemNamed("attitude_filter"):
+        af = diagram.GetSubsystemByName("attitude_filter")
+        af.reset(af.GetMyContextFromRoot(context), state[6:10])
     if handles.measured_state is not None:
         from .sensors.measurement import seed_sensors
         seed_sensors(context, handles.measured_state, handles.sensor_sources,

@@ -282,7 +282,9 @@ class ResidualDetector(LeafSystem):
         detl = det.tolist()
         lost = tuple(i + 1 for i in range(4) if detl[i] <= 0.0)
         z = context.get_discrete_state(self._f).get_value().copy()
-        om_a, om_b = z[27:31], z[31:35]  # at the previous and the current sample
+        # Modelled speeds at the two samples the measurements read now were
+        # taken at (every held input is one period old at an update).
+        om_a, om_b = z[27:31], z[31:35]
         age = z[self._AGE]
         hraw = z[self._HRAW]
         est = context.get_discrete_state(self._est).get_value().copy()
@@ -348,10 +350,12 @@ class ResidualDetector(LeafSystem):
             z[self._HRAW] = hraw
             if self.telemetry:
                 z[self._SRES] = lam * z[self._SRES] + (1 - lam) * (x[13:17] - om_b)
-        # Propagate the motor model with the command held over the next interval.
+        # Propagate the motor model over the interval that just ended, with
+        # the command held over it.  At the first update (the start) nothing
+        # has been applied yet: the held command is the one about to be.
         c = np.clip(cmd, 0.0, vp.max_rotor_speed)
         z[27:31] = om_b
-        z[31:35] = om_b + self._alpha * (c - om_b)
+        z[31:35] = om_b + self._alpha * (c - om_b) if age > 0 else om_b
         z[self._W0] = w
         z[self._AGE] = age + 1
         ds.set_value(self._est, est)

@@ -49,6 +49,14 @@ class SensorParams:
     position_noise_std: float = 0.0005
     velocity_noise_std: float = 0.01
     attitude_noise_std: float = 0.002
+    # The controllers read the attitude of a complementary filter on the
+    # gyro and the motion capture (sensors/attitude_filter.py) instead of
+    # the motion-capture attitude held between its samples; its gains: the
+    # share of the attitude error corrected per motion-capture sample [-]
+    # and the bias correction per radian of error [rad/s / rad].
+    attitude_filter: bool = False
+    attitude_filter_gain: float = 0.1
+    attitude_filter_bias_gain: float = 0.25
     # Rotor-speed telemetry (ESC feedback) on or off, its rate [Hz] and
     # noise per sample [rad/s].
     telemetry: bool = True
@@ -61,6 +69,14 @@ class SensorParams:
         for name in ("imu_rate_hz", "mocap_rate_hz", "telemetry_rate_hz"):
             check_number(f"sensors.{name}", getattr(self, name), 0.0, 1e5, lo_open=True,
                          unit="Hz")
+        for name in ("telemetry", "attitude_filter"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"sensors.{name} = {getattr(self, name)!r}: allowed true or "
+                                 "false")
+        check_number("sensors.attitude_filter_gain", self.attitude_filter_gain, 0.0, 1.0,
+                     lo_open=True)
+        check_number("sensors.attitude_filter_bias_gain", self.attitude_filter_bias_gain, 0.0,
+                     100.0)
         if not isinstance(self.telemetry, bool):
             raise ValueError(f"sensors.telemetry = {self.telemetry!r}: allowed true or false")
         for name, unit in (("gyro_noise_std", "rad/s"), ("gyro_bias_std", "rad/s"),

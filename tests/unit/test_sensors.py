@@ -110,3 +110,38 @@ def test_bad_sensor_settings_name_the_field(tmp_path, text, fragment):
     p.write_text(text)
     with pytest.raises(ConfigError, match=fragment.replace(".", r"\.")):
         load_config(p)
+
+
+def test_attitude_filter_tracks_a_spinning_vehicle_between_motion_capture_samples():
+    """Rotor 4 lost, spinning at 16.6 rad/s: the motion-capture attitude held
+    for up to 10 ms lags by ~0.12 rad rms; the gyro-propagated filter stays
+    within a few mrad (measured 0.9 mrad), and learns the gyro bias."""
+    cfg = Config()
+    cfg.sensors.enabled = True
+    cfg.sensors.attitude_filter = True
+    d, h = build_closed_loop(cfg, initial_failed=[4], log=False)
+    sim, ctx = start_simulator(cfg, d, h, start_state(cfg, (0, 0, 3), [4]))
+    sim.Initialize()
+    af = d.GetSubsystemByName("attitude_filter")
+    feeds = {(s.get_name(), int(i)): src.get_name() for (s, i), (src, _) in
+             d.connection_map().items()}
+    a = h.attitude_controllers[(4,)]
+    assert feeds[(a.get_name(), int(a.GetInputPort("state").get_index()))] == "attitude_filter"
+
+    def angle(q, p):
+        q, p = q / np.linalg.norm(q), p / np.linalg.norm(p)
+        return 2 * np.arccos(min(1.0, abs(float(q @ p))))
+    ef, em = [], []
+    for k in range(1, 1501):
+        sim.AdvanceTo(k * 0.002 - 1e-6)  # what the controller reads at the next sample
+        x = h.plant.get_state_output_port().Eval(h.plant.GetMyContextFromRoot(ctx))
+        f = af.GetOutputPort("filtered_state").Eval(af.GetMyContextFromRoot(ctx))
+        m = h.measured_state.GetOutputPort("measured_state").Eval(
+            h.measured_state.GetMyContextFromRoot(ctx))
+        if k > 500:
+            ef.append(angle(f[6:10], x[6:10]))
+            em.append(angle(m[6:10], x[6:10]))
+    assert np.sqrt(np.mean(np.square(em))) > 0.08
+    assert np.sqrt(np.mean(np.square(ef))) < 0.003
+    bias = af.GetMyContextFromRoot(ctx).get_discrete_state(0).get_value()[4:7]
+    assert np.max(np.abs(bias - h.measured_state.gyro_bias)) < 0.006

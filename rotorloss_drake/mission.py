@@ -117,9 +117,10 @@ def _hold_point(t, x, window: float = 1.0):
 
 
 def _first_strike(world, segments, radius, interval):
-    """(time [s], what) of the hull's first contact with a pillar or wall
-    along the flown segments, or (None, None).  Ground contact is judged by
-    the landing/crash logic, not here."""
+    """(time [s], what) of the hull's first contact with a pillar, wall or
+    moving obstacle (where it really is at that time) along the flown
+    segments, or (None, None).  Ground contact is judged by the
+    landing/crash logic, not here."""
     t = np.concatenate([s[1] for s in segments])
     x = np.concatenate([s[2] for s in segments], axis=1)
     order = np.argsort(t, kind="stable")
@@ -128,10 +129,213 @@ def _first_strike(world, segments, radius, interval):
     walls = world.clearance(p, radius)
     pill = world.pillar_clearance(p, radius)
     bad = np.flatnonzero(air & (walls < 0))
-    if len(bad) == 0:
-        return None, None
-    k = int(bad[0])
-    return float(t[k]), ("pillar" if pill[k] < 0 else "wall")
+    hit = (float(t[bad[0]]), "pillar" if pill[bad[0]] < 0 else "wall") if len(bad) else None
+    if world.moving_obstacles:
+        tm, c = _moving_clearance(world, t, p, radius)
+        ok = tm >= 0  # the dense samples' rows
+        pz = np.interp(tm, t, p[:, 2])
+        mb = np.flatnonzero((c < 0) & (pz > radius) & ok)
+        if len(mb) and (hit is None or tm[mb[0]] < hit[0]):
+            hit = (float(tm[mb[0]]), "moving_obstacle")
+    return hit if hit is not None else (None, None)
+
+
+def _moving_clearance(world, t, p, radius, dt: float = 0.01):
+    """Times (M,) [s] every ``dt`` over the flight (t (N,), p (N, 3)) and the
+    hull's clearance to the movers where they really are then [m] (M,)."""
+    from .planning.movers import true_clearance
+    t, i = np.unique(t, return_index=True)
+    p = p[i]
+    tm = np.union1d(np.arange(t[0], t[-1], dt), t)
+    xy = np.column_stack([np.interp(tm, t, p[:, 0]), np.interp(tm, t, p[:, 1])])
+    return tm, true_clearance(world.movers, tm, xy, radius)
+
+
+class _Watch:
+    """Sensing and obstacle replanning along the mission (worlds with
+    moving obstacles): the flight is simulated in chunks of
+    ``planner.sense_interval`` s; between chunks the movers within
+    ``world.sensing_range`` are sensed (position and velocity, predicted at
+    constant velocity), the remaining plan is checked against them in space
+    and time, and a blocked plan makes the vehicle hold and replan."""
+
+    def __init__(self, config, world, seed, replans, info, tree):
+        self.config, self.world, self.seed = config, world, seed
+        self.pp = config.planner
+        self.radius = config.vehicle.radius
+        self.replans, self.info = replans, info
+        self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
+        self.n_obstacle = 0
+        self.known = set()
+        info["sensed"] = []  # [{time, mover}] each time a mover comes into range
+        info["obstacle_replans"] = []
+
+    def sense(self, xy, t):
+        from .planning.movers import sense
+        preds = sense(self.world.movers, xy, t, self.world.sensing_range, self.pp.mover_horizon)
+        now = {p.index for p in preds}
+        for i in sorted(now - self.known):
+            self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})
+        self.known = now
+        return preds
+
+    def remaining(self, plan, xy, k_prev):
+        """Index of the plan sample nearest to ``xy`` at or after ``k_prev``
+        (within its next 30 s)."""
+        if len(plan) == 0:
+            return 0
+        w = np.flatnonzero(plan[k_prev:, 0] <= plan[k_prev, 0] + 30.0) + k_prev
+        d = np.hypot(plan[w, 1] - xy[0], plan[w, 2] - xy[1])
+        return int(w[int(np.argmin(d))])
+
+    def route_blocked(self, preds, plan, k, t, delta) -> bool:
+        """Is the plan from sample k on (its times moved so that sample k is
+        now, ``t``), blocked by the predictions in space and time?"""
+        from .planning.movers import predicted_clearance
+        if not preds or len(plan) == 0:
+            return False
+        rest = plan[k:]
+        eta = t + rest[:, 0] - rest[0, 0]
+        near = eta <= t + self.pp.mover_horizon
+        if not np.any(near):
+            return False
+        c = predicted_clearance(preds, eta[near], rest[near, 1:3],
+                                self.radius + delta + 0.5 * self.pp.mover_margin,
+                                0.5 * self.pp.mover_time_tolerance)
+        return bool(np.min(c) < 0)
+
+    def hold_threatened(self, preds, xy, t, delta) -> bool:
+        """Would holding at ``xy`` from ``t`` over the hold time meet a predicted mover?"""
+        from .planning.movers import predicted_clearance
+        if not preds:
+            return False
+        ts = t + np.linspace(0.0, self.pp.mover_hold_time + self.pp.mover_time_tolerance, 20)
+        c = predicted_clearance(preds, ts, np.repeat(np.asarray(xy, float)[None], len(ts), 0),
+                                self.radius + delta + self.pp.mover_margin,
+                                self.pp.mover_time_tolerance)
+        return bool(np.min(c) < 0)
+
+    def replan(self, failed, node, hold_xy, t, preds, progress=None):
+        """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
+        repairing the latest tree by the predicted sweeps.  Returns the
+        CasePlan or None."""
+        from .planning.planner import plan_case, prune_tree, steer_for
+        pp = self.pp
+        steer = steer_for(self.config, failed, self.world.altitude)
+        guides = np.zeros((0, 2))
+        pruned = 0
+        if self.tree is not None:
+            tr = dc.replace(self.tree, valid=list(self.tree.valid))
+            guides, pruned = prune_tree(tr, self.world, self.radius, pp.clearance_margin,
+                                        pp.check_interval, sweeps=preds)
+        root = steer.as_library_node(node, hold_xy)
+        k = self.n_obstacle
+        self.n_obstacle += 1
+        seed = int(np.random.default_rng([self.seed, 13, k]).integers(0, 2 ** 31))
+        self.replans.append({"time": round(float(t), 3), "reason": "obstacle"})
+        t0 = time.perf_counter()
+        cfg = dc.replace(self.config, planner=dc.replace(pp, rrt=dc.replace(
+            pp.rrt, max_time=min(pp.rrt.max_time, pp.mover_plan_time))))
+        # Four rotors: the route's failure-aware margin first, then the plain one.
+        margins = [None]
+        if not failed and root.frame is not None and \
+                (self.info.get("route_margin_m") or 0) > pp.clearance_margin:
+            margins = [self.info["route_margin_m"], None]
+        try:
+            for m in margins:
+                rp = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=seed,
+                               root=root, guides=guides, predictions=preds,
+                               start_time=float(t), progress=progress, margin=m)
+                if rp.result.success:
+                    break
+        except ValueError as e:  # e.g. the vehicle is inside a pillar's clearance
+            self.info["obstacle_replans"].append({"time": float(t), "success": False,
+                                                  "message": str(e)})
+            return None
+        self.info["obstacle_replans"].append({
+            "time": round(float(t), 3), "success": rp.result.success,
+            "nodes": rp.result.tree.n, "pruned": pruned, "guides": len(guides),
+            "root_matches_converged_hover": steer.last_match["matched"],
+            "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
+            "path": rp.result.waypoints.tolist() if rp.result.success else []})
+        if not rp.result.success:
+            return None
+        self.tree = rp.result.tree
+        return rp
+
+    def fly(self, failed, node, t0, waypoints, plan, delta, until, segments, label,
+            failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None):
+        """Fly ``waypoints`` from ``node`` at ``t0`` to ``until`` [s] (or the goal,
+        or the ground), sensing between chunks; replan when the plan (rows t,
+        x, y, z with times from t0) is blocked.  Appends the flown pieces to
+        ``segments``.  Returns (end NodeState, time [s], reason: "arrived",
+        "ground contact" or "time")."""
+        from .planning.execute import ChunkedFlight
+        from .planning.planner import waypoint_targets
+        pp = self.pp
+        plan = np.asarray(plan, float).reshape(-1, 4)
+        wps = np.asarray(waypoints, float).reshape(-1, 2)
+
+        def leg(wp, hold, start, tt):
+            return ChunkedFlight(self.config, self.world, failed, start, wp, delta,
+                                 failures=failures, t0=tt, hold_on_failure=bool(failures),
+                                 stop_at_goal=stop_at_goal and not hold,
+                                 track_yaw_offset=yaw)
+        fl = leg(wps, False, node, t0)
+        k, t, mode, hold_xy, t_hold, t_retry = 0, t0, "plan", None, 0.0, -np.inf
+        while True:
+            reason = fl.advance_to(min(t + pp.sense_interval, until))
+            t = fl.time
+            if reason is not None or t >= until - 1e-9:
+                segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
+                return fl.node(), t, reason or "time"
+            if t >= t_fail:  # the failure hold: the transition owns the vehicle
+                continue
+            cur = fl.node()
+            preds = self.sense(cur.x[0:2], t)
+            if mode == "plan":
+                k = self.remaining(plan, cur.x[0:2], k)
+                if self.n_obstacle >= pp.max_obstacle_replans or \
+                        not self.route_blocked(preds, plan, k, t, delta):
+                    continue
+                # Blocked: hold where the vehicle is.
+                wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]
+                segments.append((label, *fl.trajectory()))
+                hold_xy, t_hold, mode = cur.x[0:2].copy(), t, "hold"
+                fl = leg(hold_xy[None, :], True, cur, t)
+                label = "replanned path (mover)"
+                continue
+            # Holding: replan once the hover has converged, after the hold
+            # time, or at once if the hold point itself is threatened.
+            from .planning.planner import steer_for
+            steer = steer_for(self.config, failed, self.world.altitude)
+            if t < t_retry:
+                continue
+            steer.as_library_node(cur, hold_xy)
+            threat = self.hold_threatened(preds, hold_xy, t, delta)
+            if not (steer.last_match["matched"] or t - t_hold >= pp.mover_hold_time or threat):
+                continue
+            rp = self.replan(failed, cur, hold_xy, t, preds, progress)
+            if rp is None:
+                if self.n_obstacle >= pp.max_obstacle_replans:
+                    segments.append(("hold (mover)", *fl.trajectory()))
+                    fl, mode = leg(wps, False, fl.node(), t), "plan"
+                    plan = np.zeros((0, 4))
+                    continue
+                # Hold on; retry after the hold time (threatened: a quarter of it).
+                t_retry = t + (0.25 if threat else 1.0) * pp.mover_hold_time
+                continue
+            segments.append(("hold (mover)", *fl.trajectory()))
+            wps = waypoint_targets(rp)
+            if len(wps) == 0:
+                wps = np.asarray(rp.goal, float)[None, :]
+            f = rp.result.flight()
+            plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
+                np.zeros((0, 4))
+            k, mode = 0, "plan"
+            if not failures and len(f):  # after the loss: time for the new plan
+                until = max(until, t + 2.0 * (f[-1, 0] - f[0, 0]) + 20.0)
+            fl = leg(wps, False, fl.node(), t)
 
 
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
@@ -162,9 +366,28 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     info["failure_in_exposure"] = in_intervals(t_fail, info["exposed_intervals_s"], 0.1)
     tr = cp.transition
     t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + pp.settle_after_transition
-    tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta, t_end,
-                                             yaw_offset(config))
-    segments = [("route (four rotors) and failure", tA, xA)]
+    replans = []  # [{time, reason}]
+    watch = _Watch(config, world, seed, replans, info, healthy_tree) \
+        if world.moving_obstacles else None
+    if watch is None:
+        tA, xA, end, flags, t_now = _route_phase(config, world, route, failures, pp.min_delta,
+                                                 t_end, yaw_offset(config))
+        segments = [("route (four rotors) and failure", tA, xA)]
+    else:
+        from . import dynamics
+        segments = []
+        x0 = np.array(dynamics.hover_state(config.vehicle,
+                                           (route[0][0], route[0][1], world.altitude)))
+        end, t_now, why = watch.fly((), NodeState(x0, x0[0:6].copy()), 0.0, route,
+                                    np.column_stack([rp0.t, rp0.x[0:3].T]), pp.min_delta, t_end,
+                                    segments, "route (four rotors) and failure",
+                                    failures=failures, t_fail=t_fail, yaw=yaw_offset(config),
+                                    stop_at_goal=False, progress=progress)
+        tA = np.concatenate([sg[1] for sg in segments])
+        xA = np.concatenate([sg[2] for sg in segments], axis=1)
+        o = np.argsort(tA, kind="stable")
+        tA, xA = tA[o], xA[:, o]
+        flags = {"crashed": why == "ground contact", "done": why == "arrived"}
     i0 = int(np.searchsorted(tA, t_fail))
     if i0 < len(tA):
         w = (tA >= t_fail) & (tA <= t_fail + 3.0)
@@ -192,6 +415,13 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         if hit and outcome in ("reached_goal", "landed"):
             outcome = "crashed"
         info.update(extra)
+        info["min_clearance_moving_m"] = None
+        if world.moving_obstacles:
+            tt = np.concatenate([s[1] for s in segments])
+            o = np.argsort(tt, kind="stable")
+            _, cm = _moving_clearance(world, tt[o], allx[0:3, o].T, radius)
+            info["min_clearance_moving_m"] = float(np.min(cm))
+        info["replans"] = replans
         info["collision"] = hit
         info["strike_time_s"] = t_hit
         info["strike_with"] = what
@@ -232,9 +462,15 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     info["calibration_time_s"] = time.perf_counter() - tc
     t0 = time.perf_counter()
     guides = np.zeros((0, 2))
+    preds = None
+    if watch is not None:  # the movers known now, and the latest tree
+        preds = watch.sense(end.x[0:2], t_now)
+        healthy_tree = None if watch.tree is None else \
+            dc.replace(watch.tree, valid=list(watch.tree.valid))
     if healthy_tree is not None:
         guides, pruned = prune_tree(healthy_tree, world, radius,
-                                    steer.delta + pp.clearance_margin, pp.check_interval)
+                                    steer.delta + pp.clearance_margin, pp.check_interval,
+                                    sweeps=preds or ())
         info["tree_repair"] = {"healthy_nodes": healthy_tree.n, "pruned": pruned,
                                "reused_as_guides": len(guides)}
     start_xy = end.x[0:2].copy()
@@ -247,8 +483,14 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     hold_xy = _hold_point(tA, xA)
     root = steer.as_library_node(end, hold_xy)
     info["root_matches_converged_hover"] = steer.last_match
-    rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
-                   progress=progress, guides=guides)
+    replans.append({"time": round(float(t_now), 3), "reason": "rotor_loss"})
+    if watch is None:
+        rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
+                       progress=progress, guides=guides)
+    else:
+        rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
+                       progress=progress, guides=guides, predictions=preds, start_time=t_now)
+        watch.tree = rp.result.tree
     replan_time = time.perf_counter() - t0
     info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
                  "delta_m": rp.steer.delta, "replan_path": rp.result.waypoints.tolist()})
@@ -258,6 +500,19 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     if len(fl) < 2:  # the vehicle already holds within the goal tolerance
         return finish("reached_goal", note="the failure came at the goal: held there",
                       goal_error_m=float(np.hypot(*(end.x[0:2] - np.asarray(world.goal)))))
+    if watch is not None:
+        n0 = len(segments)
+        e_end, t_e, why = watch.fly(
+            lost.failed, end, t_now, waypoint_targets(rp),
+            np.column_stack([fl[:, 0] - fl[0, 0] + t_now, fl[:, 1:4]]), rp.steer.delta,
+            t_now + 2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, segments,
+            "replanned path (rotors lost)", progress=progress)
+        if why == "ground contact":
+            flags["ground"] = float(t_e)
+            return finish("crashed")
+        err = float(np.linalg.norm(e_end.x[0:3] - np.array([*world.goal, world.altitude])))
+        info["segments_after_loss"] = len(segments) - n0
+        return finish("reached_goal" if why == "arrived" else "crashed", goal_error_m=err)
     ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
                  duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
     segments.append(("replanned path (rotors lost)", ex.t, ex.x))

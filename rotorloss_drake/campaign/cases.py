@@ -80,6 +80,7 @@ def make_task(campaign, case_id: int) -> dict:
             "versions": versions()}
     if spec.mission:
         task["world_text"] = campaign.worlds[p["world"]]
+        task["campaign_seed"] = int(spec.seed)  # the movers' generator
     return task
 
 
@@ -125,6 +126,8 @@ def input_row(task) -> dict:
                                       "route_fraction")})
     row["case_id"] = task["case_id"]
     row["failed"] = ",".join(map(str, p["failed"]))
+    if p.get("movers"):
+        row["movers"] = int(p["movers"])
     axis = p.get("body_rate_axis")
     if axis is not None:
         w = p["body_rate"] * np.asarray(axis)
@@ -164,6 +167,9 @@ def _fly_single(task, base) -> CaseFlight:
     p = task["params"]
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
+    if cfg.sensors.enabled:  # each case its own noise, from the seed and the case id
+        cfg.sensors.seed = int(np.random.SeedSequence(
+            [int(cfg.sensors.seed), int(task["case_id"])]).generate_state(1)[0])
     vehicle = plant_vehicle(cfg.vehicle, p)
     real = vehicle or cfg.vehicle
     heading = math.radians(p["heading_deg"])
@@ -196,6 +202,12 @@ def _fly_single(task, base) -> CaseFlight:
         "speed_at_failure_m_s": float(np.linalg.norm(x[3:6, i0])) if failed_in_flight
         else None,
         "position_control": feasible,
+        "detector": m["detector"],
+        "detected_rotors": ",".join(map(str, m["detected_rotors"])),
+        "detected_faulty": ",".join(map(str, m["detected_faulty"])),
+        "detection_delay_s": _finite(m["detection_delay_s"]),
+        "false_alarms": int(m["false_alarms"]),
+        "isolation_correct": m["isolation_correct"],
     })
     row["outcome"] = flight_outcome(
         crashed=bool(res.crashed) or not failed_in_flight, position_control=feasible,
@@ -214,6 +226,13 @@ def _fly_mission(task, base) -> CaseFlight:
     p = task["params"]
     path, wkey = _world_file(task["world_text"])
     world = load_world(path)
+    if p.get("movers"):  # moving obstacles: seeded by (campaign seed, case id) alone
+        from ..planning.movers import random_movers
+        rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+            int(task.get("campaign_seed", 0)), spawn_key=(int(task["case_id"]), 1))))
+        world.moving_obstacles = random_movers(world, int(p["movers"]),
+                                               list(p["mover_speed_range"]), rng)
+        world.validate(base.vehicle.radius)
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
     seed = int(p["route_seed"])
@@ -249,6 +268,15 @@ def _fly_mission(task, base) -> CaseFlight:
         "failure_in_exposure": info.get("failure_in_exposure"),
         "outcome": mission_outcome(r.outcome),
     })
+    if world.moving_obstacles:
+        import json
+        row.update({
+            "movers": len(world.moving_obstacles),
+            "mover_speed_max": max(m["speed"] for m in world.moving_obstacles),
+            "moving_obstacles": json.dumps(world.moving_obstacles, separators=(",", ":")),
+            "min_clearance_moving_m": _finite(info.get("min_clearance_moving_m")),
+            "obstacle_replans": sum(1 for e in info.get("replans", [])
+                                    if e["reason"] == "obstacle")})
     path_xy = info.get("replan_path") or None
     return CaseFlight(row, sim_s, t, x, failures, cfg.vehicle, world, path_xy)
 

@@ -43,6 +43,17 @@ COLUMNS = (
     ("strike_with", "str"), ("strike_time_s", "float"), ("failure_in_exposure", "bool"),
     ("route_time_s", "float"),
     ("wall_s", "float"), ("error", "str"),
+    # Missions with moving obstacles (issue 13): the movers' count, fastest
+    # speed and definitions (JSON), the closest approach to one [m], the
+    # obstacle replans, and the number of strikes by kind.
+    ("movers", "int"), ("mover_speed_max", "float"), ("moving_obstacles", "str"),
+    ("min_clearance_moving_m", "float"), ("obstacle_replans", "int"),
+    # Failure detection (issue 10; single flights): the detector, the lost
+    # set it decided, every rotor it declared faulty, the delay from the
+    # failure to the decision [s], rotors declared that did not fail, and
+    # whether the decided lost set is the true one.
+    ("detector", "str"), ("detected_rotors", "str"), ("detected_faulty", "str"),
+    ("detection_delay_s", "float"), ("false_alarms", "int"), ("isolation_correct", "bool"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.

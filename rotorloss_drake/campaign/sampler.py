@@ -22,14 +22,14 @@ from .spec import INTEGER_RANGES, CampaignSpec
 # The order of the uniform draws of every case (append new factors at the end).
 DRAWS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay", "mass_scale",
          "inertia_scale", "thrust_coefficient_scale", "body_rate", "body_rate_axis_z",
-         "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction")
+         "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers")
 # Factors varied by a grid, in the order of its digits (fastest first).
 GRID_FACTORS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay",
                 "mass_scale", "inertia_scale", "thrust_coefficient_scale", "body_rate",
-                "altitude", "world", "route_seed", "route_fraction")
+                "altitude", "world", "route_seed", "route_fraction", "movers")
 FLIGHT_FACTORS = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
                   "thrust_coefficient_scale", "body_rate", "altitude")
-MISSION_FACTORS = ("world", "route_seed", "route_fraction")
+MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers")
 
 
 def case_rng(seed: int, case_id: int) -> np.random.Generator:
@@ -57,6 +57,8 @@ def _applies(spec: CampaignSpec, name: str) -> bool:
 
 def _from_uniform(spec: CampaignSpec, name: str, u: float):
     v = _choices(spec, name)
+    if not v:  # movers left out: none
+        return 0 if name == "movers" else None
     if name in ("failed", "world"):
         return v[min(int(u * len(v)), len(v) - 1)]
     lo, hi = (v[0], v[0]) if len(v) == 1 else (v[0], v[1])
@@ -70,6 +72,8 @@ def grid_levels(spec: CampaignSpec, name: str) -> list:
     v = _choices(spec, name)
     if not _applies(spec, name):
         return [None]
+    if not v:  # movers left out: none
+        return [0]
     if name in ("failed", "world"):
         return v
     if len(v) == 1 or v[0] == v[1] or spec.grid_levels == 1:
@@ -103,6 +107,9 @@ def case_parameters(spec: CampaignSpec, case_id: int) -> dict:
         for name in GRID_FACTORS:
             p[name] = _from_uniform(spec, name, u[name]) if _applies(spec, name) else None
     p["failed"] = tuple(int(r) for r in p["failed"])
+    if spec.mission:
+        p["movers"] = int(p["movers"] or 0)
+        p["mover_speed_range"] = [float(x) for x in spec.factors.mover_speed]
     if not spec.mission:
         z = 2.0 * u["body_rate_axis_z"] - 1.0
         phi = 2.0 * math.pi * u["body_rate_axis_phi"]

@@ -87,6 +87,12 @@ class Factors:
     world: List[str] = dc.field(default_factory=list)
     route_seed: List[int] = _f(0, 999)
     route_fraction: List[float] = _f(0.0, 1.0)
+    # Missions only: how many moving obstacles (random shuttles crossing the
+    # start-goal line, rotorloss_drake.planning.movers.random_movers) are added
+    # to the world, [lo, hi] or [n]; empty: none.  Each one's speed is uniform
+    # in mover_speed [m/s].
+    movers: List[int] = dc.field(default_factory=list)
+    mover_speed: List[float] = _f(0.3, 1.0)
 
 
 @dc.dataclass
@@ -143,12 +149,14 @@ RANGES = {
     "altitude": (0.5, 1000.0, "m"),
     "route_fraction": (0.0, 1.0, ""),
     "route_seed": (0, 2**32 - 1, ""),
+    "movers": (0, 10, ""),
+    "mover_speed": (0.0, 10.0, "m/s"),
 }
-INTEGER_RANGES = ("route_seed",)
+INTEGER_RANGES = ("route_seed", "movers")
 # Factors of single flights only, and of missions only.
 FLIGHT_ONLY = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
                "thrust_coefficient_scale", "body_rate", "altitude")
-MISSION_ONLY = ("world", "route_seed", "route_fraction")
+MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed")
 
 
 @dc.dataclass
@@ -264,8 +272,8 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
     _check_rotor_sets(f.failed, where)
     for name in RANGES:
         v = getattr(f, name)
-        if name == "detection_delay" and not v and name not in given:
-            continue  # the configuration's delay
+        if name in ("detection_delay", "movers") and not v and name not in given:
+            continue  # the configuration's delay; no movers
         _check_range(name, v, where)
     if "world" in given and not f.world:
         raise SpecError(f"{where}: factors.world = []: empty; list world names or files "
@@ -278,7 +286,8 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
             raise SpecError(f"{where}: factors.{bad[0]} does not apply to a mission campaign "
                             "(mission: true): the route sets the flight state and the "
                             "missions fly the nominal vehicle; mission factors are failed, "
-                            "detection_delay, world, route_seed, route_fraction")
+                            "detection_delay, world, route_seed, route_fraction, movers, "
+                            "mover_speed")
     else:
         bad = sorted(given & set(MISSION_ONLY))
         if bad:

@@ -94,7 +94,9 @@ def run(args, config, outputs):
         "vehicle_radius_m": config.vehicle.radius,
         "flight": np.round(flight, 4).tolist(),
         "world": {"bounds": world.bounds, "pillars": world.pillars, "start": world.start,
-                  "goal": world.goal, "altitude": world.altitude},
+                  "goal": world.goal, "altitude": world.altitude,
+                  "moving_obstacles": world.moving_obstacles,
+                  "sensing_range": world.sensing_range},
         "seed": args.seed,
     }
     out.update({k: v for k, v in r.info.items()})
@@ -127,6 +129,10 @@ def format_human(r):
              f"route exposure {r['exposure']:.2f} (failure "
              f"{'inside' if r['failure_in_exposure'] else 'outside'} it); transition swing "
              f"{r.get('transition_excursion_m') or 0.0:.2f} m"]
+    if r.get("min_clearance_moving_m") is not None:
+        n_obs = sum(1 for e in r["replans"] if e["reason"] == "obstacle")
+        lines.append(f"moving obstacles: closest approach {r['min_clearance_moving_m']:.3f} m; "
+                     f"{n_obs} obstacle replan(s)")
     if r.get("strike_time_s") is not None:
         lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
     if "touchdown_speed_m_s" in r:

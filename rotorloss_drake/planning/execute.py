@@ -67,3 +67,69 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
     return Execution(t, x, end, fl.reason == "arrived", fl.reason == "ground contact",
                      bool(np.all(clear >= 0)),
                      float(np.min(pillar)), float(np.linalg.norm(x[0:3, -1] - wps[last])))
+
+
+class ChunkedFlight:
+    """:func:`execute`'s closed loop, advanced in steps on one Simulator and
+    context (``AdvanceTo`` again and again), so that the caller can sense
+    between steps.  The same set-up and stop rules as :func:`execute`."""
+
+    def __init__(self, config: Config, world: World, failed: Sequence[int], start: NodeState,
+                 waypoints_xy, delta: float, speed_bound: Optional[float] = None,
+                 failures=(), t0: float = 0.0, hold_on_failure: bool = False,
+                 stop_at_goal: bool = True, track_yaw_offset: Optional[float] = None):
+        from pydrake.systems.framework import EventStatus
+
+        from ..run import FlightView
+        sb = config.planner.speed_bound if speed_bound is None else speed_bound
+        wps = np.column_stack([np.asarray(waypoints_xy, float).reshape(-1, 2),
+                               np.full(len(waypoints_xy), world.altitude)])
+        self.waypoints = wps
+        route = WaypointOptions(
+            wps, delta, sb, hold_on_failure,
+            hold_pillars=world.pillars if hold_on_failure else None,
+            hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls
+            else None,
+            hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)
+        self.d, self.h = build_closed_loop(config, failures=failures, initial_failed=failed,
+                                           log="state", route=route, name="execute_plan")
+        self.sim, self.ctx = start_simulator(config, self.d, self.h, start.x, start.filt, t0)
+        self.view = FlightView(self.h, self.ctx)
+        stops = [ground_contact()]
+        if stop_at_goal:
+            stops.append(arrived(wps[-1], delta, sb, last_waypoint=len(wps) - 1))
+        self.reason = None  # "arrived", "ground contact" once stopped
+
+        def monitor(_):
+            for cond in stops:
+                r = cond(self.view)
+                if r is not None:
+                    self.reason = r
+                    return EventStatus.ReachedTermination(self.h.plant, r)
+            return EventStatus.DidNothing()
+        self.sim.set_monitor(monitor)
+        self.sim.Initialize()
+        self.t0 = float(t0)
+
+    @property
+    def time(self) -> float:
+        return float(self.ctx.get_time())
+
+    def advance_to(self, t: float) -> Optional[str]:
+        """Advance to ``t`` [s] unless stopped; returns the stop reason or None."""
+        if self.reason is None and t > self.time:
+            self.sim.AdvanceTo(t)
+        return self.reason
+
+    def node(self) -> NodeState:
+        """The full state now (plant 17, filter 6)."""
+        return NodeState(self.view.x, self.view.filter_state())
+
+    def trajectory(self):
+        """Logged (t (N,), x (17, N)), the current state appended if newer."""
+        log = self.h.state_log.FindLog(self.ctx)
+        t, x = log.sample_times().copy(), log.data().copy()
+        if len(t) == 0 or t[-1] < self.time - 1e-12:
+            t = np.append(t, self.time)
+            x = np.column_stack([x, self.view.x]) if len(t) > 1 else self.view.x[:, None]
+        return t, x

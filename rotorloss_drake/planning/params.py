@@ -98,6 +98,26 @@ class PlannerParams:
     match_n: float = 0.02
     # Longest hover-and-land descent simulated [s].
     max_land_time: float = 30.0
+    # Moving obstacles (docs/planning.md, "Moving obstacles").  The mission
+    # simulates in chunks of sense_interval [s] and senses between them.
+    sense_interval: float = 0.2
+    # A sensed mover is predicted at constant velocity for this long [s].
+    mover_horizon: float = 10.0
+    # Planned edges keep delta + mover_margin [m] beyond the hull from where a
+    # predicted mover is within mover_time_tolerance [s] of the edge's time;
+    # the running check of the remaining route uses half of each (hysteresis:
+    # a fresh plan is not blocked at once).
+    mover_margin: float = 0.3
+    mover_time_tolerance: float = 1.5
+    # On a blocked route the vehicle holds where it is until its state is the
+    # converged hover (library flights apply), at most this long [s], then
+    # replans; a failed replan is retried after a further hold of this long.
+    mover_hold_time: float = 3.0
+    # At most this many obstacle replans per mission [-] (then the last plan is flown on).
+    max_obstacle_replans: int = 12
+    # Wall-time budget of one obstacle replan [s] (a root that is not the
+    # converged hover makes every FLY a simulation).
+    mover_plan_time: float = 2.0
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -147,6 +167,15 @@ class PlannerParams:
             check_number(*self._field(name), 0.0, 1e3)
         check_number("planner.max_land_time", self.max_land_time, 0.0, 600.0, lo_open=True,
                      unit="s")
+        for name, hi in (("sense_interval", 10.0), ("mover_horizon", 600.0),
+                         ("mover_hold_time", 600.0), ("mover_plan_time", MAX_PLAN_TIME)):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
+                         unit="s")
+        check_number("planner.mover_time_tolerance", self.mover_time_tolerance, 0.0, 600.0,
+                     unit="s")
+        check_number("planner.mover_margin", self.mover_margin, 0.0, 100.0, unit="m")
+        check_number("planner.max_obstacle_replans", self.max_obstacle_replans, 0, 1000,
+                     integer=True)
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls"):
             label, value = self._field(name)

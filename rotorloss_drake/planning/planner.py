@@ -13,7 +13,7 @@ from ..config import Config, KeyedCache, dataclass_key
 from ..failure_cases import FailureCase
 from .rrt import PlanResult, plan
 from .steer import SimulatorSteer
-from .world import World, WorldError
+from .world import World, WorldError, densify
 
 
 @dc.dataclass
@@ -100,6 +100,32 @@ def edge_checker(world: World, radius: float, interval: float, margin: float = 0
     return edge_free
 
 
+def moving_edge_checker(static_free, predictions, radius: float, clearance: float,
+                        time_tolerance: float, interval: float):
+    """A time-aware check of a flown edge: ``static_free(res)`` and, at each
+    sample time of the flight (started at ``t0`` [s]), a clearance of at
+    least ``clearance`` [m] beyond the hull of ``radius`` from where each
+    predicted mover is within ``time_tolerance`` s of that time
+    (:func:`.movers.predicted_clearance`); an edge that starts closer than
+    that keeps at least half the clearance it starts with.  ``edge_free(res, t0)``."""
+    from .movers import predicted_clearance
+
+    def edge_free(res, t0):
+        if not static_free(res):
+            return False
+        if not predictions:
+            return True
+        tr = res.trajectory
+        t = t0 + (tr[:, 0] - tr[0, 0])
+        pts = densify(np.column_stack([t, tr[:, 1:3]]), interval)  # time rides along
+        d = predicted_clearance(predictions, pts[:, 0], pts[:, 1:3], radius, time_tolerance)
+        # An edge that starts closer than ``clearance`` (the vehicle is already
+        # that close) may leave: it keeps at least half the clearance it starts with.
+        d0 = float(d[0])
+        return bool(np.all(d >= (clearance if d0 >= clearance else 0.5 * d0) - 1e-9))
+    return edge_free
+
+
 def waypoint_targets(cp: "CasePlan") -> np.ndarray:
     """The set-points the solution's FLYs flew to (the node's hover centre for
     a reused flight, else the node's position), root excluded."""
@@ -108,14 +134,21 @@ def waypoint_targets(cp: "CasePlan") -> np.ndarray:
                      for i in cp.result.path[1:]], dtype=float).reshape(-1, 2)
 
 
-def prune_tree(tree, world, radius, keep_clearance, interval):
+def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
     """Invalidate healthy-tree nodes whose edge (or an ancestor's) comes
-    closer than ``keep_clearance`` to an obstacle.  Returns surviving xy."""
+    closer than ``keep_clearance`` to an obstacle - a pillar or wall, or the
+    capsule a predicted mover sweeps over its horizon (``sweeps``: a list of
+    :class:`.movers.Prediction`; space only).  Returns surviving xy and the
+    number pruned."""
+    from .movers import swept_clearance
     bad = set()
     for i in range(1, tree.n):
         e = tree.edges[i]
-        if e is not None and not world.segment_free(e[:, 1:4], radius + keep_clearance,
-                                                    interval):
+        if i in bad or e is None:
+            continue
+        if not world.segment_free(e[:, 1:4], radius + keep_clearance, interval) or (
+                sweeps and np.any(swept_clearance(sweeps, densify(e[:, 1:3], interval),
+                                                  radius + keep_clearance) < 0)):
             bad.update(tree.descendants(i))
     for i in bad:
         tree.valid[i] = False
@@ -124,12 +157,16 @@ def prune_tree(tree, world, radius, keep_clearance, interval):
 
 def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=None,
               root=None, tree=None, progress=None, guides=None,
-              margin: float | None = None) -> CasePlan:
+              margin: float | None = None, predictions=None,
+              start_time: float | None = None) -> CasePlan:
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
     NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
     ``planner.clearance_margin``) beyond the hull; ``seed`` (default
-    ``planner.rrt.seed``) seeds the planner.  Raises WorldError for a bad
-    start/goal."""
+    ``planner.rrt.seed``) seeds the planner.  With ``start_time`` [s] (the
+    root's mission time) the edges are checked, time-aware, against the
+    predicted movers ``predictions`` too (the case's delta +
+    ``planner.mover_margin`` beyond the hull, ``planner.mover_time_tolerance``
+    s either side).  Raises WorldError for a bad start/goal."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
@@ -140,12 +177,16 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     st = steer_for(config, failed, world.altitude)
     if root is None:
         root = st.root(start)
-    settings = config.planner.rrt_settings(seed, max(config.planner.rrt.goal_tolerance, st.delta))
-    res = plan(start, root, goal, st, sampler(world, radius, guides, config.planner.guide_bias),
-               edge_checker(world, radius, config.planner.check_interval,
-                            config.planner.clearance_margin if margin is None else margin),
-               settings, tree=tree,
-               progress=progress)
+    pp = config.planner
+    settings = pp.rrt_settings(seed, max(pp.rrt.goal_tolerance, st.delta))
+    free = edge_checker(world, radius, pp.check_interval,
+                        pp.clearance_margin if margin is None else margin)
+    if start_time is not None:
+        free = moving_edge_checker(free, list(predictions or []), radius,
+                                   st.delta + pp.mover_margin, pp.mover_time_tolerance,
+                                   pp.check_interval)
+    res = plan(start, root, goal, st, sampler(world, radius, guides, pp.guide_bias), free,
+               settings, tree=tree, progress=progress, start_time=start_time)
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
 
 

@@ -7,7 +7,11 @@ The planner knows nothing of physics: it is given
   :mod:`rotorloss_drake.planning.steer`); the new node is the state actually
   reached, not the target.
 - ``sample(rng) -> xy``: a free-space sampler (goal bias is the planner's).
-- ``edge_free(result) -> bool``: collision check of the flown segment.
+- ``edge_free(result) -> bool``: collision check of the flown segment; with
+  a ``start_time`` (a time-aware check, e.g. against predicted moving
+  obstacles) ``edge_free(result, t0) -> bool``, where ``t0`` [s] is the
+  time the flight leaves its parent node: the root is at ``start_time``
+  and each node's time is its parent's plus its edge's duration.
 
 Seeded (``numpy.random.Generator``), budgeted (iterations and wall time):
 it never hangs and reports "no path within budget" with its statistics.
@@ -67,14 +71,16 @@ class Tree:
     payload: List[Any]
     edges: List[np.ndarray]  # trajectory (N, 4) of the edge into node i (None for roots)
     valid: List[bool]
+    # Arrival time of each node [s] (the root's start time + the edge durations).
+    time: List[float] = dc.field(default_factory=list)
 
     @staticmethod
-    def rooted(xy, payload, capacity=1024) -> "Tree":
+    def rooted(xy, payload, capacity=1024, t0: float = 0.0) -> "Tree":
         t = Tree(np.zeros((capacity, 2)), 0, [], [], [], [], [])
-        t.add(np.asarray(xy, float), payload, -1, 0.0, None)
+        t.add(np.asarray(xy, float), payload, -1, 0.0, None, t0)
         return t
 
-    def add(self, xy, payload, parent, cost, edge) -> int:
+    def add(self, xy, payload, parent, cost, edge, t=None) -> int:
         if self.n == len(self.xy):
             self.xy = np.vstack([self.xy, np.zeros_like(self.xy)])
         self.xy[self.n] = xy
@@ -83,6 +89,10 @@ class Tree:
         self.payload.append(payload)
         self.edges.append(edge)
         self.valid.append(True)
+        if t is None:
+            t = (self.time[parent] + float(edge[-1, 0] - edge[0, 0])
+                 if parent >= 0 and edge is not None and len(edge) else 0.0)
+        self.time.append(float(t))
         self.n += 1
         return self.n - 1
 
@@ -160,16 +170,27 @@ def extend(v_xy, u_xy, step):
 
 def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
          edge_free: Callable, settings: PlannerSettings, tree: Optional[Tree] = None,
-         progress: Optional[Callable] = None) -> PlanResult:
+         progress: Optional[Callable] = None,
+         start_time: Optional[float] = None) -> PlanResult:
     """RRT_FLY from ``start`` to ``goal``; RRT* when ``settings.rrt_star``.
 
     ``tree``: continue from an existing (repaired) tree whose root is the
     start (tree repair).  ``progress(i, n_iter)`` is called per iteration.
+    ``start_time`` [s]: the root's time; edges are then checked by
+    ``edge_free(result, t_parent)`` (time-aware).  RRT*'s rewiring moves a
+    subtree's times without re-checking it: use plain RRT_FLY there.
     """
     s = settings
     rng = np.random.default_rng(s.seed)
     goal = np.asarray(goal_xy, float)
-    tree = tree or Tree.rooted(start_xy, start_payload)
+    tree = tree or Tree.rooted(start_xy, start_payload,
+                               t0=0.0 if start_time is None else float(start_time))
+    if start_time is None:
+        def free(res, j):
+            return edge_free(res)
+    else:
+        def free(res, j):
+            return edge_free(res, tree.time[j])
     t_start = time.perf_counter()
     simulated = rejected = 0
     best_goal = None
@@ -201,7 +222,7 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
             continue
         res = steer(tree.payload[v], w)
         simulated += 1
-        if not (res.reached and edge_free(res)):
+        if not (res.reached and free(res, v)):
             rejected += 1
             continue
         parent, cost, edge, payload, xy = v, tree.cost[v] + res.cost, res.trajectory, \
@@ -213,10 +234,10 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
                     continue
                 r2 = steer(tree.payload[j], w)
                 simulated += 1
-                if r2.reached and edge_free(r2) and tree.cost[j] + r2.cost < cost:
+                if r2.reached and free(r2, j) and tree.cost[j] + r2.cost < cost:
                     parent, cost, edge, payload, xy = j, tree.cost[j] + r2.cost, \
                         r2.trajectory, r2.payload, r2.xy
-                elif not (r2.reached and edge_free(r2)):
+                elif not (r2.reached and free(r2, j)):
                     rejected += 1
         k = tree.add(xy, payload, parent, cost, edge)
         if s.rrt_star:
@@ -227,13 +248,16 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
                     continue
                 r3 = steer(tree.payload[k], tree.xy[j])
                 simulated += 1
-                if r3.reached and edge_free(r3) and tree.cost[k] + r3.cost < tree.cost[j]:
+                if r3.reached and free(r3, k) and tree.cost[k] + r3.cost < tree.cost[j]:
                     delta = tree.cost[k] + r3.cost - tree.cost[j]
+                    dt = (tree.time[k] + float(r3.trajectory[-1, 0] - r3.trajectory[0, 0])
+                          - tree.time[j])
                     tree.parent[j] = k
                     tree.edges[j] = r3.trajectory
                     for m in tree.descendants(j):
                         tree.cost[m] += delta
-                elif not (r3.reached and edge_free(r3)):
+                        tree.time[m] += dt
+                elif not (r3.reached and free(r3, k)):
                     rejected += 1
         if math.hypot(*(xy - goal)) <= s.goal_tolerance:
             if best_goal is None or cost < tree.cost[best_goal]:

@@ -38,9 +38,23 @@ class World:
     # Route of the healthy mission [[x, y], ...]; empty = plan one.
     route: List[List[float]] = dc.field(default_factory=list)
     name: str = "world"
+    # Moving obstacles {radius [m], speed [m/s], waypoints [[x, y], ...] [m]}
+    # (rotorloss_drake.planning.movers): unknown until sensed.
+    moving_obstacles: List[dict] = dc.field(default_factory=list)
+    # A mover is known while its surface is within this distance of the vehicle [m].
+    sensing_range: float = 3.0
 
     def __post_init__(self):
         self._p = np.array(self.pillars, dtype=float).reshape(-1, 3)
+        self._movers = None
+
+    @property
+    def movers(self):
+        """The moving obstacles as :class:`~.movers.Mover` (checked by :meth:`validate`)."""
+        if self._movers is None:
+            from .movers import movers_of
+            self._movers = movers_of(self.moving_obstacles)
+        return self._movers
 
     # -- validation ---------------------------------------------------------
     def validate(self, radius: float) -> None:
@@ -72,6 +86,8 @@ class World:
                              "waypoints (or [] to plan one)")
         for i, p in enumerate(self.route):
             self.check_point(p, radius, f"world route[{i}]")
+        check_movers(self.moving_obstacles, self.sensing_range, b, "world")
+        self._movers = None
 
     def check_point(self, xy, radius: float, name: str = "point") -> None:
         """Raise WorldError if the plane point ``xy`` is not free."""
@@ -120,6 +136,49 @@ class World:
         return bool(np.all(self.clearance(xyz, radius) >= 0.0))
 
 
+def check_movers(movers, sensing_range, bounds, where: str) -> None:
+    """Raise WorldError naming the first bad moving obstacle or sensing range."""
+    if not (is_finite(sensing_range) and 0 < sensing_range <= 1000):
+        raise WorldError(f"{where} sensing_range = {short(sensing_range)}: must be a finite "
+                         "number > 0 and <= 1000 m")
+    if not isinstance(movers, (list, tuple)):
+        raise WorldError(f"{where} moving_obstacles = {short(movers)}: need a list of "
+                         "{radius, speed, waypoints} (or [])")
+    keys = ("radius", "speed", "waypoints")
+    for i, m in enumerate(movers):
+        here = f"{where} moving_obstacles[{i}]"
+        if not isinstance(m, dict):
+            raise WorldError(f"{here} = {short(m)}: need a mapping with keys radius [m], "
+                             "speed [m/s], waypoints [[x, y], ...]")
+        extra = sorted(set(m) - set(keys), key=str)
+        if extra:
+            raise WorldError(f"{here}: unknown key {short(extra[0])}: allowed keys are "
+                             f"{', '.join(keys)}")
+        missing = [k for k in keys if k not in m]
+        if missing:
+            raise WorldError(f"{here} has no {missing[0]!r}: need radius [m], speed [m/s], "
+                             "waypoints [[x, y], ...]")
+        r, v, wps = m["radius"], m["speed"], m["waypoints"]
+        if isinstance(r, bool) or not (is_finite(r) and 0 < r <= 100):
+            raise WorldError(f"{here}.radius = {short(r)}: must be a finite number > 0 and "
+                             "<= 100 m")
+        if isinstance(v, bool) or not (is_finite(v) and 0 <= v <= 100):
+            raise WorldError(f"{here}.speed = {short(v)}: must be a finite number >= 0 and "
+                             "<= 100 m/s")
+        if not isinstance(wps, (list, tuple)) or len(wps) == 0:
+            raise WorldError(f"{here}.waypoints = {short(_plain(wps))}: need a non-empty list "
+                             "of [x, y] (one waypoint: standing still)")
+        for j, p in enumerate(wps):
+            if not (isinstance(p, (list, tuple, np.ndarray)) and len(p) == 2
+                    and all(is_finite(x) and not isinstance(x, bool) for x in p)):
+                raise WorldError(f"{here}.waypoints[{j}] = {short(_plain(p))}: need two finite "
+                                 "numbers [x, y]")
+            if not (bounds[0] <= p[0] <= bounds[1] and bounds[2] <= p[1] <= bounds[3]):
+                raise WorldError(f"{here}.waypoints[{j}] ({p[0]:g}, {p[1]:g}) is outside the "
+                                 f"workspace x in [{bounds[0]:g}, {bounds[1]:g}], y in "
+                                 f"[{bounds[2]:g}, {bounds[3]:g}]")
+
+
 def densify(xyz: np.ndarray, max_gap: float) -> np.ndarray:
     """Insert points so consecutive ones are at most ``max_gap`` apart."""
     if len(xyz) < 2:
@@ -140,7 +199,8 @@ def _plain(v):
 
 
 def load_world(path=None) -> World:
-    """A world from YAML (keys: bounds, pillars, start, goal, altitude, route, name).
+    """A world from YAML (keys: bounds, pillars, start, goal, altitude, route,
+    name, moving_obstacles, sensing_range).
 
     Read by the strict reader (size cap, UTF-8, no aliases or duplicate
     keys); every key's type is checked (a list of 6 numbers for ``bounds``,
@@ -171,9 +231,21 @@ def load_world(path=None) -> World:
     if "altitude" in data and not is_finite(data["altitude"]):
         raise WorldError(f"{where} is malformed: altitude = {short(data['altitude'])}: must "
                          "be a finite number [m]")
+    if "sensing_range" in data and (isinstance(data["sensing_range"], bool)
+                                    or not is_finite(data["sensing_range"])):
+        raise WorldError(f"{where} is malformed: sensing_range = "
+                         f"{short(data['sensing_range'])}: must be a finite number [m]")
+    bounds = data.get("bounds") or World().bounds
+    check_movers(data.get("moving_obstacles") or [], data.get("sensing_range", 3.0), bounds,
+                 where + ":")
+    if "moving_obstacles" in data:
+        data["moving_obstacles"] = [{"radius": float(m["radius"]), "speed": float(m["speed"]),
+                                     "waypoints": [[float(x) for x in p] for p in m["waypoints"]]}
+                                    for m in data["moving_obstacles"] or []]
     data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route") else
+                v if k == "moving_obstacles" else
                 [float(x) for x in v] if isinstance(v, list) else
-                float(v) if k == "altitude" else v) for k, v in data.items()}
+                float(v) if k in ("altitude", "sensing_range") else v) for k, v in data.items()}
     w = World(**data)
     w.name = data.get("name", os.path.splitext(os.path.basename(os.fspath(path)))[0])
     return w

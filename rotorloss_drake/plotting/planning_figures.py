@@ -55,3 +55,38 @@ def plot_mission(world, segments, path_out, title=""):
         if len(xy):
             ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=2.0, label=label, zorder=3)
     return _finish(fig, ax, world, title, path_out)
+
+
+def plot_mission_movers(world, result, path_out, title=""):
+    """A mission among moving obstacles: the flight by phase, each mover's
+    loop (dashed) and its disc where it was at each replan (numbered), and
+    the vehicle at each replan (black cross)."""
+    import numpy as np
+    from matplotlib.patches import Circle
+    fig, ax = _field_axes(world)
+    colours = {"route": "tab:blue", "hold": "tab:red", "replanned path (mover)": "tab:purple",
+               "replanned path (rotors lost)": "tab:green"}
+    seen = set()
+    for label, t, x in result.segments:
+        key = next((k for k in colours if label.startswith(k)), "route")
+        ax.plot(x[0], x[1], color=colours[key], lw=2.0, zorder=3,
+                label=None if label in seen else label)
+        seen.add(label)
+    t_all = np.concatenate([s[1] for s in result.segments])
+    x_all = np.concatenate([s[2] for s in result.segments], axis=1)
+    o = np.argsort(t_all, kind="stable")
+    t_all, x_all = t_all[o], x_all[:, o]
+    for i, m in enumerate(world.movers):
+        loop = np.vstack([m.waypoints, m.waypoints[:1]])
+        ax.plot(loop[:, 0], loop[:, 1], "--", color="tab:orange", lw=1.0, zorder=2)
+    for k, e in enumerate(result.info.get("replans", [])):
+        tr = e["time"]
+        px, py = np.interp(tr, t_all, x_all[0]), np.interp(tr, t_all, x_all[1])
+        ax.plot(px, py, "kx", ms=8, zorder=5)
+        ax.annotate(f"{k + 1}: {e['reason']} {tr:.1f} s", (px, py), fontsize=7,
+                    xytext=(4, 4), textcoords="offset points", zorder=6)
+        for m in world.movers:
+            p = m.position(tr)
+            ax.add_patch(Circle(p, m.radius, color="tab:orange", alpha=0.5, zorder=4))
+            ax.annotate(str(k + 1), p, fontsize=7, ha="center", va="center", zorder=6)
+    return _finish(fig, ax, world, title, path_out)

@@ -62,7 +62,7 @@ from ..run import FlightView, start_simulator
 from ..simulate import start_state
 from .controls import LiveControls
 from .live_result import LiveEvent, LiveResult, flight_measures
-from .scene import draw_delta_ball, draw_tree, draw_world
+from .scene import draw_delta_ball, draw_movers, draw_tree, draw_world
 from .style import PLAN_PATH, PREFIX, VisualStyle, _color
 
 LIVE_PATH = PREFIX + "/live"
@@ -227,6 +227,8 @@ class LiveSession:
             return
         m, s = self.meshcat, self.style
         draw_world(m, self.world, s, camera=False)
+        # Moving obstacles move with the clock (shown, not avoided, in the live view).
+        draw_movers(m, self.world, 0.0, self.start_position[0:2], setup=True)
         p = self.start_position
         m.SetCameraPose(camera_position(self.world, p), p)
         m.Delete(PLAN_PATH)
@@ -529,6 +531,8 @@ class LiveSession:
             e.time = sw
         if self._route is not None:
             self._follow_route()
+        if self.world.moving_obstacles:
+            draw_movers(self.meshcat, self.world, self.time, self._view.x[0:2])
         self._readout()
         return True
 

@@ -12,7 +12,8 @@ import numpy as np
 
 from .. import dynamics
 from ..params import VehicleParams
-from .scene import draw_delta_ball, draw_path, draw_world, frame_points, frame_world
+from .scene import (draw_delta_ball, draw_movers, draw_path, draw_world, frame_points,
+                    frame_world)
 from .style import VisualStyle, _as_xyz
 from .vehicle import VehicleDrawer
 
@@ -153,11 +154,15 @@ def replay_flight(meshcat, t, x, health=None, vehicle: VehicleParams | None = No
     if tf[-1] < t[-1] - 1e-9:
         tf = np.append(tf, t[-1])
     xf = _resample(t, x, tf)
+    if world is not None:  # moving obstacles and the sensing range (issue 13)
+        draw_movers(meshcat, world, float(tf[0]), xf[0:2, 0], setup=True)
     meshcat.StartRecording(fps, True)
     wall0, k = _time.monotonic(), 0
     for j, tj in enumerate(tf):
         xj = xf[:, j]
         drawer.draw(float(tj), xj, health_at(float(tj)))
+        if world is not None:
+            draw_movers(meshcat, world, float(tj), xj[0:2], time=float(tj))
         if waypoints is not None and delta is not None:
             while k < len(waypoints) - 1 and \
                     np.linalg.norm(xj[dynamics.POS] - waypoints[k]) < delta:

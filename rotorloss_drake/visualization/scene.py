@@ -188,3 +188,45 @@ def draw_delta_ball(meshcat, center, radius: float, time: float | None = None,
 
 
 # -- replay of a logged flight ----------------------------------------------------------
+
+
+MOVERS_PATH = WORLD_PATH + "/movers"
+SENSING_PATH = WORLD_PATH + "/sensing_range"
+_MOVER_RGBA = (0.85, 0.35, 0.1, 0.85)  # orange: a moving obstacle
+_SENSING_RGBA = (0.1, 0.6, 0.9, 0.8)  # blue ring: what the vehicle can sense
+
+
+def draw_movers(meshcat, world, t: float = 0.0, vehicle_xy=None, time: float | None = None,
+                setup: bool = False) -> None:
+    """The world's moving obstacles (ceiling-high orange cylinders) where they
+    are at mission time ``t`` [s], and the sensing range (a blue ring of
+    ``world.sensing_range`` + each mover's radius is not drawn; the ring is
+    the range around the vehicle's centre ``vehicle_xy`` at the flight
+    altitude).  ``setup`` makes the objects; with ``time`` [s] the moves are
+    recorded (the saved HTML replay animates them)."""
+    movers = getattr(world, "movers", None) or []
+    if not movers:
+        return
+    b = [float(v) for v in world.bounds]
+    dz = b[5] - b[4]
+    if setup:
+        for i, m in enumerate(movers):
+            meshcat.SetObject(f"{MOVERS_PATH}/{i}", Cylinder(float(m.radius), dz),
+                              _color(_MOVER_RGBA))
+        a = np.linspace(0.0, 2 * np.pi, 73)
+        r = float(world.sensing_range)
+        ring = np.vstack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)])
+        meshcat.SetLine(SENSING_PATH, ring, 2.0, _color(_SENSING_RGBA))
+    for i, m in enumerate(movers):
+        p = m.position(float(t))
+        X = RigidTransform([float(p[0]), float(p[1]), b[4] + 0.5 * dz])
+        if time is None:
+            meshcat.SetTransform(f"{MOVERS_PATH}/{i}", X)
+        else:
+            meshcat.SetTransform(f"{MOVERS_PATH}/{i}", X, time + _RECORD_EPS)
+    if vehicle_xy is not None:
+        X = RigidTransform([float(vehicle_xy[0]), float(vehicle_xy[1]), float(world.altitude)])
+        if time is None:
+            meshcat.SetTransform(SENSING_PATH, X)
+        else:
+            meshcat.SetTransform(SENSING_PATH, X, time + _RECORD_EPS)

@@ -1,0 +1,206 @@
+"""Moving obstacles: their motion, what the vehicle senses of them, and
+their predicted sweep (pure numpy, no pydrake).
+
+A mover is a ceiling-high cylinder of ``radius`` [m] whose axis moves at
+constant ``speed`` [m/s] along the closed polyline through its
+``waypoints`` ([x, y] in the world frame W [m]), starting at
+``waypoints[0]`` at t = 0 and looping (the last waypoint joins the first).
+One waypoint (or speed 0) means it stands still.
+
+The vehicle knows a mover only while the mover's surface is within the
+world's ``sensing_range`` [m] of the vehicle's centre, and then with its
+current position and velocity.  The prediction is **constant velocity from
+the sensing instant** (:class:`Prediction`): the vehicle does not know the
+polyline.  It is refreshed at every sensing check, so a mover that turns
+at a corner is re-predicted within one check interval.
+"""
+
+import dataclasses as dc
+import math
+from typing import List, Sequence
+
+import numpy as np
+
+
+@dc.dataclass
+class Mover:
+    """One moving obstacle (see the module docstring)."""
+
+    radius: float  # [m]
+    speed: float  # [m/s]
+    waypoints: np.ndarray  # (K, 2) [m]
+
+    def __post_init__(self):
+        self.waypoints = np.asarray(self.waypoints, float).reshape(-1, 2)
+        closed = np.vstack([self.waypoints, self.waypoints[:1]])
+        self._seg = np.diff(closed, axis=0)  # (K, 2) segment vectors
+        self._len = np.hypot(self._seg[:, 0], self._seg[:, 1])  # (K,)
+        self._cum = np.concatenate([[0.0], np.cumsum(self._len)])  # (K+1,)
+        self.perimeter = float(self._cum[-1])
+
+    @property
+    def still(self) -> bool:
+        return self.speed == 0.0 or self.perimeter <= 1e-12
+
+    def _locate(self, t):
+        """Segment index (M,) and arc length into it [m] at times ``t`` (M,)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        s = np.mod(self.speed * t, self.perimeter)
+        k = np.searchsorted(self._cum, s, side="right") - 1
+        k = np.clip(k, 0, len(self._len) - 1)
+        # Zero-length segments (repeated waypoints) are skipped by searchsorted.
+        return k, s - self._cum[k]
+
+    def position(self, t) -> np.ndarray:
+        """Axis position [x, y] [m] at time(s) ``t`` [s]: (2,) for a scalar, else (M, 2)."""
+        scalar = np.ndim(t) == 0
+        t = np.atleast_1d(np.asarray(t, float))
+        if self.still:
+            out = np.repeat(self.waypoints[:1], len(t), axis=0)
+        else:
+            k, u = self._locate(t)
+            f = np.where(self._len[k] > 0, u / np.maximum(self._len[k], 1e-300), 0.0)
+            out = self.waypoints[k] + f[:, None] * self._seg[k]
+        return out[0] if scalar else out
+
+    def velocity(self, t) -> np.ndarray:
+        """Axis velocity [m/s] in W at time(s) ``t`` [s] (the segment's direction x speed)."""
+        scalar = np.ndim(t) == 0
+        t = np.atleast_1d(np.asarray(t, float))
+        if self.still:
+            out = np.zeros((len(t), 2))
+        else:
+            k, _ = self._locate(t)
+            out = self.speed * self._seg[k] / np.maximum(self._len[k], 1e-300)[:, None]
+        return out[0] if scalar else out
+
+
+def movers_of(defs: Sequence[dict]) -> List[Mover]:
+    """Movers from checked world definitions (``{radius, speed, waypoints}``)."""
+    return [Mover(float(d["radius"]), float(d["speed"]), np.asarray(d["waypoints"], float))
+            for d in defs]
+
+
+@dc.dataclass
+class Prediction:
+    """A sensed mover: position ``p`` [m] and velocity ``v`` [m/s] at the
+    sensing time ``t`` [s]; predicted at constant velocity for at most
+    ``horizon`` s after ``t`` (later it is not predicted at all)."""
+
+    index: int  # which mover
+    t: float
+    p: np.ndarray  # (2,)
+    v: np.ndarray  # (2,)
+    radius: float
+    horizon: float
+
+    def at(self, t) -> np.ndarray:
+        """Predicted axis position(s) (M, 2) at times ``t`` (M,) [s]."""
+        t = np.atleast_1d(np.asarray(t, float))
+        return self.p[None, :] + (t - self.t)[:, None] * self.v[None, :]
+
+    def sweep(self):
+        """The capsule it sweeps over the horizon: (start (2,), end (2,), radius [m])."""
+        return self.p.copy(), self.p + self.horizon * self.v, self.radius
+
+
+def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
+          horizon: float) -> List[Prediction]:
+    """The movers known at time ``t`` [s] to a vehicle at ``xy`` [m]: those whose
+    surface is within ``sensing_range`` [m] of it, with their current state."""
+    out = []
+    for i, m in enumerate(movers):
+        p = m.position(t)
+        if math.hypot(p[0] - xy[0], p[1] - xy[1]) - m.radius <= sensing_range:
+            out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon)))
+    return out
+
+
+def _point_segment_distance(q, a, b):
+    """Distance from points q (N, 2) to the segments a-b (N, 2 each) [m]."""
+    ab = b - a
+    L2 = np.sum(ab * ab, axis=1)
+    f = np.where(L2 > 0, np.sum((q - a) * ab, axis=1) / np.maximum(L2, 1e-300), 0.0)
+    f = np.clip(f, 0.0, 1.0)
+    return np.hypot(*(q - (a + f[:, None] * ab)).T)
+
+
+def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
+                        time_tolerance: float = 0.0) -> np.ndarray:
+    """Clearance [m] of a hull of ``radius`` at positions ``xy`` (N, 2) and
+    times ``t`` (N,) [s] to the predicted movers: per point, the least
+    distance to where a mover is predicted within ``time_tolerance`` s of
+    that time, less the radii.  Points beyond a prediction's horizon (or
+    before its sensing time less the tolerance) do not see it (+inf)."""
+    xy = np.atleast_2d(np.asarray(xy, float))
+    t = np.atleast_1d(np.asarray(t, float))
+    out = np.full(len(t), np.inf)
+    for p in preds:
+        lo = np.maximum(t - time_tolerance, p.t)
+        hi = np.minimum(t + time_tolerance, p.t + p.horizon)
+        ok = hi >= lo
+        if not np.any(ok):
+            continue
+        d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok]))
+        out[ok] = np.minimum(out[ok], d - p.radius - radius)
+    return out
+
+
+def true_clearance(movers: Sequence[Mover], t, xy, radius: float) -> np.ndarray:
+    """Clearance [m] of a hull of ``radius`` at ``xy`` (N, 2) and times ``t``
+    (N,) [s] to the movers where they really are (inf without movers)."""
+    xy = np.atleast_2d(np.asarray(xy, float))
+    out = np.full(len(xy), np.inf)
+    for m in movers:
+        p = m.position(np.asarray(t, float).reshape(-1))
+        out = np.minimum(out, np.hypot(*(xy - p).T) - m.radius - radius)
+    return out
+
+
+def swept_clearance(preds: Sequence[Prediction], xy, radius: float) -> np.ndarray:
+    """Clearance [m] of ``xy`` (N, 2) to the capsules the predictions sweep
+    over their horizon, regardless of time (what a tree repair prunes)."""
+    xy = np.atleast_2d(np.asarray(xy, float))
+    out = np.full(len(xy), np.inf)
+    for p in preds:
+        a, b, r = p.sweep()
+        d = _point_segment_distance(xy, np.repeat(a[None], len(xy), 0),
+                                    np.repeat(b[None], len(xy), 0))
+        out = np.minimum(out, d - r - radius)
+    return out
+
+
+def random_movers(world, n: int, speed_range, rng: np.random.Generator, radius: float = 0.4,
+                  keep_clear: float = 1.0, half_length=(2.0, 4.0)) -> List[dict]:
+    """``n`` shuttles crossing the world's start-goal line: each runs between
+    two points ``2 x half_length`` [m] apart through a point of the line
+    (a uniform fraction 0.2-0.8 of the way), at a uniform heading and a
+    speed uniform in ``speed_range`` [m/s], starting at a uniform point of
+    its loop.  Rejection-sampled (up to 1000 tries each) so that the path
+    keeps ``radius + keep_clear`` [m] from the start and the goal and stays
+    in the bounds (0.5 m in); seeded by ``rng`` only."""
+    b = world.bounds
+    s, g = np.asarray(world.start, float), np.asarray(world.goal, float)
+    out = []
+    for _ in range(int(n)):
+        for _try in range(1000):
+            c = s + rng.uniform(0.2, 0.8) * (g - s)
+            a = rng.uniform(0.0, math.pi)
+            h = rng.uniform(*half_length)
+            d = h * np.array([math.cos(a), math.sin(a)])
+            p0, p1 = c - d, c + d
+            lo = np.array([b[0] + 0.5, b[2] + 0.5])
+            hi = np.array([b[1] - 0.5, b[3] - 0.5])
+            p0, p1 = np.clip(p0, lo, hi), np.clip(p1, lo, hi)
+            q = np.vstack([s, g])
+            dist = _point_segment_distance(q, np.repeat(p0[None], 2, 0), np.repeat(p1[None], 2, 0))
+            if np.linalg.norm(p1 - p0) > 1.0 and np.all(dist >= radius + keep_clear):
+                break
+        v = float(rng.uniform(*speed_range)) if len(speed_range) == 2 else float(speed_range[0])
+        # Start anywhere on the loop: the first waypoint is that point.
+        f = rng.uniform(0.0, 2.0)
+        start = p0 + f * (p1 - p0) if f <= 1 else p1 + (f - 1) * (p0 - p1)
+        wps = [start, p1, p0] if f <= 1 else [start, p0, p1]
+        out.append({"radius": float(radius), "speed": round(v, 3),
+                    "waypoints": [[round(float(x), 3) for x in p] for p in wps]})
+    return out

@@ -1,0 +1,152 @@
+"""Moving obstacles (issue 13): the motion model, the world file's checks,
+sensing, the time-aware edge check, and missions that replan around movers."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rotorloss_drake.config import Config
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.mission import run_mission
+from rotorloss_drake.planning.movers import (Mover, Prediction, predicted_clearance, sense,
+                                             true_clearance)
+from rotorloss_drake.planning.planner import moving_edge_checker
+from rotorloss_drake.planning.rrt import SteerResult
+from rotorloss_drake.planning.world import World, WorldError, load_world
+
+
+def test_motion_model_against_hand_computed_positions():
+    # A 3 m x 4 m rectangle's corners at 0.5 m/s: perimeter 14 m, 28 s a loop.
+    m = Mover(0.3, 0.5, [[0, 0], [3, 0], [3, 4], [0, 4]])
+    assert m.perimeter == pytest.approx(14.0)
+    t = [0.0, 2.0, 6.0, 10.0, 15.0, 26.0, 28.0, 30.0]
+    want = [[0, 0], [1, 0], [3, 0], [3, 2], [2.5, 4], [0, 1], [0, 0], [1, 0]]
+    np.testing.assert_allclose(m.position(t), want, atol=1e-12)
+    np.testing.assert_allclose(m.velocity([1.0, 7.0, 15.0, 27.0]),
+                               [[0.5, 0], [0, 0.5], [-0.5, 0], [0, -0.5]], atol=1e-12)
+    # A scalar time gives one point; a shuttle (two waypoints) turns back.
+    s = Mover(0.3, 1.0, [[1, 1], [4, 1]])
+    np.testing.assert_allclose(s.position(4.0), [3, 1])
+    np.testing.assert_allclose(s.velocity(4.0), [-1, 0])
+    # One waypoint (or speed 0): standing still.
+    for still in (Mover(0.3, 1.0, [[2, 2]]), Mover(0.3, 0.0, [[2, 2], [5, 5]])):
+        np.testing.assert_allclose(still.position([0.0, 7.0]), [[2, 2], [2, 2]])
+        np.testing.assert_allclose(still.velocity(3.0), [0, 0])
+
+
+def test_sensing_range_and_constant_velocity_prediction():
+    m = Mover(0.5, 1.0, [[0, 5], [10, 5]])  # at (2, 5) at t = 2, moving +x
+    # Surface within 3 m of the vehicle: known; 3.01 m: not.
+    assert [p.index for p in sense([m], (2.0, 1.5), 2.0, 3.0, 10.0)] == [0]
+    assert sense([m], (2.0, 1.49), 2.0, 3.0, 10.0) == []
+    (p,) = sense([m], (2.0, 1.5), 2.0, 3.0, 10.0)
+    np.testing.assert_allclose(p.at([2.0, 5.0]), [[2, 5], [5, 5]])
+    # Clearance of a hull (0.25) at (5, 6) at t = 5: 1 m - 0.5 - 0.25; with a
+    # 1 s time tolerance the mover may be anywhere from (4, 5) to (6, 5) -
+    # still 1 m; at (7, 5) the tolerance brings it to 1 m away instead of 2.
+    c = predicted_clearance([p], [5.0, 5.0, 5.0], [[5, 6], [7, 5], [7, 5]], 0.25, 0.0)
+    np.testing.assert_allclose(c, [0.25, 1.25, 1.25])
+    c = predicted_clearance([p], [5.0], [[7, 5]], 0.25, 1.0)
+    np.testing.assert_allclose(c, [0.25])
+    # Beyond the horizon the prediction is not used.
+    assert predicted_clearance([p], [13.0], [[13, 5]], 0.25, 0.0)[0] == math.inf
+    # The truth: where the mover really is.
+    np.testing.assert_allclose(true_clearance([m], [2.0], [[2, 6]], 0.25), [0.25])
+
+
+def test_time_aware_edge_check_sees_the_mover_when_the_flight_passes():
+    # An edge from (0, 0) to (4, 0) in 4 s; a mover crossing x = 2 upward,
+    # at (2, 0) at t = 12.  Started at t0 = 10 the flight is at x = 2 at
+    # t = 12: blocked; started at t0 = 0 it passed long before: free.  A
+    # frozen snapshot at the sensing time (t = 0, mover at y = -12) would
+    # call both free.
+    pred = Prediction(0, 0.0, np.array([2.0, -12.0]), np.array([0.0, 1.0]), 0.3, 20.0)
+    tt = np.linspace(0.0, 4.0, 81)
+    traj = np.column_stack([tt, tt, 0 * tt, 3 + 0 * tt])
+    res = SteerResult(True, traj[-1, 1:3], None, traj, 4.0)
+    free = moving_edge_checker(lambda r: True, [pred], 0.25, 0.2, 0.5, 0.05)
+    assert not free(res, 10.0)
+    assert free(res, 0.0)
+    assert free(res, 20.0)
+
+
+@pytest.mark.parametrize("text, fragment", [
+    ("moving_obstacles: [{radius: -0.3, speed: 1, waypoints: [[1, 1]]}]",
+     "moving_obstacles[0].radius = -0.3"),
+    ("moving_obstacles: [{radius: 0.3, speed: -1, waypoints: [[1, 1]]}]",
+     "moving_obstacles[0].speed = -1"),
+    ("moving_obstacles: [{radius: 0.3, speed: .nan, waypoints: [[1, 1]]}]",
+     "moving_obstacles[0].speed = nan"),
+    ("moving_obstacles: [{radius: 0.3, speed: 1, waypoints: []}]",
+     "moving_obstacles[0].waypoints = []"),
+    ("moving_obstacles: [{radius: 0.3, speed: 1, waypoints: [[1, 1], [13, 2]]}]",
+     "moving_obstacles[0].waypoints[1] (13, 2) is outside the workspace"),
+    ("moving_obstacles: [{radius: 0.3, speed: 1, waypoints: [[1, .nan]]}]",
+     "moving_obstacles[0].waypoints[0] = [1, nan]"),
+    ("moving_obstacles: [{radius: 0.3, speed: 1}]", "has no 'waypoints'"),
+    ("moving_obstacles: [{radius: 0.3, speed: 1, waypoints: [[1, 1]], colour: red}]",
+     "unknown key 'colour'"),
+    ("sensing_range: -1", "sensing_range = -1"),
+])
+def test_bad_mover_definitions_are_one_line_errors_exit_2(tmp_path, capsys, text, fragment):
+    from rotorloss_drake.cli import main
+    path = tmp_path / "w.yaml"
+    path.write_text("pillars: []\n" + text + "\n")
+    with pytest.raises(WorldError) as e:
+        load_world(path).validate(0.25)
+    assert fragment in str(e.value) and "\n" not in str(e.value)
+    assert main(["mission", "--world", str(path), "--json"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert fragment in err and len(err.splitlines()) == 1
+
+
+def test_example_world_has_two_crossing_movers():
+    w = load_world("rotorloss_drake/worlds/movers.yaml")
+    w.validate(0.25)
+    assert len(w.movers) == 2 and w.sensing_range == 3.0
+
+
+def _world(movers, **kw):
+    return World(bounds=[0, 8, 0, 5, 0, 6], pillars=[[4.0, 4.3, 0.5]], start=[1.0, 2.0],
+                 goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], moving_obstacles=movers,
+                 sensing_range=3.0, name="movers_test", **kw)
+
+
+def test_a_blocked_route_triggers_an_obstacle_replan(capsys, tmp_path):
+    # A mover standing still on the route, unknown until sensed: the vehicle
+    # holds, replans around it and reaches the goal; the loss comes late.
+    w = _world([{"radius": 0.4, "speed": 0.0, "waypoints": [[4.0, 2.0]]}])
+    r = run_mission(Config(), w, [RotorFailure([4], 30.0)], seed=0)
+    reasons = [e["reason"] for e in r.info["replans"]]
+    assert "obstacle" in reasons
+    assert r.info["sensed"][0]["mover"] == 0
+    assert r.outcome == "reached_goal", r.info.get("strike_with")
+    assert r.info["min_clearance_moving_m"] > 0
+
+
+def test_two_crossing_movers_and_a_rotor_loss_reach_the_goal(capsys, tmp_path):
+    w = _world([{"radius": 0.3, "speed": 0.3, "waypoints": [[3.0, 0.6], [3.0, 3.6]]},
+                {"radius": 0.3, "speed": 0.3, "waypoints": [[5.5, 3.6], [5.5, 0.6]]}])
+    r = run_mission(Config(), w, [RotorFailure([4], 6.0)], seed=0)
+    assert [e["reason"] for e in r.info["replans"]].count("rotor_loss") == 1
+    assert r.outcome == "reached_goal", (r.outcome, r.info.get("replan_message"))
+    assert r.min_clearance_m > 0 and r.info["min_clearance_moving_m"] > 0
+    assert r.info["strike_time_s"] is None
+
+
+def test_mission_json_reports_movers(capsys, tmp_path):
+    from rotorloss_drake.cli import main
+    path = tmp_path / "w.yaml"
+    path.write_text("bounds: [0, 8, 0, 5, 0, 6]\npillars: [[4.0, 4.3, 0.5]]\nstart: [1, 2]\n"
+                    "goal: [7, 2]\nroute: [[1, 2], [7, 2]]\n"
+                    "moving_obstacles: [{radius: 0.4, speed: 0, waypoints: [[4, 2]]}]\n")
+    assert main(["mission", "--world", str(path), "--failed", "4", "--failure-time", "30",
+                 "--json", "--quiet"]) == 0
+    out = json.loads(capsys.readouterr().out)  # strict JSON
+    assert out["world"]["moving_obstacles"] == [{"radius": 0.4, "speed": 0.0,
+                                                  "waypoints": [[4.0, 2.0]]}]
+    assert out["min_clearance_moving_m"] > 0
+    assert {e["reason"] for e in out["replans"]} <= {"obstacle", "rotor_loss"}
+    assert any(e["reason"] == "obstacle" for e in out["replans"])

@@ -17,6 +17,7 @@ def _args(name, tmp):
         "plan_rrt_fly.py": ["--out", str(tmp / "fig20.png")],
         "reproduce_figure.py": ["--out", str(tmp)],
         "replay_in_meshcat.py": ["--html", str(tmp / "replay.html")],
+        "movers_figure.py": [str(tmp / "mission_movers.png")],
     }.get(name, [])
 
 

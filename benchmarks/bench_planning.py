@@ -90,6 +90,34 @@ def exact_directions_check(bearings: int = 8):
               f"max {max(dirs):.2f} deg (nearest of {K} directions: {max(dirs_old):.2f} deg)")
 
 
+def exact_vs_quantised(seeds: int = 10):
+    """RRT_FLY with exact extension directions against the 16 quantised ones,
+    on the default field and three random fields, the same seeds: success,
+    nodes, path length and planning time (medians), per case."""
+    fields = [load_world()] + [random_field(12, np.random.default_rng(k)) for k in (1, 2, 3)]
+    names = ["default"] + [f"random (12 pillars, rng {k})" for k in (1, 2, 3)]
+    for case in [(4,), (2, 4)]:
+        cfgs = {}
+        for exact in (False, True):
+            cfg = Config()
+            cfg.planner.exact_directions = exact
+            steer_for(cfg, case, 3.0)  # calibrations before the clock
+            cfgs[exact] = cfg
+        for world, name in zip(fields, names):
+            for exact in (False, True):
+                rs = []
+                for seed in range(seeds):
+                    try:
+                        rs.append(plan_case(cfgs[exact], world, case, seed=seed).result)
+                    except ValueError:
+                        pass
+                if not rs:
+                    print(f"  lost {case} {name}: start or goal blocked")
+                    break
+                summarize(f"lost {case} {'exact' if exact else 'quantised'}"[:22], rs)
+            print(f"    ^ {name}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
@@ -97,9 +125,15 @@ def main():
                     help="only the no-reuse comparison (the speed issue's target)")
     ap.add_argument("--exact-directions-only", action="store_true",
                     help="only the exact-extension-direction check")
+    ap.add_argument("--exact-vs-quantised-only", action="store_true",
+                    help="only RRT_FLY with exact against quantised directions on the "
+                         "default and random fields")
     args = ap.parse_args()
     if args.exact_directions_only:
         exact_directions_check()
+        return
+    if args.exact_vs_quantised_only:
+        exact_vs_quantised(min(args.seeds, 10))
         return
     cfg = Config()
     # A denser random field (16 pillars against 10; seed 1 leaves a passage:

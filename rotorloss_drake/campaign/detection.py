@@ -17,9 +17,9 @@ from .tables import _pct, _sets
 
 def detection_table(rows) -> str:
     """Delay, isolation and false alarms by rotor set."""
-    lines = ["| lost | cases | detection delay median | p95 | max | isolation correct | "
-             "false alarms (cases) |",
-             "|---|---:|---:|---:|---:|---|---:|"]
+    lines = ["| lost | cases | detection delay median | p95 | max | over 0.1 s | "
+             "isolation correct | false alarms (cases) |",
+             "|---|---:|---:|---:|---:|---:|---|---:|"]
     for s in _sets(rows) + [None]:
         sub = [r for r in rows if (s is None or r["failed"] == s) and r["outcome"] != "error"]
         d = np.array([r["detection_delay_s"] for r in sub
@@ -28,8 +28,30 @@ def detection_table(rows) -> str:
         fa = sum(1 for r in sub if (r["false_alarms"] or 0) > 0)
         med, p95, mx = ((f"{1000 * np.median(d):.0f} ms", f"{1000 * np.percentile(d, 95):.0f} ms",
                          f"{1000 * np.max(d):.0f} ms") if len(d) else ("–", "–", "–"))
-        lines.append(f"| {s or 'all'} | {len(sub)} | {med} | {p95} | {mx} | "
+        slow = int(np.sum(d > 0.1))
+        lines.append(f"| {s or 'all'} | {len(sub)} | {med} | {p95} | {mx} | {slow} | "
                      f"{_pct(iso, len(sub))} | {fa} |")
+    return "\n".join(lines)
+
+
+def detection_findings(rows) -> str:
+    """Every case decided late (over 0.1 s), misisolated or with a false alarm."""
+    lines = ["| case | lost | decided | declared faulty | delay | false alarms | outcome | "
+             "speed at failure [m/s] | mass / inertia / thrust-coefficient scale |",
+             "|---:|---|---|---|---:|---:|---|---:|---|"]
+    for r in sorted(rows, key=lambda r: r["case_id"]):
+        d = r["detection_delay_s"]
+        if r["outcome"] == "error" or not ((d is not None and d > 0.1) or d is None or
+                                           not r["isolation_correct"] or r["false_alarms"]):
+            continue
+        sp = r["speed_at_failure_m_s"]
+        lines.append(
+            f"| {r['case_id']} | {r['failed']} | {r['detected_rotors'] or 'none'} | "
+            f"{r['detected_faulty'] or 'none'} | "
+            f"{'–' if d is None else f'{1000 * d:.0f} ms'} | {r['false_alarms']} | "
+            f"{r['outcome']} | {'–' if sp is None else f'{sp:.2f}'} | "
+            f"{r['mass_scale']:.3f} / {r['inertia_scale']:.3f} / "
+            f"{r['thrust_coefficient_scale']:.3f} |")
     return "\n".join(lines)
 
 
@@ -79,6 +101,8 @@ def main(argv=None):
         return 2
     named = [(d, ResultStore.reader(d).read_rows()) for d in argv]
     print(detection_table(named[0][1]))
+    print()
+    print(detection_findings(named[0][1]))
     if len(named) > 1:
         print()
         print(recovery_table(named))

@@ -216,14 +216,17 @@ def figure_sweep(doc, figures):
             axes[1].plot(hs, np.array(four) + 0.03 * (rotor - 2.5) + 0.2 * k * 0, mk,
                          color=f"C{rotor - 1}", ms=4, lw=1)
     hstar = doc["h_star"]
+    thr = doc["decision_threshold_default_sensors"]
     for ax in axes:
         ax.axvline(hstar, color="k", ls=":", lw=1)
+        ax.axvline(thr, color="0.5", ls="-.", lw=1)
         ax.set_xlabel("effectiveness h of the weak rotor [-]")
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("final position error after 8 s [m]")
     axes[0].set_yscale("log")
     axes[0].legend(fontsize=7)
-    axes[0].set_title(f"recovery over h (h* = {hstar:.3f}, dotted)", fontsize=9)
+    axes[0].set_title(f"recovery over h (h* = {hstar:.3f}, dotted; weak-rotor threshold "
+                      f"{thr:.3f}, dash-dot)", fontsize=9)
     axes[1].set_yticks([0, 1])
     axes[1].set_yticklabels(["lost-rotor case\n(rotor stopped)", "four rotors,\nmixer over h"])
     axes[1].set_title("controller flown at the end (o residual + noise, s oracle)", fontsize=9)
@@ -244,7 +247,13 @@ def main(argv=None):
     p.add_argument("--false-alarms-only", action="store_true")
     p.add_argument("--sweep-only", action="store_true")
     p.add_argument("--figures-only", action="store_true")
+    p.add_argument("--sweep-figure-only", action="store_true",
+                   help="redraw the sweep figure from OUT/partial_sweep.json")
     a = p.parse_args(argv)
+    if a.sweep_figure_only:
+        with open(os.path.join(a.out, "partial_sweep.json"), encoding="utf-8") as f:
+            print("wrote", figure_sweep(json.load(f), a.figures))
+        return
     if not (a.sweep_only or a.figures_only):
         s = run_false_alarms(a.out, flights=a.flights, workers=a.workers)["summary"]
         print(json.dumps(s))

@@ -30,3 +30,25 @@ def test_mission_tables_in_the_page_are_the_data():
     assert len(rows) == 200
     for table in mission_tables(rows).split("\n\n"):
         assert table in DOC
+
+
+def test_detection_tables_in_the_page_are_the_data():
+    """The residual-detection campaign and the same case ids flown with the
+    oracle (noisy and noiseless): docs/reliability.md, 'Detection from
+    measured signals'."""
+    from rotorloss_drake.campaign.detection import (detection_findings, detection_table,
+                                                    differing_cases, recovery_table)
+    fdi, oracle = _rows("inflight_fdi_run"), _rows("inflight_fdi_oracle_run")
+    assert len(fdi) == 600 and len(oracle) == 600
+    ids = {r["case_id"] for r in fdi}
+    paper = [r for r in _rows("inflight_run") if r["case_id"] in ids]
+    assert detection_table(fdi) in DOC
+    assert detection_findings(fdi) in DOC
+    named = [("residual, noisy", fdi), ("oracle, noisy", oracle), ("oracle, noiseless", paper)]
+    assert recovery_table(named) in DOC
+    assert differing_cases(named) in DOC
+    # The same case ids fly the same losses in all three.
+    by = {r["case_id"]: r for r in paper}
+    for r in fdi:
+        assert r["failed"] == by[r["case_id"]]["failed"]
+        assert r["speed"] == by[r["case_id"]]["speed"]

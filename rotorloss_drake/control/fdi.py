@@ -127,7 +127,7 @@ def decide(lost: tuple, new_faulty, suspect, allowed) -> tuple:
     ``lost``.
 
     In order: the union with the ``suspect`` rotors (below h* now, not yet
-    for long, or the opposite rotor of a new one below the weak threshold:
+    for long, or the opposite rotor of a new one, its last estimate below h*:
     a simultaneous loss seen a few samples apart), if it has a
     controller (``allowed``); the union; the new rotors alone (a revision:
     the earlier rotor was misisolated); else ``lost`` unchanged."""
@@ -386,7 +386,7 @@ class ResidualDetector(LeafSystem):
                 new[i] = min(1.0, max(estl[i], self.hstar))
         to_lose = [i + 1 for i in active if cnt[4 + i] >= pl]
         suspect = [i + 1 for i in active if gone[i] and cnt[4 + i] < pl]
-        # The rotor opposite a lost one, if its estimate is low too: an
+        # The rotor opposite a lost one, if its estimate is below h* too: an
         # opposing pair lost reads, on the roll, pitch and thrust rows, as a
         # uniform loss; only the weak yaw row tells it, so the second rotor
         # lags the first.  (A single loss leaves the opposite rotor the
@@ -394,10 +394,12 @@ class ResidualDetector(LeafSystem):
         # stop it, unseen, until its lambda ramp ~4 s later.
         # Its last estimate counts even if it is too slow to judge now (the
         # four-rotor loop may have turned it down against the yaw the pair's
-        # loss makes).
+        # loss makes).  Below h*, not the weak threshold: in a single loss
+        # the opposite rotor's estimate dips to ~0.6 for a few samples while
+        # the least squares sorts the shared roll (or pitch) row out.
         for r in to_lose:
             o = (r + 1) % 4 + 1  # the opposite rotor
-            if o - 1 in active and estl[o - 1] < self.threshold and o not in suspect:
+            if o - 1 in active and estl[o - 1] < self.hstar and o not in suspect:
                 suspect.append(o)
         new_lost = decide(lost, to_lose, suspect, self.allowed) if to_lose else lost
         t = context.get_time()

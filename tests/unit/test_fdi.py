@@ -221,3 +221,24 @@ def test_bad_detector_and_sensor_settings_name_the_field(tmp_path, text, fragmen
     r = _cli("simulate", "--duration", "1", "--config", str(p))
     assert r.returncode == 2 and fragment in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+TINY = str(__import__("pathlib").Path(__file__).resolve().parents[2] / "examples" / "campaigns"
+           / "tiny.yaml")
+
+
+def test_campaign_noise_and_detector_options_change_the_campaign_config():
+    r = _cli("campaign", TINY, "--case", "0", "--noise", "default",
+             "--detector", "residual", "--json")
+    assert r.returncode == 0, r.stderr
+    row = json.loads(r.stdout)
+    assert row["detector"] == "residual" and row["outcome"] != "error"
+    # Case 0 loses rotors 2, 4 at 1.3 m/s: rotor 4 is decided in 36 ms; its pair is one
+    # of the two-step decisions of docs/reliability.md (not within the 4 s flown).
+    assert row["detected_rotors"] and set(row["detected_rotors"].split(",")) <= \
+        set(row["failed"].split(","))
+    assert row["false_alarms"] == 0 and 0 < row["detection_delay_s"] <= 0.1
+    r = _cli("campaign", TINY, "--case", "0", "--json")
+    assert json.loads(r.stdout)["detector"] == "oracle"
+    r = _cli("campaign", TINY, "--case", "0", "--noise-seed", "3")
+    assert r.returncode == 2 and "--noise-seed 3 without noise" in r.stderr

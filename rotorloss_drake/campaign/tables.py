@@ -124,6 +124,36 @@ def mission_tables(rows) -> str:
     return "\n".join(parts)
 
 
+def mover_tables(rows, cap: int = 12) -> str:
+    """Missions among moving obstacles: outcomes by movers' count and by the
+    fastest mover's speed, strikes by what was struck, and how many strikes
+    came after the obstacle-replan cap (``planner.max_obstacle_replans``,
+    ``cap``: 12 by default)."""
+    def line(label, sub):
+        st = [r for r in sub if r["strike"]]
+        return (f"| {label} | {len(sub)} | "
+                f"{_pct(sum(r['mission_outcome'] == 'reached_goal' for r in sub), len(sub))} | "
+                f"{sum(r['strike_with'] == 'moving_obstacle' for r in st)} | "
+                f"{sum(r['strike_with'] == 'pillar' for r in st)} | "
+                f"{sum(r['strike_with'] == 'wall' for r in st)} | "
+                f"{sum(r['strike_with'] == 'ground' for r in st)} | "
+                f"{sum(r['mission_outcome'] == 'no_path' for r in sub)} |")
+    parts = ["| missions | n | reached goal | mover strikes | pillar strikes | wall strikes | "
+             "ground | no path |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for m in sorted({r["movers"] for r in rows if r["movers"] is not None}):
+        parts.append(line(f"{m} movers", [r for r in rows if r["movers"] == m]))
+    for lo, hi in ((0.3, 0.6), (0.6, 0.8), (0.8, 1.01)):
+        parts.append(line(f"fastest mover {lo:g}–{min(hi, 1.0):g} m/s",
+                          [r for r in rows if r["mover_speed_max"] is not None
+                           and lo <= r["mover_speed_max"] < hi]))
+    parts.append(line("all", rows))
+    st = [r for r in rows if r["strike"]]
+    capped = sum((r["obstacle_replans"] or 0) >= cap for r in st)
+    parts += ["", f"Strikes after the {cap}th obstacle replan (the cap, after which the last "
+              f"plan is flown on): {capped} of {len(st)}."]
+    return "\n".join(parts)
+
+
 def failing_table(rows, mission: bool) -> str:
     bad = sorted((r for r in rows if r["outcome"] != "recovered"), key=lambda r: r["case_id"])
     if not bad:
@@ -151,6 +181,9 @@ def main(argv=None):
         mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
         print(mission_tables(rows) if mission else inflight_tables(rows))
+        if mission and any(r.get("movers") for r in rows):
+            print()
+            print(mover_tables(rows))
         if not mission:
             print()
             print(cause_groups(rows))

@@ -150,3 +150,21 @@ def test_mission_json_reports_movers(capsys, tmp_path):
     assert out["min_clearance_moving_m"] > 0
     assert {e["reason"] for e in out["replans"]} <= {"obstacle", "rotor_loss"}
     assert any(e["reason"] == "obstacle" for e in out["replans"])
+
+
+def test_the_study_tables_in_the_planning_docs_are_the_data():
+    """docs/planning.md quotes the committed moving-obstacle study: its tables
+    are recomputed here from the Parquet rows under docs/studies/moving/."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import failing_table, mission_tables, mover_tables
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    rows = ResultStore.reader(root / "docs" / "studies" / "moving").read_rows()
+    assert len(rows) == 200
+    assert mission_tables(rows).split("\n\n")[0] in doc
+    assert mover_tables(rows) in doc
+    listing = (root / "docs" / "studies" / "moving" / "failing_cases.md").read_text()
+    assert failing_table(rows, True) in listing
+    assert sum(r["outcome"] != "recovered" for r in rows) == listing.count("\n| ") - 1

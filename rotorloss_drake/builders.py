@@ -57,6 +57,10 @@ class ClosedLoopHandles:
     # (log=True) the detector's decided and estimated health.
     detection_log: Optional[object] = None
     estimate_log: Optional[object] = None
+    # The residual detector's noiseless sample holds (state, specific force),
+    # without sensors; and the attitude filter, with sensors.attitude_filter.
+    detector_holds: tuple = ()
+    attitude_filter: Optional[object] = None
 
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = (),
@@ -198,7 +202,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
     # What the controllers read: the true state, or the sensors' measurement.
     sensed, sensor_sources = plant.get_state_output_port(), ()
-    measured = None
+    measured = att_filter = None
+    detector_holds = ()
     if config.sensors.enabled:
         from .sensors.measurement import add_sensors
         measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors,
@@ -222,6 +227,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             b.Connect(plant.get_state_output_port(), hs.get_input_port())
             b.Connect(plant.get_specific_force_output_port(), hf.get_input_port())
             imu, force = hs.get_output_port(), hf.get_output_port()
+            detector_holds = (hs, hf)
         b.Connect(imu, detector.GetInputPort("measured_state"))
         b.Connect(force, detector.GetInputPort("specific_force"))
     else:
@@ -261,7 +267,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         att[c], mix[c] = a, m
     handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, filt, att,
                                 mix, designs, initial_failed=tuple(sorted(initial_failed)),
-                                measured_state=measured, sensor_sources=tuple(sensor_sources))
+                                measured_state=measured, sensor_sources=tuple(sensor_sources),
+                                detector_holds=detector_holds, attitude_filter=att_filter)
     command = switch.GetOutputPort("rotor_speed_command")
     saturation = switch.GetOutputPort("saturation")
     if period > 0:
@@ -333,15 +340,16 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
         handles.detector.set_initial_speeds(dctx, state[13:17])
         if not handles.initial_failed:
             handles.detector.set_detected(dctx, np.ones(4))
-    health0 = FailureCase(handles.initial_failed).health.tolist()
-    force0 = np.array(dynamics.specific_force(state.tolist(), health0, handles.plant.vehicle))
-    for name in ("imu_sample", "accel_sample"):
-        if diagram.HasSubsystemNamed(name) and handles.measured_state is None:
-            hold = diagram.GetSubsystemByName(name)
-            hold.SetVectorState(hold.GetMyContextFromRoot(context),
-                                state if name == "imu_sample" else force0)
-    if diagram.HasSubsystemNamed("attitude_filter"):
-        af = diagram.GetSubsystemByName("attitude_filter")
+    force0 = None
+    if handles.detector_holds or handles.measured_state is not None:
+        # The accelerometer's first sample: the specific force in the initial state.
+        health0 = FailureCase(handles.initial_failed).health.tolist()
+        force0 = np.array(dynamics.specific_force(state.tolist(), health0,
+                                                  handles.plant.vehicle))
+    for hold, value in zip(handles.detector_holds, (state, force0)):
+        hold.SetVectorState(hold.GetMyContextFromRoot(context), value)
+    if handles.attitude_filter is not None:
+        af = handles.attitude_filter
         af.reset(af.GetMyContextFromRoot(context), state[6:10])
     if handles.measured_state is not None:
         from .sensors.measurement import seed_sensors

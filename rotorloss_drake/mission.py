@@ -166,6 +166,8 @@ class _Watch:
         self.replans, self.info = replans, info
         self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
         self.n_obstacle = 0
+        self.evasions = 0
+        self.blocked_s = 0.0  # time held for movers that lengthened a time limit [s]
         self.known = set()
         info["sensed"] = []  # [{time, mover}] each time a mover comes into range
         info["obstacle_replans"] = []
@@ -188,9 +190,12 @@ class _Watch:
         d = np.hypot(plan[w, 1] - xy[0], plan[w, 2] - xy[1])
         return int(w[int(np.argmin(d))])
 
-    def route_blocked(self, preds, plan, k, t, delta) -> bool:
+    def route_blocked(self, preds, plan, k, t, delta, strict=False) -> bool:
         """Is the plan from sample k on (its times moved so that sample k is
-        now, ``t``), blocked by the predictions in space and time?"""
+        now, ``t``), blocked by the predictions in space and time?  With half
+        the planning margin and time tolerance, or (``strict``: to resume a
+        plan after a hold) all of them - hysteresis against flip-flopping."""
+        f = 1.0 if strict else 0.5
         from .planning.movers import predicted_clearance
         if not preds or len(plan) == 0:
             return False
@@ -200,20 +205,71 @@ class _Watch:
         if not np.any(near):
             return False
         c = predicted_clearance(preds, eta[near], rest[near, 1:3],
-                                self.radius + delta + 0.5 * self.pp.mover_margin,
-                                0.5 * self.pp.mover_time_tolerance)
+                                self.radius + delta + f * self.pp.mover_margin,
+                                f * self.pp.mover_time_tolerance)
         return bool(np.min(c) < 0)
 
-    def hold_threatened(self, preds, xy, t, delta) -> bool:
-        """Would holding at ``xy`` from ``t`` over the hold time meet a predicted mover?"""
-        from .planning.movers import predicted_clearance
-        if not preds:
-            return False
-        ts = t + np.linspace(0.0, self.pp.mover_hold_time + self.pp.mover_time_tolerance, 20)
-        c = predicted_clearance(preds, ts, np.repeat(np.asarray(xy, float)[None], len(ts), 0),
-                                self.radius + delta + self.pp.mover_margin,
-                                self.pp.mover_time_tolerance)
-        return bool(np.min(c) < 0)
+    def _look(self):
+        return self.pp.mover_hold_time + self.pp.mover_time_tolerance
+
+    def threat(self, preds, xy, target, t, delta) -> float:
+        """Least predicted clearance [m] of moving from ``xy`` to ``target``
+        at evade_speed and holding there over the hold time (< 0: threatened)."""
+        from .planning.movers import approach_clearance
+        pp = self.pp
+        return float(approach_clearance(preds, xy, [target], t, pp.evade_speed, self._look(),
+                                        self.radius + delta + pp.mover_margin,
+                                        pp.mover_time_tolerance)[0])
+
+    def static_free(self, delta, exact=False):
+        """Does the straight move a -> b keep delta + clearance_margin [m]
+        (``exact``: delta) beyond the hull from the pillars and walls?"""
+        need = delta if exact else delta + self.pp.clearance_margin
+
+        def free(a, b):
+            z = self.world.altitude
+            pts = densify(np.array([[a[0], a[1], z], [b[0], b[1], z]]), self.pp.check_interval)
+            return bool(np.min(self.world.clearance(pts, self.radius)) >= need)
+        return free
+
+    def evasion(self, preds, xy, t, delta, room=None):
+        """(target (2,), score [m]) of :func:`movers.evasion_target`, the
+        straight move keeping ``room`` [m] (default delta + clearance_margin)
+        beyond the hull from the pillars and walls; with a larger ``room``
+        that leaves nothing clear of the movers, the default one."""
+        from .planning.movers import evasion_target
+        pp = self.pp
+        best = None
+        for need in ([room] if room is not None else []) + [None]:
+            free = self.static_free(delta) if need is None else self.static_free(need, exact=True)
+            tg, sc = evasion_target(preds, xy, t, pp.evade_speed, self._look(),
+                                    self.radius + delta + pp.mover_margin,
+                                    pp.mover_time_tolerance, pp.evade_distance, free)
+            if sc >= 0:
+                return tg, sc
+            if best is None or sc > best[1]:
+                best = (tg, sc)
+        return best
+
+    def resume_blocked(self, preds, xy, plan, k, t, delta) -> bool:
+        """Would flying back from ``xy`` to plan sample k (straight, at
+        evade_speed) and then the rest of the plan meet the predictions
+        or, on the way back, a pillar or wall?"""
+        p0 = plan[k, 1:3]
+        back = float(np.hypot(*(p0 - xy)))
+        if back > 1e-3 and not self.static_free(delta)(xy, p0):
+            return True
+        tb = back / self.pp.evade_speed
+        if preds and back > 1e-3:
+            from .planning.movers import predicted_clearance
+            ts = np.linspace(0.0, tb, max(2, int(np.ceil(back / 0.1)) + 1))
+            path = xy[None, :] + (ts / tb)[:, None] * (p0 - xy)[None, :]
+            c = predicted_clearance(preds, t + ts, path,
+                                    self.radius + delta + self.pp.mover_margin,
+                                    self.pp.mover_time_tolerance)
+            if np.min(c) < 0:
+                return True
+        return self.route_blocked(preds, plan, k, t + tb, delta, strict=True)
 
     def replan(self, failed, node, hold_xy, t, preds, progress=None):
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
@@ -264,66 +320,125 @@ class _Watch:
         return rp
 
     def fly(self, failed, node, t0, waypoints, plan, delta, until, segments, label,
-            failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None):
+            failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None,
+            hold=False):
         """Fly ``waypoints`` from ``node`` at ``t0`` to ``until`` [s] (or the goal,
-        or the ground), sensing between chunks; replan when the plan (rows t,
-        x, y, z with times from t0) is blocked.  Appends the flown pieces to
+        or the ground), sensing between chunks.  Appends the flown pieces to
         ``segments``.  Returns (end NodeState, time [s], reason: "arrived",
-        "ground contact" or "time")."""
+        "ground contact", "time", or "blocked": held for movers at the time
+        limit).
+
+        The plan (rows t, x, y, z with times from t0) is checked against the
+        predictions at every chunk, for as long as the mission lasts (also
+        after the last obstacle replan).  When it is blocked the vehicle
+        holds, or evades to a point the predictions leave clear; it resumes
+        the plan as soon as the plan is clear again, and otherwise replans
+        from its full state (up to ``planner.max_obstacle_replans``).  The
+        time spent held lengthens ``until`` (at most by
+        ``planner.max_blocked_time`` in all).  ``hold``: start held at the
+        first waypoint (after a failed replan; the plan may be empty)."""
         from .planning.execute import ChunkedFlight
-        from .planning.planner import waypoint_targets
+        from .planning.planner import steer_for, waypoint_targets
         pp = self.pp
         plan = np.asarray(plan, float).reshape(-1, 4)
         wps = np.asarray(waypoints, float).reshape(-1, 2)
 
+        fl = None
+
         def leg(wp, hold, start, tt):
+            # Each new flight goes on from the last one's heading: a hold
+            # keeps the track's heading (the transition swing's axis).
             return ChunkedFlight(self.config, self.world, failed, start, wp, delta,
                                  failures=failures, t0=tt, hold_on_failure=bool(failures),
                                  stop_at_goal=stop_at_goal and not hold,
-                                 track_yaw_offset=yaw)
-        fl = leg(wps, False, node, t0)
-        k, t, mode, hold_xy, t_hold, t_retry = 0, t0, "plan", None, 0.0, -np.inf
+                                 track_yaw_offset=yaw,
+                                 previous_heading=None if fl is None else fl.heading())
+        fl = leg(wps[:1] if hold else wps, hold, node, t0)
+        k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
+        if hold:
+            mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
+        extend = not failures  # phase A ends with the failure transition, not later
+
+        def lengthen(until_, t_now):
+            """``until_`` lengthened by the time held since t_block, within the budget."""
+            if not extend:
+                return until_
+            dt = min(t_now - t_block, max(0.0, pp.max_blocked_time - self.blocked_s))
+            self.blocked_s += dt
+            return until_ + dt
+
         while True:
-            reason = fl.advance_to(min(t + pp.sense_interval, until))
+            # While held the limit is the nominal one plus what is left of the budget.
+            lim = until if mode == "plan" or not extend else \
+                until + max(0.0, pp.max_blocked_time - self.blocked_s)
+            reason = fl.advance_to(min(t + pp.sense_interval, lim))
             t = fl.time
-            if reason is not None or t >= until - 1e-9:
+            if reason is not None or t >= lim - 1e-9:
                 segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
-                return fl.node(), t, reason or "time"
-            if t >= t_fail:  # the failure hold: the transition owns the vehicle
-                continue
+                if reason is None and mode == "hold" and t >= t_fail:
+                    reason = "time"  # phase A: the failure transition ends it
+                return fl.node(), t, reason or ("time" if mode == "plan" else "blocked")
             cur = fl.node()
-            preds = self.sense(cur.x[0:2], t)
+            xy = cur.x[0:2].copy()
+            if t >= t_fail:
+                # The failure transition owns the vehicle; once it holds, the
+                # hold point may still move away from a predicted mover (the
+                # transition's room from pillars and walls where possible).
+                if fl.held():
+                    preds = self.sense(xy, t)
+                    hp = fl.hold_point()
+                    sc = self.threat(preds, xy, hp, t, delta)
+                    if sc < 0:
+                        new, sc_new = self.evasion(preds, xy, t, delta, room=pp.hold_clearance)
+                        if np.hypot(*(new - hp)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
+                            fl.move_hold(new)
+                            self.evasions += 1
+                            self.info.setdefault("transition_evasions", []).append(
+                                {"time": round(float(t), 3),
+                                 "to": [round(float(v), 3) for v in new]})
+                continue
+            preds = self.sense(xy, t)
             if mode == "plan":
-                k = self.remaining(plan, cur.x[0:2], k)
-                if self.n_obstacle >= pp.max_obstacle_replans or \
-                        not self.route_blocked(preds, plan, k, t, delta):
+                k = self.remaining(plan, xy, k)
+                if not self.route_blocked(preds, plan, k, t, delta):
                     continue
-                # Blocked: hold where the vehicle is.
+                # Blocked: hold where the vehicle is, or evade.
                 wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]
                 segments.append((label, *fl.trajectory()))
-                hold_xy, t_hold, mode = cur.x[0:2].copy(), t, "hold"
-                fl = leg(hold_xy[None, :], True, cur, t)
-                label = "replanned path (mover)"
+                target, mode, t_hold, t_block = xy, "hold", t, t
+                if self.threat(preds, xy, target, t, delta) < 0:
+                    target, _ = self.evasion(preds, xy, t, delta)
+                    self.evasions += 1
+                fl = leg(target[None, :], True, cur, t)
                 continue
-            # Holding: replan once the hover has converged, after the hold
-            # time, or at once if the hold point itself is threatened.
-            from .planning.planner import steer_for
-            steer = steer_for(self.config, failed, self.world.altitude)
-            if t < t_retry:
-                continue
-            steer.as_library_node(cur, hold_xy)
-            threat = self.hold_threatened(preds, hold_xy, t, delta)
-            if not (steer.last_match["matched"] or t - t_hold >= pp.mover_hold_time or threat):
-                continue
-            rp = self.replan(failed, cur, hold_xy, t, preds, progress)
-            if rp is None:
-                if self.n_obstacle >= pp.max_obstacle_replans:
+            # Holding (or evading).  Threatened where it goes: evade again.
+            sc = self.threat(preds, xy, target, t, delta)
+            if sc < 0:
+                new, sc_new = self.evasion(preds, xy, t, delta)
+                if np.hypot(*(new - target)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
                     segments.append(("hold (mover)", *fl.trajectory()))
-                    fl, mode = leg(wps, False, fl.node(), t), "plan"
-                    plan = np.zeros((0, 4))
-                    continue
-                # Hold on; retry after the hold time (threatened: a quarter of it).
-                t_retry = t + (0.25 if threat else 1.0) * pp.mover_hold_time
+                    target, t_hold = new, t
+                    self.evasions += 1
+                    fl = leg(target[None, :], True, cur, t)
+                continue
+            # The plan clear again: resume it (back to where it was left).
+            if len(plan) and not self.resume_blocked(preds, xy, plan, k, t, delta):
+                segments.append(("hold (mover)", *fl.trajectory()))
+                p0 = plan[k, 1:3]
+                back = wps if np.hypot(*(p0 - xy)) <= delta else np.vstack([p0[None, :], wps])
+                until = lengthen(until, t)
+                fl, mode = leg(back, False, cur, t), "plan"
+                self.info.setdefault("obstacle_resumes", []).append(round(float(t), 3))
+                continue
+            if self.n_obstacle >= pp.max_obstacle_replans or t < t_retry:
+                continue
+            steer = steer_for(self.config, failed, self.world.altitude)
+            steer.as_library_node(cur, target)
+            if not (steer.last_match["matched"] or t - t_hold >= pp.mover_hold_time):
+                continue
+            rp = self.replan(failed, cur, target, t, preds, progress)
+            if rp is None:
+                t_retry = t + pp.mover_hold_time  # hold on; retry later
                 continue
             segments.append(("hold (mover)", *fl.trajectory()))
             wps = waypoint_targets(rp)
@@ -333,9 +448,10 @@ class _Watch:
             plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
                 np.zeros((0, 4))
             k, mode = 0, "plan"
+            until = lengthen(until, t)
             if not failures and len(f):  # after the loss: time for the new plan
                 until = max(until, t + 2.0 * (f[-1, 0] - f[0, 0]) + 20.0)
-            fl = leg(wps, False, fl.node(), t)
+            fl = leg(wps, False, cur, t)
 
 
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
@@ -412,7 +528,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         if outcome == "crashed" and t_hit is None and flags.get("ground"):
             t_hit, what = flags["ground"], "ground"
         hit = t_hit is not None
-        if hit and outcome in ("reached_goal", "landed"):
+        if hit:  # a strike is a crash, whatever the mission went on to do
             outcome = "crashed"
         info.update(extra)
         info["min_clearance_moving_m"] = None
@@ -422,6 +538,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             _, cm = _moving_clearance(world, tt[o], allx[0:3, o].T, radius)
             info["min_clearance_moving_m"] = float(np.min(cm))
         info["replans"] = replans
+        if watch is not None:
+            info["evasions"] = watch.evasions
+            info["blocked_time_s"] = round(watch.blocked_s, 3)
         info["collision"] = hit
         info["strike_time_s"] = t_hit
         info["strike_with"] = what
@@ -495,6 +614,19 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
                  "delta_m": rp.steer.delta, "replan_path": rp.result.waypoints.tolist()})
     if not rp.result.success:
+        if watch is None:
+            return finish("no_path")
+        # Among movers the hold is not safe by itself: keep guarding it
+        # (evading, and replanning as the movers move) until the time limit.
+        e_end, t_e, why = watch.fly(lost.failed, end, t_now, hold_xy[None, :], np.zeros((0, 4)),
+                                    rp.steer.delta, t_now, segments, "hold (no path)",
+                                    progress=progress, hold=True)
+        if why == "ground contact":
+            flags["ground"] = float(t_e)
+            return finish("crashed")
+        if why == "arrived":
+            return finish("reached_goal", goal_error_m=float(np.linalg.norm(
+                e_end.x[0:3] - np.array([*world.goal, world.altitude]))))
         return finish("no_path")
     fl = rp.result.flight()
     if len(fl) < 2:  # the vehicle already holds within the goal tolerance
@@ -512,6 +644,10 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             return finish("crashed")
         err = float(np.linalg.norm(e_end.x[0:3] - np.array([*world.goal, world.altitude])))
         info["segments_after_loss"] = len(segments) - n0
+        if why == "blocked":
+            return finish("no_path", goal_error_m=err,
+                          note="held for movers until the time limit "
+                               "(planner.max_blocked_time used up)")
         return finish("reached_goal" if why == "arrived" else "crashed", goal_error_m=err)
     ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
                  duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)

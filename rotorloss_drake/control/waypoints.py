@@ -125,6 +125,32 @@ class WaypointFollower(LeafSystem):
         s[5], s[6] = float(yaw), s[0]
         context.SetDiscreteState(self._s, s)
 
+    def held(self, context) -> bool:
+        """Is the set-point frozen at a hold point (a failure was detected)?"""
+        return bool(context.get_discrete_state(self._s).get_value()[1] > 0.5)
+
+    def hold_position(self, context) -> np.ndarray:
+        """The hold point [x, y, z] [m] (meaningful once :meth:`held`)."""
+        return context.get_discrete_state(self._s).get_value()[2:5].copy()
+
+    def set_hold_point(self, context, p) -> None:
+        """Hold at ``p`` ([x, y, z] [m]) from now on in ``context`` (the
+        mission moves the hold point away from a predicted moving obstacle)."""
+        s = context.get_discrete_state(self._s).get_value().copy()
+        s[1], s[2:5] = 1.0, np.asarray(p, dtype=float)
+        context.SetDiscreteState(self._s, s)
+
+    def set_previous_heading(self, context, yaw: float) -> None:
+        """Start from the heading set-point ``yaw`` [rad] (a flight that goes
+        on from another: its first leg turns from there, a short one keeps it)."""
+        s = context.get_discrete_state(self._s).get_value().copy()
+        s[5] = float(yaw)
+        context.SetDiscreteState(self._s, s)
+
+    def heading(self, context) -> float:
+        """The heading set-point now [rad]."""
+        return float(context.get_discrete_state(self._s).get_value()[5])
+
     def leg_yaw(self, p, i: int, previous: float) -> float:
         """The heading set-point for the leg from ``p`` to waypoint ``i`` [rad]."""
         d = self.waypoints[i, 0:2] - np.asarray(p[0:2], dtype=float)

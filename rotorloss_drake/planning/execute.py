@@ -77,7 +77,10 @@ class ChunkedFlight:
     def __init__(self, config: Config, world: World, failed: Sequence[int], start: NodeState,
                  waypoints_xy, delta: float, speed_bound: Optional[float] = None,
                  failures=(), t0: float = 0.0, hold_on_failure: bool = False,
-                 stop_at_goal: bool = True, track_yaw_offset: Optional[float] = None):
+                 stop_at_goal: bool = True, track_yaw_offset: Optional[float] = None,
+                 previous_heading: Optional[float] = None):
+        """``previous_heading`` [rad]: the heading set-point of the flight this
+        one goes on from (with ``track_yaw_offset``; see WaypointFollower)."""
         from pydrake.systems.framework import EventStatus
 
         from ..run import FlightView
@@ -95,6 +98,8 @@ class ChunkedFlight:
                                            log="state", route=route, name="execute_plan")
         self.sim, self.ctx = start_simulator(config, self.d, self.h, start.x, start.filt, t0)
         self.view = FlightView(self.h, self.ctx)
+        if previous_heading is not None:
+            self.h.setpoint.set_previous_heading(self.view._sctx, previous_heading)
         stops = [ground_contact()]
         if stop_at_goal:
             stops.append(arrived(wps[-1], delta, sb, last_waypoint=len(wps) - 1))
@@ -120,6 +125,22 @@ class ChunkedFlight:
         if self.reason is None and t > self.time:
             self.sim.AdvanceTo(t)
         return self.reason
+
+    def heading(self) -> float:
+        """The four-rotor heading set-point now [rad]."""
+        return self.h.setpoint.heading(self.view._sctx)
+
+    def held(self) -> bool:
+        """Has a detected failure frozen the set-point (``hold_on_failure``)?"""
+        return self.h.setpoint.held(self.view._sctx)
+
+    def hold_point(self) -> np.ndarray:
+        """The frozen set-point [x, y] [m] (see :meth:`held`)."""
+        return self.h.setpoint.hold_position(self.view._sctx)[0:2]
+
+    def move_hold(self, xy) -> None:
+        """Hold at ``xy`` [m] (at the world's altitude) from now on."""
+        self.h.setpoint.set_hold_point(self.view._sctx, [xy[0], xy[1], self.waypoints[0, 2]])
 
     def node(self) -> NodeState:
         """The full state now (plant 17, filter 6)."""

@@ -204,3 +204,54 @@ def random_movers(world, n: int, speed_range, rng: np.random.Generator, radius: 
         out.append({"radius": float(radius), "speed": round(v, 3),
                     "waypoints": [[round(float(x), 3) for x in p] for p in wps]})
     return out
+
+
+def approach_clearance(preds: Sequence[Prediction], xy, targets, t: float, speed: float,
+                       look: float, radius: float, time_tolerance: float = 0.0,
+                       n: int = 30) -> np.ndarray:
+    """Least predicted clearance [m] of a hull of ``radius`` that leaves
+    ``xy`` (2,) at time ``t`` [s] straight for each of ``targets`` (K, 2) at
+    ``speed`` [m/s] and then holds there for ``look`` s (K,)."""
+    xy = np.asarray(xy, float)
+    targets = np.atleast_2d(np.asarray(targets, float))
+    if not preds:
+        return np.full(len(targets), np.inf)
+    step = targets - xy[None, :]  # (K, 2)
+    dist = np.hypot(step[:, 0], step[:, 1])
+    tau = np.linspace(0.0, 1.0, n)[None, :] * (dist / speed + look)[:, None]  # (K, n)
+    frac = np.minimum(speed * tau, dist[:, None]) / np.maximum(dist, 1e-12)[:, None]
+    path = xy[None, None, :] + frac[:, :, None] * step[:, None, :]  # (K, n, 2)
+    c = predicted_clearance(preds, (t + tau).reshape(-1), path.reshape(-1, 2),
+                            radius, time_tolerance)
+    return c.reshape(len(targets), n).min(axis=1)
+
+
+def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look: float,
+                   radius: float, time_tolerance: float, distance: float, static_free,
+                   headings: int = 16, step: float = 0.5):
+    """Where to hold when movers threaten ``xy`` (2,) at time ``t`` [s].
+
+    Candidates: ``xy`` itself and points every ``step`` m up to ``distance``
+    [m] away on ``headings`` headings, kept only if ``static_free(a, b)``
+    (the straight move a -> b clears the pillars and walls).  Each is scored
+    by :func:`approach_clearance`.  Returns (target (2,), its score [m]):
+    the nearest candidate with a non-negative score, else the best-scoring
+    one (the vehicle stays if nothing is free)."""
+    xy = np.asarray(xy, float)
+    rings = np.arange(step, distance + 1e-9, step)
+    a = 2.0 * math.pi * np.arange(headings) / headings
+    pts = [xy[None, :]]
+    for r in rings:
+        pts.append(xy[None, :] + r * np.column_stack([np.cos(a), np.sin(a)]))
+    cand = np.vstack(pts)
+    keep = np.array([i == 0 or bool(static_free(xy, c)) for i, c in enumerate(cand)])
+    cand = cand[keep]
+    score = approach_clearance(preds, xy, cand, t, speed, look, radius, time_tolerance)
+    d = np.hypot(*(cand - xy).T)
+    safe = np.flatnonzero(score >= 0)
+    if len(safe):
+        # Nearest first; among equally near ones the most clearance.
+        i = safe[np.lexsort((-score[safe], np.round(d[safe], 6)))[0]]
+    else:
+        i = int(np.argmax(score))
+    return cand[i].copy(), float(score[i])

@@ -109,12 +109,26 @@ class PlannerParams:
     # a fresh plan is not blocked at once).
     mover_margin: float = 0.3
     mover_time_tolerance: float = 1.5
-    # On a blocked route the vehicle holds where it is until its state is the
-    # converged hover (library flights apply), at most this long [s], then
-    # replans; a failed replan is retried after a further hold of this long.
+    # On a blocked route the vehicle holds where it is (or evades, below)
+    # and resumes its plan as soon as the plan is clear again; if it is not,
+    # it replans once its state is the converged hover (library flights
+    # apply) or after this long [s]; a failed replan is retried after a
+    # further hold of this long.
     mover_hold_time: float = 3.0
-    # At most this many obstacle replans per mission [-] (then the last plan is flown on).
+    # At most this many obstacle replans per mission [-].  After them the
+    # vehicle still senses and checks: it holds, evades and resumes its
+    # last plan, but does not replan.
     max_obstacle_replans: int = 12
+    # Evasion: when a predicted mover threatens the hold point (or the
+    # vehicle on a blocked route), the vehicle moves to the nearest point,
+    # up to evade_distance [m] away on 16 headings, whose straight approach
+    # at evade_speed [m/s] and hold keep clear of every prediction.
+    evade_speed: float = 0.4
+    evade_distance: float = 2.5
+    # Holding for movers lengthens the mission's time limit by the time held,
+    # by at most this much in all [s]; a vehicle still held when the limit
+    # comes ends the mission as no_path (it holds safely, blocked).
+    max_blocked_time: float = 120.0
     # Wall-time budget of one obstacle replan [s] (a root that is not the
     # converged hover makes every FLY a simulation).
     mover_plan_time: float = 2.0
@@ -176,6 +190,10 @@ class PlannerParams:
         check_number("planner.mover_margin", self.mover_margin, 0.0, 100.0, unit="m")
         check_number("planner.max_obstacle_replans", self.max_obstacle_replans, 0, 1000,
                      integer=True)
+        check_number("planner.evade_speed", self.evade_speed, 0.0, 100.0, lo_open=True,
+                     unit="m/s")
+        check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")
+        check_number("planner.max_blocked_time", self.max_blocked_time, 0.0, 3600.0, unit="s")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls"):
             label, value = self._field(name)

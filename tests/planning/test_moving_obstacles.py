@@ -10,7 +10,8 @@ import pytest
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
-from rotorloss_drake.planning.movers import (Mover, Prediction, predicted_clearance, sense,
+from rotorloss_drake.planning.movers import (Mover, Prediction, approach_clearance,
+                                             evasion_target, predicted_clearance, sense,
                                              true_clearance)
 from rotorloss_drake.planning.planner import moving_edge_checker
 from rotorloss_drake.planning.rrt import SteerResult
@@ -102,6 +103,33 @@ def test_bad_mover_definitions_are_one_line_errors_exit_2(tmp_path, capsys, text
     assert fragment in err and len(err.splitlines()) == 1
 
 
+def test_evasion_target_leaves_the_predicted_sweep():
+    # A mover 3 m away coming straight at a vehicle that holds at (2, 2), at
+    # 0.5 m/s: holding meets it; an evasion at 0.4 m/s sideways does not.
+    p = Prediction(0, 0.0, np.array([5.0, 2.0]), np.array([-0.5, 0.0]), 0.4, 10.0)
+    args = dict(t=0.0, speed=0.4, look=4.5, radius=0.65, time_tolerance=1.5)
+    stay = approach_clearance([p], (2.0, 2.0), [(2.0, 2.0)], **args)
+    assert stay[0] < 0
+    tg, sc = evasion_target([p], (2.0, 2.0), distance=2.5, static_free=lambda a, b: True,
+                            **args)
+    assert sc >= 0 and abs(tg[1] - 2.0) >= 1.0  # off the sweep, sideways
+    assert approach_clearance([p], (2.0, 2.0), [tg], **args)[0] == pytest.approx(sc)
+    # Nearest safe point first: nothing nearer is safe.
+    a = 2 * np.pi * np.arange(16) / 16
+    ring = np.vstack([(2.0, 2.0) + r * np.column_stack([np.cos(a), np.sin(a)])
+                      for r in np.arange(0.5, np.hypot(*(tg - 2.0)) - 1e-6, 0.5)])
+    assert np.all(approach_clearance([p], (2.0, 2.0), ring, **args) < 0)
+    # A static check forbidding y > 2 (a wall): it evades the other way.
+    tg2, sc2 = evasion_target([p], (2.0, 2.0), distance=2.5,
+                              static_free=lambda a, b: b[1] <= 2.0, **args)
+    assert sc2 >= 0 and tg2[1] <= 1.0
+    # Nothing free: it stays, with the best score it has.
+    tg3, sc3 = evasion_target([p], (2.0, 2.0), distance=2.5,
+                              static_free=lambda a, b: False, **args)
+    np.testing.assert_allclose(tg3, [2.0, 2.0])
+    assert sc3 == pytest.approx(stay[0])
+
+
 def test_example_world_has_two_crossing_movers():
     w = load_world("rotorloss_drake/worlds/movers.yaml")
     w.validate(0.25)
@@ -134,6 +162,27 @@ def test_two_crossing_movers_and_a_rotor_loss_reach_the_goal(capsys, tmp_path):
     assert r.outcome == "reached_goal", (r.outcome, r.info.get("replan_message"))
     assert r.min_clearance_m > 0 and r.info["min_clearance_moving_m"] > 0
     assert r.info["strike_time_s"] is None
+
+
+def test_without_replans_the_vehicle_still_waits_for_a_mover_and_resumes():
+    # No obstacle replans allowed: a long shuttle crosses the route at
+    # 0.5 m/s, down at t = 6 s and up at 12 s, then is away for half a
+    # minute.  The mission never flies on blind: it holds (or evades) while
+    # the route is blocked and resumes its plan once the mover has passed.
+    import dataclasses as dc
+    c = Config()
+    c = dc.replace(c, planner=dc.replace(c.planner, max_obstacle_replans=0))
+    w = World(bounds=[0, 8, 0, 12, 0, 6], pillars=[[6.0, 8.0, 0.5]], start=[1.0, 2.0],
+              goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], sensing_range=3.0,
+              moving_obstacles=[{"radius": 0.4, "speed": 0.5,
+                                 "waypoints": [[3.5, 5.0], [3.5, 0.5], [3.5, 11.5]]}],
+              name="shuttle_test")
+    r = run_mission(c, w, [RotorFailure([4], 40.0)], seed=0)
+    assert not any(e["reason"] == "obstacle" for e in r.info["replans"])
+    assert r.info.get("obstacle_resumes"), r.info
+    assert r.info["strike_time_s"] is None
+    assert r.info["min_clearance_moving_m"] > 0
+    assert r.outcome == "reached_goal"
 
 
 def test_mission_json_reports_movers(capsys, tmp_path):

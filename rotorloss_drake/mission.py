@@ -292,11 +292,13 @@ class _Watch:
         t0 = time.perf_counter()
         cfg = dc.replace(self.config, planner=dc.replace(pp, rrt=dc.replace(
             pp.rrt, max_time=min(pp.rrt.max_time, pp.mover_plan_time))))
-        # Four rotors: the route's failure-aware margin first, then the plain one.
+        # Four rotors: the route's failure-aware margin (room for the swing of
+        # a loss along the new path) only; if it finds nothing the vehicle
+        # holds and retries.  The plain margin would let a loss on the new
+        # path swing into a pillar.
         margins = [None]
-        if not failed and root.frame is not None and \
-                (self.info.get("route_margin_m") or 0) > pp.clearance_margin:
-            margins = [self.info["route_margin_m"], None]
+        if not failed and (self.info.get("route_margin_m") or 0) > pp.clearance_margin:
+            margins = [self.info["route_margin_m"]]
         try:
             for m in margins:
                 rp = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=seed,
@@ -358,6 +360,13 @@ class _Watch:
         if hold:
             mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
         extend = not failures  # phase A ends with the failure transition, not later
+        # Four rotors: an evasion point keeps room for the swing of a loss
+        # there (the swing library's hover excursion), where one is clear.
+        room = None
+        if not failed:
+            sl = self.info.get("swing_library") or {}
+            if sl.get("hover_excursion_m"):
+                room = float(sl["hover_excursion_m"]) + pp.clearance_margin
 
         def lengthen(until_, t_now):
             """``until_`` lengthened by the time held since t_block, within the budget."""
@@ -407,14 +416,14 @@ class _Watch:
                 segments.append((label, *fl.trajectory()))
                 target, mode, t_hold, t_block = xy, "hold", t, t
                 if self.threat(preds, xy, target, t, delta) < 0:
-                    target, _ = self.evasion(preds, xy, t, delta)
+                    target, _ = self.evasion(preds, xy, t, delta, room=room)
                     self.evasions += 1
                 fl = leg(target[None, :], True, cur, t)
                 continue
             # Holding (or evading).  Threatened where it goes: evade again.
             sc = self.threat(preds, xy, target, t, delta)
             if sc < 0:
-                new, sc_new = self.evasion(preds, xy, t, delta)
+                new, sc_new = self.evasion(preds, xy, t, delta, room=room)
                 if np.hypot(*(new - target)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
                     segments.append(("hold (mover)", *fl.trajectory()))
                     target, t_hold = new, t

@@ -124,11 +124,31 @@ def mission_tables(rows) -> str:
     return "\n".join(parts)
 
 
-def mover_tables(rows, cap: int = 12) -> str:
+def _transition_s() -> float:
+    """The failure transition's length after detection [s] (the default config)."""
+    from ..config import Config
+    c = Config()
+    tr = c.controller.transition
+    return tr.hold_time + tr.ramp_time + c.planner.settle_after_transition
+
+
+def strike_phase(r, transition_s: float) -> str:
+    """When a mission's strike came: before the loss, in the failure
+    transition (detection, hold, ramp and settling), or after it."""
+    t, tf = r["strike_time_s"], r["failure_time"]
+    if t < tf:
+        return "before the loss"
+    if t <= tf + (r["detection_delay"] or 0.0) + transition_s:
+        return "in the failure transition"
+    return "after the transition"
+
+
+def mover_tables(rows, cap: int = 12, flown_on_after_cap: bool = True) -> str:
     """Missions among moving obstacles: outcomes by movers' count and by the
-    fastest mover's speed, strikes by what was struck, and how many strikes
-    came after the obstacle-replan cap (``planner.max_obstacle_replans``,
-    ``cap``: 12 by default)."""
+    fastest mover's speed, strikes by what was struck, and when the strikes
+    came: after the obstacle-replan cap (``planner.max_obstacle_replans``,
+    ``cap``: 12 by default) where the mission flew on after it
+    (``flown_on_after_cap``, the code before the guard), else by phase."""
     def line(label, sub):
         st = [r for r in sub if r["strike"]]
         return (f"| {label} | {len(sub)} | "
@@ -148,10 +168,45 @@ def mover_tables(rows, cap: int = 12) -> str:
                            and lo <= r["mover_speed_max"] < hi]))
     parts.append(line("all", rows))
     st = [r for r in rows if r["strike"]]
+    if flown_on_after_cap:
+        capped = sum((r["obstacle_replans"] or 0) >= cap for r in st)
+        parts += ["", f"Strikes after the {cap}th obstacle replan (the cap, after which the "
+                  f"last plan is flown on): {capped} of {len(st)}."]
+        return "\n".join(parts)
+    ts = _transition_s()
+    phases = ("before the loss", "in the failure transition", "after the transition")
+    parts += ["", "| strike | mover | pillar | wall | all |", "|---|---:|---:|---:|---:|"]
+    for ph in phases:
+        sub = [r for r in st if strike_phase(r, ts) == ph]
+        parts.append(f"| {ph} | " + " | ".join(
+            str(sum(r["strike_with"] == w for r in sub))
+            for w in ("moving_obstacle", "pillar", "wall")) + f" | {len(sub)} |")
     capped = sum((r["obstacle_replans"] or 0) >= cap for r in st)
-    parts += ["", f"Strikes after the {cap}th obstacle replan (the cap, after which the last "
-              f"plan is flown on): {capped} of {len(st)}."]
+    parts += ["", f"Strikes in missions that used all {cap} obstacle replans (the vehicle "
+              f"still senses, holds and evades after them): {capped} of {len(st)}."]
     return "\n".join(parts)
+
+
+def compare_outcomes(old_rows, new_rows) -> str:
+    """The same case ids flown by two versions: how many moved from each
+    mission outcome (rows) to each (columns)."""
+    old = {r["case_id"]: r for r in old_rows}
+    new = {r["case_id"]: r for r in new_rows}
+    ids = sorted(set(old) & set(new))
+    kinds = ("reached_goal", "crashed", "no_path")
+
+    def kind(r):
+        return r["mission_outcome"] if r["mission_outcome"] in kinds else "error"
+    cols = kinds + ("error",)
+    lines = [f"| {len(ids)} cases: before \\ after | " + " | ".join(cols) + " | all |",
+             "|---|" + "---:|" * (len(cols) + 1)]
+    for a in cols:
+        sub = [i for i in ids if kind(old[i]) == a]
+        if not sub:
+            continue
+        lines.append(f"| {a} | " + " | ".join(
+            str(sum(kind(new[i]) == b for i in sub)) for b in cols) + f" | {len(sub)} |")
+    return "\n".join(lines)
 
 
 def failing_table(rows, mission: bool) -> str:
@@ -174,8 +229,22 @@ def failing_table(rows, mission: bool) -> str:
     return "\n".join(head + body)
 
 
+def guarded(store) -> bool:
+    """Was the campaign flown by the code that guards the route for the whole
+    mission (its config has ``planner.max_blocked_time``)?"""
+    return "max_blocked_time" in str(store.manifest.get("config", ""))
+
+
 def main(argv=None):
-    for d in (sys.argv[1:] if argv is None else argv):
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["--compare"]:
+        if len(argv) != 3:
+            raise SystemExit("usage: python -m rotorloss_drake.campaign.tables "
+                             "--compare OLD_DIR NEW_DIR")
+        print(compare_outcomes(ResultStore.reader(argv[1]).read_rows(),
+                               ResultStore.reader(argv[2]).read_rows()))
+        return
+    for d in argv:
         store = ResultStore.reader(d)
         rows = store.read_rows()
         mission = bool(store.manifest.get("spec", {}).get("mission"))
@@ -183,7 +252,7 @@ def main(argv=None):
         print(mission_tables(rows) if mission else inflight_tables(rows))
         if mission and any(r.get("movers") for r in rows):
             print()
-            print(mover_tables(rows))
+            print(mover_tables(rows, flown_on_after_cap=not guarded(store)))
         if not mission:
             print()
             print(cause_groups(rows))

@@ -217,3 +217,31 @@ def test_the_study_tables_in_the_planning_docs_are_the_data():
     listing = (root / "docs" / "studies" / "moving" / "failing_cases.md").read_text()
     assert failing_table(rows, True) in listing
     assert sum(r["outcome"] != "recovered" for r in rows) == listing.count("\n| ") - 1
+
+
+def test_the_hold_point_moves_during_the_failure_transition():
+    # The mission moves a held vehicle's set-point away from a predicted
+    # mover, also while the failure transition owns it: rotor 4 lost at 1 s
+    # in a hover at (2, 2); once held, the hold point moves 1 m in +x, and
+    # the damaged vehicle settles there (its precession circle averaged).
+    from rotorloss_drake import dynamics
+    from rotorloss_drake.mission import _hold_point
+    from rotorloss_drake.planning.execute import ChunkedFlight
+    from rotorloss_drake.planning.symmetry import NodeState
+    c = Config()
+    w = _world([])
+    x0 = np.array(dynamics.hover_state(c.vehicle, (2.0, 2.0, w.altitude)))
+    fl = ChunkedFlight(c, w, (), NodeState(x0, x0[0:6].copy()), [[2.0, 2.0]], 0.1,
+                       failures=[RotorFailure([4], 1.0)], hold_on_failure=True,
+                       stop_at_goal=False)
+    fl.advance_to(0.9)
+    assert not fl.held()
+    fl.advance_to(1.5)
+    assert fl.held()
+    np.testing.assert_allclose(fl.hold_point(), [2.0, 2.0], atol=0.3)
+    fl.move_hold([3.0, 2.0])
+    np.testing.assert_allclose(fl.hold_point(), [3.0, 2.0])
+    fl.advance_to(16.0)
+    t, x = fl.trajectory()
+    np.testing.assert_allclose(_hold_point(t, x, window=2.0), [3.0, 2.0], atol=0.1)
+    assert np.min(x[2]) > 2.0  # no fall on the way

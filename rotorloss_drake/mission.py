@@ -171,6 +171,8 @@ class _Watch:
         self.known = set()
         info["sensed"] = []  # [{time, mover}] each time a mover comes into range
         info["obstacle_replans"] = []
+        info["obstacle_resumes"] = []  # times a held vehicle went on with its plan [s]
+        info["transition_evasions"] = []  # [{time, to}] hold-point moves in the transition
 
     def sense(self, xy, t):
         from .planning.movers import sense
@@ -402,7 +404,7 @@ class _Watch:
                         if np.hypot(*(new - hp)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
                             fl.move_hold(new)
                             self.evasions += 1
-                            self.info.setdefault("transition_evasions", []).append(
+                            self.info["transition_evasions"].append(
                                 {"time": round(float(t), 3),
                                  "to": [round(float(v), 3) for v in new]})
                 continue
@@ -437,7 +439,7 @@ class _Watch:
                 back = wps if np.hypot(*(p0 - xy)) <= delta else np.vstack([p0[None, :], wps])
                 until = lengthen(until, t)
                 fl, mode = leg(back, False, cur, t), "plan"
-                self.info.setdefault("obstacle_resumes", []).append(round(float(t), 3))
+                self.info["obstacle_resumes"].append(round(float(t), 3))
                 continue
             if self.n_obstacle >= pp.max_obstacle_replans or t < t_retry:
                 continue
@@ -450,6 +452,7 @@ class _Watch:
                 t_retry = t + pp.mover_hold_time  # hold on; retry later
                 continue
             segments.append(("hold (mover)", *fl.trajectory()))
+            label = "replanned path (mover, rotors lost)" if failed else "replanned path (mover)"
             wps = waypoint_targets(rp)
             if len(wps) == 0:
                 wps = np.asarray(rp.goal, float)[None, :]
@@ -657,12 +660,17 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             return finish("no_path", goal_error_m=err,
                           note="held for movers until the time limit "
                                "(planner.max_blocked_time used up)")
-        return finish("reached_goal" if why == "arrived" else "crashed", goal_error_m=err)
+        if why != "arrived":  # nothing struck: the time limit came first
+            return finish("no_path", goal_error_m=err,
+                          note="the time limit came before the goal (flying its plan)")
+        return finish("reached_goal", goal_error_m=err)
     ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
                  duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
     segments.append(("replanned path (rotors lost)", ex.t, ex.x))
     if ex.crashed:
         flags["ground"] = float(ex.t[-1])
         return finish("crashed")
-    return finish("reached_goal" if ex.reached_goal else "crashed",
-                  goal_error_m=ex.goal_error_m)
+    if not ex.reached_goal:  # nothing struck: the time limit came first
+        return finish("no_path", goal_error_m=ex.goal_error_m,
+                      note="the time limit came before the goal (flying its plan)")
+    return finish("reached_goal", goal_error_m=ex.goal_error_m)

@@ -38,7 +38,8 @@ def cause(r: dict) -> str:
             return (f"struck a {r['strike_with']} at {f(r['strike_time_s'], 's')} "
                     f"(failure {'inside' if r.get('failure_in_exposure') else 'outside'} "
                     "the route's exposure)")
-        return {"no_path": "no path to the goal after the failure"}.get(
+        return {"no_path": "no path to the goal after the failure, or not there "
+                "by the time limit (held for movers, or flying)"}.get(
             r["mission_outcome"], r["mission_outcome"])
     if o == "crashed":
         return f"ground contact; altitude lost {f(r['altitude_lost_m'])}, swing " \

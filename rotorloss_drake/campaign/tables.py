@@ -175,15 +175,33 @@ def mover_tables(rows, cap: int = 12, flown_on_after_cap: bool = True) -> str:
         return "\n".join(parts)
     ts = _transition_s()
     phases = ("before the loss", "in the failure transition", "after the transition")
-    parts += ["", "| strike | mover | pillar | wall | all |", "|---|---:|---:|---:|---:|"]
+    parts += ["", "| strike | mover | pillar | wall | all | ... of them after a loss inside "
+              "the route's exposure | the others (at most 12 listed) |",
+              "|---|---:|---:|---:|---:|---:|---|"]
     for ph in phases:
         sub = [r for r in st if strike_phase(r, ts) == ph]
+        out = [r for r in sub if not r["failure_in_exposure"]]
+        ids = ", ".join(f"{r['case_id']} ({r['strike_with'].replace('moving_obstacle', 'mover')})"
+                        for r in out) if len(out) <= 12 else f"{len(out)} cases"
         parts.append(f"| {ph} | " + " | ".join(
             str(sum(r["strike_with"] == w for r in sub))
-            for w in ("moving_obstacle", "pillar", "wall")) + f" | {len(sub)} |")
+            for w in ("moving_obstacle", "pillar", "wall")) + f" | {len(sub)} | "
+            f"{len(sub) - len(out)} | {ids or '–'} |")
     capped = sum((r["obstacle_replans"] or 0) >= cap for r in st)
     parts += ["", f"Strikes in missions that used all {cap} obstacle replans (the vehicle "
               f"still senses, holds and evades after them): {capped} of {len(st)}."]
+    late = [r for r in st if strike_phase(r, ts) == "after the transition"]
+    if late:
+        v = [r["mover_speed_max"] for r in late]
+        parts += ["", f"Strikes after the transition: fastest mover {min(v):.2f}–{max(v):.2f} "
+                  f"m/s, {sum(x >= 0.8 for x in v)} of {len(v)} at 0.8 m/s or more."]
+    ok = [r for r in rows if r["mission_outcome"] == "reached_goal"]
+    if ok:
+        import statistics
+        parts += ["", f"Missions that reached the goal: closest approach of the hull to a "
+                  f"mover {min(r['min_clearance_moving_m'] for r in ok):.3f} m; median "
+                  f"{statistics.median(r['obstacle_replans'] for r in ok):g} obstacle "
+                  "replans."]
     return "\n".join(parts)
 
 
@@ -206,6 +224,10 @@ def compare_outcomes(old_rows, new_rows) -> str:
             continue
         lines.append(f"| {a} | " + " | ".join(
             str(sum(kind(new[i]) == b for i in sub)) for b in cols) + f" | {len(sub)} |")
+    worse = [i for i in ids if kind(old[i]) == "reached_goal" and kind(new[i]) == "crashed"]
+    if worse:
+        lines += ["", "Reached the goal before, crashed after: cases "
+                  + ", ".join(map(str, worse)) + "."]
     return "\n".join(lines)
 
 

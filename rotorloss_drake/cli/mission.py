@@ -132,7 +132,9 @@ def format_human(r):
     if r.get("min_clearance_moving_m") is not None:
         n_obs = sum(1 for e in r["replans"] if e["reason"] == "obstacle")
         lines.append(f"moving obstacles: closest approach {r['min_clearance_moving_m']:.3f} m; "
-                     f"{n_obs} obstacle replan(s)")
+                     f"{n_obs} obstacle replan(s), {r.get('evasions', 0)} evasion(s), "
+                     f"{len(r.get('obstacle_resumes') or [])} resume(s), "
+                     f"{r.get('blocked_time_s', 0.0):.1f} s held")
     if r.get("strike_time_s") is not None:
         lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
     if "touchdown_speed_m_s" in r:

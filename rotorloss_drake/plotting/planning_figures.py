@@ -65,10 +65,12 @@ def plot_mission_movers(world, result, path_out, title=""):
     from matplotlib.patches import Circle
     fig, ax = _field_axes(world)
     colours = {"route": "tab:blue", "hold": "tab:red", "replanned path (mover)": "tab:purple",
+               "replanned path (mover, rotors lost)": "tab:olive",
                "replanned path (rotors lost)": "tab:green"}
     seen = set()
     for label, t, x in result.segments:
-        key = next((k for k in colours if label.startswith(k)), "route")
+        key = label if label in colours else \
+            next((k for k in colours if label.startswith(k)), "route")
         ax.plot(x[0], x[1], color=colours[key], lw=2.0, zorder=3,
                 label=None if label in seen else label)
         seen.add(label)

@@ -199,6 +199,9 @@ def test_mission_json_reports_movers(capsys, tmp_path):
     assert out["min_clearance_moving_m"] > 0
     assert {e["reason"] for e in out["replans"]} <= {"obstacle", "rotor_loss"}
     assert any(e["reason"] == "obstacle" for e in out["replans"])
+    assert out["evasions"] >= 0 and out["blocked_time_s"] >= 0
+    assert isinstance(out["obstacle_resumes"], list)
+    assert isinstance(out["transition_evasions"], list)
 
 
 def test_the_study_tables_in_the_planning_docs_are_the_data():
@@ -215,6 +218,31 @@ def test_the_study_tables_in_the_planning_docs_are_the_data():
     assert mission_tables(rows).split("\n\n")[0] in doc
     assert mover_tables(rows) in doc
     listing = (root / "docs" / "studies" / "moving" / "failing_cases.md").read_text()
+    assert failing_table(rows, True) in listing
+    assert sum(r["outcome"] != "recovered" for r in rows) == listing.count("\n| ") - 1
+
+
+def test_the_guarded_study_tables_in_the_planning_docs_are_the_data():
+    """docs/planning.md quotes the study rerun with the guard (the route
+    checked for the whole mission, hold, evade, resume) on the same 200 case
+    ids: its tables and the before/after comparison are recomputed here from
+    the Parquet rows under docs/studies/moving_guarded/."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import (compare_outcomes, failing_table, guarded,
+                                                 mission_tables, mover_tables)
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    new = ResultStore.reader(root / "docs" / "studies" / "moving_guarded")
+    old = ResultStore.reader(root / "docs" / "studies" / "moving")
+    assert guarded(new) and not guarded(old)
+    rows = new.read_rows()
+    assert len(rows) == 200
+    assert mission_tables(rows).split("\n\n")[0] in doc
+    assert mover_tables(rows, flown_on_after_cap=False) in doc
+    assert compare_outcomes(old.read_rows(), rows) in doc
+    listing = (root / "docs" / "studies" / "moving_guarded" / "failing_cases.md").read_text()
     assert failing_table(rows, True) in listing
     assert sum(r["outcome"] != "recovered" for r in rows) == listing.count("\n| ") - 1
 

@@ -156,8 +156,10 @@ class _Watch:
     moving obstacles): the flight is simulated in chunks of
     ``planner.sense_interval`` s; between chunks the movers within
     ``world.sensing_range`` are sensed (position and velocity, predicted at
-    constant velocity), the remaining plan is checked against them in space
-    and time, and a blocked plan makes the vehicle hold and replan."""
+    constant velocity) and the remaining plan is checked against them in space
+    and time, for the whole mission.  A blocked vehicle holds, or evades to a
+    point the predictions leave clear, resumes its plan once it is clear, and
+    otherwise replans (see :meth:`fly`; docs/planning.md, "Moving obstacles")."""
 
     def __init__(self, config, world, seed, replans, info, tree):
         self.config, self.world, self.seed = config, world, seed
@@ -167,7 +169,7 @@ class _Watch:
         self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
         self.n_obstacle = 0
         self.evasions = 0
-        self.blocked_s = 0.0  # time held for movers that lengthened a time limit [s]
+        self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
         self.known = set()
         info["sensed"] = []  # [{time, mover}] each time a mover comes into range
         info["obstacle_replans"] = []
@@ -214,12 +216,14 @@ class _Watch:
     def _look(self):
         return self.pp.mover_hold_time + self.pp.mover_time_tolerance
 
-    def threat(self, preds, xy, target, t, delta) -> float:
+    def threat(self, preds, xy, target, t, delta, look=None) -> float:
         """Least predicted clearance [m] of moving from ``xy`` to ``target``
-        at evade_speed and holding there over the hold time (< 0: threatened)."""
+        at evade_speed and holding there over the hold time (or ``look`` s;
+        < 0: threatened)."""
         from .planning.movers import approach_clearance
         pp = self.pp
-        return float(approach_clearance(preds, xy, [target], t, pp.evade_speed, self._look(),
+        return float(approach_clearance(preds, xy, [target], t, pp.evade_speed,
+                                        self._look() if look is None else look,
                                         self.radius + delta + pp.mover_margin,
                                         pp.mover_time_tolerance)[0])
 
@@ -246,7 +250,8 @@ class _Watch:
             free = self.static_free(delta) if need is None else self.static_free(need, exact=True)
             tg, sc = evasion_target(preds, xy, t, pp.evade_speed, self._look(),
                                     self.radius + delta + pp.mover_margin,
-                                    pp.mover_time_tolerance, pp.evade_distance, free)
+                                    pp.mover_time_tolerance, pp.evade_distance, free,
+                                    prefer=pp.mover_margin)
             if sc >= 0:
                 return tg, sc
             if best is None or sc > best[1]:
@@ -386,6 +391,9 @@ class _Watch:
             t = fl.time
             if reason is not None or t >= lim - 1e-9:
                 segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
+                if mode == "hold" and extend:  # the last hold counts too (reporting)
+                    self.blocked_s += max(0.0, min(t - t_block,
+                                                   pp.max_blocked_time - self.blocked_s))
                 if reason is None and mode == "hold" and t >= t_fail:
                     reason = "time"  # phase A: the failure transition ends it
                 return fl.node(), t, reason or ("time" if mode == "plan" else "blocked")
@@ -411,7 +419,11 @@ class _Watch:
             preds = self.sense(xy, t)
             if mode == "plan":
                 k = self.remaining(plan, xy, k)
-                if not self.route_blocked(preds, plan, k, t, delta):
+                # Blocked: the plan as timed, or - whatever the plan's timing,
+                # which the stop-and-go flight may lag - the vehicle where it
+                # is now over the next sense_interval + mover_time_tolerance.
+                if not self.route_blocked(preds, plan, k, t, delta) and \
+                        self.threat(preds, xy, xy, t, delta, look=pp.sense_interval) >= 0:
                     continue
                 # Blocked: hold where the vehicle is, or evade.
                 wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]

@@ -228,15 +228,16 @@ def approach_clearance(preds: Sequence[Prediction], xy, targets, t: float, speed
 
 def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look: float,
                    radius: float, time_tolerance: float, distance: float, static_free,
-                   headings: int = 16, step: float = 0.5):
+                   headings: int = 16, step: float = 0.5, prefer: float = 0.0):
     """Where to hold when movers threaten ``xy`` (2,) at time ``t`` [s].
 
     Candidates: ``xy`` itself and points every ``step`` m up to ``distance``
     [m] away on ``headings`` headings, kept only if ``static_free(a, b)``
     (the straight move a -> b clears the pillars and walls).  Each is scored
     by :func:`approach_clearance`.  Returns (target (2,), its score [m]):
-    the nearest candidate with a non-negative score, else the best-scoring
-    one (the vehicle stays if nothing is free)."""
+    the nearest candidate whose score is at least ``prefer`` [m] (a buffer
+    against prediction error), else the nearest with a non-negative score,
+    else the best-scoring one (the vehicle stays if nothing is free)."""
     xy = np.asarray(xy, float)
     rings = np.arange(step, distance + 1e-9, step)
     a = 2.0 * math.pi * np.arange(headings) / headings
@@ -248,7 +249,9 @@ def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look
     cand = cand[keep]
     score = approach_clearance(preds, xy, cand, t, speed, look, radius, time_tolerance)
     d = np.hypot(*(cand - xy).T)
-    safe = np.flatnonzero(score >= 0)
+    safe = np.flatnonzero(score >= prefer)
+    if len(safe) == 0:
+        safe = np.flatnonzero(score >= 0)
     if len(safe):
         # Nearest first; among equally near ones the most clearance.
         i = safe[np.lexsort((-score[safe], np.round(d[safe], 6)))[0]]

@@ -273,3 +273,17 @@ def test_the_hold_point_moves_during_the_failure_transition():
     t, x = fl.trajectory()
     np.testing.assert_allclose(_hold_point(t, x, window=2.0), [3.0, 2.0], atol=0.1)
     assert np.min(x[2]) > 2.0  # no fall on the way
+
+
+def test_evasion_prefers_a_buffer_beyond_the_margin():
+    # The same threat as above: the nearest clear point clears it by
+    # 0.36 m; with prefer = 0.5 m the chosen point clears it by 0.5 m or
+    # more, farther away.
+    p = Prediction(0, 0.0, np.array([5.0, 2.0]), np.array([-0.5, 0.0]), 0.4, 10.0)
+    args = dict(t=0.0, speed=0.4, look=4.5, radius=0.65, time_tolerance=1.5)
+    tg0, sc0 = evasion_target([p], (2.0, 2.0), distance=2.5, static_free=lambda a, b: True,
+                              **args)
+    tg, sc = evasion_target([p], (2.0, 2.0), distance=2.5, static_free=lambda a, b: True,
+                            prefer=0.5, **args)
+    assert sc >= 0.5 > sc0 >= 0
+    assert np.hypot(*(tg - 2.0)) > np.hypot(*(tg0 - 2.0))

@@ -227,10 +227,9 @@ class _Watch:
                                         self.radius + delta + pp.mover_margin,
                                         pp.mover_time_tolerance)[0])
 
-    def static_free(self, delta, exact=False):
-        """Does the straight move a -> b keep delta + clearance_margin [m]
-        (``exact``: delta) beyond the hull from the pillars and walls?"""
-        need = delta if exact else delta + self.pp.clearance_margin
+    def static_free(self, need):
+        """Does the straight move a -> b keep ``need`` [m] beyond the hull
+        from the pillars and walls?"""
 
         def free(a, b):
             z = self.world.altitude
@@ -246,37 +245,43 @@ class _Watch:
         from .planning.movers import evasion_target
         pp = self.pp
         best = None
-        for need in ([room] if room is not None else []) + [None]:
-            free = self.static_free(delta) if need is None else self.static_free(need, exact=True)
+        for need in ([room] if room is not None else []) + [delta + pp.clearance_margin]:
             tg, sc = evasion_target(preds, xy, t, pp.evade_speed, self._look(),
                                     self.radius + delta + pp.mover_margin,
-                                    pp.mover_time_tolerance, pp.evade_distance, free,
-                                    prefer=pp.mover_margin)
+                                    pp.mover_time_tolerance, pp.evade_distance,
+                                    self.static_free(need), prefer=pp.mover_margin)
             if sc >= 0:
                 return tg, sc
             if best is None or sc > best[1]:
                 best = (tg, sc)
         return best
 
+    def re_evade(self, preds, xy, t, delta, current, sc, room=None):
+        """A new evasion point for a vehicle whose hold point ``current`` is
+        threatened (its :meth:`threat` score ``sc`` < 0), or None if nothing
+        is clearly better (hysteresis of 0.05 m in place and in score)."""
+        new, sc_new = self.evasion(preds, xy, t, delta, room=room)
+        if np.hypot(*(new - current)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
+            return new
+        return None
+
     def resume_blocked(self, preds, xy, plan, k, t, delta) -> bool:
         """Would flying back from ``xy`` to plan sample k (straight, at
         evade_speed) and then the rest of the plan meet the predictions
         or, on the way back, a pillar or wall?"""
+        from .planning.movers import approach_clearance
+        pp = self.pp
         p0 = plan[k, 1:3]
         back = float(np.hypot(*(p0 - xy)))
-        if back > 1e-3 and not self.static_free(delta)(xy, p0):
-            return True
-        tb = back / self.pp.evade_speed
-        if preds and back > 1e-3:
-            from .planning.movers import predicted_clearance
-            ts = np.linspace(0.0, tb, max(2, int(np.ceil(back / 0.1)) + 1))
-            path = xy[None, :] + (ts / tb)[:, None] * (p0 - xy)[None, :]
-            c = predicted_clearance(preds, t + ts, path,
-                                    self.radius + delta + self.pp.mover_margin,
-                                    self.pp.mover_time_tolerance)
-            if np.min(c) < 0:
+        if back > 1e-3:
+            if not self.static_free(delta + pp.clearance_margin)(xy, p0):
                 return True
-        return self.route_blocked(preds, plan, k, t + tb, delta, strict=True)
+            c = approach_clearance(preds, xy, [p0], t, pp.evade_speed, 0.0,
+                                   self.radius + delta + pp.mover_margin,
+                                   pp.mover_time_tolerance, n=max(2, int(np.ceil(back / 0.1)) + 1))
+            if c[0] < 0:
+                return True
+        return self.route_blocked(preds, plan, k, t + back / pp.evade_speed, delta, strict=True)
 
     def replan(self, failed, node, hold_xy, t, preds, progress=None):
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
@@ -391,9 +396,8 @@ class _Watch:
             t = fl.time
             if reason is not None or t >= lim - 1e-9:
                 segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
-                if mode == "hold" and extend:  # the last hold counts too (reporting)
-                    self.blocked_s += max(0.0, min(t - t_block,
-                                                   pp.max_blocked_time - self.blocked_s))
+                if mode == "hold":  # the last hold counts too (reporting)
+                    lengthen(until, t)
                 if reason is None and mode == "hold" and t >= t_fail:
                     reason = "time"  # phase A: the failure transition ends it
                 return fl.node(), t, reason or ("time" if mode == "plan" else "blocked")
@@ -404,17 +408,16 @@ class _Watch:
                 # hold point may still move away from a predicted mover (the
                 # transition's room from pillars and walls where possible).
                 if fl.held():
-                    preds = self.sense(xy, t)
-                    hp = fl.hold_point()
+                    preds, hp = self.sense(xy, t), fl.hold_point()
                     sc = self.threat(preds, xy, hp, t, delta)
-                    if sc < 0:
-                        new, sc_new = self.evasion(preds, xy, t, delta, room=pp.hold_clearance)
-                        if np.hypot(*(new - hp)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
-                            fl.move_hold(new)
-                            self.evasions += 1
-                            self.info["transition_evasions"].append(
-                                {"time": round(float(t), 3),
-                                 "to": [round(float(v), 3) for v in new]})
+                    new = None if sc >= 0 else \
+                        self.re_evade(preds, xy, t, delta, hp, sc, room=pp.hold_clearance)
+                    if new is not None:
+                        fl.move_hold(new)
+                        self.evasions += 1
+                        self.info["transition_evasions"].append(
+                            {"time": round(float(t), 3),
+                             "to": [round(float(v), 3) for v in new]})
                 continue
             preds = self.sense(xy, t)
             if mode == "plan":
@@ -437,8 +440,8 @@ class _Watch:
             # Holding (or evading).  Threatened where it goes: evade again.
             sc = self.threat(preds, xy, target, t, delta)
             if sc < 0:
-                new, sc_new = self.evasion(preds, xy, t, delta, room=room)
-                if np.hypot(*(new - target)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
+                new = self.re_evade(preds, xy, t, delta, target, sc, room=room)
+                if new is not None:
                     segments.append(("hold (mover)", *fl.trajectory()))
                     target, t_hold = new, t
                     self.evasions += 1
@@ -543,6 +546,10 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info["transition_min_clearance_m"] = flown
         info["predicted_clearance_m"] = pred if pred is None or np.isfinite(pred) else None
     replan_time = 0.0
+
+    def goal_error(node) -> float:
+        """Distance of the vehicle from the goal [m]."""
+        return float(np.linalg.norm(node.x[0:3] - np.array([*world.goal, world.altitude])))
 
     def finish(outcome, **extra):
         allx = np.concatenate([s[2] for s in segments], axis=1)
@@ -649,8 +656,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             flags["ground"] = float(t_e)
             return finish("crashed")
         if why == "arrived":
-            return finish("reached_goal", goal_error_m=float(np.linalg.norm(
-                e_end.x[0:3] - np.array([*world.goal, world.altitude]))))
+            return finish("reached_goal", goal_error_m=goal_error(e_end))
         return finish("no_path")
     fl = rp.result.flight()
     if len(fl) < 2:  # the vehicle already holds within the goal tolerance
@@ -666,7 +672,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         if why == "ground contact":
             flags["ground"] = float(t_e)
             return finish("crashed")
-        err = float(np.linalg.norm(e_end.x[0:3] - np.array([*world.goal, world.altitude])))
+        err = goal_error(e_end)
         info["segments_after_loss"] = len(segments) - n0
         if why == "blocked":
             return finish("no_path", goal_error_m=err,

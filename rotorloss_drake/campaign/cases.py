@@ -222,7 +222,7 @@ def _fly_mission(task, base) -> CaseFlight:
     from ..failure import RotorFailure
     from ..mission import run_mission
     from ..planning.world import load_world
-    from ..route import prepare_route
+    from ..mission.route import prepare_route
     p = task["params"]
     path, wkey = _world_file(task["world_text"])
     world = load_world(path)

@@ -61,7 +61,7 @@ def write_envelope_figure(path_out, config=None, world=None, seed: int = 0):
     from ..config import Config
     from ..envelope import route_exposure, swing_library
     from ..planning.world import load_world
-    from ..route import prepare_route
+    from ..mission.route import prepare_route
     cfg = config or Config()
     world = world or load_world()
     lib = swing_library(cfg)

@@ -10,10 +10,10 @@ import pytest
 from rotorloss_drake.config import Config, continuous_form
 from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure, swing_library
 from rotorloss_drake.failure import RotorFailure
-from rotorloss_drake.mission import _first_strike, landing_spot, run_mission
+from rotorloss_drake.mission import first_strike, landing_spot, run_mission
 from rotorloss_drake.mission_study import _world_path, wilson
 from rotorloss_drake.planning.world import World, load_world
-from rotorloss_drake.route import prepare_route
+from rotorloss_drake.mission.route import prepare_route
 
 
 def test_hover_swing_is_symmetric_and_lies_on_the_diagonal():
@@ -72,11 +72,11 @@ def test_first_strike_names_pillar_and_wall():
     x = np.zeros((17, 3))
     x[2] = 3.0
     x[0], x[1] = [2.0, 3.9, 2.0], [5.0, 5.0, 5.0]  # hull 0.25 enters the pillar at t = 1
-    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "pillar")
+    assert first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "pillar")
     x[0], x[1] = [2.0, 0.1, 2.0], [2.0, 2.0, 2.0]  # and the wall x = 0
-    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "wall")
+    assert first_strike(world, [("s", t, x)], 0.25, 0.05) == (1.0, "wall")
     x[0] = [2.0, 2.0, 2.0]
-    assert _first_strike(world, [("s", t, x)], 0.25, 0.05) == (None, None)
+    assert first_strike(world, [("s", t, x)], 0.25, 0.05) == (None, None)
 
 
 def test_landing_spot_keeps_clear_of_pillars_and_walls():

@@ -253,7 +253,7 @@ def test_the_hold_point_moves_during_the_failure_transition():
     # in a hover at (2, 2); once held, the hold point moves 1 m in +x, and
     # the damaged vehicle settles there (its precession circle averaged).
     from rotorloss_drake import dynamics
-    from rotorloss_drake.mission import _hold_point
+    from rotorloss_drake.mission import hold_point as _hold_point
     from rotorloss_drake.planning.execute import ChunkedFlight
     from rotorloss_drake.planning.symmetry import NodeState
     c = Config()

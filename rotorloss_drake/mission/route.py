@@ -6,13 +6,13 @@ import dataclasses as dc
 
 import numpy as np
 
-from . import dynamics
-from .config import Config
-from .envelope import planned_exposure, route_exposure, swing_library
-from .planning.execute import execute
-from .planning.planner import plan_case, waypoint_targets
-from .planning.symmetry import NodeState
-from .planning.world import World
+from .. import dynamics
+from ..config import Config
+from ..envelope import planned_exposure, route_exposure, swing_library
+from ..planning.execute import execute
+from ..planning.planner import plan_case, waypoint_targets
+from ..planning.symmetry import NodeState
+from ..planning.world import World
 
 
 def yaw_offset(config: Config):

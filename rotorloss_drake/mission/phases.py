@@ -1,0 +1,60 @@
+"""The mission's closed-loop flight phases that are not guarded by movers:
+the route with its failures (stop-and-go, hold on detection), the hover
+and land of three lost rotors, and where the vehicle settled."""
+
+import numpy as np
+
+from .. import dynamics
+from ..builders import build_closed_loop
+from ..planning.execute import execute
+from ..planning.symmetry import NodeState
+from ..planning.world import World
+from ..run import advance, ground_contact, start_simulator
+
+
+def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offset):
+    """The healthy route with the failures: one closed-loop flight that holds
+    where the vehicle is once a failure is detected (then runs to ``duration``)."""
+    x0 = np.array(dynamics.hover_state(config.vehicle,
+                                       (route_xy[0][0], route_xy[0][1], world.altitude)))
+    ex = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
+                 duration, failures=failures, hold_on_failure=True, stop_at_goal=not failures,
+                 track_yaw_offset=yaw_offset)
+    flags = {"crashed": ex.crashed, "done": ex.reached_goal}
+    return ex.t, ex.x, ex.end, flags, float(ex.t[-1])
+
+
+def landing_spot(world: World, xy, radius: float, clearance: float, search: float):
+    """The nearest point within ``search`` m of ``xy`` whose hull keeps
+    ``clearance`` [m] from every pillar and wall (0.1 m grid), or failing
+    that the point of largest clearance."""
+    g = np.arange(-search, search + 1e-9, 0.1)
+    gx, gy = np.meshgrid(g, g)
+    keep = gx ** 2 + gy ** 2 <= search ** 2 + 1e-9
+    c = np.column_stack([xy[0] + gx[keep], xy[1] + gy[keep], np.full(keep.sum(), world.altitude)])
+    clear = world.clearance(c, radius)
+    dist = np.hypot(gx[keep], gy[keep])
+    ok = clear >= clearance
+    k = int(np.argmin(np.where(ok, dist, np.inf))) if np.any(ok) else int(np.argmax(clear))
+    return c[k, 0:2].copy(), float(clear[k])
+
+
+def land_phase(config, world, lost, start: NodeState, t0, spot):
+    d, h = build_closed_loop(config, initial_failed=lost, log="state",
+                             goal=(spot[0], spot[1], -100.0), name="mission_land")
+    # The set-point far below the ground keeps the descent at land_speed down
+    # to contact (the altitude loop's speed limit), instead of slowing to 0.
+    sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
+    fl = advance(sim, h, t0 + config.planner.max_land_time, [ground_contact()])
+    v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None
+    return fl.trajectory.t, fl.trajectory.x, v
+
+
+def hold_point(t, x, window: float = 1.0):
+    """The hover centre the vehicle settled on: the time-mean position over
+    the last ``window`` s (the precession circle averages out) [m]."""
+    i = t >= t[-1] - window
+    if np.count_nonzero(i) < 2:
+        return x[0:2, -1].copy()
+    dt = np.diff(t[i])
+    return (x[0:2, i][:, :-1] * dt).sum(axis=1) / dt.sum()

@@ -1,0 +1,40 @@
+"""What the mission's flight touched: the hull's first strike on a pillar,
+wall or moving obstacle, judged where each really was at the time."""
+
+import numpy as np
+
+from ..planning.movers import true_clearance
+
+
+def first_strike(world, segments, radius, interval):
+    """(time [s], what) of the hull's first contact with a pillar, wall or
+    moving obstacle (where it really is at that time) along the flown
+    segments, or (None, None).  Ground contact is judged by the
+    landing/crash logic, not here."""
+    t = np.concatenate([s[1] for s in segments])
+    x = np.concatenate([s[2] for s in segments], axis=1)
+    order = np.argsort(t, kind="stable")
+    t, p = t[order], x[0:3, order].T
+    air = p[:, 2] > radius
+    walls = world.clearance(p, radius)
+    pill = world.pillar_clearance(p, radius)
+    bad = np.flatnonzero(air & (walls < 0))
+    hit = (float(t[bad[0]]), "pillar" if pill[bad[0]] < 0 else "wall") if len(bad) else None
+    if world.moving_obstacles:
+        tm, c = moving_clearance(world, t, p, radius)
+        ok = tm >= 0  # the dense samples' rows
+        pz = np.interp(tm, t, p[:, 2])
+        mb = np.flatnonzero((c < 0) & (pz > radius) & ok)
+        if len(mb) and (hit is None or tm[mb[0]] < hit[0]):
+            hit = (float(tm[mb[0]]), "moving_obstacle")
+    return hit if hit is not None else (None, None)
+
+
+def moving_clearance(world, t, p, radius, dt: float = 0.01):
+    """Times (M,) [s] every ``dt`` over the flight (t (N,), p (N, 3)) and the
+    hull's clearance to the movers where they really are then [m] (M,)."""
+    t, i = np.unique(t, return_index=True)
+    p = p[i]
+    tm = np.union1d(np.arange(t[0], t[-1], dt), t)
+    xy = np.column_stack([np.interp(tm, t, p[:, 0]), np.interp(tm, t, p[:, 1])])
+    return tm, true_clearance(world.movers, tm, xy, radius)

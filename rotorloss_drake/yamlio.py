@@ -8,6 +8,7 @@ into gigabytes.  Every value quoted in an error is shortened by :func:`short`.
 """
 
 import dataclasses as dc
+import difflib
 import math
 import os
 import re
@@ -202,28 +203,89 @@ def _mismatch(v, t, here: str):
     return None if ok else (here, v, t)
 
 
-def check_types(data, schema, where: str, error=ValueError, path: str = "") -> None:
+def _is_group(t) -> bool:
+    """A dataclass or a pydrake struct: a group of keys, not a value."""
+    return dc.is_dataclass(t) or hasattr(t, "__fields__")
+
+
+def _schema_fields(schema):
+    """``(names, hints)`` of a dataclass or a pydrake struct (e.g. SimulatorConfig)."""
+    if hasattr(schema, "__fields__") and not dc.is_dataclass(schema):
+        hints = {f.name: f.type for f in schema.__fields__}
+        return list(hints), hints
+    hints = typing.get_type_hints(schema)
+    return [f.name for f in dc.fields(schema)], hints
+
+
+def _key_paths(schema, path: str = "", depth: int = 0):
+    """Every key of ``schema`` and of its groups, as (dotted path, leaf name)."""
+    names, hints = _schema_fields(schema)
+    out = []
+    for n in names:
+        here = f"{path}.{n}" if path else n
+        out.append((here, n))
+        if _is_group(hints[n]) and depth < 8:
+            out += _key_paths(hints[n], here, depth + 1)
+    return out
+
+
+def suggest_key(key, schema, path: str = "", root=None, root_path: str = ""):
+    """The keys an unknown ``key`` under ``path`` (keys of ``schema``) most
+    likely meant, as dotted paths (empty if none is close): the same name in
+    a group below ``path`` (``planner.seed`` -> ``planner.rrt.seed``), else a
+    close spelling at ``path`` or below (``difflib.get_close_matches``),
+    else the same name anywhere in ``root`` (the whole schema, whose keys
+    start at ``root_path``)."""
+    if not isinstance(key, str) or not key:
+        return []
+    k = key.strip().lower().replace("-", "_")
+    local = [(p, n) for p, n in _key_paths(schema, path) if p != f"{path}.{key}"]
+    same = [p for p, n in local if n.lower() == k]
+    if same:
+        return same[:3]
+    names, _ = _schema_fields(schema)
+    close = difflib.get_close_matches(k, names, n=3, cutoff=0.6)
+    if close:
+        return [f"{path}.{c}" if path else c for c in close]
+    leaves = {}
+    for p, n in local:
+        leaves.setdefault(n, []).append(p)
+    close = difflib.get_close_matches(k, list(leaves), n=2, cutoff=0.75)
+    if close:
+        return [p for c in close for p in leaves[c]][:3]
+    if root is not None and root is not schema:
+        same = [p for p, n in _key_paths(root, root_path) if n.lower() == k]
+        return same[:3]
+    return []
+
+
+def unknown_key_text(here: str, suggestions, allowed, path: str = "") -> str:
+    """``unknown key 'x.y': did you mean x.z?`` (or the allowed keys, with no
+    suggestion)."""
+    if suggestions:
+        return f"unknown key {short(here)}: did you mean {' or '.join(suggestions)}?"
+    return (f"unknown key {short(here)}: allowed keys"
+            f"{' under ' + repr(path) if path else ''} are {', '.join(map(str, allowed))}")
+
+
+def check_types(data, schema, where: str, error=ValueError, path: str = "", root=None) -> None:
     """Raise ``error`` for the first key of ``data`` (parsed YAML) that the
     dataclass ``schema`` lacks, or whose value has the wrong type.  ``where``
-    names the file in the message."""
+    names the file in the message; an unknown key close to a real one
+    (:func:`suggest_key`) says "did you mean ...?"."""
     if not isinstance(data, dict):
         raise error(f"{where}: {path or 'the file'} must be a mapping of keys"
                     f"{' (or left out)' if path else ''}, got {short(data)}")
-    if hasattr(schema, "__fields__") and not dc.is_dataclass(schema):
-        # A pydrake struct (e.g. SimulatorConfig): its fields and types.
-        hints = {f.name: f.type for f in schema.__fields__}
-        names = list(hints)
-    else:
-        hints = typing.get_type_hints(schema)
-        names = [f.name for f in dc.fields(schema)]
+    root = (schema, path) if root is None else root  # the whole schema and its path
+    names, hints = _schema_fields(schema)
     for key, value in data.items():
         here = f"{path}.{key}" if path else str(key)
         if key not in names:
-            raise error(f"{where}: unknown key {short(here)}: allowed keys"
-                        f"{' under ' + repr(path) if path else ''} are {', '.join(names)}")
+            hint = suggest_key(key, schema, path, *root)
+            raise error(f"{where}: {unknown_key_text(here, hint, names, path)}")
         t = hints[key]
-        if dc.is_dataclass(t) or hasattr(t, "__fields__"):
-            check_types(value, t, where, error, here)
+        if _is_group(t):
+            check_types(value, t, where, error, here, root)
         else:
             bad = _mismatch(value, t, here)
             if bad:

@@ -109,9 +109,11 @@ class WaypointOptions:
     speed: float = np.inf
     # Freeze the set-point where the vehicle is when a failure is detected.
     hold_on_failure: bool = False
-    # The hold point retreats from these pillars ([x, y, r] rows) and walls
-    # ([x_min, x_max, y_min, y_max]) up to this clearance [m].
+    # The hold point retreats from these pillars ([x, y, r] rows), boxes (the
+    # world's box mappings) and walls ([x_min, x_max, y_min, y_max]) up to
+    # this clearance [m].
     hold_pillars: Optional[object] = None
+    hold_boxes: Optional[object] = None
     hold_walls: Optional[object] = None
     hold_clearance: float = 0.0
     # Four-rotor heading = leg heading + this [rad]; None: the fixed heading.
@@ -194,7 +196,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
             r.waypoints, r.radius, r.speed, r.hold_on_failure, h0, r.hold_pillars,
             r.hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=r.track_yaw_offset,
-            walls=r.hold_walls, period=period))
+            walls=r.hold_walls, period=period, boxes=r.hold_boxes))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))

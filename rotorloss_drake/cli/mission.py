@@ -96,11 +96,12 @@ def run(args, config, outputs):
         "world": {"bounds": world.bounds, "pillars": world.pillars, "start": world.start,
                   "goal": world.goal, "altitude": world.altitude,
                   "moving_obstacles": world.moving_obstacles,
-                  "sensing_range": world.sensing_range},
+                  "sensing_range": world.sensing_range,
+                  **({"boxes": world.boxes} if world.boxes else {})},
         "seed": args.seed,
     }
     out.update({k: v for k, v in r.info.items()})
-    if out["min_clearance_m"] is None and not world.pillars:
+    if out["min_clearance_m"] is None and not world.pillars and not world.boxes:
         out["min_clearance_note"] = "no pillars in the world: no closest approach to measure"
     from .viz import show, wanted
     if wanted(args):

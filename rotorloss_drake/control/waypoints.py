@@ -5,6 +5,8 @@ import math
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from ..planning.world import box_array, box_distance
+
 
 class WaypointFollower(LeafSystem):
     """Outputs the current waypoint as ``position_desired`` and moves to the
@@ -14,10 +16,12 @@ class WaypointFollower(LeafSystem):
     If ``hold_on_failure``, the first change of ``detected_health`` freezes
     the set-point at the position measured then (the mission's "hold while
     the controller switches and spins up"); later the caller may replan.
-    With ``pillars`` ([x, y, r] rows) and/or ``walls`` ([x_min, x_max, y_min,
-    y_max]) the hold point retreats: among points within ``retreat_radius``
-    of the vehicle (0.1 m grid) it takes the one whose distance to the
-    nearest pillar surface or wall is largest, up to ``hold_clearance``
+    With ``pillars`` ([x, y, r] rows), ``boxes`` (the world's box mappings,
+    or rows of :func:`rotorloss_drake.planning.world.box_array`) and/or
+    ``walls`` ([x_min, x_max, y_min, y_max]) the hold point retreats: among
+    points within ``retreat_radius`` of the vehicle (0.1 m grid) it takes
+    the one whose distance to the nearest pillar or box surface or wall is
+    largest, up to ``hold_clearance``
     (beyond which the nearest such point wins) - room for the excursion of
     the spin-up and for the drift of a later landing.
 
@@ -53,11 +57,12 @@ class WaypointFollower(LeafSystem):
                  hold_on_failure: bool = False, initial_health=(1.0, 1.0, 1.0, 1.0),
                  pillars=None, hold_clearance: float = 0.0, retreat_radius: float = 1.0,
                  yaw_desired: float = 0.0, track_yaw_offset=None, walls=None,
-                 period: float = 0.0):
+                 period: float = 0.0, boxes=None):
         super().__init__()
         self.track_yaw_offset = None if track_yaw_offset is None else float(track_yaw_offset)
         self._pillars = np.zeros((0, 3)) if pillars is None else \
             np.asarray(pillars, dtype=float).reshape(-1, 3)
+        self._boxes = box_array(boxes if boxes is not None else [])
         self._walls = None if walls is None else np.asarray(walls, dtype=float)[0:4]
         self.hold_clearance = float(hold_clearance)
         g = np.round(np.arange(-retreat_radius, retreat_radius + 1e-9, 0.1), 9)
@@ -90,7 +95,8 @@ class WaypointFollower(LeafSystem):
 
     def hold_point(self, p) -> np.ndarray:
         """Where to hold after a failure detected at position ``p`` [m]."""
-        if (len(self._pillars) == 0 and self._walls is None) or self.hold_clearance <= 0:
+        if (len(self._pillars) == 0 and len(self._boxes) == 0 and self._walls is None) \
+                or self.hold_clearance <= 0:
             return np.array(p, dtype=float)
         c = p[0:2] + self._offsets
         clear = np.full(len(c), self.hold_clearance)
@@ -98,6 +104,8 @@ class WaypointFollower(LeafSystem):
             d = np.hypot(c[:, 0:1] - self._pillars[None, :, 0],
                          c[:, 1:2] - self._pillars[None, :, 1])
             clear = np.minimum(clear, np.min(d - self._pillars[None, :, 2], axis=1))
+        if len(self._boxes):
+            clear = np.minimum(clear, np.min(box_distance(c, self._boxes), axis=1))
         if self._walls is not None:
             w = self._walls
             clear = np.minimum.reduce([clear, c[:, 0] - w[0], w[1] - c[:, 0], c[:, 1] - w[2],

@@ -48,6 +48,7 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
     route = WaypointOptions(
         wps, delta, sb, hold_on_failure,
         hold_pillars=world.pillars if hold_on_failure else None,
+        hold_boxes=world.boxes if hold_on_failure else None,
         hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls else None,
         hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)
     d, h = build_closed_loop(config, failures=failures, initial_failed=failed, log="state",
@@ -91,6 +92,7 @@ class ChunkedFlight:
         route = WaypointOptions(
             wps, delta, sb, hold_on_failure,
             hold_pillars=world.pillars if hold_on_failure else None,
+            hold_boxes=world.boxes if hold_on_failure else None,
             hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls
             else None,
             hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)

@@ -52,7 +52,8 @@ class CasePlan:
             "delta_m": self.steer.delta,
             "horizon_s": self.steer.horizon,
             "vehicle_radius_m": radius,
-            "world": {"bounds": self.world.bounds, "pillars": self.world.pillars},
+            "world": {"bounds": self.world.bounds, "pillars": self.world.pillars,
+                      **({"boxes": self.world.boxes} if self.world.boxes else {})},
         }
 
 
@@ -136,7 +137,7 @@ def waypoint_targets(cp: "CasePlan") -> np.ndarray:
 
 def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
     """Invalidate healthy-tree nodes whose edge (or an ancestor's) comes
-    closer than ``keep_clearance`` to an obstacle - a pillar or wall, or the
+    closer than ``keep_clearance`` to an obstacle - a pillar, box or wall, or the
     capsule a predicted mover sweeps over its horizon (``sweeps``: a list of
     :class:`.movers.Prediction`; space only).  Returns surviving xy and the
     number pruned."""

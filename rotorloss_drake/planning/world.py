@@ -1,12 +1,15 @@
-"""Worlds as data: bounds, pillars, start, goal; and collision checking.
+"""Worlds as data: bounds, pillars, boxes, start, goal; and collision checking.
 
 Pure numpy (no pydrake).  The configuration space is the plane at the
 flight altitude (paper section VIII); the checker still tests full 3-D
 positions along simulated flights: the ground (z below the vehicle radius)
-and the workspace box count as obstacles.
+and the workspace box count as obstacles.  Pillars (cylinders) and boxes
+(racks, aisle walls: rectangles in the plane, axis-aligned or turned by a
+yaw angle) both reach from the ground to the ceiling.
 """
 
 import dataclasses as dc
+import difflib
 import math
 import os
 from typing import List
@@ -30,6 +33,10 @@ class World:
     bounds: List[float] = dc.field(default_factory=lambda: [0.0, 12.0, 0.0, 12.0, 0.0, 6.0])
     # Ceiling-high cylinders [x, y, radius] [m].
     pillars: List[List[float]] = dc.field(default_factory=list)
+    # Ceiling-high boxes (racks, aisle walls) {center: [x, y] [m], size: [sx, sy]
+    # [m] (full side lengths along the box's own axes), yaw_deg: the turn of
+    # those axes from x, y about z [deg] (optional, 0: axis-aligned)}.
+    boxes: List[dict] = dc.field(default_factory=list)
     # Start and goal in the plane [x, y] [m].
     start: List[float] = dc.field(default_factory=lambda: [1.0, 1.0])
     goal: List[float] = dc.field(default_factory=lambda: [11.0, 11.0])
@@ -46,7 +53,15 @@ class World:
 
     def __post_init__(self):
         self._p = np.array(self.pillars, dtype=float).reshape(-1, 3)
+        self._b = None
         self._movers = None
+
+    @property
+    def box_array(self) -> np.ndarray:
+        """The boxes as rows [cx, cy, half sx, half sy, yaw [rad]] (see :func:`box_array`)."""
+        if self._b is None:
+            self._b = box_array(self.boxes)
+        return self._b
 
     @property
     def movers(self):
@@ -73,6 +88,8 @@ class World:
                     and all(is_finite(v) for v in p) and p[2] > 0):
                 raise WorldError(f"world pillars[{i}] = {short(p)}: need [x, y, radius], "
                                  "finite numbers with radius > 0")
+        check_boxes(self.boxes, "world")
+        self._b = None
         if not (is_finite(self.altitude) and b[4] + radius <= self.altitude <= b[5] - radius):
             raise WorldError(f"world altitude = {short(self.altitude)} m: must keep the vehicle "
                              f"(radius {radius} m) inside z in [{b[4]:g}, {b[5]:g}]")
@@ -102,23 +119,44 @@ class World:
                              f"vehicle radius {radius:g} m)")
         d = self.clearance(np.array([[xy[0], xy[1], self.altitude]]), radius)[0]
         if d < 0:
-            i = int(np.argmin(np.hypot(self._p[:, 0] - xy[0], self._p[:, 1] - xy[1])
-                              - self._p[:, 2]))
+            dp = np.hypot(self._p[:, 0] - xy[0], self._p[:, 1] - xy[1]) - self._p[:, 2]
+            db = box_distance(np.array([[xy[0], xy[1]]], float), self.box_array)[0]
+            if len(db) and (len(dp) == 0 or np.min(db) < np.min(dp)):
+                i = int(np.argmin(db))
+                raise WorldError(f"{name} ({xy[0]:g}, {xy[1]:g}) is inside box {i} "
+                                 f"({box_text(self.box_array[i])}) (with the vehicle radius "
+                                 f"{radius:g} m)")
+            i = int(np.argmin(dp))
             raise WorldError(f"{name} ({xy[0]:g}, {xy[1]:g}) is inside pillar {i} at "
                              f"({self._p[i, 0]:g}, {self._p[i, 1]:g}) radius {self._p[i, 2]:g} m "
                              f"(with the vehicle radius {radius:g} m)")
 
     # -- collision checking ---------------------------------------------------
     def pillar_clearance(self, xyz: np.ndarray, radius: float) -> np.ndarray:
-        """Distance from the vehicle's hull (a sphere) to the nearest pillar [m], per point."""
+        """Signed distance from the vehicle's hull (a sphere) to the nearest
+        fixed obstacle - a pillar or a box (:meth:`box_clearance`) - [m], per
+        point (inf without any)."""
         xyz = np.atleast_2d(xyz)
         if len(self._p) == 0:
+            d = np.full(len(xyz), np.inf)
+        else:
+            d = np.hypot(xyz[:, 0:1] - self._p[None, :, 0], xyz[:, 1:2] - self._p[None, :, 1])
+            d = np.min(d - self._p[None, :, 2], axis=1) - radius
+        if self.boxes:
+            d = np.minimum(d, self.box_clearance(xyz, radius))
+        return d
+
+    def box_clearance(self, xyz: np.ndarray, radius: float) -> np.ndarray:
+        """Signed distance from the hull to the nearest box [m], per point:
+        the exact distance in the plane from the point to the rectangle (to
+        a corner: the hypotenuse), negative inside, less ``radius``."""
+        xyz = np.atleast_2d(xyz)
+        if len(self.box_array) == 0:
             return np.full(len(xyz), np.inf)
-        d = np.hypot(xyz[:, 0:1] - self._p[None, :, 0], xyz[:, 1:2] - self._p[None, :, 1])
-        return np.min(d - self._p[None, :, 2], axis=1) - radius
+        return np.min(box_distance(xyz[:, 0:2], self.box_array), axis=1) - radius
 
     def clearance(self, xyz: np.ndarray, radius: float) -> np.ndarray:
-        """Signed clearance to pillars, the ground and the workspace walls [m].
+        """Signed clearance to pillars, boxes, the ground and the workspace walls [m].
 
         Negative = collision.  The ground is z = bounds[4]; a point at the
         flight altitude is far from it.
@@ -179,6 +217,92 @@ def check_movers(movers, sensing_range, bounds, where: str) -> None:
                                  f"[{bounds[2]:g}, {bounds[3]:g}]")
 
 
+BOX_KEYS = ("center", "size", "yaw_deg")
+# Largest side of a box [m] (a warehouse is tens of metres).
+MAX_BOX_SIZE = 1000.0
+
+
+def check_boxes(boxes, where: str) -> None:
+    """Raise WorldError naming the first bad box: a mapping with ``center``
+    [x, y] [m], ``size`` [sx, sy] [m] (each > 0) and optionally ``yaw_deg`` [deg]."""
+    if not isinstance(boxes, (list, tuple)):
+        raise WorldError(f"{where} boxes = {short(boxes)}: need a list of "
+                         "{center: [x, y], size: [sx, sy], yaw_deg} (or [])")
+    for i, b in enumerate(boxes):
+        here = f"{where} boxes[{i}]"
+        if not isinstance(b, dict):
+            raise WorldError(f"{here} = {short(_plain(b))}: need a mapping {{center: [x, y], "
+                             "size: [sx, sy], yaw_deg}} [m, m, deg]")
+        extra = sorted(set(b) - set(BOX_KEYS), key=str)
+        if extra:
+            close = difflib.get_close_matches(str(extra[0]), BOX_KEYS, n=1, cutoff=0.5)
+            raise WorldError(f"{here}: unknown key {short(extra[0])}: "
+                             + (f"did you mean {close[0]}?" if close else
+                                f"allowed keys are {', '.join(BOX_KEYS)}"))
+        for key in ("center", "size"):
+            if key not in b:
+                raise WorldError(f"{here} has no {key!r}: need center [x, y] [m], size "
+                                 "[sx, sy] [m], optionally yaw_deg [deg]")
+        c, sz = b["center"], b["size"]
+        if not _pair(c):
+            raise WorldError(f"{here}.center = {short(_plain(c))}: need two finite numbers "
+                             "[x, y] [m]")
+        if not (_pair(sz) and all(0 < v <= MAX_BOX_SIZE for v in sz)):
+            raise WorldError(f"{here}.size = {short(_plain(sz))}: need two finite numbers "
+                             f"[sx, sy] > 0 and <= {MAX_BOX_SIZE:g} m (full side lengths)")
+        yaw = b.get("yaw_deg", 0.0)
+        if isinstance(yaw, bool) or not is_finite(yaw):
+            raise WorldError(f"{here}.yaw_deg = {short(yaw)}: must be a finite number [deg]")
+
+
+def _pair(v) -> bool:
+    return (isinstance(v, (list, tuple, np.ndarray)) and len(v) == 2
+            and all(is_finite(x) and not isinstance(x, bool) for x in v))
+
+
+def box_array(boxes) -> np.ndarray:
+    """Box mappings ({center, size, yaw_deg}) as rows [cx, cy, half sx,
+    half sy, yaw [rad]] (an (N, 5) array passes through)."""
+    if isinstance(boxes, np.ndarray):
+        return boxes.reshape(-1, 5).astype(float)
+    rows = [[float(b["center"][0]), float(b["center"][1]), 0.5 * float(b["size"][0]),
+             0.5 * float(b["size"][1]), math.radians(float(b.get("yaw_deg", 0.0)))]
+            for b in boxes or []]
+    return np.array(rows, dtype=float).reshape(-1, 5)
+
+
+def box_distance(xy: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Signed distance [m] from plane points ``xy`` (N, 2) to the rectangles
+    ``boxes`` (M, 5) rows of :func:`box_array`, (N, M): in each box's frame
+    q = |p| - half size; outside |max(q, 0)|, inside max(qx, qy) < 0."""
+    xy = np.atleast_2d(np.asarray(xy, dtype=float))
+    if len(boxes) == 0:
+        return np.zeros((len(xy), 0))
+    dx = xy[:, 0:1] - boxes[None, :, 0]
+    dy = xy[:, 1:2] - boxes[None, :, 1]
+    c, s = np.cos(boxes[None, :, 4]), np.sin(boxes[None, :, 4])
+    qx = np.abs(c * dx + s * dy) - boxes[None, :, 2]
+    qy = np.abs(-s * dx + c * dy) - boxes[None, :, 3]
+    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+    return outside + np.minimum(np.maximum(qx, qy), 0.0)
+
+
+def box_corners(row) -> np.ndarray:
+    """The four corners (4, 2) [m] of a box row [cx, cy, hx, hy, yaw], counter-clockwise."""
+    cx, cy, hx, hy, yaw = (float(v) for v in row)
+    c, s = math.cos(yaw), math.sin(yaw)
+    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    return np.column_stack([cx + c * local[:, 0] - s * local[:, 1],
+                            cy + s * local[:, 0] + c * local[:, 1]])
+
+
+def box_text(row) -> str:
+    """E.g. "centre (4, 6), size 2 x 0.5 m, yaw 30 deg"."""
+    cx, cy, hx, hy, yaw = (float(v) for v in row)
+    return (f"centre ({cx:g}, {cy:g}), size {2 * hx:g} x {2 * hy:g} m, yaw "
+            f"{math.degrees(yaw):g} deg")
+
+
 def densify(xyz: np.ndarray, max_gap: float) -> np.ndarray:
     """Insert points so consecutive ones are at most ``max_gap`` apart."""
     if len(xyz) < 2:
@@ -199,8 +323,8 @@ def _plain(v):
 
 
 def load_world(path=None) -> World:
-    """A world from YAML (keys: bounds, pillars, start, goal, altitude, route,
-    name, moving_obstacles, sensing_range).
+    """A world from YAML (keys: bounds, pillars, boxes, start, goal, altitude,
+    route, name, moving_obstacles, sensing_range).
 
     Read by the strict reader (size cap, UTF-8, no aliases or duplicate
     keys); every key's type is checked (a list of 6 numbers for ``bounds``,
@@ -214,8 +338,9 @@ def load_world(path=None) -> World:
         raise WorldError(f"{where} is empty or not a mapping; needs at least "
                          "'pillars' (list of [x, y, radius])")
     check_types(data, World, where, WorldError)
-    if "pillars" not in data:
-        raise WorldError(f"{where} has no 'pillars' (list of [x, y, radius], or [])")
+    if "pillars" not in data and "boxes" not in data:
+        raise WorldError(f"{where} has no 'pillars' (list of [x, y, radius], or []) nor "
+                         "'boxes'")
     shapes = {"bounds": (6, "[x_min, x_max, y_min, y_max, z_min, z_max]"),
               "start": (2, "[x, y]"), "goal": (2, "[x, y]")}
     for key, (n, text) in shapes.items():
@@ -238,12 +363,17 @@ def load_world(path=None) -> World:
     bounds = data.get("bounds") or World().bounds
     check_movers(data.get("moving_obstacles") or [], data.get("sensing_range", 3.0), bounds,
                  where + ":")
+    check_boxes(data.get("boxes") or [], where + ":")
+    if "boxes" in data:
+        data["boxes"] = [{"center": [float(x) for x in b["center"]],
+                          "size": [float(x) for x in b["size"]],
+                          "yaw_deg": float(b.get("yaw_deg", 0.0))} for b in data["boxes"] or []]
     if "moving_obstacles" in data:
         data["moving_obstacles"] = [{"radius": float(m["radius"]), "speed": float(m["speed"]),
                                      "waypoints": [[float(x) for x in p] for p in m["waypoints"]]}
                                     for m in data["moving_obstacles"] or []]
     data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route") else
-                v if k == "moving_obstacles" else
+                v if k in ("moving_obstacles", "boxes") else
                 [float(x) for x in v] if isinstance(v, list) else
                 float(v) if k in ("altitude", "sensing_range") else v) for k, v in data.items()}
     w = World(**data)

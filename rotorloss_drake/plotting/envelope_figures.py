@@ -38,8 +38,8 @@ def plot_envelope(lib, path_out, world=None, route=None, exposed=None):
     ax.grid(alpha=0.3)
     if world is not None:
         ax = axs[2]
-        for x, y, rr in world.pillars:
-            ax.add_patch(plt.Circle((x, y), rr, color="black"))
+        from .planning_figures import draw_obstacles
+        draw_obstacles(ax, world, zorder=None)
         if route is not None:
             t, xy, ex = route
             ax.plot(xy[0], xy[1], color="0.7", lw=1)

@@ -1,13 +1,23 @@
-"""Figs. 20-21: the explored RRT_FLY tree, the solution and the pillars."""
+"""Figs. 20-21: the explored RRT_FLY tree, the solution and the obstacles."""
 
 import matplotlib.pyplot as plt
+from matplotlib.patches import Polygon
+
+from ..planning.world import box_array, box_corners
+
+
+def draw_obstacles(ax, world, color="black", zorder=1):
+    """The world's pillars (circles) and boxes (rotated rectangles) on ``ax``."""
+    for x, y, r in world.pillars:
+        ax.add_patch(plt.Circle((x, y), r, color=color, zorder=zorder))
+    for row in box_array(getattr(world, "boxes", [])):
+        ax.add_patch(Polygon(box_corners(row), closed=True, color=color, zorder=zorder))
 
 
 def _field_axes(world):
-    """A square figure with the pillars (black) drawn in the workspace bounds."""
+    """A square figure with the pillars and boxes (black) drawn in the workspace bounds."""
     fig, ax = plt.subplots(figsize=(6.2, 6.2))
-    for x, y, r in world.pillars:
-        ax.add_patch(plt.Circle((x, y), r, color="black", zorder=1))
+    draw_obstacles(ax, world)
     return fig, ax
 
 

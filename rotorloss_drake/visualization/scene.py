@@ -1,4 +1,4 @@
-"""The world (ground, workspace box, pillars, start and goal) and the plan
+"""The world (ground, workspace box, pillars, boxes, start and goal) and the plan
 (RRT tree, path, delta-ball) in Meshcat."""
 
 from __future__ import annotations
@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
+
+from ..planning.world import box_array
 
 from .style import (
     _RECORD_EPS,
@@ -59,7 +61,7 @@ def frame_points(meshcat, xyz, min_size: float = 2.0) -> None:
 def draw_world(meshcat, world, style: VisualStyle | None = None, path: str = WORLD_PATH,
                camera: bool = True) -> None:
     """Ground (a thin slab with a grid), workspace box, pillars as cylinders
-    of the workspace height, start (blue ground disc) and goal (green sphere
+    and boxes (racks, aisle walls; turned by their yaw) of the workspace height, start (blue ground disc) and goal (green sphere
     at the flight altitude over a green ground disc).  Hides Meshcat's own
     grid, lights the field (:func:`light_world`); with ``camera`` frames it
     (:func:`frame_world`)."""
@@ -92,6 +94,11 @@ def draw_world(meshcat, world, style: VisualStyle | None = None, path: str = WOR
         p = f"{path}/pillars/{i}"
         meshcat.SetObject(p, Cylinder(float(r), dz), _color(s.pillar_rgba))
         meshcat.SetTransform(p, RigidTransform([float(px), float(py), b[4] + 0.5 * dz]))
+    for i, (cx, cy, hx, hy, yaw) in enumerate(box_array(world.boxes)):
+        p = f"{path}/boxes/{i}"
+        meshcat.SetObject(p, Box(2.0 * float(hx), 2.0 * float(hy), dz), _color(s.box_rgba))
+        meshcat.SetTransform(p, RigidTransform(RotationMatrix.MakeZRotation(float(yaw)),
+                                               [float(cx), float(cy), b[4] + 0.5 * dz]))
     alt = float(world.altitude)
     sx, sy = world.start
     gx, gy = world.goal

@@ -46,6 +46,7 @@ class VisualStyle:
     grid_rgba: List[float] = _rgba(0.68, 0.68, 0.66, 1.0)
     bounds_rgba: List[float] = _rgba(0.45, 0.45, 0.45, 1.0)
     pillar_rgba: List[float] = _rgba(0.35, 0.45, 0.38, 1.0)  # dark grey-green
+    box_rgba: List[float] = _rgba(0.55, 0.42, 0.30, 1.0)  # rack brown
     start_rgba: List[float] = _rgba(0.2, 0.4, 1.0, 1.0)
     goal_rgba: List[float] = _rgba(0.1, 0.85, 0.2, 1.0)
     tree_rgba: List[float] = _rgba(0.9, 0.1, 0.9, 1.0)  # magenta

@@ -20,7 +20,7 @@ MIN_PORT, MAX_PORT = 1024, 65535  # Drake's Meshcat refuses 1-1023
 
 def add_arguments(p):
     p.add_argument("--world", metavar="FILE", default=None,
-                   help="world YAML (bounds, pillars, start, goal, altitude); default: the "
+                   help="world YAML (bounds, pillars, boxes, start, goal, altitude); default: the "
                         "built-in field.  The vehicle starts hovering over its start")
     p.add_argument("--failed", action="append", default=None, metavar="LIST",
                    help="comma list of rotors that fail at --failure-time; repeat for "

@@ -16,7 +16,8 @@ def add_arguments(p):
                    help="comma list of lost rotors (one rotor or two opposing; default 4; "
                         "'none' for four healthy rotors)")
     p.add_argument("--world", metavar="FILE", default=None,
-                   help="world YAML (bounds, pillars, start, goal); default: the built-in field")
+                   help="world YAML (bounds, pillars, boxes, start, goal); default: the built-in "
+                   "field")
     p.add_argument("--start", type=number(), nargs=2, default=None, metavar=("X", "Y"),
                    help="start [m] (default: the world's); must be free in the workspace")
     p.add_argument("--goal", type=number(), nargs=2, default=None, metavar=("X", "Y"),

@@ -8,7 +8,6 @@ from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
 from ..planning.world import box_array
-
 from .style import (
     _RECORD_EPS,
     DELTA_BALL_PATH,
@@ -61,8 +60,9 @@ def frame_points(meshcat, xyz, min_size: float = 2.0) -> None:
 def draw_world(meshcat, world, style: VisualStyle | None = None, path: str = WORLD_PATH,
                camera: bool = True) -> None:
     """Ground (a thin slab with a grid), workspace box, pillars as cylinders
-    and boxes (racks, aisle walls; turned by their yaw) of the workspace height, start (blue ground disc) and goal (green sphere
-    at the flight altitude over a green ground disc).  Hides Meshcat's own
+    and boxes (racks, aisle walls; turned by their yaw) of the workspace
+    height, start (blue ground disc) and goal (green sphere at the flight
+    altitude over a green ground disc).  Hides Meshcat's own
     grid, lights the field (:func:`light_world`); with ``camera`` frames it
     (:func:`frame_world`)."""
     s = style if style is not None else VisualStyle()

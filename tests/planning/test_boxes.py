@@ -275,6 +275,11 @@ def test_meshcat_draws_boxes_with_their_yaw():
     assert np.allclose(X.rotation().matrix()[0:2, 0], [math.cos(YAW), math.sin(YAW)])
     assert np.allclose(m.transforms[WORLD_PATH + "/boxes/0"].rotation().matrix(), np.eye(3))
     assert WORLD_PATH + "/pillars/0" in m.objects
+    # A real (loopback) Meshcat takes the same calls.
+    from rotorloss_drake.visualization import create_meshcat
+    meshcat = create_meshcat()
+    draw_world(meshcat, w, camera=False)
+    assert meshcat.HasPath(WORLD_PATH + "/boxes/1")
 
 
 # -- RRT_FLY on the closed loop --------------------------------------------------------

@@ -227,6 +227,37 @@ def test_pure_planner_goes_around_a_box():
         assert np.min(w.box_clearance(r.tree.edges[i][:, 1:4], RADIUS)) >= 0
 
 
+def test_exposure_of_a_passage_between_two_racks():
+    """Racks 1 m along x (x in [5.5, 6.5]) with faces at y = 4 and y = 6; the
+    vehicle (hull 0.25 m) flies along y = 5 at 1 m/s from x = 1 to 11 and a
+    loss swings it 0.8 m sideways (a library of pure lateral swings).  The
+    swung centre passes 0.2 m from a face: exposed over the face (|x - 6| <=
+    0.5) and past the corners while hypot(|x - 6| - 0.5, 0.2) < 0.25, i.e.
+    |x - 6| < 0.65: 1.3 s of 10 s."""
+    from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure
+    def lateral(m):
+        lib = SwingLibrary.__new__(SwingLibrary)
+        lib.track_yaw_offset, lib.speeds, lib.flights = 0.0, [0.0], {}
+        for r in (1, 2, 3, 4):
+            side = 1.0 if r in (1, 2) else -1.0
+            lib.flights[(r, 0.0)] = SwingFlight(r, 0.0, np.array([0.0, 1.0]),
+                                                np.array([[0.0, 0.0], [0.0, side * m]]), 0.0)
+        return lib
+
+    racks = [{"center": [6.0, 7.0], "size": [1.0, 2.0]}, {"center": [6.0, 3.0], "size": [1.0, 2.0]}]
+    world = World(bounds=[0, 12, 0, 10, 0, 6], boxes=racks, start=[1.0, 5.0], goal=[11.0, 5.0])
+    t = np.linspace(0.0, 10.0, 2001)
+    x = np.zeros((17, len(t)))
+    x[0], x[1], x[2], x[3], x[6] = 1.0 + t, 5.0, 3.0, 1.0, 1.0
+    res = route_exposure(world, t, x, lateral(0.8), RADIUS, margin=0.0, dt=0.01)
+    half = 0.5 + math.sqrt(0.25 ** 2 - 0.2 ** 2)
+    assert res["exposure"] == pytest.approx(2 * half / 10.0, abs=0.003)
+    (a, b), = res["intervals"]
+    assert a == pytest.approx(5.0 - half, abs=0.02) and b == pytest.approx(5.0 + half, abs=0.02)
+    # A swing of 0.6 m leaves 0.15 m to the racks: nothing is exposed.
+    assert route_exposure(world, t, x, lateral(0.6), RADIUS)["exposure"] == 0.0
+
+
 def test_figure_draws_a_rotated_box(tmp_path):
     import matplotlib.pyplot as plt
     from matplotlib.patches import Polygon

@@ -313,6 +313,20 @@ def test_meshcat_draws_boxes_with_their_yaw():
     assert meshcat.HasPath(WORLD_PATH + "/boxes/1")
 
 
+def test_shipped_racks_world():
+    """worlds/racks.yaml loads and validates; its straight start-goal line
+    runs through a rack, so a plan must go around."""
+    import os
+
+    from rotorloss_drake.planning.world import DEFAULT_WORLD
+    w = load_world(os.path.join(os.path.dirname(DEFAULT_WORLD), "racks.yaml"))
+    w.validate(RADIUS)
+    assert len(w.boxes) == 3 and w.boxes[2]["yaw_deg"] == 45.0
+    line = np.column_stack([np.linspace(1, 11, 200), np.linspace(1, 11, 200), np.full(200, 3.0)])
+    assert np.min(w.box_clearance(line, RADIUS)) < 0
+    assert not w.segment_free(line, RADIUS)
+
+
 # -- RRT_FLY on the closed loop --------------------------------------------------------
 @pytest.fixture(scope="module")
 def wall_world(tmp_path_factory):

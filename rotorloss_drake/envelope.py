@@ -32,7 +32,7 @@ from typing import Dict, List, Sequence, Tuple
 
 import numpy as np
 
-from . import dynamics
+from . import cache, dynamics
 from .config import Config, KeyedCache, dataclass_key
 
 DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
@@ -123,8 +123,21 @@ class SwingLibrary:
       flights: {(rotor, speed): SwingFlight} in the track frame.
     """
 
+    # What a library is, once flown: kept in the persistent cache (rotorloss_drake.cache).
+    _STATE = ("hover_flights_yaw0", "hover_axis", "track_yaw_offset", "speeds", "flights")
+
     def __init__(self, config: Config, speeds: Sequence[float] | None = None,
                  duration: float = DURATION):
+        # The flights read the whole configuration (the mission's closed loop).
+        material = (dataclass_key(config), None if speeds is None else tuple(map(float, speeds)),
+                    float(duration))
+        state = cache.fetch("swing_library", material,
+                            lambda: self._fly(config, speeds, duration), types=(SwingFlight,))
+        for k in self._STATE:
+            setattr(self, k, state[k])
+
+    def _fly(self, config: Config, speeds, duration: float) -> dict:
+        """Fly the swings (see the class doc); returns the state (``_STATE``)."""
         hover = [fly_swing(config, r, 0.0, 0.0, duration) for r in (1, 2, 3, 4)]
         self.hover_flights_yaw0 = hover
         self.hover_axis = swing_axis(hover)
@@ -146,6 +159,7 @@ class SwingLibrary:
                 else:
                     self.flights[(r, sp)] = fly_swing(config, r, sp, self.track_yaw_offset,
                                                       duration)
+        return {k: getattr(self, k) for k in self._STATE}
 
     def excursion_m(self) -> float:
         """The largest swing in the library [m]."""

@@ -18,6 +18,7 @@ from pydrake.systems.controllers import (
 )
 from pydrake.systems.primitives import LinearSystem
 
+from .. import cache
 from ..config import KeyedCache, dataclass_key
 from ..controllability import reduced_linearization, state_indices
 from ..equilibrium import Equilibrium, minimum_rate_equilibrium, solve_equilibrium
@@ -337,5 +338,8 @@ def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
         horizon = controller.lqr_horizon
     key = (case.failed, dataclass_key(vehicle), design_key(controller), float(horizon))
     # A new entry holds copies: later edits of the caller's objects do not leak in.
-    return _DESIGNS.get(key, lambda: _design(case.failed, copy.deepcopy(vehicle),
-                                             copy.deepcopy(controller), float(horizon)))
+    # Behind the per-process cache, the persistent one (rotorloss_drake.cache).
+    return _DESIGNS.get(key, lambda: cache.fetch(
+        "design", key, lambda: _design(case.failed, copy.deepcopy(vehicle),
+                                       copy.deepcopy(controller), float(horizon)),
+        types=(CaseDesign, DesignPoint, FailureCase)))

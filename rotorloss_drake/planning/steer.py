@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from .. import dynamics
-from ..config import Config
+from .. import cache, dynamics
+from ..config import Config, dataclass_key
 from ..simulate import settling_time
 from .flyer import ClosedLoopFlyer
 from .rrt import SteerResult
@@ -47,12 +47,29 @@ class Calibration:
 class FlyLibrary:
     """FLY by reuse of closed-loop flights from the converged hover (see module doc)."""
 
+    # What a library is, once flown: kept in the persistent cache (rotorloss_drake.cache).
+    _STATE = ("canonical", "angles", "calibration", "flights", "end_yaw", "period",
+              "yaw_rate", "max_hold", "hold")
+
     def __init__(self, flyer: ClosedLoopFlyer, step: float, directions: int,
                  calibration_time: float):
         self.flyer = flyer
         self.step = float(step)
-        pp = flyer.config.planner
         self.rotations = bool(flyer.failed)  # the nominal yaw set-point breaks rotations
+        # The flights read the whole configuration (the closed loop, the
+        # planner's calibration settings), the case, the altitude and these.
+        material = (dataclass_key(flyer.config), flyer.failed, flyer.altitude, self.step,
+                    int(directions), float(calibration_time))
+        state = cache.fetch("fly_library", material,
+                            lambda: self._fly(int(directions), float(calibration_time)),
+                            types=(NodeState, Calibration))
+        for k in self._STATE:
+            setattr(self, k, state[k])
+
+    def _fly(self, directions: int, calibration_time: float) -> dict:
+        """Fly the library (see the module doc); returns its state (``_STATE``)."""
+        flyer = self.flyer
+        pp = flyer.config.planner
         # The converged hover: fly the hover until settled, at the origin.
         status, _, node = flyer.simulate(flyer.hover_node((0.0, 0.0)), (0.0, 0.0),
                                          pp.converge_time)
@@ -79,6 +96,7 @@ class FlyLibrary:
             # rotation about the vertical taking q0 to q_end (tilt unchanged).
             self.end_yaw.append(relative_yaw(q0, end.x[6:10]))
         self._init_hold(flyer)
+        return {k: getattr(self, k) for k in self._STATE}
 
     def _calibrate(self, flights, pp) -> Calibration:
         resid, settle = 0.0, 0.0

@@ -22,11 +22,14 @@ import sys
 import warnings
 
 SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
-               "diagrams", "campaign", "live"]
+               "diagrams", "campaign", "live", "cache"]
 
 
 # Subcommands that fly on the sensors' measurements when asked (--noise).
 NOISE_COMMANDS = ("simulate", "mission", "campaign")
+# Subcommands that read and fill the persistent cache (rotorloss_drake.cache)
+# unless asked not to (--no-cache).
+CACHE_COMMANDS = ("simulate", "plan", "mission", "figures", "campaign", "live")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -70,6 +73,11 @@ def build_parser():
                                 "assumption); 'residual' decides from the measured gyro, "
                                 "accelerometer and rotor-speed telemetry (docs/control.md "
                                 "section 11)")
+        if name in CACHE_COMMANDS:
+            p.add_argument("--no-cache", action="store_true",
+                           help="neither read nor fill the persistent cache of LQR designs, FLY "
+                                "calibrations and swing libraries (recompute them; `rotorloss "
+                                "cache clear` empties it)")
         mod.add_arguments(p)
         p.set_defaults(_module=mod, _parser=p)
     return parser
@@ -163,7 +171,10 @@ def main(argv=None) -> int:
                 if getattr(args, "detector", None):
                     config.controller.detector = args.detector
             mod.check(args, config, outputs)  # every input, before any work
-            result = mod.run(args, config, outputs)
+            from .. import cache
+            with cache.disabled() if getattr(args, "no_cache", False) else \
+                    contextlib.nullcontext():
+                result = mod.run(args, config, outputs)
             text = to_json(result) if args.json else mod.format_human(result)
             with _sigint_deferred():
                 outputs.commit()

@@ -232,6 +232,8 @@ CASES = [
     ("unknown-command", ["fly"], {}, "invalid choice"),
     ("unknown-option", ["simulate", "--bogus"], {}, "unrecognized"),
     ("openloop-bad-case", ["openloop", "--case", "rotor5", "--out", "o"], {}, "invalid choice"),
+    ("cache-bad-action", ["cache", "flush"], {}, "invalid choice"),
+    ("no-cache-not-here", ["equilibrium", "--no-cache"], {}, "unrecognized"),
 ]
 
 

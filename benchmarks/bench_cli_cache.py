@@ -1,0 +1,82 @@
+"""The README's main job, as a user runs it, with and without the persistent
+cache (issue 23): ``rotorloss mission --failed 4 --failure-time 15 --json``,
+each run a fresh subprocess timed by its wall clock (interpreter start-up and
+imports included).
+
+Per round, in this order:
+
+- ``--no-cache``: every design, FLY calibration and swing library computed,
+  nothing read or written (the code before the cache did the same work);
+- cold: an empty cache folder (``ROTORLOSS_CACHE_DIR``), filled by the run;
+- warm: the same folder again, every entry read.
+
+Printed: the median wall time of each, the ratios warm / cold,
+warm / no-cache and cold / no-cache, and whether the three runs' JSON
+(less its wall-clock fields) is the same.  Ratios are printed, never
+asserted.  Run (the machine's other load shows in the times: compare the
+ratios of one run):
+    python benchmarks/bench_cli_cache.py [--rounds 1]
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ARGV = ["mission", "--failed", "4", "--failure-time", "15", "--json", "--quiet"]
+# Wall-clock fields of the mission's JSON (the rest is simulated time and state).
+WALL_TIME = {"replan_time_s", "calibration_time_s", "planning_time_s"}
+RUN = "import sys; from rotorloss_drake.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def _timing_free(d):
+    if isinstance(d, dict):
+        return {k: _timing_free(v) for k, v in d.items() if k not in WALL_TIME}
+    if isinstance(d, list):
+        return [_timing_free(v) for v in d]
+    return d
+
+
+def run_once(cache_dir, extra=()):
+    env = dict(os.environ, ROTORLOSS_CACHE_DIR=cache_dir)
+    env.pop("ROTORLOSS_NO_CACHE", None)
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", RUN, *ARGV, *extra], env=env,
+                       capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise SystemExit(f"rotorloss {' '.join(ARGV)} failed ({p.returncode}): {p.stderr}")
+    return wall, json.loads(p.stdout)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=1)
+    a = ap.parse_args()
+    times = {"no-cache": [], "cold": [], "warm": []}
+    outcomes = []
+    for r in range(a.rounds):
+        with tempfile.TemporaryDirectory(prefix="rotorloss-bench-cache-") as d:
+            for mode, extra in (("no-cache", ["--no-cache"]), ("cold", []), ("warm", [])):
+                wall, out = run_once(d, extra)
+                times[mode].append(wall)
+                outcomes.append(_timing_free(out))
+                print(f"round {r + 1} {mode:8s} {wall:7.2f} s  outcome {out['outcome']}",
+                      flush=True)
+    med = {k: statistics.median(v) for k, v in times.items()}
+    print(f"\n`rotorloss {' '.join(ARGV)}`, {a.rounds} round(s), median wall time:")
+    for k in ("no-cache", "cold", "warm"):
+        print(f"  {k:8s} {med[k]:7.2f} s")
+    print(f"  warm / cold      {med['warm'] / med['cold']:.2f}")
+    print(f"  warm / no-cache  {med['warm'] / med['no-cache']:.2f}")
+    print(f"  cold / no-cache  {med['cold'] / med['no-cache']:.2f}")
+    same = all(o == outcomes[0] for o in outcomes)
+    print(f"  same JSON (less wall-clock fields) in all {len(outcomes)} runs: {same}")
+
+
+if __name__ == "__main__":
+    main()

@@ -99,12 +99,13 @@ class ReducedAttitudeController(LeafSystem):
             return context.get_discrete_state(self._int_index).get_value()
         return context.get_continuous_state_vector().CopyToVector()
 
-    def reset_integral(self, context) -> None:
-        """Zero the integral action in ``context``."""
+    def reset_integral(self, context, value=None) -> None:
+        """Set the integral action in ``context`` to ``value`` (k; default zero)."""
+        z = np.zeros(self._k_int) if value is None else np.asarray(value, dtype=float)
         if self._int_index is not None:
-            context.SetDiscreteState(self._int_index, np.zeros(self._k_int))
+            context.SetDiscreteState(self._int_index, z)
         elif self._k_int:
-            context.SetContinuousState(np.zeros(self._k_int))
+            context.SetContinuousState(z)
 
     def lam_at(self, t_since_switch: float):
         """The scheduled lambda at a time since the switch [s] (None if unscheduled)."""

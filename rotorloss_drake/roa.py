@@ -87,6 +87,7 @@ class ClosedLoopModel:
     thrust_max: float
     active: Tuple[int, ...]  # indices 0-3 of the spinning rotors
     x_bar: dict  # equilibrium values: n (3,), w (3,) [rad/s], rotor_speeds (4,) [rad/s]
+    vehicle: object = None  # the VehicleParams of the model
 
     @property
     def size(self) -> int:
@@ -198,7 +199,7 @@ def closed_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> Clo
                   for i in active])
     xbar = {"n": nb.copy(), "w": wb.copy(), "rotor_speeds": pt.rotor_speeds.copy()}
     return ClosedLoopModel(case, design, tuple(names), x, f, int(order), A, tb, G,
-                           vp.k_thrust * vp.max_rotor_speed ** 2, active, xbar)
+                           vp.k_thrust * vp.max_rotor_speed ** 2, active, xbar, vp)
 
 
 @dc.dataclass
@@ -210,6 +211,10 @@ class Lyapunov:
     # Weight given to a state the design leaves out (the yaw rate r) [s^2];
     # None when the design covers every coordinate.
     extra_weight: Optional[float]
+    # Share of the closed-loop Lyapunov solution P (A^T P + P A = -I,
+    # scaled to the trace of S) added to the Riccati S [-]: 0 unless the
+    # Riccati V alone does not strictly decrease (see lyapunov_candidates).
+    blend: float
     # Decay rate of V along the linearisation, min over x of -V_dot / V [1/s].
     decay_rate: float
 
@@ -245,15 +250,34 @@ def _riccati(design: CaseDesign, config: Config):
 
 def decay_rate(A: np.ndarray, S: np.ndarray) -> float:
     """min over x of -V_dot / V of V = x^T S x along x_dot = A x [1/s]
-    (negative: V is no Lyapunov function of the linearisation)."""
+    (<= 0: V does not strictly decrease along the linearisation)."""
     L = np.linalg.cholesky(S)
     Li = np.linalg.inv(L)
     W = -(A.T @ S + S @ A)
     return float(np.min(np.linalg.eigvalsh(Li @ W @ Li.T)))
 
 
-def lyapunov_function(model: ClosedLoopModel, config: Config) -> Lyapunov:
-    """S of the LQR's Riccati solution, in the model's coordinates (module doc)."""
+# Shares of the closed-loop Lyapunov solution tried when the Riccati V
+# does not strictly decrease [-] (see lyapunov_candidates).
+BLENDS = (0.0, 0.01, 0.1, 1.0, 10.0)
+# Weights tried on a coordinate the design leaves out [s^2] (the yaw rate r).
+EXTRA_WEIGHTS = (0.01, 0.1, 1.0, 10.0)
+
+
+def lyapunov_candidates(model: ClosedLoopModel, config: Config) -> List[Lyapunov]:
+    """Quadratic V of the model, the LQR's Riccati S first.
+
+    The Riccati S covers the design's state (and its integral).  A
+    coordinate the design leaves out (the yaw rate r of two opposing and
+    three lost rotors) gets a diagonal weight, one candidate per value of
+    EXTRA_WEIGHTS.  Where that V does not strictly
+    decrease (two opposing: Q has no weight on p, q, so V_dot = 0 along
+    directions the first-order closed loop does not see; three lost: r
+    drives the attitude), ``blend`` b > 0 adds b tr(S)/tr(P) P, P the
+    closed-loop Lyapunov solution with identity weight (V_dot strictly
+    negative); one candidate per b of BLENDS whose decay rate is positive.
+    """
+    from scipy.linalg import solve_continuous_lyapunov
     design = model.design
     _, S0, source = _riccati(design, config)
     names = model.coordinates
@@ -263,24 +287,22 @@ def lyapunov_function(model: ClosedLoopModel, config: Config) -> Lyapunov:
     idx = [names.index(c) for c in design_names]
     n = len(names)
     extra = [i for i in range(n) if i not in idx]
-
-    def full(weight):
-        S = np.zeros((n, n))
-        S[np.ix_(idx, idx)] = S0
-        for i in extra:
-            S[i, i] = weight
-        return S
-
-    if not extra:
-        return Lyapunov(full(0.0), source, None, decay_rate(model.A, full(0.0)))
-    # The left-out state's weight: the one of largest linearised decay rate
-    # (a grid over six decades about the design's own rate weights).
-    best = None
-    for wgt in np.logspace(-4, 2, 61):
-        rate = decay_rate(model.A, full(wgt))
-        if best is None or rate > best[1]:
-            best = (float(wgt), rate)
-    return Lyapunov(full(best[0]), source, best[0], best[1])
+    P = solve_continuous_lyapunov(model.A.T, -np.eye(n))
+    out = []
+    for b in BLENDS:
+        def full(weight):
+            S = np.zeros((n, n))
+            S[np.ix_(idx, idx)] = S0
+            for i in extra:
+                S[i, i] = weight
+            return S + b * np.trace(S) / np.trace(P) * P
+        for wgt in (EXTRA_WEIGHTS if extra else (None,)):
+            S = full(0.0 if wgt is None else wgt)
+            rate = decay_rate(model.A, S)
+            if rate > 1e-6:
+                out.append(Lyapunov(S, source if b == 0 else f"{source}+lyapunov", wgt,
+                                    float(b), rate))
+    return out
 
 
 def saturation_level(model: ClosedLoopModel, S: np.ndarray) -> float:
@@ -368,3 +390,351 @@ def sos_level(model: ClosedLoopModel, S: np.ndarray, solver: str = "Clarabel",
         return 0.0, elapsed
     r = float(result.GetSolution(rho))
     return (r if math.isfinite(r) and r > 0 else 0.0), elapsed
+
+
+# --- Sampling and flying -------------------------------------------------
+
+def sample_in_set(S: np.ndarray, level: float, count: int, rng: np.random.Generator,
+                  shell: bool = False) -> np.ndarray:
+    """``count`` states (count, n) uniform in volume in {x^T S x <= level}
+    (``shell``: on its boundary x^T S x = level)."""
+    n = S.shape[0]
+    d = rng.standard_normal((count, n))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    radius = np.ones(count) if shell else rng.random(count) ** (1.0 / n)
+    y = d * (radius * math.sqrt(level))[:, None]
+    L = np.linalg.cholesky(S)
+    return np.linalg.solve(L.T, y.T).T
+
+
+def _quadratic(S, X):
+    return np.einsum("ni,ij,nj->n", X, S, X)
+
+
+def reduced_derivatives(model: ClosedLoopModel, X: np.ndarray) -> np.ndarray:
+    """x_dot (N, n) of the true reduced closed loop (no Taylor expansion) at
+    states X (N, n): n_z = sqrt(1 - n_x^2 - n_y^2), the mixer's thrusts
+    clipped to [0, k Omega_max^2] and Omega = sqrt(f / k) (instantaneous
+    motors, continuous controller), by the plant's own
+    :func:`rotorloss_drake.dynamics.reduced_attitude_derivatives` on arrays."""
+    d = model.design
+    pt = d.final
+    config_vp = model.vehicle
+    c = {name: X[:, i] for i, name in enumerate(model.coordinates)}
+    nx = pt.n_bar[0] + c["n_x"]
+    ny = pt.n_bar[1] + c["n_y"]
+    nz = np.sqrt(np.maximum(1.0 - nx * nx - ny * ny, 0.0))
+    w = [pt.w_bar[0] + c["p"], pt.w_bar[1] + c["q"], pt.w_bar[2] + c["r"]]
+    full = {0: c["n_x"], 1: c["n_y"], 3: c["p"], 4: c["q"], 5: c["r"],
+            6: c.get("yaw", np.zeros(len(X)))}
+    err = np.stack([full[i] for i in d.state_idx], axis=1)  # (N, k)
+    T = config_vp.mass * config_vp.gravity / pt.n_z
+    u = pt.u_rel[None, :] * T - err @ pt.K.T
+    k_int = pt.K_i.shape[1]
+    if k_int:
+        z = np.stack([c[f"z_{i}"] for i in range(k_int)], axis=1)
+        u = u - z @ pt.K_i.T
+    f = u @ d.M.T + d.c[None, :] * T
+    health = d.case.health.tolist()
+    omega = [np.sqrt(np.clip(f[:, i], 0.0, model.thrust_max) / (config_vp.k_thrust * health[i]))
+             if health[i] > 0 else np.zeros(len(X)) for i in range(4)]
+    xd = dynamics.reduced_attitude_derivatives([nx, ny, nz], w, omega, health, config_vp)
+    rates = {"n_x": xd[0], "n_y": xd[1], "p": xd[3], "q": xd[4], "r": xd[5]}
+    if "yaw" in c:
+        rates["yaw"] = (w[1] * ny + w[2] * nz) / (1.0 - nx * nx)
+    for i in range(k_int):
+        rates[f"z_{i}"] = err @ pt.C_int[i]
+    return np.stack([np.broadcast_to(rates[name], (len(X),)) for name in model.coordinates],
+                    axis=1)
+
+
+def simulate_batch(rhs, X0: np.ndarray, duration: float, step: float = 2e-3) -> np.ndarray:
+    """Final states (N, n) of x_dot = rhs(X) from X0 by classical RK4 with
+    ``step`` [s] for ``duration`` [s]; a state that blows up (non-finite or
+    |x| > 1e3) is frozen as NaN."""
+    X = np.array(X0, dtype=float)
+    alive = np.ones(len(X), bool)
+    with np.errstate(all="ignore"):
+        for _ in range(int(round(duration / step))):
+            if not alive.any():
+                break
+            Y = X[alive]
+            k1 = rhs(Y)
+            k2 = rhs(Y + 0.5 * step * k1)
+            k3 = rhs(Y + 0.5 * step * k2)
+            k4 = rhs(Y + step * k3)
+            Y = Y + step / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            bad = ~np.all(np.isfinite(Y), axis=1) | (np.max(np.abs(Y), axis=1) > 1e3)
+            Y[bad] = np.nan
+            X[alive] = Y
+            alive[alive] = ~bad
+    return X
+
+
+# A flight converged if V at its end is below this fraction of the
+# certified level [-] (and, in the full closed loop, it did not crash).
+CONVERGED_FRACTION = 0.05
+
+
+def converged_batch(model: ClosedLoopModel, S: np.ndarray, X0: np.ndarray, duration: float,
+                    polynomial: bool, floor: float) -> np.ndarray:
+    """Which states of X0 converge (V(x(duration)) <= floor) in the
+    polynomial model (``polynomial``) or the true reduced loop."""
+    rhs = model.evaluate if polynomial else (lambda X: reduced_derivatives(model, X))
+    XT = simulate_batch(rhs, X0, duration)
+    V = _quadratic(S, np.nan_to_num(XT, nan=1e6))
+    return V <= floor
+
+
+def simulated_level(model: ClosedLoopModel, S: np.ndarray, start: float, upper: float,
+                    polynomial: bool, rng: np.random.Generator, samples: int = 100,
+                    duration: float = 5.0, iterations: int = 10) -> float:
+    """Largest level rho [-] (between ``start``, assumed good, and
+    ``upper``) whose boundary states V = rho all converge, by doubling
+    then bisection in log rho; ``samples`` states per tried level."""
+    floor = CONVERGED_FRACTION * start
+
+    def ok(level):
+        X0 = sample_in_set(S, level, samples, rng, shell=True)
+        return bool(np.all(converged_batch(model, S, X0, duration, polynomial, floor)))
+
+    lo, hi = start, None
+    level = start
+    while level < upper:
+        level = min(2.0 * level, upper)
+        if ok(level):
+            lo = level
+        else:
+            hi = level
+            break
+    if hi is None:
+        return lo
+    for _ in range(iterations):
+        mid = math.sqrt(lo * hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def domain_level(model: ClosedLoopModel, S: np.ndarray) -> float:
+    """Largest level whose set keeps |n_x|, |n_y| below 0.99 - |n_bar| (the
+    reduced coordinates stay a chart of the unit sphere) [-]."""
+    Si = np.linalg.inv(S)
+    out = math.inf
+    for name in ("n_x", "n_y"):
+        i = model.coordinates.index(name)
+        room = 0.99 - float(np.linalg.norm(model.x_bar["n"][:2]))
+        out = min(out, room ** 2 / Si[i, i])
+    return out
+
+
+def plant_state(model: ClosedLoopModel, x: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """The full plant state (17) of reduced error ``x`` about the hover state
+    ``base`` (position, velocity and rotor speeds kept): the attitude with
+    world vertical n = n_bar + (x_n_x, x_n_y, .) in B and the Z-Y-X yaw of
+    ``base`` (+ x_yaw), the body rates w_bar + (x_p, x_q, x_r)."""
+    from pydrake.common.eigen_geometry import Quaternion
+    from pydrake.math import RollPitchYaw, RotationMatrix
+    c = dict(zip(model.coordinates, x))
+    nb, wb = model.x_bar["n"], model.x_bar["w"]
+    nx, ny = nb[0] + c["n_x"], nb[1] + c["n_y"]
+    nz = math.sqrt(max(1.0 - nx * nx - ny * ny, 0.0))
+    yaw = dynamics.euler_angles(list(base[6:10]))[2] + c.get("yaw", 0.0)
+    roll, pitch = math.atan2(ny, nz), -math.asin(max(-1.0, min(1.0, nx)))
+    q = RotationMatrix(RollPitchYaw(roll, pitch, yaw)).ToQuaternion()
+    out = np.array(base, dtype=float)
+    out[6:10] = q.wxyz()
+    out[10:13] = wb + np.array([c["p"], c["q"], c["r"]])
+    return out
+
+
+def reduced_error(model: ClosedLoopModel, x17: np.ndarray, z=()) -> np.ndarray:
+    """The reduced coordinates (n,) of a plant state (17) and integral z."""
+    nb, wb = model.x_bar["n"], model.x_bar["w"]
+    n = dynamics.vertical_in_body(list(x17[6:10]))
+    vals = {"n_x": n[0] - nb[0], "n_y": n[1] - nb[1], "p": x17[10] - wb[0],
+            "q": x17[11] - wb[1], "r": x17[12] - wb[2],
+            "yaw": dynamics.euler_angles(list(x17[6:10]))[2]}
+    for i, zi in enumerate(z):
+        vals[f"z_{i}"] = zi
+    return np.array([vals[c] for c in model.coordinates])
+
+
+class FullLoopFlights:
+    """Flights of the full closed loop (plant with motors and saturation,
+    sampled controller, position loop holding the hover point) from reduced
+    errors about the case's hover: one diagram and Simulator, reused."""
+
+    def __init__(self, model: ClosedLoopModel, config: Config, altitude: float = 3.0):
+        from .planning.flyer import ClosedLoopFlyer
+        self.model = model
+        self.flyer = ClosedLoopFlyer(config, model.case.failed, altitude)
+        self.base = self.flyer.hover_node((0.0, 0.0)).x
+        self.att = self.flyer.h.attitude_controllers[model.case.failed]
+        self.k_int = self.att.design.final.K_i.shape[1]
+
+    def fly(self, x: np.ndarray, duration: float):
+        """(crashed, reduced error at the end (n,)) of a flight from error x."""
+        from .builders import set_initial_conditions
+        from .control.detector import FailureDetector
+        from .run import advance, ground_contact
+        fl, h, ctx = self.flyer, self.flyer.h, self.flyer.ctx
+        x17 = plant_state(self.model, x, self.base)
+        ctx.SetTime(0.0)
+        set_initial_conditions(fl.diagram, h, ctx, x17, goal=(0.0, 0.0, fl.altitude),
+                               filt=self.base[0:6])
+        if fl.failed:
+            h.detector.set_detected(h.detector.GetMyContextFromRoot(ctx),
+                                    self.model.case.health, FailureDetector.NEVER)
+        actx = self.att.GetMyContextFromRoot(ctx)
+        c = dict(zip(self.model.coordinates, x))
+        if self.k_int:
+            self.att.reset_integral(actx, [c[f"z_{i}"] for i in range(self.k_int)])
+        fl._log.Clear()
+        flight = advance(fl.sim, h, duration, [ground_contact()], log=fl._log)
+        z = self.att.integral(actx) if self.k_int else ()
+        return flight.reason == "ground contact", reduced_error(self.model, flight.x_end, z)
+
+
+# --- The certificate of one case -----------------------------------------
+
+@dc.dataclass
+class RoaResult:
+    """The certified region of one failure case and its checks (the CLI's
+    JSON, the docs' table and the figure read this one record)."""
+
+    failed: List[int]  # lost rotors ([] = four rotors)
+    coordinates: List[str]  # names of the reduced coordinates (errors from x_bar)
+    equilibrium: dict  # n (3) [-], omega_body (3) [rad/s], rotor_speeds (4) [rad/s]
+    order: int  # Taylor order of the polynomial model [-]
+    solver: str  # the SDP solver of the SOS program
+    solve_time_s: float  # wall time of the SOS program(s) [s]
+    multiplier_degree: int  # degree of the SOS multiplier lambda [-]
+    lyapunov_matrix: List[List[float]]  # S of V = x~^T S x~ [1 / coordinate units^2]
+    lyapunov_source: str  # "riccati", or "riccati+lyapunov" (blend > 0)
+    lyapunov_blend: float  # share of the closed-loop Lyapunov solution in S [-]
+    extra_weight: Optional[float]  # S entry of a coordinate the design leaves out
+    decay_rate: float  # of V along the linearisation [1/s]
+    level: float  # the certified rho of V <= rho [-]: min(level_sos, level_saturation)
+    level_sos: float  # rho certified by the SOS program for the polynomial model [-]
+    level_saturation: float  # largest rho in which no rotor thrust saturates [-]
+    limited_by: str  # "saturation" or "sos": which of the two sets the level
+    ball_radius: float  # largest ball |x~| <= r inside the set: sqrt(rho / lambda_max(S))
+    volume_radius: float  # radius of the ball of the set's volume: (rho^n / det S)^(1/2n)
+    semi_axes: dict  # per coordinate, the set's extent |x_i| <= sqrt(rho (S^-1)_ii)
+    vdot_max: float  # max of V_dot / V over 2000 states in the set (polynomial model) [1/s]
+    sampled: dict  # {flown, converged, crashed, duration_s}: full closed-loop flights
+    # Largest level whose sampled boundary states all converge [-]: in the
+    # polynomial model and in the true reduced loop (saturating mixer);
+    # None when not computed.
+    level_simulated_polynomial: Optional[float] = None
+    level_simulated_reduced: Optional[float] = None
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return dc.asdict(self)
+
+
+def _log_volume(S, level) -> float:
+    """log of the volume of {x^T S x <= level}, up to a constant."""
+    if level <= 0:
+        return -math.inf
+    return 0.5 * S.shape[0] * math.log(level) - 0.5 * float(np.linalg.slogdet(S)[1])
+
+
+def _vdot_max(model, S, level, rng, count=2000) -> float:
+    X = sample_in_set(S, level, count, rng)
+    V = _quadratic(S, X)
+    Vd = 2.0 * np.einsum("ni,ij,nj->n", X, S, model.evaluate(X))
+    return float(np.max(Vd / np.maximum(V, 1e-300)))
+
+
+def certify(failed, config: Config, *, solver: str = "Clarabel", order: int = DEFAULT_ORDER,
+            samples: int = DEFAULT_SAMPLES, seed: int = 0, duration: float = 4.0,
+            simulated: bool = False, simulated_samples: int = 100,
+            progress=None) -> RoaResult:
+    """Certify the region of attraction of one case and fly ``samples``
+    states inside it in the full closed loop (module doc).
+
+    The multiplier degree is 0 unless that certifies less than the
+    saturation level, then 2.  ``simulated``: also the levels up to which
+    sampled boundary states converge in the polynomial model and in the
+    true reduced loop (:func:`simulated_level`).  ``progress(i, n)`` is
+    called per flight.
+    """
+    case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
+    model = closed_loop_model(case, config, order)
+    rng = np.random.default_rng(seed)
+    cands = lyapunov_candidates(model, config)
+    note = ""
+    if not cands:
+        raise ValueError(f"rotors {case.label()} lost: no quadratic V decreases along the "
+                         "linearised closed loop")
+    # Pass 1, multiplier degree 0 (a fraction of a second each): the Riccati
+    # V if it certifies a level, else the candidate of largest certified volume.
+    t_total, scored = 0.0, []
+    for lyap in cands:
+        sat = saturation_level(model, lyap.S)
+        rho, t = sos_level(model, lyap.S, solver, 0)
+        t_total += t
+        scored.append((lyap, sat, rho))
+        if lyap.blend == 0 and rho > 0:
+            break
+    riccati = [c for c in scored if c[0].blend == 0 and c[2] > 0]
+    lyap, sat, rho_sos = riccati[0] if riccati else max(
+        scored, key=lambda c: _log_volume(c[0].S, min(c[1], c[2])))
+    deg = 0
+    # Pass 2, degree 2, where degree 0 certifies less than the saturation
+    # level (at most 5 coordinates: with 6 the program takes minutes).
+    if rho_sos < sat and model.size <= 5:
+        rho, t = sos_level(model, lyap.S, solver, 2)
+        t_total += t
+        if rho > rho_sos:
+            rho_sos, deg = rho, 2
+    if rho_sos <= 0:
+        note = "no SOS certificate found for any candidate V"
+    elif lyap.blend > 0:
+        note = (f"the Riccati V alone certifies nothing; S adds {lyap.blend:g} x the "
+                "closed-loop Lyapunov solution")
+    S = lyap.S
+    level = min(rho_sos, sat)
+    n = model.size
+    eig = np.linalg.eigvalsh(S)
+    Si = np.linalg.inv(S)
+    sampled = {"flown": 0, "converged": 0, "crashed": 0, "duration_s": duration}
+    vdot = float("nan")
+    lvl_poly = lvl_red = None
+    if level > 0:
+        vdot = _vdot_max(model, S, level, rng)
+        if samples:
+            flights = FullLoopFlights(model, config)
+            X0 = sample_in_set(S, level, samples, rng)
+            for i, x in enumerate(X0):
+                crashed, xe = flights.fly(x, duration)
+                sampled["flown"] += 1
+                sampled["crashed"] += int(crashed)
+                ok = (not crashed) and float(xe @ S @ xe) <= CONVERGED_FRACTION * level
+                sampled["converged"] += int(ok)
+                if progress:
+                    progress(i + 1, samples)
+        if simulated:
+            upper = domain_level(model, S)
+            lvl_poly = simulated_level(model, S, level, upper, True, rng, simulated_samples)
+            lvl_red = simulated_level(model, S, level, upper, False, rng, simulated_samples)
+    eq = {"n": model.x_bar["n"].tolist(), "omega_body": model.x_bar["w"].tolist(),
+          "rotor_speeds": model.x_bar["rotor_speeds"].tolist()}
+    return RoaResult(
+        failed=list(case.failed), coordinates=list(model.coordinates), equilibrium=eq,
+        order=order, solver=solver, solve_time_s=t_total, multiplier_degree=deg,
+        lyapunov_matrix=S.tolist(), lyapunov_source=lyap.source, lyapunov_blend=lyap.blend,
+        extra_weight=lyap.extra_weight, decay_rate=lyap.decay_rate, level=float(level),
+        level_sos=float(rho_sos), level_saturation=float(sat),
+        limited_by="saturation" if sat <= rho_sos else "sos",
+        ball_radius=float(math.sqrt(level / eig[-1])),
+        volume_radius=float((level ** n / float(np.prod(eig))) ** (0.5 / n)) if level > 0
+        else 0.0,
+        semi_axes={c: float(math.sqrt(level * Si[i, i])) for i, c in enumerate(model.coordinates)},
+        vdot_max=vdot, sampled=sampled, level_simulated_polynomial=lvl_poly,
+        level_simulated_reduced=lvl_red, note=note)

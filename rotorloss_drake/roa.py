@@ -290,7 +290,7 @@ def lyapunov_candidates(model: ClosedLoopModel, config: Config) -> List[Lyapunov
     P = solve_continuous_lyapunov(model.A.T, -np.eye(n))
     out = []
     for b in BLENDS:
-        def full(weight):
+        def full(weight, b=b):
             S = np.zeros((n, n))
             S[np.ix_(idx, idx)] = S0
             for i in extra:
@@ -365,7 +365,7 @@ def sos_level(model: ClosedLoopModel, S: np.ndarray, solver: str = "Clarabel",
     V_dot = 0 away from the origin it gives V >= rho, so V_dot < 0 on
     {0 < V < rho}.  0 when the solver finds no certificate.
     """
-    from pydrake.solvers import MathematicalProgram, MakeSolver
+    from pydrake.solvers import MakeSolver, MathematicalProgram
     from pydrake.symbolic import Jacobian, Polynomial, Variables
 
     sid, ok = _solver_id(solver)
@@ -471,32 +471,46 @@ def simulate_batch(rhs, X0: np.ndarray, duration: float, step: float = 2e-3) -> 
     return X
 
 
-# A flight converged if V at its end is below this fraction of the
-# certified level [-] (and, in the full closed loop, it did not crash).
-CONVERGED_FRACTION = 0.05
+# A flight converged if V at its end is below this fraction of V at its
+# start, or of the certified level (and, in the full loop, it did not crash) [-].
+CONVERGED_FRACTION = 0.1
+FLOOR_FRACTION = 0.01
+
+
+def flight_duration(model: ClosedLoopModel) -> float:
+    """Duration of a convergence check [s]: 2.5 time constants of the
+    slowest closed-loop mode, within [3, 10] s."""
+    slow = float(np.min(np.abs(np.linalg.eigvals(model.A).real)))
+    return float(np.clip(2.5 / max(slow, 1e-9), 3.0, 10.0))
+
+
+def is_converged(V0, VT, level):
+    """The convergence rule of every check (see CONVERGED_FRACTION)."""
+    return VT <= np.maximum(CONVERGED_FRACTION * V0, FLOOR_FRACTION * level)
 
 
 def converged_batch(model: ClosedLoopModel, S: np.ndarray, X0: np.ndarray, duration: float,
-                    polynomial: bool, floor: float) -> np.ndarray:
-    """Which states of X0 converge (V(x(duration)) <= floor) in the
-    polynomial model (``polynomial``) or the true reduced loop."""
+                    polynomial: bool, level: float) -> np.ndarray:
+    """Which states of X0 converge (:func:`is_converged`) in the polynomial
+    model (``polynomial``) or the true reduced loop."""
     rhs = model.evaluate if polynomial else (lambda X: reduced_derivatives(model, X))
     XT = simulate_batch(rhs, X0, duration)
-    V = _quadratic(S, np.nan_to_num(XT, nan=1e6))
-    return V <= floor
+    VT = _quadratic(S, np.nan_to_num(XT, nan=1e6))
+    return is_converged(_quadratic(S, X0), VT, level)
 
 
 def simulated_level(model: ClosedLoopModel, S: np.ndarray, start: float, upper: float,
-                    polynomial: bool, rng: np.random.Generator, samples: int = 100,
-                    duration: float = 5.0, iterations: int = 10) -> float:
-    """Largest level rho [-] (between ``start``, assumed good, and
-    ``upper``) whose boundary states V = rho all converge, by doubling
-    then bisection in log rho; ``samples`` states per tried level."""
-    floor = CONVERGED_FRACTION * start
+                    polynomial: bool, rng: np.random.Generator, samples: int = 60,
+                    iterations: int = 6) -> Tuple[float, bool]:
+    """(rho, capped): the largest level (between ``start``, assumed good,
+    and ``upper``) whose sampled boundary states V = rho all converge, by
+    doubling then bisection in log rho; ``samples`` states per level.
+    ``capped``: every level up to ``upper`` passed."""
+    duration = flight_duration(model)
 
     def ok(level):
         X0 = sample_in_set(S, level, samples, rng, shell=True)
-        return bool(np.all(converged_batch(model, S, X0, duration, polynomial, floor)))
+        return bool(np.all(converged_batch(model, S, X0, duration, polynomial, level)))
 
     lo, hi = start, None
     level = start
@@ -508,14 +522,14 @@ def simulated_level(model: ClosedLoopModel, S: np.ndarray, start: float, upper: 
             hi = level
             break
     if hi is None:
-        return lo
+        return lo, True
     for _ in range(iterations):
         mid = math.sqrt(lo * hi)
         if ok(mid):
             lo = mid
         else:
             hi = mid
-    return lo
+    return lo, False
 
 
 def domain_level(model: ClosedLoopModel, S: np.ndarray) -> float:
@@ -535,7 +549,6 @@ def plant_state(model: ClosedLoopModel, x: np.ndarray, base: np.ndarray) -> np.n
     ``base`` (position, velocity and rotor speeds kept): the attitude with
     world vertical n = n_bar + (x_n_x, x_n_y, .) in B and the Z-Y-X yaw of
     ``base`` (+ x_yaw), the body rates w_bar + (x_p, x_q, x_r)."""
-    from pydrake.common.eigen_geometry import Quaternion
     from pydrake.math import RollPitchYaw, RotationMatrix
     c = dict(zip(model.coordinates, x))
     nb, wb = model.x_bar["n"], model.x_bar["w"]
@@ -631,6 +644,7 @@ class RoaResult:
     # None when not computed.
     level_simulated_polynomial: Optional[float] = None
     level_simulated_reduced: Optional[float] = None
+    simulated_at_chart_limit: bool = False  # a simulated level reached domain_level
     note: str = ""
 
     def to_dict(self) -> dict:
@@ -652,8 +666,8 @@ def _vdot_max(model, S, level, rng, count=2000) -> float:
 
 
 def certify(failed, config: Config, *, solver: str = "Clarabel", order: int = DEFAULT_ORDER,
-            samples: int = DEFAULT_SAMPLES, seed: int = 0, duration: float = 4.0,
-            simulated: bool = False, simulated_samples: int = 100,
+            samples: int = DEFAULT_SAMPLES, seed: int = 0, duration: Optional[float] = None,
+            simulated: bool = False, simulated_samples: int = 60,
             progress=None) -> RoaResult:
     """Certify the region of attraction of one case and fly ``samples``
     states inside it in the full closed loop (module doc).
@@ -703,9 +717,12 @@ def certify(failed, config: Config, *, solver: str = "Clarabel", order: int = DE
     n = model.size
     eig = np.linalg.eigvalsh(S)
     Si = np.linalg.inv(S)
+    if duration is None:
+        duration = flight_duration(model)
     sampled = {"flown": 0, "converged": 0, "crashed": 0, "duration_s": duration}
     vdot = float("nan")
     lvl_poly = lvl_red = None
+    sim_capped = False
     if level > 0:
         vdot = _vdot_max(model, S, level, rng)
         if samples:
@@ -715,14 +732,23 @@ def certify(failed, config: Config, *, solver: str = "Clarabel", order: int = DE
                 crashed, xe = flights.fly(x, duration)
                 sampled["flown"] += 1
                 sampled["crashed"] += int(crashed)
-                ok = (not crashed) and float(xe @ S @ xe) <= CONVERGED_FRACTION * level
+                ok = (not crashed) and bool(is_converged(float(x @ S @ x), float(xe @ S @ xe),
+                                                         level))
                 sampled["converged"] += int(ok)
                 if progress:
                     progress(i + 1, samples)
         if simulated:
             upper = domain_level(model, S)
-            lvl_poly = simulated_level(model, S, level, upper, True, rng, simulated_samples)
-            lvl_red = simulated_level(model, S, level, upper, False, rng, simulated_samples)
+            lvl_poly, cap_p = simulated_level(model, S, level, upper, True, rng,
+                                              simulated_samples)
+            lvl_red, cap_r = simulated_level(model, S, level, upper, False, rng,
+                                             simulated_samples)
+            capped = [m for m, c in (("polynomial", cap_p), ("reduced", cap_r)) if c]
+            sim_capped = bool(capped)
+            if capped:
+                note = (note + "; " if note else "") + (
+                    f"simulated level ({', '.join(capped)}) reached the chart limit "
+                    "|n_x|, |n_y| < 0.99 - |n_bar_xy| (a lower bound)")
     eq = {"n": model.x_bar["n"].tolist(), "omega_body": model.x_bar["w"].tolist(),
           "rotor_speeds": model.x_bar["rotor_speeds"].tolist()}
     return RoaResult(
@@ -737,4 +763,104 @@ def certify(failed, config: Config, *, solver: str = "Clarabel", order: int = DE
         else 0.0,
         semi_axes={c: float(math.sqrt(level * Si[i, i])) for i, c in enumerate(model.coordinates)},
         vdot_max=vdot, sampled=sampled, level_simulated_polynomial=lvl_poly,
-        level_simulated_reduced=lvl_red, note=note)
+        level_simulated_reduced=lvl_red, simulated_at_chart_limit=sim_capped, note=note)
+
+
+# --- Figure data, the table ----------------------------------------------
+
+def slice_data(result: RoaResult, config: Config, points: int = 25) -> dict:
+    """The (n_x, n_y) slice of a result's sets (the other coordinates at
+    their equilibrium) and a ``points`` x ``points`` grid of states on it
+    flown in the true reduced loop (saturating mixer): what the figure draws.
+
+    Returns {"S2": 2x2 slice of S, "level", "level_simulated" (or None),
+    "nx", "ny" (grid axes [-]), "converged" (points x points bool),
+    "label"}.
+    """
+    model = closed_loop_model(result.failed, config, result.order)
+    S = np.array(result.lyapunov_matrix)
+    i, j = model.coordinates.index("n_x"), model.coordinates.index("n_y")
+    S2 = S[np.ix_([i, j], [i, j])]
+    top = max(result.level, result.level_simulated_reduced or 0.0)
+    Si2 = np.linalg.inv(S2)
+    ext = [1.6 * math.sqrt(top * Si2[k, k]) for k in range(2)]
+    room = 0.95 - float(np.linalg.norm(model.x_bar["n"][:2]))
+    ext = [min(e, room) for e in ext]
+    gx, gy = np.linspace(-ext[0], ext[0], points), np.linspace(-ext[1], ext[1], points)
+    X0 = np.zeros((points * points, model.size))
+    XX, YY = np.meshgrid(gx, gy)
+    X0[:, i], X0[:, j] = XX.ravel(), YY.ravel()
+    ok = converged_batch(model, S, X0, flight_duration(model), False, result.level)
+    return {"S2": S2, "level": result.level, "level_simulated": result.level_simulated_reduced,
+            "nx": gx, "ny": gy, "converged": ok.reshape(points, points),
+            "label": FailureCase(tuple(result.failed)).label()}
+
+
+def table(results: Sequence[RoaResult]) -> str:
+    """The docs' Markdown table of certified and simulated levels."""
+    rows = ["| rotors lost | coordinates | V from | rho certified | limited by | "
+            "ball radius | volume radius | solver time [s] | flown / converged | "
+            "rho simulated, polynomial | rho simulated, reduced loop |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+
+    def sim(v, r):  # a level at the chart limit is a lower bound
+        return f(v) if v is None or not r.simulated_at_chart_limit else f"{f(v)} (limit)"
+    for r in results:
+        lyap = r.lyapunov_source + (f" (blend {r.lyapunov_blend:g})" if r.lyapunov_blend else "")
+        rows.append(
+            f"| {FailureCase(tuple(r.failed)).label()} | {', '.join(r.coordinates)} | {lyap} | "
+            f"{f(r.level)} | {r.limited_by} (SOS {f(r.level_sos)}, sat. "
+            f"{f(r.level_saturation)}) | {f(r.ball_radius)} | {f(r.volume_radius)} | "
+            f"{r.solve_time_s:.2f} ({r.solver}, deg {r.multiplier_degree}) | "
+            f"{r.sampled['flown']} / {r.sampled['converged']} | "
+            f"{sim(r.level_simulated_polynomial, r)} | {sim(r.level_simulated_reduced, r)} |")
+    return "\n".join(rows)
+
+
+def main(argv=None) -> int:
+    """``python -m rotorloss_drake.roa --table [--figure PNG] [--samples N]``:
+    certify every case, print the docs' table (and write the figure)."""
+    import argparse
+
+    from .config import load_config
+    ap = argparse.ArgumentParser(prog="python -m rotorloss_drake.roa")
+    ap.add_argument("--table", action="store_true", help="print the Markdown table")
+    ap.add_argument("--figure", default=None, help="write the slice figure (PNG) here")
+    ap.add_argument("--samples", type=int, default=DEFAULT_SAMPLES,
+                    help="states flown inside each set in the full closed loop")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--solver", default="Clarabel", choices=SOLVERS)
+    ap.add_argument("--save", default=None, help="write the results (JSON) here")
+    ap.add_argument("--load", default=None,
+                    help="read results written by --save instead of computing them")
+    args = ap.parse_args(argv)
+    import json
+    config = load_config(None)
+    results = []
+    if args.load:
+        with open(args.load) as fh:
+            results = [RoaResult(**d) for d in json.load(fh)]
+    for failed in (() if args.load else CASES):
+        r = certify(failed, config, solver=args.solver, samples=args.samples, seed=args.seed,
+                    simulated=True)
+        results.append(r)
+        print(f"rotors {FailureCase(failed).label()}: rho {r.level:.4g} "
+              f"({r.solve_time_s:.2f} s), {r.sampled['converged']}/{r.sampled['flown']} "
+              "converged", file=__import__("sys").stderr, flush=True)
+        if args.save:  # after every case: an interrupted run keeps what it did
+            tmp = args.save + ".tmp"
+            with open(tmp, "w") as fh:
+                json.dump([x.to_dict() for x in results], fh)
+            import os
+            os.replace(tmp, args.save)
+    if args.table:
+        print(table(results))
+    if args.figure:
+        from .plotting.roa_figures import plot_roa_slices
+        plot_roa_slices([slice_data(r, config) for r in results], args.figure)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,48 @@
+"""The certified region of attraction against sampled convergence, on the
+(n_x, n_y) slice of each case (data from :func:`rotorloss_drake.roa.slice_data`)."""
+
+import math
+import os
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def _ellipse(S2, level, count=200):
+    """Points (2, count) of the ellipse x^T S2 x = level."""
+    t = np.linspace(0.0, 2 * math.pi, count)
+    L = np.linalg.cholesky(S2)
+    return np.linalg.solve(L.T, math.sqrt(level) * np.vstack([np.cos(t), np.sin(t)]))
+
+
+def plot_roa_slices(slices, path):
+    """One panel per case: grid states converged (dots) or not (crosses) in
+    the true reduced loop, the certified set (solid) and the largest level
+    all sampled boundary states converged at (dashed).  Returns ``path``."""
+    k = len(slices)
+    cols = min(4, k)
+    rows = int(math.ceil(k / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 3.4 * rows), squeeze=False)
+    for ax, d in zip(axes.ravel(), slices):
+        XX, YY = np.meshgrid(d["nx"], d["ny"])
+        ok = d["converged"]
+        ax.plot(XX[ok], YY[ok], ".", color="tab:green", ms=3, label="converged (reduced loop)")
+        ax.plot(XX[~ok], YY[~ok], "x", color="tab:red", ms=3, label="not converged")
+        e = _ellipse(d["S2"], d["level"])
+        ax.plot(e[0], e[1], "k-", lw=1.6, label="certified V ≤ ρ")
+        if d.get("level_simulated"):
+            e = _ellipse(d["S2"], d["level_simulated"])
+            ax.plot(e[0], e[1], "b--", lw=1.2, label="simulated level")
+        ax.set_title(f"rotors lost: {d['label']}")
+        ax.set_xlabel("n_x error [-]")
+        ax.set_ylabel("n_y error [-]")
+        ax.grid(True, alpha=0.3)
+    for ax in axes.ravel()[k:]:
+        ax.axis("off")
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

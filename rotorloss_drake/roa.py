@@ -454,7 +454,10 @@ def simulate_batch(rhs, X0: np.ndarray, duration: float, step: float = 2e-3) -> 
     |x| > 1e3) is frozen as NaN."""
     X = np.array(X0, dtype=float)
     alive = np.ones(len(X), bool)
-    with np.errstate(all="ignore"):
+    import warnings
+    # Diverging states overflow before they are frozen: expected, not reported.
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         for _ in range(int(round(duration / step))):
             if not alive.any():
                 break

@@ -22,7 +22,7 @@ import sys
 import warnings
 
 SUBCOMMANDS = ["equilibrium", "openloop", "simulate", "plan", "mission", "figures",
-               "diagrams", "campaign", "live"]
+               "diagrams", "campaign", "live", "roa"]
 
 
 # Subcommands that fly on the sensors' measurements when asked (--noise).

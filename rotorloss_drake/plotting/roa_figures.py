@@ -40,8 +40,9 @@ def plot_roa_slices(slices, path):
     for ax in axes.ravel()[k:]:
         ax.axis("off")
     handles, labels = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    narrow = cols < 3
+    fig.legend(handles, labels, loc="lower center", ncol=2 if narrow else 4, fontsize=8)
+    fig.tight_layout(rect=(0, (0.16 if narrow else 0.06) / rows, 1, 1))
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -1,0 +1,100 @@
+"""``rotorloss roa``: the certified region of attraction of a failure case."""
+
+from .checks import number, seed_type
+
+NAME = "roa"
+HELP = ("Certify a region of attraction of a failure case's reduced-attitude loop about its "
+        "relaxed hover (four rotors: the level hover): a polynomial model of the closed loop "
+        "(Taylor expansion of the plant), V = x^T S x from the LQR's Riccati solution and the "
+        "largest sublevel set V <= rho an SOS program certifies (open-source SDP solver), "
+        "then fly states sampled inside it in the full closed loop.")
+EXAMPLE = "rotorloss roa --failed 4 --plot out/ --json"
+
+MAX_SAMPLES = 10_000
+
+
+def add_arguments(p):
+    p.add_argument("--failed", default="", metavar="LIST",
+                   help="comma list of lost rotors 1-4, e.g. 4, 2,4 or 2,3,4 (default: none, "
+                        "the four-rotor hover; 'none' too)")
+    p.add_argument("--samples", type=number(0, MAX_SAMPLES, integer=True), default=100,
+                   metavar="N",
+                   help=f"states inside the certified set flown in the full closed loop "
+                        f"(default 100, at most {MAX_SAMPLES})")
+    p.add_argument("--seed", type=seed_type(), default=0, metavar="N",
+                   help="seed of the sampled states (default 0)")
+    p.add_argument("--solver", choices=("Clarabel", "CSDP", "SCS"), default="Clarabel",
+                   help="SDP solver of the SOS program (default Clarabel)")
+    p.add_argument("--order", type=number(1, 5, integer=True), default=3, metavar="K",
+                   help="Taylor order of the polynomial model, 1-5 (default 3)")
+    p.add_argument("--simulated", action="store_true",
+                   help="also the largest levels whose sampled boundary states all converge "
+                        "in the polynomial model and in the true reduced loop")
+    p.add_argument("--plot", metavar="DIR", default=None,
+                   help="write roa_<rotors>.png (the (n_x, n_y) slice: certified set against "
+                        "sampled convergence) into DIR (created if missing)")
+
+
+def check(args, config, outputs):
+    from ..failure_cases import FailureCase
+    from ..roa import available_solvers
+    from .checks import rotor_case
+    text = args.failed.strip()
+    args.case = FailureCase(()) if text.lower() in ("", "none") else rotor_case("--failed", text)
+    if args.case.kind == "two_adjacent":
+        try:
+            args.case.input_map()
+        except ValueError as e:
+            raise ValueError(f"--failed {args.failed}: {e}")
+    if args.solver not in available_solvers():
+        raise ValueError(f"--solver {args.solver}: not available in this pydrake (available: "
+                         f"{', '.join(available_solvers()) or 'none'})")
+    if args.plot is not None:
+        args.plot_target = outputs.directory("--plot", args.plot)
+
+
+def run(args, config, outputs):
+    import os
+
+    from ..roa import certify, slice_data
+    from .progress import progress_bar
+    with progress_bar("flights", args.samples, args.quiet) as bar:
+        r = certify(args.case, config, solver=args.solver, order=args.order,
+                    samples=args.samples, seed=args.seed, simulated=args.simulated,
+                    progress=bar)
+    out = r.to_dict()
+    if args.plot:
+        from ..plotting.roa_figures import plot_roa_slices
+        t = args.plot_target
+        name = "roa_" + ("none" if not r.failed else "_".join(map(str, r.failed))) + ".png"
+        path = plot_roa_slices([slice_data(r, config)], os.path.join(outputs.stage(t), name))
+        out["files"] = [t.final_of(path)]
+    return out
+
+
+def format_human(r):
+    g = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
+    s = r["sampled"]
+    lines = [
+        f"rotors lost        {','.join(map(str, r['failed'])) or 'none'}",
+        f"coordinates        {', '.join(r['coordinates'])} (errors from the hover)",
+        f"V = x^T S x        from {r['lyapunov_source']}"
+        + (f" (blend {r['lyapunov_blend']:g})" if r["lyapunov_blend"] else "")
+        + f", decay rate {r['decay_rate']:.3g} 1/s",
+        f"certified level    rho = {g(r['level'])}  (SOS {g(r['level_sos'])}, saturation "
+        f"{g(r['level_saturation'])}: limited by {r['limited_by']})",
+        f"ball radius        {g(r['ball_radius'])}  (equal-volume radius "
+        f"{g(r['volume_radius'])})",
+        f"solver             {r['solver']}, multiplier degree {r['multiplier_degree']}, "
+        f"{r['solve_time_s']:.2f} s",
+        f"sampled flights    {s['converged']} of {s['flown']} converged "
+        f"({s['crashed']} crashed, {s['duration_s']:.1f} s each, full closed loop)",
+    ]
+    if r.get("level_simulated_reduced") is not None:
+        lines.append(f"simulated levels   polynomial {g(r['level_simulated_polynomial'])}, "
+                     f"reduced loop {g(r['level_simulated_reduced'])}")
+    if r.get("note"):
+        lines.append(f"note               {r['note']}")
+    for f in r.get("files", []):
+        lines.append(f"wrote              {f}")
+    return "\n".join(lines)

@@ -126,6 +126,21 @@ class ClosedLoopModel:
         return out
 
 
+def _quiet_objects(fn):
+    """Run ``fn`` without numpy's floating-point RuntimeWarnings: numpy
+    products of object arrays of symbolic Expressions report spurious
+    "invalid value" warnings."""
+    import functools
+    import warnings
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return fn(*args, **kwargs)
+    return wrapper
+
+
 def _expr(e):
     """``e`` as a symbolic Expression (it may be a float or a Variable)."""
     from pydrake.symbolic import Expression
@@ -149,6 +164,7 @@ def _coordinates(design: CaseDesign) -> Tuple[List[str], bool, int]:
     return names, extra_r, k_int
 
 
+@_quiet_objects
 def closed_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> ClosedLoopModel:
     """The polynomial reduced-attitude closed loop of a case (module doc).
 
@@ -333,6 +349,7 @@ def available_solvers() -> List[str]:
     return [s for s in SOLVERS if _solver_id(s)[1]]
 
 
+@_quiet_objects
 def whitened(model: ClosedLoopModel, S: np.ndarray):
     """(y, g): the model in coordinates y = L^T x with S = L L^T, so that
     V = y^T y; g (n,) polynomial expressions of y_dot (better conditioned
@@ -351,6 +368,7 @@ def whitened(model: ClosedLoopModel, S: np.ndarray):
     return y, g
 
 
+@_quiet_objects
 def sos_level(model: ClosedLoopModel, S: np.ndarray, solver: str = "Clarabel",
               multiplier_degree: int = 2) -> Tuple[float, float]:
     """(rho, solve time [s]): the largest level of V = x^T S x certified

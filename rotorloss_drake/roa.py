@@ -854,7 +854,7 @@ def main(argv=None) -> int:
     ap.add_argument("--solver", default="Clarabel", choices=SOLVERS)
     ap.add_argument("--save", default=None, help="write the results (JSON) here")
     ap.add_argument("--load", default=None,
-                    help="read results written by --save instead of computing them")
+                    help="read results written by --save; compute only the cases missing")
     args = ap.parse_args(argv)
     import json
     config = load_config(None)
@@ -862,7 +862,8 @@ def main(argv=None) -> int:
     if args.load:
         with open(args.load) as fh:
             results = [RoaResult(**d) for d in json.load(fh)]
-    for failed in (() if args.load else CASES):
+    have = {tuple(r.failed) for r in results}
+    for failed in (c for c in CASES if c not in have):
         r = certify(failed, config, solver=args.solver, samples=args.samples, seed=args.seed,
                     simulated=True)
         results.append(r)
@@ -875,6 +876,8 @@ def main(argv=None) -> int:
                 json.dump([x.to_dict() for x in results], fh)
             import os
             os.replace(tmp, args.save)
+    order = {c: i for i, c in enumerate(CASES)}
+    results.sort(key=lambda r: order.get(tuple(r.failed), len(order)))
     if args.table:
         print(table(results))
     if args.figure:

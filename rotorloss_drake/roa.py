@@ -852,6 +852,9 @@ def main(argv=None) -> int:
                     help="states flown inside each set in the full closed loop")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--solver", default="Clarabel", choices=SOLVERS)
+    ap.add_argument("--cases", default=None,
+                    help="only these cases, ';'-separated lost-rotor lists ('none' = four "
+                         "rotors), e.g. '2,4;2,3,4' (default: all of CASES)")
     ap.add_argument("--save", default=None, help="write the results (JSON) here")
     ap.add_argument("--load", default=None,
                     help="read results written by --save; compute only the cases missing")
@@ -863,7 +866,9 @@ def main(argv=None) -> int:
         with open(args.load) as fh:
             results = [RoaResult(**d) for d in json.load(fh)]
     have = {tuple(r.failed) for r in results}
-    for failed in (c for c in CASES if c not in have):
+    wanted = CASES if args.cases is None else [
+        FailureCase.of("" if c.strip() == "none" else c).failed for c in args.cases.split(";")]
+    for failed in (c for c in wanted if c not in have):
         r = certify(failed, config, solver=args.solver, samples=args.samples, seed=args.seed,
                     simulated=True)
         results.append(r)

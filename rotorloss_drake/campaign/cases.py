@@ -221,8 +221,8 @@ def _fly_single(task, base) -> CaseFlight:
 def _fly_mission(task, base) -> CaseFlight:
     from ..failure import RotorFailure
     from ..mission import run_mission
-    from ..planning.world import load_world
     from ..mission.route import prepare_route
+    from ..planning.world import load_world
     p = task["params"]
     path, wkey = _world_file(task["world_text"])
     world = load_world(path)

@@ -35,6 +35,9 @@ def add_arguments(p):
                             "LocalCluster of N single-threaded worker processes")
     p.add_argument("--case", type=number(0, MAX_CASES - 1, integer=True), default=None,
                    metavar="ID", help="rerun case ID alone (in this process) and print its row")
+    p.add_argument("--cases", metavar="IDS", default=None,
+                   help="fly only these case ids into --out (e.g. 2,20,25-30): a partial "
+                        "campaign, to rerun a study's failing cases or a sample of it")
     p.add_argument("--plot", action="store_true",
                    help="draw the recovery map, histograms and failing-case list into "
                         "DIR/figures")
@@ -44,6 +47,23 @@ def add_arguments(p):
                    help="rerun the cases whose row is an error (their new rows replace them)")
     from .viz import add_viz_arguments
     add_viz_arguments(p)
+
+
+def parse_ids(text: str, n: int) -> list:
+    """Case ids from ``text`` ("2,20,25-30"), each in 0 .. n-1; a bad entry
+    is a ValueError naming it."""
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        try:
+            a, _, b = part.partition("-")
+            lo, hi = int(a), int(b) if b else int(a)
+        except ValueError:
+            raise ValueError(f"--cases entry {part!r}: need an id or a range a-b of ids")
+        if not 0 <= lo <= hi < n:
+            raise ValueError(f"--cases entry {part!r}: the spec has cases 0-{n - 1}")
+        out.extend(range(lo, hi + 1))
+    return sorted(set(out))
 
 
 def _viz_given(args) -> str | None:
@@ -84,6 +104,10 @@ def check(args, config, outputs):
         if args.detector:
             camp.config.controller.detector = args.detector
         camp.config_text = yaml_dump_typed(camp.config)
+    if args.cases is not None:
+        if args.case is not None:
+            raise ValueError("--cases flies a list into --out; --case reruns one: give one")
+        parse_ids(args.cases, camp.spec.cases)  # a one-line error before any work
     if args.case is not None:
         if args.case >= camp.spec.cases:
             raise ValueError(f"--case {args.case}: the spec has cases 0-{camp.spec.cases - 1}")
@@ -183,6 +207,9 @@ def run(args, config, outputs):
         backend = None if idle else stack.enter_context(open_backend(args.workers, args.dask))
         store = stack.enter_context(ResultStore.open(args.out, camp))
         ids = pending_ids(camp, store, args.retry_errors)
+        if args.cases is not None:
+            wanted = set(parse_ids(args.cases, camp.spec.cases))
+            ids = [i for i in ids if i in wanted]
         if ids and backend is not None:
             try:
                 with progress_bar(f"campaign ({backend.workers} workers)", len(ids),

@@ -101,8 +101,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     watch = Guard(config, world, seed, replans, info, healthy_tree) \
         if world.moving_obstacles else None
     if watch is None:
-        tA, xA, end, flags, t_now = route_phase(config, world, route, failures, pp.min_delta,
-                                                 t_end, yaw_offset(config))
+        tA, xA, end, flags, t_now, rec = route_phase(config, world, route, failures,
+                                                      pp.min_delta, t_end, yaw_offset(config))
+        info["transition_hold"] = rec
         segments = [("route (four rotors) and failure", tA, xA)]
     else:
         segments = []
@@ -157,6 +158,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             info["min_clearance_moving_m"] = float(np.min(cm))
         info["replans"] = replans
         if watch is not None:
+            info["flown_candidates"] = watch.flown_count
+            info["flown_budget_used"] = watch.flown_count >= pp.flown_budget
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
         info["collision"] = hit

@@ -34,6 +34,9 @@ class Guard:
         info["obstacle_replans"] = []
         info["obstacle_resumes"] = []  # times a held vehicle went on with its plan [s]
         info["transition_evasions"] = []  # [{time, to}] hold-point moves in the transition
+        info["flown_choices"] = []  # [{time, kind, index, flown, clear, static_m, moving_m}]
+        info["transition_hold"] = None  # the flown choice of the transition's hold point
+        self.flown_count = 0  # candidate flights flown ahead [-]
 
     def sense(self, xy, t):
         from ..planning.movers import sense
@@ -142,6 +145,42 @@ class Guard:
                 return True
         return self.route_blocked(preds, plan, k, t + back / pp.evade_speed, delta, strict=True)
 
+    def candidates(self, preds, xy, t, delta):
+        """Hold and evasion points for a vehicle at ``xy``, best first by the
+        straight-move model (:func:`movers.evasion_candidates`); the flown
+        check decides among the first ``planner.flown_candidates``."""
+        from ..planning.movers import evasion_candidates
+        pp = self.pp
+        cand, _ = evasion_candidates(preds, xy, t, pp.evade_speed, self._look(),
+                                     self.radius + delta + pp.mover_margin,
+                                     pp.mover_time_tolerance, pp.evade_distance,
+                                     self.static_free(delta + pp.clearance_margin),
+                                     prefer=pp.mover_margin)
+        return cand
+
+    def check(self, preds, hold_after=0.0):
+        """The flown check of a candidate's flight (t, x) against the field
+        and ``preds`` (:func:`manoeuvres.check_flight`)."""
+        from .manoeuvres import check_flight
+        pp = self.pp
+
+        def f(t, x):
+            self.flown_count += 1
+            return check_flight(self.world, preds, t, x, self.radius, pp.mover_margin,
+                                pp.mover_time_tolerance, pp.check_interval,
+                                hold_after=hold_after)
+        return f
+
+    def record(self, t, kind, choice):
+        """Note a flown choice in the report."""
+        c = choice.check
+        self.info["flown_choices"].append({
+            "time": round(float(t), 3), "kind": kind, "index": int(choice.index),
+            "flown": int(choice.flown), "clear": bool(choice.clear),
+            "static_m": round(float(c.static_m), 4),
+            "moving_m": None if not np.isfinite(c.moving_m) else round(float(c.moving_m), 4),
+            "to": [round(float(v), 3) for v in c.end_xy]})
+
     def replan(self, failed, node, hold_xy, t, preds, progress=None):
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
         repairing the latest tree by the predicted sweeps.  Returns the
@@ -226,8 +265,26 @@ class Guard:
                                  stop_at_goal=stop_at_goal and not hold,
                                  track_yaw_offset=yaw,
                                  previous_heading=None if fl is None else fl.heading())
+        def fly_ahead(wp, hold, start, tt):
+            """A new leg and its flight ahead (t, x) over flown_preview_time:
+            before the loss without the failure schedule (the vehicle cannot
+            foresee a loss), the same closed loop otherwise."""
+            real = leg(wp, hold, start, tt)
+            probe = real
+            if failures and tt < t_fail:
+                probe = ChunkedFlight(self.config, self.world, failed, start, wp, delta,
+                                      t0=tt, stop_at_goal=stop_at_goal and not hold,
+                                      track_yaw_offset=yaw, previous_heading=fl.heading())
+            return (real, *probe.preview(tt + pp.flown_preview_time))
+        def flown_on():
+            """Flown checks on, and within the mission's budget?"""
+            return pp.flown_candidates > 0 and self.flown_count < pp.flown_budget
+        hold_after = max(0.0, self._look() - pp.flown_preview_time)
         fl = leg(wps[:1] if hold else wps, hold, node, t0)
         k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
+        t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
+        t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
+        decided = False  # the transition's hold point chosen (flown)
         if hold:
             mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
         extend = not failures  # phase A ends with the failure transition, not later
@@ -266,6 +323,13 @@ class Guard:
                 # The failure transition owns the vehicle; once it holds, the
                 # hold point may still move away from a predicted mover (the
                 # transition's room from pillars and walls where possible).
+                if fl.held() and not decided:
+                    from .manoeuvres import transition_hold
+                    decided = True
+                    rec = transition_hold(fl, self.world, self.sense(xy, t), self.config)
+                    self.info["transition_hold"] = rec
+                    if rec is not None:
+                        self.flown_count += rec["flown"]
                 if fl.held():
                     preds, hp = self.sense(xy, t), fl.hold_point()
                     sc = self.threat(preds, xy, hp, t, delta)
@@ -291,6 +355,17 @@ class Guard:
                 wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]
                 segments.append((label, *fl.trajectory()))
                 target, mode, t_hold, t_block = xy, "hold", t, t
+                if flown_on():
+                    from .manoeuvres import choose
+                    cands = self.candidates(preds, xy, t, delta)
+                    ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
+                                self.check(preds, hold_after), pp.clearance_margin,
+                                room=room, limit=pp.flown_candidates)
+                    target, fl = cands[ch.index].copy(), ch.leg
+                    if np.hypot(*(target - xy)) > 1e-9:
+                        self.evasions += 1
+                    self.record(t, "hold", ch)
+                    continue
                 if self.threat(preds, xy, target, t, delta) < 0:
                     target, _ = self.evasion(preds, xy, t, delta, room=room)
                     self.evasions += 1
@@ -298,6 +373,27 @@ class Guard:
                 continue
             # Holding (or evading).  Threatened where it goes: evade again.
             sc = self.threat(preds, xy, target, t, delta)
+            if sc < 0 and flown_on() and t < t_evade:
+                continue
+            if sc < 0 and flown_on():
+                from .manoeuvres import choose
+                # Staying (this flight, flown on) is the first candidate.
+                here = fl
+                cands = [None] + list(self.candidates(preds, xy, t, delta))
+
+                def fly_c(c, cur=cur, t=t, here=here):
+                    if c is None:
+                        return (here, *here.preview(t + pp.flown_preview_time))
+                    return fly_ahead(c[None, :], True, cur, t)
+                ch = choose(cands, fly_c, self.check(preds, hold_after),
+                            pp.clearance_margin, room=room, limit=pp.flown_candidates + 1)
+                t_evade = t + (pp.flown_recheck_time if ch.clear else pp.mover_hold_time)
+                if ch.index > 0:
+                    segments.append(("hold (mover)", *fl.trajectory()))
+                    target, t_hold, fl = cands[ch.index].copy(), t, ch.leg
+                    self.evasions += 1
+                    self.record(t, "evade", ch)
+                continue
             if sc < 0:
                 new = self.re_evade(preds, xy, t, delta, target, sc, room=room)
                 if new is not None:
@@ -307,12 +403,20 @@ class Guard:
                     fl = leg(target[None, :], True, cur, t)
                 continue
             # The plan clear again: resume it (back to where it was left).
-            if len(plan) and not self.resume_blocked(preds, xy, plan, k, t, delta):
-                segments.append(("hold (mover)", *fl.trajectory()))
+            if len(plan) and t >= t_resume and \
+                    not self.resume_blocked(preds, xy, plan, k, t, delta):
                 p0 = plan[k, 1:3]
                 back = wps if np.hypot(*(p0 - xy)) <= delta else np.vstack([p0[None, :], wps])
+                new = None
+                if flown_on():  # the way back, flown ahead and checked
+                    new, tt, xx = fly_ahead(back, False, cur, t)
+                    fc = self.check(preds, hold_after)(tt, xx)
+                    if fc.score(pp.clearance_margin) < 0:
+                        t_resume = t + pp.mover_time_tolerance
+                        continue
+                segments.append(("hold (mover)", *fl.trajectory()))
                 until = lengthen(until, t)
-                fl, mode = leg(back, False, cur, t), "plan"
+                fl, mode = (new if new is not None else leg(back, False, cur, t)), "plan"
                 self.info["obstacle_resumes"].append(round(float(t), 3))
                 continue
             if self.n_obstacle >= pp.max_obstacle_replans or t < t_retry:

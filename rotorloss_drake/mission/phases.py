@@ -6,7 +6,7 @@ import numpy as np
 
 from .. import dynamics
 from ..builders import build_closed_loop
-from ..planning.execute import execute
+from ..planning.execute import ChunkedFlight
 from ..planning.symmetry import NodeState
 from ..planning.world import World
 from ..run import advance, ground_contact, start_simulator
@@ -14,14 +14,30 @@ from ..run import advance, ground_contact, start_simulator
 
 def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offset):
     """The healthy route with the failures: one closed-loop flight that holds
-    where the vehicle is once a failure is detected (then runs to ``duration``)."""
+    where the vehicle is once a failure is detected (then runs to
+    ``duration`` [s]).  At the detection the hold point is the flown choice
+    of :func:`manoeuvres.transition_hold`.  Returns (t, x, end NodeState,
+    flags {crashed, done}, end time [s], the transition's record or None)."""
+    from .manoeuvres import transition_hold
     x0 = np.array(dynamics.hover_state(config.vehicle,
                                        (route_xy[0][0], route_xy[0][1], world.altitude)))
-    ex = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
-                 duration, failures=failures, hold_on_failure=True, stop_at_goal=not failures,
-                 track_yaw_offset=yaw_offset)
-    flags = {"crashed": ex.crashed, "done": ex.reached_goal}
-    return ex.t, ex.x, ex.end, flags, float(ex.t[-1])
+    fl = ChunkedFlight(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
+                       failures=failures, hold_on_failure=True, stop_at_goal=not failures,
+                       track_yaw_offset=yaw_offset)
+    rec = None
+    reason = None
+    if failures and config.planner.transition_candidates > 0:
+        t_first = min(f.time for f in failures)
+        reason = fl.advance_to(min(duration, t_first + config.controller.detection_delay))
+        while reason is None and not fl.held() and fl.time < duration - 1e-9:
+            reason = fl.advance_to(min(duration, fl.time + 0.05))
+        if reason is None and fl.held():
+            rec = transition_hold(fl, world, (), config)
+    if reason is None:
+        reason = fl.advance_to(duration)
+    t, x = fl.trajectory()
+    flags = {"crashed": reason == "ground contact", "done": reason == "arrived"}
+    return t, x, fl.node(), flags, float(t[-1]), rec
 
 
 def landing_spot(world: World, xy, radius: float, clearance: float, search: float):

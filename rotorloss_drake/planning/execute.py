@@ -117,6 +117,7 @@ class ChunkedFlight:
         self.sim.set_monitor(monitor)
         self.sim.Initialize()
         self.t0 = float(t0)
+        self.config = config
 
     @property
     def time(self) -> float:
@@ -127,6 +128,51 @@ class ChunkedFlight:
         if self.reason is None and t > self.time:
             self.sim.AdvanceTo(t)
         return self.reason
+
+    def preview(self, until: float, hold_xy=None):
+        """Fly a copy of this flight (a second Simulator from this one's
+        context, this one left as it is) on to ``until`` [s] or ground
+        contact, holding at ``hold_xy`` [x, y] [m] from now if given.  The
+        copy is the same closed loop from the same full state, so what it
+        flies is what this flight will fly (the mission's flown candidates).
+        Returns (t (N,), x (17, N)) from now."""
+        from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+        from pydrake.systems.framework import EventStatus
+
+        from ..run import FlightView
+        now = self.time
+        if self.reason is not None or until <= now:
+            return np.array([now]), self.view.x[:, None].copy()
+        # A new Simulator whose context takes this one's time, state and
+        # parameters (a Clone()d context flew differently from its first step).
+        sim = Simulator(self.d)
+        ApplySimulatorConfig(self.config.simulation.simulator, sim)
+        ctx = sim.get_mutable_context()
+        ctx.SetTimeStateAndParametersFrom(self.ctx)
+        if hold_xy is not None:
+            sp = self.h.setpoint.GetMyMutableContextFromRoot(ctx)
+            self.h.setpoint.set_hold_point(sp, [hold_xy[0], hold_xy[1], self.waypoints[0, 2]])
+        view = FlightView(self.h, ctx)
+        period = self.config.simulation.log_period
+        ts, xs = [now], [view.x.copy()]
+        stop = ground_contact()
+
+        # The copy's states are recorded here every log_period.
+        def monitor(_):
+            tc = ctx.get_time()
+            if tc >= ts[-1] + period - 1e-9:
+                ts.append(tc)
+                xs.append(view.x.copy())
+            if stop(view) is not None:
+                return EventStatus.ReachedTermination(self.h.plant, "ground contact")
+            return EventStatus.DidNothing()
+        sim.set_monitor(monitor)
+        sim.Initialize()
+        sim.AdvanceTo(until)
+        if ctx.get_time() > ts[-1] + 1e-12:
+            ts.append(ctx.get_time())
+            xs.append(view.x.copy())
+        return np.array(ts), np.column_stack(xs)
 
     def heading(self) -> float:
         """The four-rotor heading set-point now [rad]."""

@@ -226,18 +226,20 @@ def approach_clearance(preds: Sequence[Prediction], xy, targets, t: float, speed
     return c.reshape(len(targets), n).min(axis=1)
 
 
-def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look: float,
-                   radius: float, time_tolerance: float, distance: float, static_free,
-                   headings: int = 16, step: float = 0.5, prefer: float = 0.0):
-    """Where to hold when movers threaten ``xy`` (2,) at time ``t`` [s].
+def evasion_candidates(preds: Sequence[Prediction], xy, t: float, speed: float, look: float,
+                       radius: float, time_tolerance: float, distance: float, static_free,
+                       headings: int = 16, step: float = 0.5, prefer: float = 0.0):
+    """Where a vehicle threatened by movers at ``xy`` (2,) at time ``t`` [s]
+    might hold, best first.
 
     Candidates: ``xy`` itself and points every ``step`` m up to ``distance``
     [m] away on ``headings`` headings, kept only if ``static_free(a, b)``
     (the straight move a -> b clears the pillars and walls).  Each is scored
-    by :func:`approach_clearance`.  Returns (target (2,), its score [m]):
-    the nearest candidate whose score is at least ``prefer`` [m] (a buffer
-    against prediction error), else the nearest with a non-negative score,
-    else the best-scoring one (the vehicle stays if nothing is free)."""
+    by :func:`approach_clearance` (a straight move at ``speed``, then a hold
+    of ``look`` s).  Order: those scoring at least ``prefer`` [m] (a buffer
+    against prediction error), then the other non-negative ones, each group
+    nearest first (equally near: most clearance first), then the rest by
+    score.  Returns (targets (K, 2), scores (K,) [m])."""
     xy = np.asarray(xy, float)
     rings = np.arange(step, distance + 1e-9, step)
     a = 2.0 * math.pi * np.arange(headings) / headings
@@ -248,13 +250,20 @@ def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look
     keep = np.array([i == 0 or bool(static_free(xy, c)) for i, c in enumerate(cand)])
     cand = cand[keep]
     score = approach_clearance(preds, xy, cand, t, speed, look, radius, time_tolerance)
-    d = np.hypot(*(cand - xy).T)
-    safe = np.flatnonzero(score >= prefer)
-    if len(safe) == 0:
-        safe = np.flatnonzero(score >= 0)
-    if len(safe):
-        # Nearest first; among equally near ones the most clearance.
-        i = safe[np.lexsort((-score[safe], np.round(d[safe], 6)))[0]]
-    else:
-        i = int(np.argmax(score))
-    return cand[i].copy(), float(score[i])
+    d = np.round(np.hypot(*(cand - xy).T), 6)
+    group = np.where(score >= prefer, 0, np.where(score >= 0, 1, 2))
+    # Groups 0 and 1 nearest first; group 2 by score alone.
+    order = np.lexsort((-score, np.where(group < 2, d, 0.0), group))
+    return cand[order].copy(), score[order].copy()
+
+
+def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look: float,
+                   radius: float, time_tolerance: float, distance: float, static_free,
+                   headings: int = 16, step: float = 0.5, prefer: float = 0.0):
+    """The first of :func:`evasion_candidates`: the nearest candidate whose
+    score is at least ``prefer`` [m], else the nearest with a non-negative
+    score, else the best-scoring one (the vehicle stays if nothing is free).
+    Returns (target (2,), its score [m])."""
+    cand, score = evasion_candidates(preds, xy, t, speed, look, radius, time_tolerance,
+                                     distance, static_free, headings, step, prefer)
+    return cand[0].copy(), float(score[0])

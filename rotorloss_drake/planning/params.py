@@ -132,6 +132,34 @@ class PlannerParams:
     # Wall-time budget of one obstacle replan [s] (a root that is not the
     # converged hover makes every FLY a simulation).
     mover_plan_time: float = 2.0
+    # Flown candidates (docs/planning.md, "Flown manoeuvres"): every hold,
+    # evasion and resume among movers is chosen among up to this many
+    # candidates, each flown ahead by the closed loop from the current full
+    # state for flown_preview_time [s] and checked, at the times it passes,
+    # against the pillars, walls and predictions (0: the straight-move model
+    # alone, as before) [-].
+    # The flight is checked mover_hold_time + mover_time_tolerance in all:
+    # flown_preview_time flown, then the rest held where the flight ends.
+    flown_candidates: int = 4
+    flown_preview_time: float = 3.0
+    # A held vehicle that the straight-move model finds threatened, but whose
+    # flown check chose to stay, decides again after this long [s] (after
+    # mover_hold_time if nothing was clear).
+    flown_recheck_time: float = 1.0
+    # At most this many candidate flights per mission; then the straight-move
+    # model alone (reported as flown_budget_used) - a bounded wall time [-].
+    flown_budget: int = 60
+    # The failure transition: at the detection the hold point is chosen
+    # among the retreat point and up to this many shifted points (rings of
+    # transition_shift [m] on 8 headings), each flight of the transition flown
+    # ahead for transition_preview_time [s]; the one keeping most clearance
+    # of the pillars, walls and predicted movers is held.  Searched only when
+    # the retreat point's flight comes within transition_search_clearance [m]
+    # of something (0 candidates: the retreat point alone, as before) [-].
+    transition_candidates: int = 8
+    transition_shift: float = 0.6
+    transition_preview_time: float = 4.0
+    transition_search_clearance: float = 0.3
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -194,6 +222,15 @@ class PlannerParams:
                      unit="m/s")
         check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")
         check_number("planner.max_blocked_time", self.max_blocked_time, 0.0, 3600.0, unit="s")
+        check_number("planner.flown_candidates", self.flown_candidates, 0, 64, integer=True)
+        check_number("planner.flown_budget", self.flown_budget, 0, 100000, integer=True)
+        check_number("planner.transition_candidates", self.transition_candidates, 0, 64,
+                     integer=True)
+        for name in ("flown_preview_time", "transition_preview_time", "flown_recheck_time"):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, 60.0, lo_open=True,
+                         unit="s")
+        for name in ("transition_shift", "transition_search_clearance"):
+            check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls"):
             label, value = self._field(name)

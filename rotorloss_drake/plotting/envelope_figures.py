@@ -60,8 +60,8 @@ def write_envelope_figure(path_out, config=None, world=None, seed: int = 0):
     the mission flies on ``world`` (default field) with ``seed``."""
     from ..config import Config
     from ..envelope import route_exposure, swing_library
-    from ..planning.world import load_world
     from ..mission.route import prepare_route
+    from ..planning.world import load_world
     cfg = config or Config()
     world = world or load_world()
     lib = swing_library(cfg)

@@ -81,3 +81,24 @@ def test_unreachable_dask_scheduler_fails_within_10_s(tmp_path):
     elapsed = time.monotonic() - t0
     assert rc == 2 and out == "" and "cannot reach a Dask scheduler" in err, err
     assert err.count("\n") == 1 and elapsed < 10.0, (elapsed, err)
+
+
+def test_cases_list_parses_and_rejects_bad_entries():
+    import pytest
+
+    from rotorloss_drake.cli.campaign import parse_ids
+    assert parse_ids("2,20,5-7,2", 30) == [2, 5, 6, 7, 20]
+    for bad, word in (("3,x", "'x'"), ("5-2", "'5-2'"), ("40", "0-29"), ("", "''")):
+        with pytest.raises(ValueError, match=word):
+            parse_ids(bad, 30)
+
+
+def test_cases_option_bad_entry_is_one_line_exit_2(tmp_path):
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
+                          "examples/campaigns/tiny.yaml", "--out", str(tmp_path / "o"),
+                          "--cases", "1,zz"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.count("\n") == 1 and "--cases entry 'zz'" in out.stderr
+    assert not (tmp_path / "o").exists()

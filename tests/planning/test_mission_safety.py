@@ -118,10 +118,11 @@ def test_failure_0_2_m_from_a_pillar_does_not_strike(rotor):
 
 @pytest.mark.parametrize("form", [
     pytest.param("continuous", marks=pytest.mark.slow),
-    pytest.param("sampled", marks=pytest.mark.xfail(strict=True, reason=(
-        "finding (docs/planning.md): with the 500 Hz sampled controller the transition "
-        "swing is 4.6 % larger and this failure touches the wall y = 0 at 10.02 s, "
-        "0.006 m deep; the predictor flags it (predicted clearance -0.107 m)")))])
+    # With the 500 Hz sampled controller the transition swing is 4.6 % larger
+    # and, holding at the retreat point, this failure touched the wall y = 0
+    # at 10.02 s, 0.006 m deep (an xfail until session 6); the flown choice of
+    # the transition's hold point (mission/manoeuvres.py) now keeps it clear.
+    "sampled"])
 def test_reported_pillar_strike_now_clear(form):
     # The issue: rotor 1 at 9.03 s, seed 49 entered a pillar 0.94 m deep.
     cfg = continuous_form() if form == "continuous" else Config()

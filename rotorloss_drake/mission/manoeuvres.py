@@ -1,0 +1,149 @@
+"""Flown manoeuvres: the motions the mission decides on at run time - a hold,
+an evasion, the way back to a plan, the failure transition's hold point -
+chosen among candidates that the closed loop flies ahead from the current
+full state, each checked at the times its flight passes against the pillars,
+walls and predicted movers, as RRT_FLY's edges are (docs/planning.md,
+"Flown manoeuvres").
+
+A candidate's flight is the very diagram that will fly it (a fresh
+:class:`~rotorloss_drake.planning.execute.ChunkedFlight` leg, or a clone of
+the running one's context), so what is flown is what was checked, up to the
+predictions' error.
+"""
+
+import dataclasses as dc
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+
+from ..planning.movers import Prediction, predicted_clearance
+from ..planning.world import World, densify
+
+
+@dc.dataclass
+class FlownCheck:
+    """What one flown candidate keeps clear of."""
+
+    static_m: float  # least hull clearance to the pillars and walls [m]
+    moving_m: float  # least hull clearance to the predictions, beyond the margin [m] (inf: none)
+    end_xy: np.ndarray  # where the flight is at the end of the preview [m]
+
+    def score(self, static_need: float) -> float:
+        """The smaller of the static clearance beyond ``static_need`` [m] and
+        the moving one (>= 0: the candidate is clear)."""
+        return float(min(self.static_m - static_need, self.moving_m))
+
+
+def check_flight(world: World, preds: Sequence[Prediction], t, x, radius: float,
+                 margin: float, tolerance: float, interval: float,
+                 hold_after: float = 0.0) -> FlownCheck:
+    """Check a flight (t (N,) [s], x (17, N)) of a hull of ``radius`` [m]
+    against the static field (densified to ``interval`` [m]) and the
+    predictions (radius + ``margin``, times widened by ``tolerance`` [s]),
+    the vehicle then staying at its last position ``hold_after`` s more."""
+    p = np.asarray(x[0:3], float).T
+    pts = densify(p, interval) if len(p) > 1 else p
+    static = float(np.min(world.clearance(pts, radius)))
+    moving = np.inf
+    if preds:
+        tt, xy = np.asarray(t, float), p[:, 0:2]
+        if hold_after > 0:
+            extra = tt[-1] + np.linspace(0.0, hold_after, 8)[1:]
+            tt = np.concatenate([tt, extra])
+            xy = np.vstack([xy, np.repeat(xy[-1:], len(extra), axis=0)])
+        moving = float(np.min(predicted_clearance(preds, tt, xy, radius + margin, tolerance)))
+    return FlownCheck(static, moving, p[-1, 0:2].copy())
+
+
+@dc.dataclass
+class Choice:
+    """The candidate taken: its index, its flight object (a leg ready to
+    fly, not advanced), its check, and how many candidates were flown."""
+
+    index: int
+    leg: object
+    check: FlownCheck
+    flown: int
+    clear: bool  # did it pass (score >= 0)?
+
+
+def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: float,
+           room: Optional[float] = None, limit: int = 4) -> Optional[Choice]:
+    """The first of ``candidates`` (at most ``limit`` flown) whose flight
+    ``fly(candidate) -> (leg, t, x)`` passes ``check(t, x) -> FlownCheck``
+    with ``static_need`` [m] - and, with ``room`` [m], keeps that much from
+    the pillars and walls (four rotors: the swing of a loss there).  Failing
+    the room, the first that passes without it; failing that, the one with
+    the best score (``clear`` False).  None if there are no candidates."""
+    tried = []
+    for i, c in enumerate(list(candidates)[:max(1, int(limit))]):
+        leg, t, x = fly(c)
+        fc = check(t, x)
+        s = fc.score(static_need)
+        if s >= 0 and (room is None or fc.static_m >= room):
+            return Choice(i, leg, fc, len(tried) + 1, True)
+        tried.append((s, i, leg, fc))
+    if not tried:
+        return None
+    ok = [r for r in tried if r[0] >= 0]
+    s, i, leg, fc = ok[0] if ok else max(tried, key=lambda r: r[0])
+    return Choice(i, leg, fc, len(tried), s >= 0)
+
+
+def transition_candidates(hold_xy, world: World, radius: float, shift: float, n: int):
+    """The retreat hold point and up to ``n`` points ``shift`` [m] (then
+    2 ``shift``) away on 8 headings, those whose hull is inside the field
+    left out; the retreat point first, then by their static clearance."""
+    hold_xy = np.asarray(hold_xy, float)
+    a = 2.0 * np.pi * np.arange(8) / 8
+    ring = np.column_stack([np.cos(a), np.sin(a)])
+    pts = np.vstack([hold_xy + shift * ring, hold_xy + 2.0 * shift * ring])
+    z = np.full((len(pts), 1), world.altitude)
+    clear = world.clearance(np.hstack([pts, z]), radius)
+    order = np.argsort(-clear, kind="stable")
+    order = order[clear[order] > 0][:max(0, int(n))]
+    return np.vstack([hold_xy[None, :], pts[order]])
+
+
+def transition_hold(flight, world: World, preds, config, look: Optional[float] = None):
+    """Choose the failure transition's hold point for a ``flight``
+    (ChunkedFlight) that has just frozen its set-point: the retreat point
+    unless its flown transition comes within
+    ``planner.transition_search_clearance`` of the field or a predicted
+    mover, else the candidate of :func:`transition_candidates` whose flown
+    transition keeps most clearance.  Moves the hold point and returns a
+    record {time, from, to, score_m, flown} (None if kept without search)."""
+    pp = config.planner
+    radius = config.vehicle.radius
+    if pp.transition_candidates <= 0:
+        return None
+    t = flight.time
+    until = t + (pp.transition_preview_time if look is None else look)
+    hp = flight.hold_point()
+
+    def score(xy):
+        tt, xx = flight.preview(until, hold_xy=xy)
+        fc = check_flight(world, preds or (), tt, xx, radius, pp.mover_margin,
+                          pp.mover_time_tolerance, pp.check_interval)
+        return min(fc.static_m, fc.moving_m)
+
+    s0 = score(hp)
+    if s0 >= pp.transition_search_clearance:
+        return None
+    best, best_s, flown = hp, s0, 1
+    for c in transition_candidates(hp, world, radius, pp.transition_shift,
+                                   pp.transition_candidates)[1:]:
+        s = score(c)
+        flown += 1
+        if s > best_s:
+            best, best_s = c, s
+        if best_s >= pp.transition_search_clearance:
+            break
+    rec = {"time": round(float(t), 3), "from": [round(float(v), 3) for v in hp],
+           "to": [round(float(v), 3) for v in best], "score_m": round(float(best_s), 4),
+           "kept_score_m": round(float(s0), 4), "flown": flown}
+    if best_s > s0 + 0.05:
+        flight.move_hold(best)
+    else:
+        rec["to"] = rec["from"]
+    return rec

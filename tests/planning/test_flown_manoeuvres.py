@@ -1,0 +1,142 @@
+"""Flown manoeuvres (rotorloss_drake.mission.manoeuvres): the mission's run-time
+holds, evasions, resumes and transition hold points are chosen among
+candidates flown ahead by the closed loop, and what is flown is what was
+checked."""
+
+import numpy as np
+import pytest
+
+from rotorloss_drake import dynamics
+from rotorloss_drake.config import Config
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.mission.manoeuvres import (
+    FlownCheck,
+    check_flight,
+    choose,
+    transition_candidates,
+    transition_hold,
+)
+from rotorloss_drake.planning.execute import ChunkedFlight
+from rotorloss_drake.planning.movers import Prediction
+from rotorloss_drake.planning.symmetry import NodeState
+from rotorloss_drake.planning.world import World
+
+
+def _world(pillars=((6.0, 6.0, 0.3),)):
+    return World(pillars=[list(p) for p in pillars])
+
+
+def _hover(config, xy):
+    x0 = np.array(dynamics.hover_state(config.vehicle, (xy[0], xy[1], 3.0)))
+    return NodeState(x0, x0[0:6].copy())
+
+
+def test_preview_is_what_the_flight_then_flies_and_leaves_it_unchanged():
+    config = Config()
+    world = _world()
+    fl = ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), [[4.0, 2.0]], 0.1,
+                       stop_at_goal=False)
+    fl.advance_to(0.4)
+    x_before = fl.node().x.copy()
+    t_p, x_p = fl.preview(2.0)
+    assert fl.time == pytest.approx(0.4)
+    np.testing.assert_array_equal(fl.node().x, x_before)
+    fl.advance_to(2.0)
+    t, x = fl.trajectory()
+    keep = t >= 0.4 - 1e-9
+    common = np.intersect1d(np.round(t[keep], 6), np.round(t_p, 6))
+    assert len(common) > 100
+    i = np.searchsorted(np.round(t, 6), common)
+    j = np.searchsorted(np.round(t_p, 6), common)
+    np.testing.assert_allclose(x[:, i], x_p[:, j], atol=1e-9)
+    # The preview really moved: the vehicle is on its way to (4, 2).
+    assert x_p[0, -1] > 2.3
+
+
+def test_check_flight_against_a_pillar_and_a_prediction_by_hand():
+    world = _world(pillars=((5.0, 2.0, 0.5),))
+    t = np.linspace(0.0, 2.0, 201)
+    x = np.zeros((17, len(t)))
+    x[0] = 2.0 + t  # along y = 2 from x = 2 to 4 at 1 m/s
+    x[1] = 2.0
+    x[2] = 3.0
+    r = 0.25
+    # Nothing predicted: the pillar's surface is 0.5 m beyond x = 4, less the hull.
+    fc = check_flight(world, (), t, x, r, margin=0.3, tolerance=0.0, interval=0.05)
+    assert fc.static_m == pytest.approx(0.5 - r, abs=1e-6)
+    assert fc.moving_m == np.inf
+    np.testing.assert_allclose(fc.end_xy, [4.0, 2.0])
+    # A still mover of radius 0.4 at (3, 3): the flight passes (3, 2) at t = 1, 1 m away.
+    pred = Prediction(index=0, t=0.0, p=np.array([3.0, 3.0]), v=np.zeros(2), radius=0.4,
+                      horizon=10.0)
+    fc = check_flight(world, [pred], t, x, r, margin=0.3, tolerance=0.0, interval=0.05)
+    assert fc.moving_m == pytest.approx(1.0 - 0.4 - r - 0.3, abs=1e-3)
+    assert fc.score(0.05) == pytest.approx(min(0.5 - r - 0.05, 1.0 - 0.4 - r - 0.3), abs=1e-3)
+
+
+def test_choose_order():
+    checks = {"a": FlownCheck(0.2, -0.1, np.zeros(2)),
+              "b": FlownCheck(0.3, 0.5, np.zeros(2)),
+              "c": FlownCheck(1.5, 0.4, np.zeros(2)),
+              "d": FlownCheck(0.01, 0.0, np.zeros(2))}
+
+    def fly(c):
+        return c, c, None
+
+    def check(t, x):
+        return checks[t]
+
+    ch = choose(["a", "b", "c"], fly, check, 0.05, room=1.0)
+    assert (ch.index, ch.clear, ch.flown) == (2, True, 3)  # room first
+    ch = choose(["a", "b", "c"], fly, check, 0.05, room=1.0, limit=2)
+    assert (ch.index, ch.clear) == (1, True)  # no room within the limit: clear without it
+    ch = choose(["a", "d"], fly, check, 0.05)
+    assert (ch.index, ch.clear) == (1, False)  # nothing clear: the best score (-0.04 > -0.1)
+    assert choose([], fly, check, 0.05) is None
+
+
+def test_transition_candidates_leave_out_points_inside_the_field():
+    world = _world(pillars=((3.0, 2.0, 0.5),))
+    c = transition_candidates([2.2, 2.0], world, 0.25, 0.6, 16)
+    np.testing.assert_allclose(c[0], [2.2, 2.0])
+    clear = world.clearance(np.column_stack([c, np.full(len(c), 3.0)]), 0.25)
+    assert np.all(clear[1:] > 0)
+    assert len(c) < 17  # the points towards the pillar are gone
+    assert np.all(np.diff(clear[1:]) <= 1e-12)  # most clearance first
+
+
+def test_transition_hold_keeps_at_least_the_retreat_points_clearance():
+    """A loss next to a pillar: the flown choice of the hold point keeps at
+    least the clearance that the retreat point's own transition keeps."""
+    config = Config()
+    world = _world(pillars=((3.0, 2.0, 0.4),))
+    fl = ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), [[4.0, 4.0]], 0.1,
+                       failures=[RotorFailure([4], time=0.3)], hold_on_failure=True,
+                       stop_at_goal=False)
+    fl.advance_to(0.3 + config.controller.detection_delay + 0.01)
+    assert fl.held()
+    kept = fl.hold_point().copy()
+    rec = transition_hold(fl, world, (), config, look=2.0)
+    if rec is None:  # the retreat point's flight already keeps the search clearance
+        return
+    assert rec["score_m"] >= rec["kept_score_m"]
+    assert rec["flown"] >= 2
+    if rec["to"] != rec["from"]:
+        assert not np.allclose(fl.hold_point(), kept)
+
+
+@pytest.mark.slow
+def test_case_80_of_the_mover_study_keeps_clear():
+    """Case 80 of the mover study (docs/studies/moving_guarded): the damaged
+    vehicle's evasion carried it into a pillar at 91.15 s; with the flown
+    manoeuvres it keeps clear."""
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
+                          "examples/campaigns/movers.yaml", "--case", "80", "--json"],
+                         capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout)
+    row = row.get("row", row)
+    assert not row["strike"], row

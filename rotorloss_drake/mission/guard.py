@@ -89,14 +89,17 @@ class Guard:
                                         self.radius + delta + pp.mover_margin,
                                         pp.mover_time_tolerance)[0])
 
-    def static_free(self, need):
+    def static_free(self, need, from_start=False):
         """Does the straight move a -> b keep ``need`` [m] beyond the hull
-        from the pillars and walls?"""
+        from the pillars and walls?  With ``from_start``, a vehicle already
+        closer than ``need`` at a may move where it gets no closer (a way
+        out from a wall)."""
 
         def free(a, b):
             z = self.world.altitude
             pts = densify(np.array([[a[0], a[1], z], [b[0], b[1], z]]), self.pp.check_interval)
-            return bool(np.min(self.world.clearance(pts, self.radius)) >= need)
+            c = self.world.clearance(pts, self.radius)
+            return bool(np.min(c) >= (min(need, c[0] - 1e-9) if from_start else need))
         return free
 
     def evasion(self, preds, xy, t, delta, room=None):
@@ -154,7 +157,8 @@ class Guard:
         cand, _ = evasion_candidates(preds, xy, t, pp.evade_speed, self._look(),
                                      self.radius + delta + pp.mover_margin,
                                      pp.mover_time_tolerance, pp.evade_distance,
-                                     self.static_free(delta + pp.clearance_margin),
+                                     self.static_free(delta + pp.clearance_margin,
+                                                      from_start=True),
                                      prefer=pp.mover_margin)
         return cand
 
@@ -284,6 +288,7 @@ class Guard:
         k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
         t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
         t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
+        t_resumed = -np.inf  # the last resume [s]
         decided = False  # the transition's hold point chosen (flown)
         if hold:
             mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
@@ -351,7 +356,11 @@ class Guard:
                 if not self.route_blocked(preds, plan, k, t, delta) and \
                         self.threat(preds, xy, xy, t, delta, look=pp.sense_interval) >= 0:
                     continue
-                # Blocked: hold where the vehicle is, or evade.
+                # Blocked: hold where the vehicle is, or evade.  Blocked again
+                # within a second of a resume: the next resume waits a
+                # mover_time_tolerance (against flip-flopping).
+                if t - t_resumed < 1.0:
+                    t_resume = t + pp.mover_time_tolerance
                 wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]
                 segments.append((label, *fl.trajectory()))
                 target, mode, t_hold, t_block = xy, "hold", t, t
@@ -372,7 +381,10 @@ class Guard:
                 fl = leg(target[None, :], True, cur, t)
                 continue
             # Holding (or evading).  Threatened where it goes: evade again.
-            sc = self.threat(preds, xy, target, t, delta)
+            # With flown checks the trigger uses their margins (no delta: the
+            # flight itself is checked), so a hold they judge clear is not
+            # re-flown every recheck.
+            sc = self.threat(preds, xy, target, t, 0.0 if flown_on() else delta)
             if sc < 0 and flown_on() and t < t_evade:
                 continue
             if sc < 0 and flown_on():
@@ -408,7 +420,10 @@ class Guard:
                 p0 = plan[k, 1:3]
                 back = wps if np.hypot(*(p0 - xy)) <= delta else np.vstack([p0[None, :], wps])
                 new = None
-                if flown_on():  # the way back, flown ahead and checked
+                # The way back, flown ahead and checked (also past the budget:
+                # the way back from an evasion is where the straight model
+                # failed, case 1 of the mover study).
+                if pp.flown_candidates > 0:
                     new, tt, xx = fly_ahead(back, False, cur, t)
                     fc = self.check(preds, hold_after)(tt, xx)
                     if fc.score(pp.clearance_margin) < 0:
@@ -418,6 +433,7 @@ class Guard:
                 until = lengthen(until, t)
                 fl, mode = (new if new is not None else leg(back, False, cur, t)), "plan"
                 self.info["obstacle_resumes"].append(round(float(t), 3))
+                t_resumed = t
                 continue
             if self.n_obstacle >= pp.max_obstacle_replans or t < t_retry:
                 continue

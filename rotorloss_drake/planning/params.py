@@ -148,7 +148,7 @@ class PlannerParams:
     flown_recheck_time: float = 1.0
     # At most this many candidate flights per mission; then the straight-move
     # model alone (reported as flown_budget_used) - a bounded wall time [-].
-    flown_budget: int = 60
+    flown_budget: int = 150
     # The failure transition: at the detection the hold point is chosen
     # among the retreat point and up to this many shifted points (rings of
     # transition_shift [m] on 8 headings), each flight of the transition flown

@@ -140,3 +140,26 @@ def test_case_80_of_the_mover_study_keeps_clear():
     row = json.loads(out.stdout)
     row = row.get("row", row)
     assert not row["strike"], row
+
+
+def test_the_flown_study_table_in_the_planning_docs_is_the_data():
+    """docs/planning.md ("Flown manoeuvres") quotes 33 case ids of the mover
+    study flown again with the flown manoeuvres: the outcome transition and
+    the failing cases are recomputed here from the Parquet rows under
+    docs/studies/moving_flown/."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import compare_outcomes, failing_table
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    new = ResultStore.reader(root / "docs" / "studies" / "moving_flown").read_rows()
+    old = ResultStore.reader(root / "docs" / "studies" / "moving_guarded").read_rows()
+    assert len(new) == 33
+    assert compare_outcomes(old, new).split("\n\n")[0] in doc
+    listing = (root / "docs" / "studies" / "moving_flown" / "failing_cases.md").read_text()
+    assert failing_table(new, True) in listing
+    crashed = sorted(r["case_id"] for r in new if r["mission_outcome"] == "crashed")
+    assert crashed == [49, 71, 76, 102, 158, 165]
+    for i in crashed:
+        assert f"**{i}**" in doc or f"{i}, " in doc or f", {i}" in doc

@@ -163,3 +163,21 @@ def test_the_flown_study_table_in_the_planning_docs_is_the_data():
     assert crashed == [49, 71, 76, 102, 158, 165]
     for i in crashed:
         assert f"**{i}**" in doc or f"{i}, " in doc or f", {i}" in doc
+
+
+def test_the_static_strike_rerun_in_the_planning_docs_is_the_data():
+    """docs/planning.md quotes the 13 static-study strikes flown again:
+    recomputed here from docs/studies/missions_flown/strikes.jsonl."""
+    import json
+    import pathlib
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    rows = [json.loads(line) for line in
+            (root / "docs" / "studies" / "missions_flown" / "strikes.jsonl").read_text().split("\n")
+            if line.strip()]
+    assert len(rows) == 13
+    ok = sum(r["outcome"] == "reached_goal" for r in rows)
+    assert f"**{ok} of 13 now reach the goal**" in doc
+    for r in rows:
+        if r["outcome"] != "reached_goal":
+            assert r["command"].replace("rotorloss mission ", "") in doc.replace("\n  ", " ")

@@ -261,11 +261,11 @@ class Guard:
 
         fl = None
 
-        def leg(wp, hold, start, tt):
+        def leg(wp, hold, start, tt, schedule=failures):
             # Each new flight goes on from the last one's heading: a hold
             # keeps the track's heading (the transition swing's axis).
             return ChunkedFlight(self.config, self.world, failed, start, wp, delta,
-                                 failures=failures, t0=tt, hold_on_failure=bool(failures),
+                                 failures=schedule, t0=tt, hold_on_failure=bool(schedule),
                                  stop_at_goal=stop_at_goal and not hold,
                                  track_yaw_offset=yaw,
                                  previous_heading=None if fl is None else fl.heading())
@@ -276,9 +276,7 @@ class Guard:
             real = leg(wp, hold, start, tt)
             probe = real
             if failures and tt < t_fail:
-                probe = ChunkedFlight(self.config, self.world, failed, start, wp, delta,
-                                      t0=tt, stop_at_goal=stop_at_goal and not hold,
-                                      track_yaw_offset=yaw, previous_heading=fl.heading())
+                probe = leg(wp, hold, start, tt, schedule=())
             return (real, *probe.preview(tt + pp.flown_preview_time))
         def flown_on():
             """Flown checks on, and within the mission's budget?"""

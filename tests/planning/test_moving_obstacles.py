@@ -10,9 +10,15 @@ import pytest
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
-from rotorloss_drake.planning.movers import (Mover, Prediction, approach_clearance,
-                                             evasion_target, predicted_clearance, sense,
-                                             true_clearance)
+from rotorloss_drake.planning.movers import (
+    Mover,
+    Prediction,
+    approach_clearance,
+    evasion_target,
+    predicted_clearance,
+    sense,
+    true_clearance,
+)
 from rotorloss_drake.planning.planner import moving_edge_checker
 from rotorloss_drake.planning.rrt import SteerResult
 from rotorloss_drake.planning.world import World, WorldError, load_world
@@ -230,8 +236,13 @@ def test_the_guarded_study_tables_in_the_planning_docs_are_the_data():
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore
-    from rotorloss_drake.campaign.tables import (compare_outcomes, failing_table, guarded,
-                                                 mission_tables, mover_tables)
+    from rotorloss_drake.campaign.tables import (
+        compare_outcomes,
+        failing_table,
+        guarded,
+        mission_tables,
+        mover_tables,
+    )
     root = pathlib.Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "planning.md").read_text()
     new = ResultStore.reader(root / "docs" / "studies" / "moving_guarded")

@@ -198,7 +198,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             r.hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=r.track_yaw_offset,
             walls=r.hold_walls, period=period, boxes=r.hold_boxes))
     feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
-    posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible))
+    posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible,
+                                                                         period))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
@@ -273,6 +274,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                                 detector_holds=detector_holds, attitude_filter=att_filter)
     command = switch.GetOutputPort("rotor_speed_command")
     saturation = switch.GetOutputPort("saturation")
+    if posctl.has_integral:  # anti-windup: read by the integration alone
+        b.Connect(saturation, posctl.GetInputPort("saturation"))
     if period > 0:
         handles.command_hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4))
         b.Connect(command, handles.command_hold.get_input_port())
@@ -334,6 +337,9 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     for a in handles.attitude_controllers.values():
         if a.has_integral:
             a.reset_integral(a.GetMyContextFromRoot(context))
+    if handles.position_controller.has_integral:
+        pc_ = handles.position_controller
+        pc_.reset_integral(pc_.GetMyContextFromRoot(context))
     dctx = handles.detector.GetMyContextFromRoot(context)
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health

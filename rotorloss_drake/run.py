@@ -44,6 +44,7 @@ class FlightView:
         self._pctx = handles.plant.GetMyContextFromRoot(root_context)
         self._fctx = handles.measurement_filter.GetMyContextFromRoot(root_context)
         self._sctx = handles.setpoint.GetMyContextFromRoot(root_context)
+        self._hull = float(handles.plant.vehicle.radius)
 
     @property
     def x(self) -> np.ndarray:
@@ -52,6 +53,12 @@ class FlightView:
 
     def z(self) -> float:
         return self._pctx.get_continuous_state_vector().GetAtIndex(2)
+
+    def hull_bottom(self) -> float:
+        """Height of the hull's lowest point above the ground [m]: the
+        centre of mass less the hull radius (``vehicle.radius`` of the
+        simulated vehicle, the sphere the collision checks use)."""
+        return self.z() - self._hull
 
     def filtered(self) -> np.ndarray:
         """Low-passed p_W, v_W (6)."""
@@ -68,9 +75,10 @@ StopCondition = Callable[[FlightView], Optional[str]]
 
 
 def ground_contact(z_ground: float = 0.0) -> StopCondition:
-    """Stop when the centre of mass goes below ``z_ground`` [m]."""
+    """Stop when the hull (the sphere of ``vehicle.radius`` about the centre
+    of mass) reaches ``z_ground`` [m]: a crash, or a landing's touchdown."""
     def cond(v: FlightView):
-        return "ground contact" if v.z() < z_ground else None
+        return "ground contact" if v.hull_bottom() < z_ground else None
     return cond
 
 

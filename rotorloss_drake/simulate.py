@@ -117,7 +117,8 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     realtime_rate: float = 0.0) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
-    The simulation stops early on ground contact (z < 0).  The integrator
+    The simulation stops early on ground contact (the hull: z below
+    ``vehicle.radius``).  The integrator
     is ``simulation.simulator``; ``accuracy`` overrides its accuracy (which
     only matters with error control).  ``plant_vehicle`` (a
     VehicleParams) is the vehicle simulated when it differs from the

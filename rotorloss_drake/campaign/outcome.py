@@ -2,7 +2,8 @@
 
 Single flights (the hold point is where the vehicle was at the failure):
 
-- ``crashed``: ground contact (``FlightResult.crashed``, z < 0), whatever else.
+- ``crashed``: ground contact of the hull (``FlightResult.crashed``: z below
+  ``vehicle.radius``, the sphere the collision checks use), whatever else.
 - With position control after the failure (one lost rotor, two opposing):
   ``recovered`` when the position error to the hold point has entered
   ``simulate.ERROR_BAND_M`` (0.3 m) and stayed inside it to the end of the

@@ -98,6 +98,32 @@ class PositionGains:
     # velocity [s]: passes the 1-2 rad/s position loop, attenuates the
     # 16-36 rad/s precession of a spinning vehicle.
     velocity_filter_time_constant: float = 0.1
+    # Integral action on the horizontal position error [1/s^3] (0: the
+    # paper's PD, eq. 35).  s^3 + kd s^2 + kp s + ki: poles -1, -0.84,
+    # -0.36 with the default gains (stable for ki < kp kd).
+    ki_xy: float = 0.3
+    # Integral action on the altitude error [1/s^3] (0: the paper's PD):
+    # poles -2.74, -0.63 +- 0.39j with the default gains (ki < kp kd).
+    # It removes the standing offset of a heavier or weaker vehicle than
+    # designed (+10 % mass: 0.245 m with the PD alone).
+    ki_z: float = 1.5
+    # Anti-windup (conditional integration): an axis group integrates only
+    # while its position error is within its radius [m], the active case
+    # holds position (not hover-and-land), its acceleration demand is not
+    # clipped and no rotor of the active mixer saturates.  Horizontal: near
+    # the set-point only, so that a waypoint approach does not wind it up.
+    # Vertical: up to the carrot (a +25 % mass sags 0.61 m with the PD).
+    integral_radius_xy: float = 0.5
+    integral_radius_z: float = 1.5
+    # The integral's contribution is clamped to these accelerations [m/s^2]
+    # (xy: length of the horizontal part; z: up or down).  2.5 m/s^2 covers
+    # a vehicle 25 % heavier than designed.
+    max_integral_accel_xy: float = 1.0
+    max_integral_accel_z: float = 2.5
+
+    @property
+    def has_integral(self) -> bool:
+        return self.ki_xy > 0 or self.ki_z > 0
 
 
 @dc.dataclass
@@ -277,8 +303,16 @@ class ControllerParams:
         for name in ("kp_xy", "kd_xy", "kp_z", "kd_z", "max_accel_xy", "max_accel_z",
                      "max_position_error", "land_speed", "velocity_filter_time_constant"):
             check_number(f"controller.position.{name}", getattr(p, name), 0.0, lo_open=True)
-        for name in ("min_thrust_margin", "land_accel_xy"):
+        for name in ("min_thrust_margin", "land_accel_xy", "ki_xy", "ki_z", "integral_radius_xy",
+                     "integral_radius_z",
+                     "max_integral_accel_xy", "max_integral_accel_z"):
             check_number(f"controller.position.{name}", getattr(p, name), 0.0)
+        for name, kp, kd in (("ki_xy", p.kp_xy, p.kd_xy), ("ki_z", p.kp_z, p.kd_z)):
+            if getattr(p, name) >= kp * kd:
+                axes = name[3:]
+                raise ValueError(f"controller.position.{name} = {getattr(p, name):g} 1/s^3: "
+                                 f"must be < kp_{axes} * kd_{axes} = {kp * kd:g} (above it the "
+                                 "loop s^3 + kd s^2 + kp s + ki is unstable)")
         check_number("controller.position.cruise_speed", p.cruise_speed, 0.0, lo_open=True,
                      allow_inf=True, unit="m/s")
         t = self.transition

@@ -33,6 +33,18 @@ class PositionController(LeafSystem):
     no more than ``land_speed`` and the horizontal demand is limited to
     ``land_accel_xy``: hover and land, pulled gently toward the landing spot.
 
+    Integral action (``ki_xy``, ``ki_z`` > 0; 0 gives the paper's PD): the
+    integrals of the horizontal and vertical position errors add
+    ``ki * integral``, clamped to ``max_integral_accel_*``, to the PD's
+    clipped demand (the integral stands for the force the design model
+    lacks, a heavier vehicle's weight, and is not limited by the PD's clip).
+    An axis group integrates only while its error is within
+    ``integral_radius_xy`` / ``_z``, its demand is not clipped, the active case holds
+    position and no rotor saturates (the ``saturation`` input, read by the
+    integration alone: it does not feed through).  With ``period`` > 0 the
+    integral is discrete state advanced by forward Euler every period,
+    else continuous state; it starts at zero with every flight.
+
     .. pydrake_system::
 
         name: PositionController
@@ -40,12 +52,15 @@ class PositionController(LeafSystem):
         - position_velocity
         - position_desired
         - detected_health
+        - saturation (with integral action)
         output_ports:
         - force_desired
     """
 
-    def __init__(self, vehicle: VehicleParams, gains: PositionGains, position_feasible: dict):
-        """``position_feasible`` maps a lost-rotor tuple to True/False."""
+    def __init__(self, vehicle: VehicleParams, gains: PositionGains, position_feasible: dict,
+                 period: float = 0.0):
+        """``position_feasible`` maps a lost-rotor tuple to True/False;
+        ``period`` [s] is the controller's sample period (0: continuous)."""
         super().__init__()
         self._vp = vehicle
         self._g = gains
@@ -53,15 +68,56 @@ class PositionController(LeafSystem):
         self._state = self.DeclareVectorInputPort("position_velocity", 6)
         self._goal = self.DeclareVectorInputPort("position_desired", 3)
         self._health = self.DeclareVectorInputPort("detected_health", 4)
-        self.DeclareVectorOutputPort("force_desired", 3, self._calc)
+        self._period = float(period)
+        self._int_index = None
+        self._sat = None
+        prereq = {self.all_sources_ticket()}
+        if gains.has_integral:
+            self._sat = self.DeclareVectorInputPort("saturation", 4)
+            if self._period > 0:
+                self._int_index = self.DeclareDiscreteState(3)
+                self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
+            else:
+                self.DeclareContinuousState(3)
+            prereq = {self.all_sources_except_input_ports_ticket(),
+                      self.input_port_ticket(self._state.get_index()),
+                      self.input_port_ticket(self._goal.get_index()),
+                      self.input_port_ticket(self._health.get_index())}
+        self.DeclareVectorOutputPort("force_desired", 3, self._calc,
+                                     prerequisites_of_calc=prereq)
+
+    @property
+    def has_integral(self) -> bool:
+        return self._sat is not None
 
     def position_feasible(self, failed) -> bool:
         return self._feasible.get(tuple(failed), False)
+
+    def integral(self, context) -> np.ndarray:
+        """The integrated position errors (3) [m s] in ``context``."""
+        if self._int_index is not None:
+            return context.get_discrete_state(self._int_index).get_value()
+        if self._sat is not None:
+            return context.get_continuous_state_vector().CopyToVector()
+        return np.zeros(3)
+
+    def reset_integral(self, context, value=None) -> None:
+        """Set the integral action in ``context`` to ``value`` (3; default zero)."""
+        z = np.zeros(3) if value is None else np.asarray(value, dtype=float)
+        if self._int_index is not None:
+            context.SetDiscreteState(self._int_index, z)
+        elif self._sat is not None:
+            context.SetContinuousState(z)
 
     def _horizontal(self, goal, x, accel_limit: float, speed_limit: float):
         """The horizontal PD (35) on the carrot-clipped error, in velocity
         form with the commanded speed limited when ``speed_limit`` is finite,
         its acceleration clipped to ``accel_limit`` [m/s^2]."""
+        ax, ay, _ = self._horizontal_raw(goal, x, speed_limit)
+        return _clip2(ax, ay, accel_limit)[0:2]
+
+    def _horizontal_raw(self, goal, x, speed_limit: float):
+        """The unclipped horizontal demand, and the error's length [m]."""
         g = self._g
         ex, ey = goal[0] - x[0], goal[1] - x[1]
         e = math.hypot(ex, ey)
@@ -78,23 +134,37 @@ class PositionController(LeafSystem):
         else:
             ax = g.kp_xy * ex - g.kd_xy * x[3]
             ay = g.kp_xy * ey - g.kd_xy * x[4]
-        a = math.hypot(ax, ay)
-        if a > accel_limit:
-            ax, ay = ax * accel_limit / a, ay * accel_limit / a
-        return ax, ay
+        return ax, ay, e
 
-    def _calc(self, context, output):
+    def _demand(self, context):
+        """(acceleration [m/s^2] (3), the integral's rate (3) before the
+        saturation test)."""
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
         failed = lost_rotors(self._health.Eval(context).tolist())
         g = self._g
-        vp = self._vp
         ez = goal[2] - x[2]
+        rate = [0.0, 0.0, 0.0]
         if self._feasible.get(failed, False):
-            ax, ay = self._horizontal(goal, x, g.max_accel_xy,
-                                      g.cruise_speed if not failed else math.inf)
-            ez = max(-g.max_position_error, min(g.max_position_error, ez))
-            az = g.kp_z * ez - g.kd_z * x[5]
+            bx = by = bz = 0.0
+            if self._sat is not None:
+                z = self.integral(context)
+                bx, by, _ = _clip2(g.ki_xy * z[0], g.ki_xy * z[1], g.max_integral_accel_xy)
+                bz = max(-g.max_integral_accel_z, min(g.max_integral_accel_z, g.ki_z * z[2]))
+            # The PD's demand is clipped; the integral (an estimate of the
+            # standing force the design model lacks) is added after the clip.
+            ax, ay, e = self._horizontal_raw(goal, x, g.cruise_speed if not failed else math.inf)
+            ax, ay, clipped_xy = _clip2(ax, ay, g.max_accel_xy)
+            ezc = max(-g.max_position_error, min(g.max_position_error, ez))
+            az = g.kp_z * ezc - g.kd_z * x[5]
+            clipped_z = abs(az) > g.max_accel_z
+            az = max(-g.max_accel_z, min(g.max_accel_z, az)) + bz
+            ax, ay = ax + bx, ay + by
+            if self._sat is not None:
+                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy:
+                    rate[0], rate[1] = goal[0] - x[0], goal[1] - x[1]
+                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not clipped_z:
+                    rate[2] = ez
         else:
             # Hover and land: a speed-limited approach to the desired altitude,
             # and a gentle pull toward the desired landing spot.
@@ -102,7 +172,41 @@ class PositionController(LeafSystem):
             if g.land_accel_xy > 0:
                 ax, ay = self._horizontal(goal, x, g.land_accel_xy, math.inf)
             vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
-            az = g.kd_z * (vz_des - x[5])
-        az = max(-g.max_accel_z, min(g.max_accel_z, az))
-        m = vp.mass
-        output.SetFromVector(np.array([m * ax, m * ay, m * (az + vp.gravity)]))
+            az = max(-g.max_accel_z, min(g.max_accel_z, g.kd_z * (vz_des - x[5])))
+        return (ax, ay, az), rate
+
+    def _integral_rate(self, context) -> np.ndarray:
+        """d/dt of the integral: the gated errors, zero while a rotor of the
+        active mixer saturates; held at the clamp (no further wind-up)."""
+        if max(self._sat.Eval(context).tolist()) > 0.5:
+            return np.zeros(3)
+        _, rate = self._demand(context)
+        z = self.integral(context)
+        g = self._g
+        if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
+                rate[0] * z[0] + rate[1] * z[1] > 0:
+            rate[0] = rate[1] = 0.0
+        if g.ki_z * abs(z[2]) >= g.max_integral_accel_z and rate[2] * z[2] > 0:
+            rate[2] = 0.0
+        return np.array(rate)
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        if self._sat is not None and self._int_index is None:
+            derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
+
+    def _integrate(self, context, discrete_state):
+        z = context.get_discrete_state(self._int_index).get_value()
+        discrete_state.set_value(self._int_index, z + self._period * self._integral_rate(context))
+
+    def _calc(self, context, output):
+        (ax, ay, az), _ = self._demand(context)
+        m = self._vp.mass
+        output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
+
+
+def _clip2(ax: float, ay: float, limit: float):
+    """(ax, ay) scaled to length ``limit`` if longer; and whether it was."""
+    a = math.hypot(ax, ay)
+    if a > limit:
+        return ax * limit / a, ay * limit / a, True
+    return ax, ay, False

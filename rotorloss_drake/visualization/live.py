@@ -272,7 +272,7 @@ class LiveSession:
         self._readout()
 
     def _monitor(self, _context):
-        if self._view.z() < 0.0:
+        if self._view.hull_bottom() < 0.0:
             return EventStatus.ReachedTermination(self.h.plant, "ground contact")
         return EventStatus.DidNothing()
 
@@ -513,7 +513,7 @@ class LiveSession:
                 self.scripted[self._next_script].time <= self.time + 1e-12:
             self.fail(self.scripted[self._next_script].rotors, "script")
             self._next_script += 1
-        if self._view.z() < 0.0 and self._ground is None:
+        if self._view.hull_bottom() < 0.0 and self._ground is None:
             v = self._view.x[3:6]
             speed = float(np.linalg.norm(v))
             landed = speed <= self.config.planner.safe_touchdown_speed

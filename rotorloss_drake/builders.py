@@ -337,9 +337,11 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
     for a in handles.attitude_controllers.values():
         if a.has_integral:
             a.reset_integral(a.GetMyContextFromRoot(context))
-    if handles.position_controller.has_integral:
-        pc_ = handles.position_controller
-        pc_.reset_integral(pc_.GetMyContextFromRoot(context))
+    # ... and so do the position loop's, its jerk limiter from a steady flight.
+    pc_ = handles.position_controller
+    pcc = pc_.GetMyContextFromRoot(context)
+    pc_.reset_integral(pcc)
+    pc_.reset_jerk(pcc)
     dctx = handles.detector.GetMyContextFromRoot(context)
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health

@@ -120,6 +120,14 @@ class PositionGains:
     # a vehicle 25 % heavier than designed.
     max_integral_accel_xy: float = 1.0
     max_integral_accel_z: float = 2.5
+    # Jerk limit of the four-rotor loop's horizontal demand [m/s^3] (0: none;
+    # only with the sampled controller, rate_hz > 0): a slew limit on the
+    # demanded acceleration, so that the vehicle never pitches fast into a
+    # manoeuvre a rotor loss could not be caught from (docs/reliability.md:
+    # without it, losses in the first 0.075 s of a hard brake flipped the
+    # vehicle).  8: a 3 m/s^2 demand is reached in 0.375 s.  The damaged
+    # cases are not limited.
+    max_jerk_xy: float = 8.0
 
     @property
     def has_integral(self) -> bool:
@@ -305,7 +313,7 @@ class ControllerParams:
             check_number(f"controller.position.{name}", getattr(p, name), 0.0, lo_open=True)
         for name in ("min_thrust_margin", "land_accel_xy", "ki_xy", "ki_z", "integral_radius_xy",
                      "integral_radius_z",
-                     "max_integral_accel_xy", "max_integral_accel_z"):
+                     "max_integral_accel_xy", "max_integral_accel_z", "max_jerk_xy"):
             check_number(f"controller.position.{name}", getattr(p, name), 0.0)
         for name, kp, kd in (("ki_xy", p.kp_xy, p.kd_xy), ("ki_z", p.kp_z, p.kd_z)):
             if getattr(p, name) >= kp * kd:

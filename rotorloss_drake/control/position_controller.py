@@ -43,7 +43,11 @@ class PositionController(LeafSystem):
     position and no rotor saturates (the ``saturation`` input, read by the
     integration alone: it does not feed through).  With ``period`` > 0 the
     integral is discrete state advanced by forward Euler every period,
-    else continuous state; it starts at zero with every flight.
+    else continuous state; it starts at zero with every flight and, sampled,
+    with every new set-point (a waypoint, a hold): each leg of a planned
+    path then starts as the planner's own flight of that edge started, so
+    the vehicle flies what the planner checked.  A fixed set-point (a hover,
+    a hold, the goal) gets the whole integral.
 
     .. pydrake_system::
 
@@ -70,15 +74,24 @@ class PositionController(LeafSystem):
         self._health = self.DeclareVectorInputPort("detected_health", 4)
         self._period = float(period)
         self._int_index = None
+        self._jerk_index = None
+        self._goal_index = None
         self._sat = None
         prereq = {self.all_sources_ticket()}
         if gains.has_integral:
             self._sat = self.DeclareVectorInputPort("saturation", 4)
             if self._period > 0:
                 self._int_index = self.DeclareDiscreteState(3)
-                self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
+                # The set-point the integral belongs to [m] (NaN: none yet).
+                self._goal_index = self.DeclareDiscreteState(np.full(3, np.nan))
             else:
                 self.DeclareContinuousState(3)
+        if gains.max_jerk_xy > 0 and self._period > 0:
+            # The four-rotor loop's last horizontal demand [m/s^2].
+            self._jerk_index = self.DeclareDiscreteState(2)
+        if self._int_index is not None or self._jerk_index is not None:
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        if self._sat is not None:
             prereq = {self.all_sources_except_input_ports_ticket(),
                       self.input_port_ticket(self._state.get_index()),
                       self.input_port_ticket(self._goal.get_index()),
@@ -106,6 +119,7 @@ class PositionController(LeafSystem):
         z = np.zeros(3) if value is None else np.asarray(value, dtype=float)
         if self._int_index is not None:
             context.SetDiscreteState(self._int_index, z)
+            context.SetDiscreteState(self._goal_index, np.full(3, np.nan))
         elif self._sat is not None:
             context.SetContinuousState(z)
 
@@ -138,7 +152,7 @@ class PositionController(LeafSystem):
 
     def _demand(self, context):
         """(acceleration [m/s^2] (3), the integral's rate (3) before the
-        saturation test)."""
+        saturation test, the lost rotors detected)."""
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
         failed = lost_rotors(self._health.Eval(context).tolist())
@@ -173,14 +187,14 @@ class PositionController(LeafSystem):
                 ax, ay = self._horizontal(goal, x, g.land_accel_xy, math.inf)
             vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
             az = max(-g.max_accel_z, min(g.max_accel_z, g.kd_z * (vz_des - x[5])))
-        return (ax, ay, az), rate
+        return (ax, ay, az), rate, failed
 
     def _integral_rate(self, context) -> np.ndarray:
         """d/dt of the integral: the gated errors, zero while a rotor of the
         active mixer saturates; held at the clamp (no further wind-up)."""
         if max(self._sat.Eval(context).tolist()) > 0.5:
             return np.zeros(3)
-        _, rate = self._demand(context)
+        _, rate, _ = self._demand(context)
         z = self.integral(context)
         g = self._g
         if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
@@ -194,12 +208,39 @@ class PositionController(LeafSystem):
         if self._sat is not None and self._int_index is None:
             derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
-    def _integrate(self, context, discrete_state):
-        z = context.get_discrete_state(self._int_index).get_value()
-        discrete_state.set_value(self._int_index, z + self._period * self._integral_rate(context))
+    def _update(self, context, discrete_state):
+        if self._int_index is not None:
+            z = context.get_discrete_state(self._int_index).get_value()
+            goal = self._goal.Eval(context)
+            if np.array_equal(goal, context.get_discrete_state(self._goal_index).get_value()):
+                z = z + self._period * self._integral_rate(context)
+            else:  # a new set-point: its integral starts from zero
+                z = np.zeros(3)
+                discrete_state.set_value(self._goal_index, goal)
+            discrete_state.set_value(self._int_index, z)
+        if self._jerk_index is not None:
+            discrete_state.set_value(self._jerk_index, np.array(self._limited(context)[0:2]))
+
+    def _limited(self, context):
+        """The demand [m/s^2] (3), its horizontal part slew-limited to
+        ``max_jerk_xy`` while all four rotors fly (the loss can be caught
+        from any manoeuvre the loop flies; issue 22)."""
+        (ax, ay, az), _, failed = self._demand(context)
+        if self._jerk_index is None or failed:
+            return ax, ay, az
+        prev = context.get_discrete_state(self._jerk_index).get_value()
+        dx, dy, _ = _clip2(ax - prev[0], ay - prev[1], self._g.max_jerk_xy * self._period)
+        return prev[0] + dx, prev[1] + dy, az
+
+    def reset_jerk(self, context, value=None) -> None:
+        """Set the jerk limiter's last demand (2) [m/s^2] (default zero: a
+        steady flight)."""
+        if self._jerk_index is not None:
+            context.SetDiscreteState(self._jerk_index,
+                                     np.zeros(2) if value is None else np.asarray(value, float))
 
     def _calc(self, context, output):
-        (ax, ay, az), _ = self._demand(context)
+        ax, ay, az = self._limited(context)
         m = self._vp.mass
         output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
 

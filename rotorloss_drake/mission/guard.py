@@ -148,18 +148,27 @@ class Guard:
                 return True
         return self.route_blocked(preds, plan, k, t + back / pp.evade_speed, delta, strict=True)
 
-    def candidates(self, preds, xy, t, delta):
+    def candidates(self, preds, xy, t, delta, room=None):
         """Hold and evasion points for a vehicle at ``xy``, best first by the
         straight-move model (:func:`movers.evasion_candidates`); the flown
-        check decides among the first ``planner.flown_candidates``."""
+        check decides among the first ``planner.flown_candidates``.  With
+        ``room`` [m] (four rotors), points whose hull keeps that much from
+        the pillars and walls (the swing of a loss during the hold) come
+        first within each of the model's groups (clear beyond the mover
+        margin, clear, not clear)."""
         from ..planning.movers import evasion_candidates
         pp = self.pp
-        cand, _ = evasion_candidates(preds, xy, t, pp.evade_speed, self._look(),
-                                     self.radius + delta + pp.mover_margin,
-                                     pp.mover_time_tolerance, pp.evade_distance,
-                                     self.static_free(delta + pp.clearance_margin,
-                                                      from_start=True),
-                                     prefer=pp.mover_margin)
+        cand, score = evasion_candidates(preds, xy, t, pp.evade_speed, self._look(),
+                                         self.radius + delta + pp.mover_margin,
+                                         pp.mover_time_tolerance, pp.evade_distance,
+                                         self.static_free(delta + pp.clearance_margin,
+                                                          from_start=True),
+                                         prefer=pp.mover_margin)
+        if room is not None and len(cand):
+            z = np.full((len(cand), 1), self.world.altitude)
+            short = self.world.clearance(np.hstack([cand, z]), self.radius) < room
+            group = np.where(score >= pp.mover_margin, 0, np.where(score >= 0, 1, 2))
+            cand = cand[np.lexsort((np.arange(len(cand)), short, group))]
         return cand
 
     def check(self, preds, hold_after=0.0):
@@ -364,7 +373,7 @@ class Guard:
                 target, mode, t_hold, t_block = xy, "hold", t, t
                 if flown_on():
                     from .manoeuvres import choose
-                    cands = self.candidates(preds, xy, t, delta)
+                    cands = self.candidates(preds, xy, t, delta, room)
                     ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
                                 self.check(preds, hold_after), pp.clearance_margin,
                                 room=room, limit=pp.flown_candidates)
@@ -389,7 +398,7 @@ class Guard:
                 from .manoeuvres import choose
                 # Staying (this flight, flown on) is the first candidate.
                 here = fl
-                cands = [None] + list(self.candidates(preds, xy, t, delta))
+                cands = [None] + list(self.candidates(preds, xy, t, delta, room))
 
                 def fly_c(c, cur=cur, t=t, here=here):
                     if c is None:

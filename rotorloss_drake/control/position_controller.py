@@ -189,12 +189,15 @@ class PositionController(LeafSystem):
             az = max(-g.max_accel_z, min(g.max_accel_z, g.kd_z * (vz_des - x[5])))
         return (ax, ay, az), rate, failed
 
-    def _integral_rate(self, context) -> np.ndarray:
-        """d/dt of the integral: the gated errors, zero while a rotor of the
-        active mixer saturates; held at the clamp (no further wind-up)."""
-        if max(self._sat.Eval(context).tolist()) > 0.5:
+    def _integral_rate(self, context, rate=None) -> np.ndarray:
+        """d/dt of the integral: the gated errors (``rate``, default from
+        the demand), zero while a rotor of the active mixer saturates; held
+        at the clamp (no further wind-up)."""
+        if rate is None:
+            _, rate, _ = self._demand(context)
+        if not any(rate) or max(self._sat.Eval(context).tolist()) > 0.5:
             return np.zeros(3)
-        _, rate, _ = self._demand(context)
+        rate = list(rate)
         z = self.integral(context)
         g = self._g
         if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
@@ -209,23 +212,25 @@ class PositionController(LeafSystem):
             derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
     def _update(self, context, discrete_state):
+        a, rate, failed = self._demand(context)
         if self._int_index is not None:
             z = context.get_discrete_state(self._int_index).get_value()
             goal = self._goal.Eval(context)
             if np.array_equal(goal, context.get_discrete_state(self._goal_index).get_value()):
-                z = z + self._period * self._integral_rate(context)
+                z = z + self._period * self._integral_rate(context, rate)
             else:  # a new set-point: its integral starts from zero
                 z = np.zeros(3)
                 discrete_state.set_value(self._goal_index, goal)
             discrete_state.set_value(self._int_index, z)
-        if self._jerk_index is not None:
-            discrete_state.set_value(self._jerk_index, np.array(self._limited(context)[0:2]))
+        if self._jerk_index is not None:  # the demand sent
+            discrete_state.set_value(self._jerk_index,
+                                     np.array(self._limited(context, a, failed)[0:2]))
 
-    def _limited(self, context):
-        """The demand [m/s^2] (3), its horizontal part slew-limited to
+    def _limited(self, context, a, failed):
+        """The demand ``a`` [m/s^2] (3), its horizontal part slew-limited to
         ``max_jerk_xy`` while all four rotors fly (the loss can be caught
         from any manoeuvre the loop flies; issue 22)."""
-        (ax, ay, az), _, failed = self._demand(context)
+        ax, ay, az = a
         if self._jerk_index is None or failed:
             return ax, ay, az
         prev = context.get_discrete_state(self._jerk_index).get_value()
@@ -240,7 +245,8 @@ class PositionController(LeafSystem):
                                      np.zeros(2) if value is None else np.asarray(value, float))
 
     def _calc(self, context, output):
-        ax, ay, az = self._limited(context)
+        a, _, failed = self._demand(context)
+        ax, ay, az = self._limited(context, a, failed)
         m = self._vp.mass
         output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
 

@@ -52,3 +52,20 @@ def test_detection_tables_in_the_page_are_the_data():
     for r in fdi:
         assert r["failed"] == by[r["case_id"]]["failed"]
         assert r["speed"] == by[r["case_id"]]["speed"]
+
+
+def test_session7_rerun_in_the_page_is_the_data():
+    """The same 2,000 ids flown with integral action, the jerk limit and the
+    hull's ground test (docs/studies/reliability_s7/inflight_run)."""
+    new = ResultStore.reader(ROOT / "docs" / "studies" / "reliability_s7" / "inflight_run") \
+        .read_rows()
+    old = _rows("inflight_run")
+    assert len(new) == 2000
+    assert sorted(r["case_id"] for r in new) == sorted(r["case_id"] for r in old)
+    by_set = inflight_tables(new).split("\n\n")[1]
+    assert by_set in DOC
+    n = {o: sum(r["outcome"] == o for r in new) for o in ("recovered", "crashed", "not_settled")}
+    b = {o: sum(r["outcome"] == o for r in old) for o in ("recovered", "crashed", "not_settled")}
+    line = (f"{b['recovered']:,} → {n['recovered']:,} recovered, {b['crashed']} → "
+            f"{n['crashed']} crashed, {b['not_settled']} → {n['not_settled']} not\nsettled")
+    assert line in DOC

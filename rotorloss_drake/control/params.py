@@ -115,6 +115,12 @@ class PositionGains:
     # Vertical: up to the carrot (a +25 % mass sags 0.61 m with the PD).
     integral_radius_xy: float = 0.5
     integral_radius_z: float = 1.5
+    # ... and only while the filtered speed on that axis group is below this
+    # [m/s]: a standing offset, not a transient (inf: no speed gate).  A
+    # perturbed four-rotor start (tests/closed_loop/test_convergence.py)
+    # overshoots 0.094 m in z and is 0.076 m off after 6 s without the gate,
+    # 0.033 m and 0.023 m with it.
+    integral_speed: float = 0.15
     # The integral's contribution is clamped to these accelerations [m/s^2]
     # (xy: length of the horizontal part; z: up or down).  2.5 m/s^2 covers
     # a vehicle 25 % heavier than designed.
@@ -312,7 +318,7 @@ class ControllerParams:
                      "max_position_error", "land_speed", "velocity_filter_time_constant"):
             check_number(f"controller.position.{name}", getattr(p, name), 0.0, lo_open=True)
         for name in ("min_thrust_margin", "land_accel_xy", "ki_xy", "ki_z", "integral_radius_xy",
-                     "integral_radius_z",
+                     "integral_radius_z", "integral_speed",
                      "max_integral_accel_xy", "max_integral_accel_z", "max_jerk_xy"):
             check_number(f"controller.position.{name}", getattr(p, name), 0.0)
         for name, kp, kd in (("ki_xy", p.kp_xy, p.kd_xy), ("ki_z", p.kp_z, p.kd_z)):

@@ -175,9 +175,12 @@ class PositionController(LeafSystem):
             az = max(-g.max_accel_z, min(g.max_accel_z, az)) + bz
             ax, ay = ax + bx, ay + by
             if self._sat is not None:
-                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy:
+                vg = g.integral_speed
+                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy and \
+                        x[3] * x[3] + x[4] * x[4] < vg * vg:
                     rate[0], rate[1] = goal[0] - x[0], goal[1] - x[1]
-                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not clipped_z:
+                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not clipped_z and \
+                        abs(x[5]) < vg:
                     rate[2] = ez
         else:
             # Hover and land: a speed-limited approach to the desired altitude,

@@ -298,3 +298,21 @@ def test_evasion_prefers_a_buffer_beyond_the_margin():
                             prefer=0.5, **args)
     assert sc >= 0.5 > sc0 >= 0
     assert np.hypot(*(tg - 2.0)) > np.hypot(*(tg0 - 2.0))
+
+
+def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike():
+    """Issue 21: a shuttle crosses the route, turns back where the vehicle
+    cannot see it (4.3 m from the route's nearest point, beyond the 3 m
+    range) and comes back across the route at 1 m/s: the constant-velocity
+    prediction made before the turn is wrong, and the mission must still
+    keep clear - it senses the mover again every sense_interval - with a
+    loss of rotor 4 on the way."""
+    w = World(bounds=[0, 8, 0, 8, 0, 6], pillars=[[6.5, 6.5, 0.4]], start=[1.0, 2.0],
+              goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], sensing_range=3.0,
+              moving_obstacles=[{"radius": 0.4, "speed": 1.0,
+                                 "waypoints": [[4.0, 0.3], [4.0, 6.7]]}],
+              name="reversing_test")
+    r = run_mission(Config(), w, [RotorFailure([4], 12.0)], seed=0)
+    assert r.info["strike_time_s"] is None, (r.info.get("strike_with"), r.info["strike_time_s"])
+    assert r.info["min_clearance_moving_m"] > 0
+    assert r.outcome in ("reached_goal", "no_path"), r.outcome

@@ -309,7 +309,9 @@ def test_fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs
     leaves the flyer's Simulator as flying it does)."""
     from rotorloss_drake.planning.symmetry import NodeState
     cold, warm = mission_runs["cold"]["steers"], mission_runs["warm"]["steers"]
-    assert len(cold) == 2 and set(cold) == set(warm)
+    # One steer per (configuration, case): the route's tiers may add one
+    # for four rotors (a tier is its own configuration).
+    assert {k[1] for k in cold} == {(), (4,)} and set(cold) == set(warm)
     for key in cold:
         a, b = cold[key], warm[key]
         assert b is not a

@@ -115,8 +115,8 @@ class PositionGains:
     # Vertical: up to the carrot (a +25 % mass sags 0.61 m with the PD).
     integral_radius_xy: float = 0.5
     integral_radius_z: float = 1.5
-    # ... and only while the filtered speed on that axis group is below this
-    # [m/s]: a standing offset, not a transient (inf: no speed gate).  A
+    # ... and not while its error closes at this speed or faster [m/s]: a
+    # standing offset (or a sag), not a transient (inf: no speed gate).  A
     # perturbed four-rotor start (tests/closed_loop/test_convergence.py)
     # overshoots 0.094 m in z and is 0.076 m off after 6 s without the gate,
     # 0.033 m and 0.023 m with it.

@@ -39,7 +39,8 @@ class PositionController(LeafSystem):
     clipped demand (the integral stands for the force the design model
     lacks, a heavier vehicle's weight, and is not limited by the PD's clip).
     An axis group integrates only while its error is within
-    ``integral_radius_xy`` / ``_z``, its demand is not clipped, the active case holds
+    ``integral_radius_xy`` / ``_z`` and not closing at ``integral_speed`` or
+    faster (horizontal: nor while the PD's demand is clipped), the active case holds
     position and no rotor saturates (the ``saturation`` input, read by the
     integration alone: it does not feed through).  With ``period`` > 0 the
     integral is discrete state advanced by forward Euler every period,
@@ -171,16 +172,22 @@ class PositionController(LeafSystem):
             ax, ay, clipped_xy = _clip2(ax, ay, g.max_accel_xy)
             ezc = max(-g.max_position_error, min(g.max_position_error, ez))
             az = g.kp_z * ezc - g.kd_z * x[5]
-            clipped_z = abs(az) > g.max_accel_z
             az = max(-g.max_accel_z, min(g.max_accel_z, az)) + bz
             ax, ay = ax + bx, ay + by
             if self._sat is not None:
+                # Not while the error closes at integral_speed or faster
+                # (a transient the PD is already taking out).
                 vg = g.integral_speed
-                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy and \
-                        x[3] * x[3] + x[4] * x[4] < vg * vg:
-                    rate[0], rate[1] = goal[0] - x[0], goal[1] - x[1]
-                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not clipped_z and \
-                        abs(x[5]) < vg:
+                exy, eyy = goal[0] - x[0], goal[1] - x[1]
+                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy and not (
+                        exy * x[3] + eyy * x[4] > 0 and x[3] * x[3] + x[4] * x[4] >= vg * vg):
+                    rate[0], rate[1] = exy, eyy
+                # The altitude integral ignores the PD's clip, which it
+                # bypasses: a heavy vehicle's sag clips the PD, and only the
+                # integral can take it out (the rotors' saturation still
+                # stops it).
+                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not (
+                        ez * x[5] > 0 and abs(x[5]) >= vg):
                     rate[2] = ez
         else:
             # Hover and land: a speed-limited approach to the desired altitude,

@@ -99,3 +99,17 @@ def test_touchdown_is_the_hulls(guidance, t_touch, speed):
     assert r.t[-1] == pytest.approx(t_touch, abs=0.01)
     assert r.x[2, -1] == pytest.approx(cfg.vehicle.radius, abs=0.01)
     assert float(np.linalg.norm(r.x[3:6, -1])) == pytest.approx(speed, abs=0.01)
+
+
+@pytest.mark.parametrize("speed_gate, overshoot, err6", [(float("inf"), 0.094, 0.076),
+                                                           (0.15, 0.033, 0.023)])
+def test_the_speed_gate_keeps_a_transient_out_of_the_integral(speed_gate, overshoot, err6):
+    """docs/control.md section 4: a perturbed four-rotor start (0.64 m and
+    0.4 m off, body rates kicked) with and without ``integral_speed``."""
+    cfg = Config()
+    cfg.controller.position.integral_speed = speed_gate
+    x0 = start_state(cfg, (0.5, -0.4, 2.6))
+    x0[10:13] = [2.0, -2.0, 1.0]
+    r = simulate_flight(cfg, goal=(0, 0, 3), x0=x0, duration=6.0)
+    assert float(r.x[2].max() - 3.0) == pytest.approx(overshoot, abs=0.002)
+    assert r.metrics["position_error"] == pytest.approx(err6, abs=0.002)

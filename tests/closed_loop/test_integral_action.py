@@ -113,3 +113,22 @@ def test_the_speed_gate_keeps_a_transient_out_of_the_integral(speed_gate, oversh
     r = simulate_flight(cfg, goal=(0, 0, 3), x0=x0, duration=6.0)
     assert float(r.x[2].max() - 3.0) == pytest.approx(overshoot, abs=0.002)
     assert r.metrics["position_error"] == pytest.approx(err6, abs=0.002)
+
+
+def test_the_paper_reproduction_moves_by_under_two_centimetres():
+    """docs/control.md section 6: Figs. 14, 15, 18 (rotor 4 lost, to
+    (1.5, -1, 3), continuous form) flown with the integral action and with
+    the paper's PD alone differ by at most 1.7 cm in position."""
+    from rotorloss_drake.config import continuous_form
+    runs = []
+    for ki in ((0.3, 1.5), (0.0, 0.0)):
+        c = continuous_form()
+        c.controller.position.ki_xy, c.controller.position.ki_z = ki
+        runs.append(simulate_flight(c, goal=(1.5, -1, 3), start=(0, 0, 3), initial_failed=[4],
+                                    duration=10.0))
+    a, b = runs
+    t = np.linspace(0.0, 10.0, 201)
+    d = max(np.max(np.abs(np.interp(t, a.t, a.x[i]) - np.interp(t, b.t, b.x[i])))
+            for i in range(3))
+    assert d == pytest.approx(0.0167, abs=0.001)
+    assert a.metrics["settling_time"] == b.metrics["settling_time"]

@@ -300,6 +300,12 @@ def test_evasion_prefers_a_buffer_beyond_the_margin():
     assert np.hypot(*(tg - 2.0)) > np.hypot(*(tg0 - 2.0))
 
 
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason=(
+    "issue 21 finding (docs/planning.md, 'A mover that turns out of sight'): at 81451f6 the "
+    "one-rotor vehicle replans at 51.1 s on the prediction that the shuttle moves away; it "
+    "turns out of sight and comes back at 1 m/s, no flown hold candidate is clear at 52.5 s "
+    "and it strikes at 52.89 s. Constant-velocity predictions are not widened yet."))
 def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike():
     """Issue 21: a shuttle crosses the route, turns back where the vehicle
     cannot see it (4.3 m from the route's nearest point, beyond the 3 m

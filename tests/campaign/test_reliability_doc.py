@@ -69,3 +69,13 @@ def test_session7_rerun_in_the_page_is_the_data():
     line = (f"{b['recovered']:,} → {n['recovered']:,} recovered, {b['crashed']} → "
             f"{n['crashed']} crashed, {b['not_settled']} → {n['not_settled']} not\nsettled")
     assert line in DOC
+
+
+def test_final_gating_partial_rerun_in_the_page_is_the_data():
+    rows = ResultStore.reader(ROOT / "docs" / "studies" / "reliability_s7" / "inflight_final") \
+        .read_rows()
+    ids = {r["case_id"] for r in _rows("inflight_run")}
+    assert {r["case_id"] for r in rows} <= ids
+    n, ok = len(rows), sum(r["outcome"] == "recovered" for r in rows)
+    assert f"**{ok:,} of {n:,} recovered**" in DOC
+    assert f"{n:,} of the 2,000 ids" in DOC

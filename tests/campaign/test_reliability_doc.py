@@ -36,8 +36,12 @@ def test_detection_tables_in_the_page_are_the_data():
     """The residual-detection campaign and the same case ids flown with the
     oracle (noisy and noiseless): docs/reliability.md, 'Detection from
     measured signals'."""
-    from rotorloss_drake.campaign.detection import (detection_findings, detection_table,
-                                                    differing_cases, recovery_table)
+    from rotorloss_drake.campaign.detection import (
+        detection_findings,
+        detection_table,
+        differing_cases,
+        recovery_table,
+    )
     fdi, oracle = _rows("inflight_fdi_run"), _rows("inflight_fdi_oracle_run")
     assert len(fdi) == 600 and len(oracle) == 600
     ids = {r["case_id"] for r in fdi}

@@ -30,6 +30,7 @@ class Guard:
         self.evasions = 0
         self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
         self.known = set()
+        self.memory = {}  # mover index -> its last in-range Prediction
         info["sensed"] = []  # [{time, mover}] each time a mover comes into range
         info["obstacle_replans"] = []
         info["obstacle_resumes"] = []  # times a held vehicle went on with its plan [s]
@@ -39,13 +40,17 @@ class Guard:
         self.flown_count = 0  # candidate flights flown ahead [-]
 
     def sense(self, xy, t):
-        from ..planning.movers import sense
+        """The movers in range at time ``t`` [s] of a vehicle at ``xy`` [m],
+        then those remembered from earlier sightings, widened
+        (:func:`movers.remembered`)."""
+        from ..planning.movers import remembered, sense
         preds = sense(self.world.movers, xy, t, self.world.sensing_range, self.pp.mover_horizon)
         now = {p.index for p in preds}
         for i in sorted(now - self.known):
             self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})
         self.known = now
-        return preds
+        return preds + remembered(self.memory, preds, xy, t, self.world.sensing_range,
+                                  self.pp.mover_unseen_growth)
 
     def remaining(self, plan, xy, k_prev):
         """Index of the plan sample nearest to ``xy`` at or after ``k_prev``

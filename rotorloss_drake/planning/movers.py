@@ -13,11 +13,21 @@ current position and velocity.  The prediction is **constant velocity from
 the sensing instant** (:class:`Prediction`): the vehicle does not know the
 polyline.  It is refreshed at every sensing check, so a mover that turns
 at a corner is re-predicted within one check interval.
+
+A mover that has left the range is **remembered** (:func:`remembered`): its
+last prediction is kept until its horizon ends, widened by what the vehicle
+cannot know - the mover may have turned.  Its radius grows by ``growth``
+[m/s] per second since it was last seen (``planner.mover_unseen_growth`` x
+its last-seen speed; twice that speed contains every path at that speed),
+and where the vehicle is now, the mover is known to be absent: it was not
+within the sensing range at the check, so it cannot reach a point sooner
+than its speed allows (:func:`predicted_clearance` takes the larger of the
+two bounds).
 """
 
 import dataclasses as dc
 import math
-from typing import List, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -93,11 +103,28 @@ class Prediction:
     v: np.ndarray  # (2,)
     radius: float
     horizon: float
+    # A remembered mover (out of range; see the module docstring): radius
+    # growth [m/s] after t, and the check that did not see it - the
+    # vehicle's centre [m], time [s] and sensing range [m].
+    growth: float = 0.0
+    unseen_xy: Optional[np.ndarray] = None
+    unseen_t: float = 0.0
+    unseen_range: float = 0.0
+
+    @property
+    def seen(self) -> bool:
+        """Is the mover in range at the check that made this prediction?"""
+        return self.unseen_xy is None
 
     def at(self, t) -> np.ndarray:
         """Predicted axis position(s) (M, 2) at times ``t`` (M,) [s]."""
         t = np.atleast_1d(np.asarray(t, float))
         return self.p[None, :] + (t - self.t)[:, None] * self.v[None, :]
+
+    def radius_at(self, t) -> np.ndarray:
+        """Predicted radius [m] at times ``t`` (M,) [s] (grown if remembered)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        return self.radius + self.growth * np.maximum(t - self.t, 0.0)
 
     def sweep(self):
         """The capsule it sweeps over the horizon: (start (2,), end (2,), radius [m])."""
@@ -116,6 +143,27 @@ def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
     return out
 
 
+def remembered(memory: Dict[int, Prediction], seen: Sequence[Prediction], xy, t: float,
+               sensing_range: float, growth_factor: float) -> List[Prediction]:
+    """Update ``memory`` (mover index -> its last in-range prediction) with
+    the movers ``seen`` at time ``t`` [s] by a vehicle at ``xy`` [m], and
+    return the remembered predictions of those out of range whose horizon
+    has not ended: radius growing at ``growth_factor`` x the last-seen speed
+    [m/s], and absent from the sensing range at this check (module
+    docstring).  ``growth_factor`` 0 keeps the unwidened last prediction."""
+    for p in seen:
+        memory[p.index] = p
+    now = {p.index for p in seen}
+    out = []
+    for i, p in sorted(memory.items()):
+        if i in now or t > p.t + p.horizon:
+            continue
+        out.append(dc.replace(p, growth=float(growth_factor) * float(np.hypot(*p.v)),
+                              unseen_xy=np.asarray(xy, float)[:2].copy(), unseen_t=float(t),
+                              unseen_range=float(sensing_range)))
+    return out
+
+
 def _point_segment_distance(q, a, b):
     """Distance from points q (N, 2) to the segments a-b (N, 2 each) [m]."""
     ab = b - a
@@ -131,7 +179,11 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
     times ``t`` (N,) [s] to the predicted movers: per point, the least
     distance to where a mover is predicted within ``time_tolerance`` s of
     that time, less the radii.  Points beyond a prediction's horizon (or
-    before its sensing time less the tolerance) do not see it (+inf)."""
+    before its sensing time less the tolerance) do not see it (+inf).  A
+    remembered mover's radius is its grown one at the window's end, and
+    the clearance is at least what its absence from the sensing range at
+    the check allows: range - speed x (time since the check) - distance
+    from the vehicle's centre then - hull radius."""
     xy = np.atleast_2d(np.asarray(xy, float))
     t = np.atleast_1d(np.asarray(t, float))
     out = np.full(len(t), np.inf)
@@ -141,8 +193,12 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
         ok = hi >= lo
         if not np.any(ok):
             continue
-        d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok]))
-        out[ok] = np.minimum(out[ok], d - p.radius - radius)
+        d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok])) - p.radius_at(hi[ok])
+        if not p.seen:
+            reach = float(np.hypot(*p.v)) * np.maximum(hi[ok] - p.unseen_t, 0.0)
+            d = np.maximum(d, p.unseen_range - reach
+                           - np.hypot(*(xy[ok] - p.unseen_xy[None, :]).T))
+        out[ok] = np.minimum(out[ok], d - radius)
     return out
 
 
@@ -158,11 +214,16 @@ def true_clearance(movers: Sequence[Mover], t, xy, radius: float) -> np.ndarray:
 
 
 def swept_clearance(preds: Sequence[Prediction], xy, radius: float) -> np.ndarray:
-    """Clearance [m] of ``xy`` (N, 2) to the capsules the predictions sweep
-    over their horizon, regardless of time (what a tree repair prunes)."""
+    """Clearance [m] of ``xy`` (N, 2) to the capsules the in-range
+    predictions sweep over their horizon, regardless of time (what a tree
+    repair prunes).  Remembered movers are left out: the capsule of their
+    grown radius would prune most of the tree, and the replanned path is
+    checked against them in time (:func:`predicted_clearance`)."""
     xy = np.atleast_2d(np.asarray(xy, float))
     out = np.full(len(xy), np.inf)
     for p in preds:
+        if not p.seen:
+            continue
         a, b, r = p.sweep()
         d = _point_segment_distance(xy, np.repeat(a[None], len(xy), 0),
                                     np.repeat(b[None], len(xy), 0))

@@ -103,6 +103,12 @@ class PlannerParams:
     sense_interval: float = 0.2
     # A sensed mover is predicted at constant velocity for this long [s].
     mover_horizon: float = 10.0
+    # A mover out of range is remembered until mover_horizon after it was
+    # last seen, its radius growing by this factor x its last-seen speed per
+    # second (it may have turned; 2 contains every path at that speed; 0
+    # keeps the last prediction unwidened) [-].  Where the vehicle is, the
+    # mover is known to be absent (docs/planning.md, "Movers out of sight").
+    mover_unseen_growth: float = 1.0
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:
@@ -216,6 +222,7 @@ class PlannerParams:
         check_number("planner.mover_time_tolerance", self.mover_time_tolerance, 0.0, 600.0,
                      unit="s")
         check_number("planner.mover_margin", self.mover_margin, 0.0, 100.0, unit="m")
+        check_number("planner.mover_unseen_growth", self.mover_unseen_growth, 0.0, 10.0)
         check_number("planner.max_obstacle_replans", self.max_obstacle_replans, 0, 1000,
                      integer=True)
         check_number("planner.evade_speed", self.evade_speed, 0.0, 100.0, lo_open=True,

@@ -1,6 +1,7 @@
 """Moving obstacles (issue 13): the motion model, the world file's checks,
 sensing, the time-aware edge check, and missions that replan around movers."""
 
+import dataclasses as dc
 import json
 import math
 
@@ -16,6 +17,7 @@ from rotorloss_drake.planning.movers import (
     approach_clearance,
     evasion_target,
     predicted_clearance,
+    remembered,
     sense,
     true_clearance,
 )
@@ -61,6 +63,44 @@ def test_sensing_range_and_constant_velocity_prediction():
     assert predicted_clearance([p], [13.0], [[13, 5]], 0.25, 0.0)[0] == math.inf
     # The truth: where the mover really is.
     np.testing.assert_allclose(true_clearance([m], [2.0], [[2, 6]], 0.25), [0.25])
+
+
+def test_a_mover_out_of_sight_is_remembered_widened_and_absent_near_the_vehicle():
+    """Issue 21: a shuttle seen leaving at 1 m/s is kept, its radius growing
+    by growth x speed per second since it was last seen; where the vehicle
+    was at the check that no longer saw it, it cannot be sooner than its
+    speed allows.  A reversal out of sight stays inside the region."""
+    m = Mover(0.4, 1.0, [[4, 2], [4, 8]])  # at (4, 3) at t = 1, moving +y; turns at t = 6
+    memory = {}
+    seen = sense([m], (4.0, 0.0), 1.0, 3.0, 10.0)
+    assert [p.index for p in seen] == [0]
+    assert remembered(memory, seen, (4.0, 0.0), 1.0, 3.0, 1.0) == []
+    # At t = 2 it is 4 m away, its surface 3.6 m: out of range, remembered.
+    assert sense([m], (4.0, 0.0), 2.0, 3.0, 10.0) == []
+    (r,) = remembered(memory, [], (4.0, 0.0), 2.0, 3.0, 1.0)
+    assert not r.seen and r.t == 1.0 and r.growth == pytest.approx(1.0)
+    np.testing.assert_allclose(r.radius_at([1.0, 4.0]), [0.4, 3.4])
+    # The true position after the turn, at t = 9 (back at y = 6), lies in the
+    # widened region with growth 2 (every path), not in the bare prediction.
+    (r2,) = remembered(dict(memory), [], (4.0, 0.0), 2.0, 3.0, 2.0)
+    truth = m.position(9.0)
+    assert np.hypot(*(truth - r2.at(9.0)[0])) <= r2.radius_at(9.0)[0]
+    bare = dc.replace(r, growth=0.0, unseen_xy=None)
+    assert predicted_clearance([bare], [9.0], [truth], 0.0)[0] > 0
+    assert predicted_clearance([r2], [9.0], [truth], 0.0)[0] < 0
+    # Near the vehicle the absence bound holds: at the vehicle's own
+    # position 2 s after the check, the disc grown at 2 m/s (radius 6.4 m
+    # around (4, 6) at t = 4) would say -0.4 m beyond a 0.1 m hull; the
+    # mover's surface was > 3 m away at t = 2 and it moves at 1 m/s, so the
+    # clearance is at least 3 - 2 - 0 - 0.1.
+    c = predicted_clearance([r2], [4.0], [[4.0, 0.0]], 0.1)[0]
+    assert c == pytest.approx(3.0 - 2.0 - 0.1)
+    # Forgotten when its horizon from the last sighting ends.
+    assert remembered(memory, [], (4.0, 0.0), 11.5, 3.0, 1.0) == []
+    # Seen again: the fresh prediction replaces it.
+    again = sense([m], (4.0, 4.0), 12.0, 3.0, 10.0)
+    assert remembered(memory, again, (4.0, 4.0), 12.0, 3.0, 1.0) == []
+    assert memory[0].t == 12.0
 
 
 def test_time_aware_edge_check_sees_the_mover_when_the_flight_passes():
@@ -301,18 +341,14 @@ def test_evasion_prefers_a_buffer_beyond_the_margin():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 21 finding (docs/planning.md, 'A mover that turns out of sight'): at 81451f6 the "
-    "one-rotor vehicle replans at 51.1 s on the prediction that the shuttle moves away; it "
-    "turns out of sight and comes back at 1 m/s, no flown hold candidate is clear at 52.5 s "
-    "and it strikes at 52.89 s. Constant-velocity predictions are not widened yet."))
 def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike():
     """Issue 21: a shuttle crosses the route, turns back where the vehicle
     cannot see it (4.3 m from the route's nearest point, beyond the 3 m
     range) and comes back across the route at 1 m/s: the constant-velocity
     prediction made before the turn is wrong, and the mission must still
-    keep clear - it senses the mover again every sense_interval - with a
-    loss of rotor 4 on the way."""
+    keep clear - it senses the mover again every sense_interval and
+    remembers it, widened, while out of sight - with a loss of rotor 4 on
+    the way."""
     w = World(bounds=[0, 8, 0, 8, 0, 6], pillars=[[6.5, 6.5, 0.4]], start=[1.0, 2.0],
               goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], sensing_range=3.0,
               moving_obstacles=[{"radius": 0.4, "speed": 1.0,

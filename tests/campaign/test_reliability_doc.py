@@ -75,11 +75,12 @@ def test_session7_rerun_in_the_page_is_the_data():
     assert line in DOC
 
 
-def test_final_gating_partial_rerun_in_the_page_is_the_data():
+def test_final_gating_rerun_in_the_page_is_the_data():
     rows = ResultStore.reader(ROOT / "docs" / "studies" / "reliability_s7" / "inflight_final") \
         .read_rows()
     ids = {r["case_id"] for r in _rows("inflight_run")}
     assert {r["case_id"] for r in rows} <= ids
+    assert len({r["case_id"] for r in rows}) == len(rows)
     n, ok = len(rows), sum(r["outcome"] == "recovered" for r in rows)
     assert f"**{ok:,} of {n:,} recovered**" in DOC
     assert f"{n:,} of the 2,000 ids" in DOC

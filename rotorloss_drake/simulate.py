@@ -114,7 +114,7 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
                     failures: Sequence[RotorFailure] = (), initial_failed: Sequence[int] = (),
                     duration: float = 10.0, accuracy: float | None = None,
                     plant_vehicle=None, meshcat=None,
-                    realtime_rate: float = 0.0) -> FlightResult:
+                    realtime_rate: float = 0.0, route=None) -> FlightResult:
     """Fly the closed loop from ``start`` (hover) or the full state ``x0`` to ``goal``.
 
     The simulation stops early on ground contact (the hull: z below
@@ -125,12 +125,16 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     ``config.vehicle`` the controllers are designed for.  With ``meshcat``
     the vehicle is drawn while it flies, paced at ``realtime_rate`` (0: as
     fast as it goes); ``metrics["realtime_factor_achieved"]`` reports the
-    pace reached (simulated / wall seconds).
+    pace reached (simulated / wall seconds).  ``route`` (a
+    :class:`.builders.WaypointOptions`) replaces the fixed set-point by a
+    waypoint follower; the errors are then measured from its final
+    set-point (with ``hold_on_failure``, the hold point), not ``goal``.
     """
     if not duration > 0 or not math.isfinite(duration):
         raise ValueError(f"duration {duration!r} s: must be a finite number > 0")
     diagram, h = build_closed_loop(config, failures=failures, initial_failed=initial_failed,
-                                   goal=goal, plant_vehicle=plant_vehicle, meshcat=meshcat)
+                                   goal=goal, plant_vehicle=plant_vehicle, meshcat=meshcat,
+                                   route=route)
     if x0 is None:
         x0 = start_state(config, start if start is not None else goal, initial_failed)
     sim, ctx = start_simulator(config, diagram, h, x0, accuracy=accuracy)
@@ -162,6 +166,9 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     n = R.T @ (F / np.linalg.norm(F))
     red_err = float(np.linalg.norm(n - pt.n_bar))
 
+    if route is not None:  # the follower's final set-point
+        goal = h.setpoint.GetOutputPort("position_desired").Eval(
+            h.setpoint.GetMyContextFromRoot(ctx))
     goal = np.asarray(goal, dtype=float)
     err = np.linalg.norm(x[0:3] - goal[:, None], axis=0)
     metrics = {

@@ -16,12 +16,16 @@ How a single flight is set up (physically): the vehicle starts in *trimmed
 cruise* (:func:`.trim.cruise_state`) at ``speed`` along ``heading_deg`` at
 ``altitude``, with the body rates perturbed by ``body_rate``; the four-rotor
 controller flies it; ``failure_time`` s later the rotors of ``failed`` are
-lost and, after ``detection_delay``, the controller switches.  The set-point
-all along is the *hold point*: the position the cruise reaches at the
-failure time.  The four-rotor controller starts braking at once (its own
-speed limit is ``controller.position.cruise_speed``), so a short
-``failure_time`` (0-0.3 s) meets the vehicle close to the cruise state; the
-state actually met is in the row (``speed_at_failure_m_s``).
+lost and, after ``detection_delay``, the controller switches.  With
+``cruise: brake`` the set-point all along is the *hold point*: the position
+the cruise reaches at the failure time.  The four-rotor controller starts
+braking at once (its own speed limit is ``controller.position.cruise_speed``),
+so a short ``failure_time`` (0-0.3 s) meets the vehicle close to the cruise
+state.  With ``cruise: steady`` the four-rotor loop flies on at ``speed``
+(its cruise limit raised to it) toward a point far ahead, and the set-point
+freezes where the loss is detected (``WaypointOptions.hold_on_failure``): a
+loss in a steady cruise of any length.  The state actually met is in the
+row (``speed_at_failure_m_s``).
 """
 
 import copy
@@ -42,6 +46,8 @@ from .results import empty_row, versions
 from .sampler import case_parameters
 from .trim import cruise_state
 
+# A steady cruise heads for a point this far beyond where it could get [m].
+STEADY_LEAD_M = 50.0
 _CONFIGS = {}  # config hash -> Config (a worker flies one or two campaigns)
 _ROUTES = KeyedCache(16)  # (config hash, world hash, route seed) -> RoutePlan
 _WORLD_FILES = {}  # world text hash -> a file holding it (load_world reads files)
@@ -123,7 +129,7 @@ def input_row(task) -> dict:
     row.update({k: p.get(k) for k in ("failure_time", "speed", "heading_deg", "detection_delay",
                                       "mass_scale", "inertia_scale", "thrust_coefficient_scale",
                                       "body_rate", "altitude", "world", "route_seed",
-                                      "route_fraction")})
+                                      "route_fraction", "cruise")})
     row["case_id"] = task["case_id"]
     row["failed"] = ",".join(map(str, p["failed"]))
     if p.get("movers"):
@@ -162,6 +168,7 @@ def _fraction_after(t, flags, t0) -> float:
 
 
 def _fly_single(task, base) -> CaseFlight:
+    from ..builders import WaypointOptions
     from ..failure import RotorFailure
     from ..simulate import simulate_flight
     p = task["params"]
@@ -177,11 +184,20 @@ def _fly_single(task, base) -> CaseFlight:
     x0 = cruise_state(real, start, p["speed"], heading, cfg.controller.yaw_desired)
     x0[10:13] += p["body_rate"] * np.asarray(p["body_rate_axis"])
     tf = float(p["failure_time"])
-    goal = start + p["speed"] * tf * np.array([math.cos(heading), math.sin(heading), 0.0])
+    along = np.array([math.cos(heading), math.sin(heading), 0.0])
+    goal = start + p["speed"] * tf * along
+    route = None
+    if p.get("cruise") == "steady":
+        # Cruise on at the case's speed toward a point far ahead; the
+        # set-point freezes where the loss is detected.
+        pos = cfg.controller.position
+        pos.cruise_speed = max(float(p["speed"]), 1e-3)
+        far = start + (p["speed"] * (tf + task["duration"]) + STEADY_LEAD_M) * along
+        route = WaypointOptions(np.array([far]), radius=0.3, hold_on_failure=True)
     failures = [RotorFailure(list(p["failed"]), tf)]
     t0 = time.perf_counter()
     res = simulate_flight(cfg, goal=goal, x0=x0, failures=failures,
-                          duration=tf + task["duration"], plant_vehicle=vehicle)
+                          duration=tf + task["duration"], plant_vehicle=vehicle, route=route)
     sim_s = time.perf_counter() - t0
     m = res.metrics
     t, x = res.t, res.x

@@ -54,6 +54,8 @@ COLUMNS = (
     # whether the decided lost set is the true one.
     ("detector", "str"), ("detected_rotors", "str"), ("detected_faulty", "str"),
     ("detection_delay_s", "float"), ("false_alarms", "int"), ("isolation_correct", "bool"),
+    # Single flights: "brake" or "steady" (how the flight cruised before the loss).
+    ("cruise", "str"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.

@@ -22,13 +22,15 @@ from .spec import INTEGER_RANGES, CampaignSpec
 # The order of the uniform draws of every case (append new factors at the end).
 DRAWS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay", "mass_scale",
          "inertia_scale", "thrust_coefficient_scale", "body_rate", "body_rate_axis_z",
-         "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers")
+         "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers",
+         "cruise")
 # Factors varied by a grid, in the order of its digits (fastest first).
 GRID_FACTORS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay",
                 "mass_scale", "inertia_scale", "thrust_coefficient_scale", "body_rate",
-                "altitude", "world", "route_seed", "route_fraction", "movers")
+                "altitude", "world", "route_seed", "route_fraction", "movers", "cruise")
 FLIGHT_FACTORS = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
-                  "thrust_coefficient_scale", "body_rate", "altitude")
+                  "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
+CHOICE_FACTORS = ("failed", "world", "cruise")
 MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers")
 
 
@@ -59,7 +61,7 @@ def _from_uniform(spec: CampaignSpec, name: str, u: float):
     v = _choices(spec, name)
     if not v:  # movers left out: none
         return 0 if name == "movers" else None
-    if name in ("failed", "world"):
+    if name in CHOICE_FACTORS:
         return v[min(int(u * len(v)), len(v) - 1)]
     lo, hi = (v[0], v[0]) if len(v) == 1 else (v[0], v[1])
     if name in INTEGER_RANGES:
@@ -74,7 +76,7 @@ def grid_levels(spec: CampaignSpec, name: str) -> list:
         return [None]
     if not v:  # movers left out: none
         return [0]
-    if name in ("failed", "world"):
+    if name in CHOICE_FACTORS:
         return v
     if len(v) == 1 or v[0] == v[1] or spec.grid_levels == 1:
         return [int(v[0]) if name in INTEGER_RANGES else float(v[0])]

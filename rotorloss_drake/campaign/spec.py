@@ -69,6 +69,12 @@ class Factors:
     # Direction of travel in W, from +x toward +y [deg] (the body keeps the
     # controller's yaw, so this is also the direction relative to rotor 1's arm).
     heading_deg: List[float] = _f(0.0)
+    # How the flight cruises before the loss: "brake" (the four-rotor loop
+    # holds the point the cruise reaches at the failure time, so it brakes
+    # from the trimmed cruise at once) or "steady" (it flies on at ``speed``
+    # along ``heading_deg`` - its cruise limit raised to the case's speed -
+    # and the set-point freezes where the loss is detected).  Choices, uniform.
+    cruise: List[str] = _f("brake")
     # Failure detection delay [s]; left out: controller.detection_delay.
     detection_delay: List[float] = dc.field(default_factory=list)
     # Vehicle uncertainty the controllers do not know about (their design
@@ -155,7 +161,11 @@ RANGES = {
 INTEGER_RANGES = ("route_seed", "movers")
 # Factors of single flights only, and of missions only.
 FLIGHT_ONLY = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
-               "thrust_coefficient_scale", "body_rate", "altitude")
+               "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
+CRUISE_MODES = ("brake", "steady")
+# Factors added after campaigns were recorded: left out of the spec's hash
+# while they keep their default, so the recorded campaigns still resume.
+LATER_FACTORS = {"cruise": ["brake"]}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed")
 
 
@@ -177,6 +187,9 @@ class Campaign:
         extends a campaign) nor of the ``config`` file's name (its content is
         :attr:`config_hash`)."""
         d = dc.asdict(self.spec)
+        for k, v in LATER_FACTORS.items():
+            if d["factors"].get(k) == v:
+                d["factors"].pop(k)
         d.pop("cases")
         d.pop("config")
         d["world_texts"] = {k: hashlib.sha256(v.encode()).hexdigest()
@@ -278,6 +291,10 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
     if "world" in given and not f.world:
         raise SpecError(f"{where}: factors.world = []: empty; list world names or files "
                         "(or leave it out to use 'world')")
+    if not f.cruise or any(c not in CRUISE_MODES for c in f.cruise) \
+            or len(set(f.cruise)) != len(f.cruise):
+        raise SpecError(f"{where}: factors.cruise = {short(f.cruise)}: list each of "
+                        f"{', '.join(CRUISE_MODES)} at most once (choices, uniform)")
     if len(set(f.world)) != len(f.world):
         raise SpecError(f"{where}: factors.world = {short(f.world)}: lists a world twice")
     if spec.mission:

@@ -132,12 +132,19 @@ class PositionController(LeafSystem):
         return _clip2(ax, ay, accel_limit)[0:2]
 
     def _horizontal_raw(self, goal, x, speed_limit: float):
-        """The unclipped horizontal demand, and the error's length [m]."""
+        """The unclipped horizontal demand, and the error's length [m].  The
+        carrot is max_position_error long, or with a finite ``speed_limit``
+        at least long enough to command that speed (speed_limit kd/kp: a
+        cruise limit above kp/kd max_position_error, 1.02 m/s by default, is
+        reached; the default 0.4 m/s is not affected)."""
         g = self._g
         ex, ey = goal[0] - x[0], goal[1] - x[1]
         e = math.hypot(ex, ey)
-        if e > g.max_position_error:
-            ex, ey = ex * g.max_position_error / e, ey * g.max_position_error / e
+        carrot = g.max_position_error
+        if math.isfinite(speed_limit):
+            carrot = max(carrot, speed_limit * g.kd_xy / g.kp_xy)
+        if e > carrot:
+            ex, ey = ex * carrot / e, ey * carrot / e
         if math.isfinite(speed_limit):
             # Velocity form of the same PD, the commanded speed limited:
             # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= speed_limit.

@@ -54,6 +54,23 @@ def test_changing_one_range_leaves_the_other_factors_alone():
         assert a[k] == b[k], k
 
 
+def test_the_cruise_factor_leaves_the_other_factors_and_the_hash_alone():
+    """A factor added later (cruise) draws last: the other factors keep
+    their values, and a spec that leaves it at its default keeps its hash
+    (recorded campaigns still resume)."""
+    from rotorloss_drake.campaign.spec import Campaign
+    a = case_parameters(_spec(), 42)
+    b = case_parameters(_spec(cruise=["brake", "steady"]), 42)
+    assert a["cruise"] == "brake" and b["cruise"] in ("brake", "steady")
+    assert {k: v for k, v in a.items() if k != "cruise"} == \
+        {k: v for k, v in b.items() if k != "cruise"}
+    assert {case_parameters(_spec(cruise=["brake", "steady"]), i)["cruise"]
+            for i in range(40)} == {"brake", "steady"}
+    h = Campaign(_spec(), "s.yaml", None, "").spec_hash
+    assert Campaign(_spec(cruise=["brake"]), "s.yaml", None, "").spec_hash == h
+    assert Campaign(_spec(cruise=["steady"]), "s.yaml", None, "").spec_hash != h
+
+
 def test_random_values_cover_their_ranges():
     ps = [case_parameters(_spec(), i) for i in range(600)]
     assert {p["failed"] for p in ps} == {(1,), (2,), (3,), (4,), (1, 3), (2, 4)}

@@ -1,0 +1,41 @@
+"""Issue 22: a loss during a steady cruise (campaign factor ``cruise:
+steady``): the four-rotor loop flies on at the case's speed, above its
+default 0.4 m/s limit, until the loss; the set-point freezes where the loss
+is detected and the damaged loop holds there."""
+
+import pytest
+from campaign_util import run_cli, write_spec
+
+from rotorloss_drake.campaign.results import ResultStore
+
+SPEC = """\
+cases: 2
+seed: 5
+duration: 8.0
+factors:
+  failed: [[4], [2, 4]]
+  cruise: [steady]
+  failure_time: [2.0]
+  speed: [2.5]
+  heading_deg: [0.0, 360.0]
+"""
+
+
+def test_a_loss_in_a_steady_2_5_m_s_cruise_is_met_at_that_speed_and_recovered(tmp_path):
+    spec = write_spec(tmp_path / "steady.yaml", SPEC)
+    rc, out, err = run_cli(["campaign", spec, "--out", tmp_path / "out", "--workers", "1"])
+    assert rc == 0, err
+    rows = ResultStore.reader(tmp_path / "out").read_rows()
+    assert len(rows) == 2 and {r["failed"] for r in rows} <= {"4", "2,4"}
+    for r in rows:
+        assert r["cruise"] == "steady"
+        # Two seconds after the trimmed start it still cruises near 2.5 m/s
+        # (braking, as cruise: brake does, would have slowed it to about
+        # 0.4 m/s by then).  The loop's steady speed is 4-5 % below the
+        # commanded one: the PD's velocity form, a = kd (v_des - v), has
+        # no feed-forward of the translational drag.
+        assert r["speed_at_failure_m_s"] == pytest.approx(2.5, rel=0.06), r
+        assert r["outcome"] == "recovered", r
+        # The error is from the frozen hold point, where the loss was detected.
+        assert r["final_error_m"] < 0.05, r
+        assert r["max_excursion_m"] > 0.5, r  # it overshoots the hold point, then returns

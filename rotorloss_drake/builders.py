@@ -146,7 +146,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         uncertainty: a heavier vehicle, a weaker propeller); None: the same.
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
-      that has no controller (e.g. two adjacent rotors).
+      that has no controller (all four rotors).
 
     With ``controller.rate_hz`` > 0 the flight controller is sampled: a
     zero-order hold ("command_hold", Drake's C++ ZeroOrderHold) between the

@@ -135,6 +135,16 @@ class FailureCase:
             M[a, 0], M[b, 0] = 0.5, -0.5
             c[a] = c[b] = 0.5
             names = (f"u = f{a + 1} - f{b + 1}",)
+        elif kind == "two_adjacent":
+            # The rotor after the lost pair (a, at Omega_ref in the family)
+            # and the other (b, at lambda Omega_ref): u = f_a - f_b.
+            p, q = self.failed
+            last = q if _next(p) == q else p
+            a, b = _next(last, 1) - 1, _next(last, 2) - 1
+            M = np.zeros((4, 1))
+            M[a, 0], M[b, 0] = 0.5, -0.5
+            c[a] = c[b] = 0.5
+            names = (f"u = f{a + 1} - f{b + 1}",)
         elif kind == "three":
             j = self.active[0] - 1
             M = np.zeros((4, 1))
@@ -162,10 +172,22 @@ class FailureCase:
         return port_label(self.failed)
 
 
+def adjacent_refusal(case: "FailureCase", what: str) -> ValueError:
+    """The error of a part of the tool that does not fly two adjacent lost
+    rotors (planning, missions, the live view, the certified regions)."""
+    return ValueError(f"rotors {case.label()} are adjacent: {what} does not fly two adjacent "
+                      "lost rotors (their controller recovers only when the second rotor goes "
+                      "during the one-lost spin, with about 7 m of altitude to spare; "
+                      "docs/control.md section 13); supported: one rotor, two opposing rotors "
+                      "(1,3 or 2,4), three rotors")
+
+
 def controllable_lost_sets() -> Tuple[Tuple[int, ...], ...]:
-    """Every lost-rotor set with a reduced-attitude controller: the four
-    single losses, the two opposing pairs and the four triples (two
-    adjacent rotors lost have none)."""
+    """The lost-rotor sets the detectors decide and the planner, the
+    missions and the live view fly: the four single losses, the two
+    opposing pairs and the four triples.  Two adjacent lost rotors have a
+    controller (docs/control.md section 13) but recover only from the
+    one-lost spin, so they are left out here."""
     import itertools
     out = []
     for n in (1, 2, 3):

@@ -168,12 +168,15 @@ def _coordinates(design: CaseDesign) -> Tuple[List[str], bool, int]:
 def closed_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> ClosedLoopModel:
     """The polynomial reduced-attitude closed loop of a case (module doc).
 
-    Raises ValueError for a case without a controller (two adjacent rotors).
+    Raises ValueError for two adjacent rotors (not certified yet).
     """
     from pydrake.symbolic import Expression, MakeVectorVariable, TaylorExpand, sqrt
 
     vp, cp = config.vehicle, config.controller
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
+    if case.kind == "two_adjacent":
+        from .failure_cases import adjacent_refusal
+        raise adjacent_refusal(case, "the certificate (not built yet)")
     design = design_case(case, vp, cp)
     pt = design.final
     names, extra_r, k_int = _coordinates(design)

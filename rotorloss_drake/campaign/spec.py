@@ -239,9 +239,8 @@ def _check_rotor_sets(sets: list, where: str) -> None:
         except ValueError as e:
             raise SpecError(f"{where}: {here}: {e}")
         if case.kind == "two_adjacent":
-            raise SpecError(f"{where}: {here}: rotors {case.label()} are adjacent: no "
-                            "controller exists for two adjacent lost rotors; use one rotor, "
-                            "two opposing rotors (1,3 or 2,4) or three rotors")
+            from ..failure_cases import adjacent_refusal
+            raise SpecError(f"{where}: {here}: {adjacent_refusal(case, 'a campaign')}")
         if case.failed in seen:
             raise SpecError(f"{where}: {here}: rotor set {case.label()} is listed twice "
                             "(choices are uniform; list each set once)")

@@ -8,8 +8,8 @@ HELP = ("Fly the closed loop in real time in a Meshcat browser view (its URL is 
         "steer it there: buttons 'Fail rotor 1'..'Fail rotor 4' (keys 1-4), goal sliders, "
         "'Fly to goal', 'Plan to goal' (RRT_FLY around the pillars for the lost rotors), "
         "'Reset' and 'Stop'; a readout shows the active controller, the detection and the "
-        "real-time factor.  Two adjacent lost rotors (or all four) have no controller and "
-        "are refused.  --failed with --failure-time scripts the same failures.  Runs until "
+        "real-time factor.  Two adjacent lost rotors (not flown here) or all four are "
+        "refused.  --failed with --failure-time scripts the same failures.  Runs until "
         "--duration, 'Stop' or Ctrl-C (which writes nothing).  Meshcat listens on localhost "
         f"unless --host says otherwise.  Limits: --duration <= {MAX_DURATION:g} s.")
 EXAMPLE = "rotorloss live --failed 3 --failure-time 2 --duration 6 --json"

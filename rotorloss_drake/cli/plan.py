@@ -41,10 +41,8 @@ def failed_from_arg(text):
                          "; the planner cannot steer - use `rotorloss mission` for "
                          "hover-and-land")
     if case.kind == "two_adjacent":
-        try:
-            case.input_map()  # raises the clear error
-        except ValueError as e:
-            raise ValueError(f"--failed {text}: {e}")
+        from ..failure_cases import adjacent_refusal
+        raise ValueError(f"--failed {text}: {adjacent_refusal(case, 'the planner')}")
     return case.failed
 
 

@@ -42,10 +42,9 @@ def check(args, config, outputs):
     text = args.failed.strip()
     args.case = FailureCase(()) if text.lower() in ("", "none") else rotor_case("--failed", text)
     if args.case.kind == "two_adjacent":
-        try:
-            args.case.input_map()
-        except ValueError as e:
-            raise ValueError(f"--failed {args.failed}: {e}")
+        from ..failure_cases import adjacent_refusal
+        raise ValueError(f"--failed {args.failed}: "
+                         f"{adjacent_refusal(args.case, 'the certificate (not built yet)')}")
     if args.solver not in available_solvers():
         raise ValueError(f"--solver {args.solver}: not available in this pydrake (available: "
                          f"{', '.join(available_solvers()) or 'none'})")

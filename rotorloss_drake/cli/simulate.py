@@ -46,11 +46,6 @@ def check(args, config, outputs):
     from ..failure_cases import FailureCase
     case = args.case = rotor_case("--failed", args.failed) if args.failed.strip() \
         else FailureCase(())
-    if case.kind == "two_adjacent":
-        try:
-            case.input_map()  # the clear error of the unsupported case
-        except ValueError as e:
-            raise ValueError(f"--failed {args.failed}: {e}")
     for name, v in (("--start", args.start), ("--goal", args.goal or args.start)):
         if not v[2] > 0:
             raise ValueError(f"{name} {' '.join(f'{c:g}' for c in v)}: must have z > 0 "

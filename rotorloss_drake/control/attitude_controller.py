@@ -125,13 +125,16 @@ class ReducedAttitudeController(LeafSystem):
         if d.spinup is not None and t < self._tp.hold_time:
             d = d.spinup
         if d.rate_points:
-            return d, d.at_rate(self._state.Eval(context)[12])
+            r = self._state.Eval(context)[12]
+            if d.mirror is not None and r * d.final.w_bar[2] < 0:
+                d = d.mirror  # two adjacent: the member spinning the way the body does
+            return d, d.at_rate(r)
         return d, d.at(self.lam_at(t))
 
     def _calc(self, context, output):
         d, pt = self.phase(context)
         u, T = self._law(context, d, pt)
-        if d is not self.design:  # spin-up: map into this case's inputs
+        if d is self.design.spinup:  # spin-up: map into this case's inputs
             u = self.design.spinup_L @ u + self.design.spinup_l * T
         v = output.get_mutable_value()
         v[:-1] = u

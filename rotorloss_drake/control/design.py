@@ -67,6 +67,11 @@ class CaseDesign:
     # (frozen-time linearisations of the level, spinning-up attitude), used
     # while the measured yaw rate is below r_bar.
     rate_points: List[DesignPoint] = dc.field(default_factory=list)
+    # Two adjacent lost: the mirrored member of the equilibrium family (the
+    # other remaining rotor the faster, lambda -> 1 / lambda), which spins
+    # the other way; flown while the measured yaw rate has its sign
+    # (ReducedAttitudeController.phase).
+    mirror: Optional["CaseDesign"] = None
 
     @property
     def scheduled(self) -> bool:
@@ -184,7 +189,7 @@ def _lqr_period(cp: ControllerParams) -> float:
 
 def _weights(cp: ControllerParams, kind: str) -> LqrWeights:
     return {"one": cp.one, "two_opposing": cp.two_opposing, "three": cp.three,
-            "none": cp.nominal}[kind]
+            "two_adjacent": cp.two_adjacent, "none": cp.nominal}[kind]
 
 
 def _point_from_equilibrium(eq: Equilibrium, vp, cp, weights, form, horizon) -> DesignPoint:
@@ -249,8 +254,6 @@ _DESIGNS = KeyedCache(64)
 def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: float) -> CaseDesign:
     case = FailureCase(failed)
     kind = case.kind
-    if kind == "two_adjacent":
-        case.input_map()  # raises the clear error
     M, c, names = case.input_map()
     if kind == "none":
         pt = _nominal_point(vp, cp, horizon)
@@ -274,11 +277,22 @@ def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: flo
         d = CaseDesign(case, M, c, state_indices(case), names, pts, thrust_margin(pts[-1], vp),
                        pair, L, l_T)
         return d
-    eq = solve_equilibrium(case, vp)
+    eq = minimum_rate_equilibrium(case, vp) if kind == "two_adjacent" else \
+        solve_equilibrium(case, vp)
     pts = [_point_from_equilibrium(eq, vp, cp, w, form, horizon)]
     rate_pts = []
     if kind == "two_opposing":
         rate_pts = _spinup_points(eq, pts[0], vp, cp, cp.spinup, form, horizon)
+    elif kind == "two_adjacent":
+        rate_pts = _scaled_spinup_points(eq, pts[0], vp, cp, w, form, horizon)
+        mq = solve_equilibrium(case, vp, 1.0 / eq.lam)
+        mp = [_point_from_equilibrium(mq, vp, cp, w, form, horizon)]
+        mirror = CaseDesign(case, M, c, state_indices(case), names, mp,
+                            thrust_margin(mp[-1], vp),
+                            rate_points=_scaled_spinup_points(mq, mp[0], vp, cp, w, form,
+                                                              horizon))
+        return CaseDesign(case, M, c, state_indices(case), names, pts,
+                          thrust_margin(pts[-1], vp), rate_points=rate_pts, mirror=mirror)
     return CaseDesign(case, M, c, state_indices(case), names, pts, thrust_margin(pts[-1], vp),
                       rate_points=rate_pts)
 
@@ -311,6 +325,24 @@ def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, h
     return out
 
 
+def _scaled_spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, horizon,
+                          samples: int = 8) -> List[DesignPoint]:
+    """LQR gains along the spin-up of the two-adjacent case: frozen-time
+    linearisations (not equilibria) at the rates ``s w_bar`` (s from 0.1 to
+    1) with the final reduced attitude n_bar, scheduled on the measured
+    |r| (as :func:`_spinup_points`)."""
+    out = []
+    r_bar = abs(eq.omega_body[2])
+    for s in np.linspace(0.1, 1.0, samples)[:-1]:
+        pseudo = dc.replace(eq, omega_body=s * eq.omega_body)
+        lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
+        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(cp))
+        out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(s * r_bar),
+                              w_bar=pseudo.omega_body))
+    out.append(dc.replace(final, r=float(r_bar)))
+    return out
+
+
 def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
     """Thrust margin over hover of a design point (see CaseDesign.thrust_margin)."""
     scale = vp.max_rotor_speed / float(np.max(pt.rotor_speeds))
@@ -324,14 +356,15 @@ def design_key(cp: ControllerParams) -> tuple:
     only for a discrete design), as a cache key: flights that differ only in
     detection delay, position gains or heading share their designs."""
     return dataclass_key((cp.linearization, cp.lambda_one, cp.one, cp.two_opposing, cp.three,
+                          cp.two_adjacent,
                           cp.spinup, cp.nominal, cp.transition, cp.lqr_horizon, cp.lqr_form,
                           cp.rate_hz if cp.lqr_form == "discrete" else 0.0))
 
 
 def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,
                 horizon: float | None = None) -> CaseDesign:
-    """The (cached) controller design of a failure case; raises ValueError for
-    a case without a controller (two adjacent rotors).  ``horizon`` [s]
+    """The (cached) controller design of a failure case (every set but all
+    four rotors; two adjacent: docs/control.md section 13).  ``horizon`` [s]
     defaults to ``controller.lqr_horizon`` (0: infinite-horizon LQR)."""
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if horizon is None:

@@ -44,6 +44,13 @@ def _spinup():
     return LqrWeights(Q=[100.0, 100.0, 0.2, 0.2], R=[5.0])
 
 
+def _two_adjacent():
+    # Two adjacent lost (the paper's future work; docs/control.md): one
+    # input, u = f_a - f_b of the two remaining rotors, on (n_x, n_y, p, q)
+    # about the relaxed hover of minimum |w| (lambda 0.515), as three rotors.
+    return LqrWeights(Q=[100.0, 100.0, 1.0, 1.0], R=[4.0])
+
+
 def _three():  # paper: 100 on attitude, 1 s^2 on rates, R = 4
     return LqrWeights(Q=[100.0, 100.0, 1.0, 1.0], R=[4.0])
 
@@ -237,6 +244,7 @@ class ControllerParams:
     one: LqrWeights = dc.field(default_factory=_one)
     two_opposing: LqrWeights = dc.field(default_factory=_two)
     three: LqrWeights = dc.field(default_factory=_three)
+    two_adjacent: LqrWeights = dc.field(default_factory=_two_adjacent)
     spinup: LqrWeights = dc.field(default_factory=_spinup)
     nominal: LqrWeights = dc.field(default_factory=_nominal)
     position: PositionGains = dc.field(default_factory=PositionGains)
@@ -304,7 +312,8 @@ class ControllerParams:
         # Sizes of the reduced state and input of each case (failure_cases.py,
         # controllability.py): (Q entries, R entries).
         for name, (n, m) in (("one", (5, 2)), ("two_opposing", (4, 1)), ("three", (4, 1)),
-                             ("spinup", (4, 1)), ("nominal", (6, 3))):
+                             ("two_adjacent", (4, 1)), ("spinup", (4, 1)),
+                             ("nominal", (6, 3))):
             w = getattr(self, name)
             check_numbers(f"controller.{name}.Q", w.Q, n, 0.0)
             check_numbers(f"controller.{name}.R", w.R, m, 0.0, lo_open=True)

@@ -80,8 +80,12 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     if not failures:
         raise ValueError("a mission needs at least one failure (--failed)")
     lost = set()
-    for f in failures:
+    for f in sorted(failures, key=lambda f: f.time):
         lost |= set(f.rotors)
+        stage = FailureCase.of(sorted(lost))
+        if stage.kind == "two_adjacent":
+            from ..failure_cases import adjacent_refusal
+            raise adjacent_refusal(stage, "a mission")
     lost = FailureCase.of(sorted(lost))
     pp = config.planner
     cp = config.controller

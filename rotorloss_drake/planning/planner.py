@@ -68,7 +68,8 @@ def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
                          "margin below controller.position.min_thrust_margin); the planner "
                          "cannot steer - use `rotorloss mission` for hover-and-land")
     if case.kind == "two_adjacent":
-        case.input_map()  # raises the clear error
+        from ..failure_cases import adjacent_refusal
+        raise adjacent_refusal(case, "the planner")
     # A new entry holds a copy: later edits of ``config`` do not leak in.
     st = _STEERS.get((dataclass_key(config), case.failed, float(altitude)),
                      lambda: SimulatorSteer(copy.deepcopy(config), case.failed, float(altitude),

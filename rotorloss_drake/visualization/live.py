@@ -10,8 +10,9 @@ increments it reads the browser's controls and applies what they ask:
 - "Fail rotor k": rotor k is lost at the simulation time of the click (the
   failure schedule's discrete health is written in the root context, exactly
   as its own events would); the detector sees it and switches after
-  ``controller.detection_delay``.  A set with no controller (two adjacent
-  rotors, all four) is refused, with the reason in the readout;
+  ``controller.detection_delay``.  All four rotors, and two adjacent
+  rotors (not flown here: no recovery at the live view's altitude), are
+  refused, with the reason in the readout;
 - the goal sliders move the goal marker; "Fly to goal" moves the position
   set-point there (a straight flight, as ``simulate --goal``);
 - "Plan to goal": RRT_FLY from the current closed-loop state to the goal's
@@ -83,14 +84,15 @@ def _all_sets():
 
 
 def refusal(failed) -> Optional[str]:
-    """Why the lost-rotor set ``failed`` has no controller, or None if it has one."""
+    """Why the live view does not fly the lost-rotor set ``failed``, or None if it does."""
     failed = tuple(sorted(set(failed)))
     if len(failed) == 4:
         return "all four rotors lost: nothing can fly"
     case = FailureCase(failed)
     if case.kind == "two_adjacent":
-        return (f"rotors {case.label()} are adjacent: no controller exists for two "
-                "adjacent lost rotors")
+        return (f"rotors {case.label()} are adjacent: the live view does not fly two "
+                "adjacent lost rotors (no recovery at its altitude; docs/control.md "
+                "section 13)")
     return None
 
 
@@ -303,7 +305,7 @@ class LiveSession:
         if why:
             union = sorted(lost | set(rotors))
             self.message = ("refused: all four lost" if len(union) == 4 else
-                            f"refused: {','.join(map(str, union))} adjacent, no controller")
+                            f"refused: {','.join(map(str, union))} adjacent, not flown here")
             self._event("refused", source, rotors, why)
             return False
         h = self.health

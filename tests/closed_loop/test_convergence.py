@@ -127,9 +127,7 @@ def test_nominal_recovers_from_a_perturbed_start():
     assert res.metrics["position_error"] < 0.05
 
 
-def test_adjacent_failure_is_a_clear_error():
-    with pytest.raises(ValueError, match="adjacent"):
-        build_closed_loop(Config(), failures=[RotorFailure([3, 4], 1.0)])
+def test_all_four_lost_is_a_clear_error():
     with pytest.raises(ValueError, match="all four"):
         build_closed_loop(Config(), failures=[RotorFailure([1, 2], 1.0),
                                               RotorFailure([3, 4], 2.0)])

@@ -42,7 +42,7 @@ def test_equilibrium_sweep_json(capsys, tmp_path):
     (["equilibrium", "--failed", "1,2,3,4"], "all four"),
     (["equilibrium", "--lambda", "-1"], "must be a finite number > 0"),
     (["equilibrium", "--lambda", "0"], "must be a finite number > 0"),
-    (["simulate", "--failed", "3,4"], "adjacent"),
+    (["plan", "--failed", "1,2"], "adjacent"),
     (["simulate", "--failure-time", "1"], "needs --failed"),
     (["simulate", "--goal", "0", "0", "-1"], "z > 0"),
 ])

@@ -172,7 +172,7 @@ CASES = [
     ("rate-zero", ["simulate", "--rate", "0"], {}, "--rate"),
     ("rate-inf", ["mission", "--rate", "inf"], {}, "--rate"),
     ("sim-rotor-5", ["simulate", "--failed", "5"], {}, "out of range"),
-    ("sim-adjacent", ["simulate", "--failed", "3,4"], {}, "adjacent"),
+    ("mission-adjacent", ["mission", "--failed", "3,4"], {}, "adjacent"),
     ("lambda-huge", ["equilibrium", "--lambda", "1e308"], {}, "--lambda"),
     ("lambda-nan", ["equilibrium", "--lambda", "nan"], {}, "--lambda"),
     ("lambda-negative", ["equilibrium", "--lambda", "-1"], {}, "--lambda"),

@@ -57,11 +57,12 @@ def test_consistent_gains_differ_from_the_paper_form():
 
 
 @pytest.mark.parametrize("failed", [(), (1,), (2,), (3,), (4,), (1, 3), (2, 4), (1, 2, 3),
-                                    (2, 3, 4)])
+                                    (2, 3, 4), (3, 4), (1, 4)])
 def test_every_design_is_stable_about_its_point(failed):
     cfg = Config()
     d = design_case(failed, cfg.vehicle, cfg.controller)
-    for pt in d.points + d.rate_points:
+    members = [d] + ([d.mirror] if d.mirror is not None else [])
+    for pt in [p for m in members for p in m.points + m.rate_points]:
         eig = np.linalg.eigvals(pt.A - pt.B @ pt.K)
         assert np.max(eig.real) < -1e-3, (failed, pt.lam, pt.r, eig)
 
@@ -83,8 +84,10 @@ def test_input_maps_reproduce_the_paper_mixers():
     # Relabelled: rotor 1 lost uses its neighbours 2, 4 and opposite 3.
     M, c, names = FailureCase.of([1]).input_map()
     assert names == ("u1 = f4 - f2", "u2 = f4 + f2")
-    with pytest.raises(ValueError, match="adjacent"):
-        FailureCase.of([3, 4]).input_map()
+    # Two adjacent (3, 4 lost): u = f1 - f2, rotor 1 (after the lost pair) the faster.
+    M, c, names = FailureCase.of([3, 4]).input_map()
+    assert names == ("u = f1 - f2",)
+    assert np.allclose(M @ [2.0] + c * T, [T / 2 + 1.0, T / 2 - 1.0, 0, 0])
 
 
 def test_finite_horizon_gain_tends_to_the_infinite_horizon_gain():

@@ -88,14 +88,14 @@ def test_a_set_without_controller_is_refused_with_a_visible_message(session):
     fly_until(session, 0.5)
     click(m, FAIL_BUTTON.format(k=3))
     fly_until(session, 1.0)
-    click(m, FAIL_BUTTON.format(k=4))  # 3 and 4 are adjacent: no controller
+    click(m, FAIL_BUTTON.format(k=4))  # 3 and 4 are adjacent: not flown live
     fly_until(session, 1.5)
     refused = [e for e in session.events if e.kind == "refused"]
     assert len(refused) == 1 and refused[0].rotors == [4]
     assert "adjacent" in refused[0].message
     assert session.lost == (3,)
-    assert "refused: 3,4 adjacent, no controller" in session.controls.readout
-    assert "refused: 3,4 adjacent, no controller" in m.GetButtonNames()  # on the page
+    assert "refused: 3,4 adjacent, not flown here" in session.controls.readout
+    assert "refused: 3,4 adjacent, not flown here" in m.GetButtonNames()  # on the page
     click(m, FAIL_BUTTON.format(k=1))  # 1 and 3 are opposing: caught
     fly_until(session, 4.0)
     assert session.lost == (1, 3) and session.active_case == (1, 3)

@@ -52,16 +52,17 @@ def failures_from_args(failed, times):
             raise ValueError(f"--failed {f}: rotor {','.join(map(str, again))} already failed "
                              "at an earlier stage")
         out.append(RotorFailure(list(case.failed), float(t)))
-        stage = FailureCase.of(sorted({r for o in out for r in o.rotors}))
-        if stage.kind == "two_adjacent":
-            from ..failure_cases import adjacent_refusal
-            raise ValueError(f"--failed {' --failed '.join(failed)}: "
-                             f"{adjacent_refusal(stage, 'a mission')}")
     all_lost = sorted({r for f in out for r in f.rotors})
     try:
         FailureCase.of(all_lost)  # all four lost is an error
     except ValueError as e:
         raise ValueError(f"--failed {' --failed '.join(failed)}: {e}")
+    for k in range(1, len(out) + 1):  # no stage may leave two adjacent rotors lost
+        stage = FailureCase.of(sorted({r for o in out[:k] for r in o.rotors}))
+        if stage.kind == "two_adjacent":
+            from ..failure_cases import adjacent_refusal
+            raise ValueError(f"--failed {' --failed '.join(failed)}: "
+                             f"{adjacent_refusal(stage, 'a mission')}")
     return out
 
 

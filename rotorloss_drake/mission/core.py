@@ -80,13 +80,15 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     if not failures:
         raise ValueError("a mission needs at least one failure (--failed)")
     lost = set()
-    for f in sorted(failures, key=lambda f: f.time):
+    for f in failures:
         lost |= set(f.rotors)
-        stage = FailureCase.of(sorted(lost))
-        if stage.kind == "two_adjacent":
+    lost = FailureCase.of(sorted(lost))  # all four lost is an error
+    stage = set()
+    for f in sorted(failures, key=lambda f: f.time):  # no stage with two adjacent lost
+        stage |= set(f.rotors)
+        if FailureCase.of(sorted(stage)).kind == "two_adjacent":
             from ..failure_cases import adjacent_refusal
-            raise adjacent_refusal(stage, "a mission")
-    lost = FailureCase.of(sorted(lost))
+            raise adjacent_refusal(FailureCase.of(sorted(stage)), "a mission")
     pp = config.planner
     cp = config.controller
     rp0 = route if route is not None else prepare_route(config, world, seed)

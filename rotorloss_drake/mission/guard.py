@@ -49,6 +49,8 @@ class Guard:
         for i in sorted(now - self.known):
             self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})
         self.known = now
+        if not self.pp.remember_movers:
+            return preds
         return preds + remembered(self.memory, preds, xy, t, self.world.sensing_range,
                                   self.pp.mover_unseen_growth)
 

@@ -109,6 +109,9 @@ class PlannerParams:
     # keeps the last prediction unwidened) [-].  Where the vehicle is, the
     # mover is known to be absent (docs/planning.md, "Movers out of sight").
     mover_unseen_growth: float = 1.0
+    # Remember movers out of range at all (false: a mover is forgotten when
+    # it leaves the range, as before issue 21's widening).
+    remember_movers: bool = True
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:
@@ -239,7 +242,7 @@ class PlannerParams:
         for name in ("transition_shift", "transition_search_clearance"):
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
-                     "hold_from_walls"):
+                     "hold_from_walls", "remember_movers"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

@@ -242,3 +242,19 @@ def test_campaign_noise_and_detector_options_change_the_campaign_config():
     assert json.loads(r.stdout)["detector"] == "oracle"
     r = _cli("campaign", TINY, "--case", "0", "--noise-seed", "3")
     assert r.returncode == 2 and "--noise-seed 3 without noise" in r.stderr
+
+
+def test_the_partial_loss_sweep_in_the_docs_is_the_data():
+    """Issue 22: no standing offset above 0.05 m for any h (the committed
+    sweep, docs/studies/fdi/partial_sweep.json), and docs/control.md quotes
+    its worst case."""
+    import json
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    with open(os.path.join(root, "docs", "studies", "fdi", "partial_sweep.json")) as f:
+        rows = json.load(f)["rows"]
+    assert len(rows) == 104 and not any(r["crashed"] for r in rows)
+    worst = max(r["final_error_m"] for r in rows if r["detector"] == "residual")
+    assert worst <= 0.05
+    with open(os.path.join(root, "docs", "control.md"), encoding="utf-8") as f:
+        assert f"at most **{worst * 1000:.1f} mm**" in f.read()

@@ -103,15 +103,16 @@ class PlannerParams:
     sense_interval: float = 0.2
     # A sensed mover is predicted at constant velocity for this long [s].
     mover_horizon: float = 10.0
-    # A mover out of range is remembered until mover_horizon after it was
-    # last seen, its radius growing by this factor x its last-seen speed per
-    # second (it may have turned; 2 contains every path at that speed; 0
-    # keeps the last prediction unwidened) [-].  Where the vehicle is, the
-    # mover is known to be absent (docs/planning.md, "Movers out of sight").
+    # With remember_movers, a mover out of range is remembered until
+    # mover_horizon after it was last seen, its radius growing by
+    # mover_unseen_growth x its last-seen speed per second (it may have
+    # turned; 2 contains every path at that speed; 0 keeps the last
+    # prediction unwidened) [-], and absent where the vehicle is by what its
+    # speed allows.  Off by default: on 36 case ids of the mover study it
+    # ended 21 missions no_path against 6 and struck 8 against 10, at 2.3x
+    # the wall time (docs/planning.md, "Movers out of sight").
+    remember_movers: bool = False
     mover_unseen_growth: float = 1.0
-    # Remember movers out of range at all (false: a mover is forgotten when
-    # it leaves the range, as before issue 21's widening).
-    remember_movers: bool = True
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:

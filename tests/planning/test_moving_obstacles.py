@@ -298,6 +298,47 @@ def test_the_guarded_study_tables_in_the_planning_docs_are_the_data():
     assert sum(r["outcome"] != "recovered" for r in rows) == listing.count("\n| ") - 1
 
 
+def test_the_out_of_sight_ablation_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 8": the two arms' counts, wall times and
+    the strike list are recomputed from docs/studies/moving_s8_*."""
+    import pathlib
+    import statistics
+
+    from rotorloss_drake.campaign.results import ResultStore
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    arms = {}
+    for name in ("remember", "forget"):
+        rows = ResultStore.reader(root / "docs" / "studies" / f"moving_s8_{name}").read_rows()
+        assert len(rows) == 36
+        n = {o: sum(r["mission_outcome"] == o for r in rows)
+             for o in ("reached_goal", "crashed", "no_path")}
+        w = sorted(r["wall_s"] for r in rows)
+        arms[name] = rows
+        assert (f"| {n['reached_goal']} | {n['crashed']} | {n['no_path']} | "
+                f"{statistics.median(w):.0f} s / {w[int(0.9 * len(w))]:.0f} s |") in doc, name
+    ids = {r["case_id"] for r in ResultStore.reader(
+        root / "docs" / "studies" / "moving_flown").read_rows()}
+    before = [r for r in ResultStore.reader(root / "docs" / "studies" / "moving_flown")
+              .read_rows()]
+    now = [r for r in arms["forget"] if r["case_id"] in ids]
+    assert len(ids) == 33 and len(now) == 33
+
+    def counts(rows):
+        return "{} reached, {} struck, {} `no_path`".format(
+            *(sum(r["mission_outcome"] == o for r in rows)
+              for o in ("reached_goal", "crashed", "no_path")))
+    assert f"the default now gives {counts(now)}" in doc.replace("\n  ", " ")
+    b = counts(before).replace(" reached, ", " / ").replace(" struck, ", " / ")
+    assert f"against {b.replace(' `no_path`', '')} for the session-6 code" in \
+        doc.replace("\n  ", " ")
+    for r in arms["forget"]:
+        if r["strike"]:
+            what = "mover" if r["strike_with"] == "moving_obstacle" else r["strike_with"]
+            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | {what} | "
+                    f"{r['strike_time_s']:.2f} | {r['failure_time']:.2f} |") in doc, r["case_id"]
+
+
 def test_the_hold_point_moves_during_the_failure_transition():
     # The mission moves a held vehicle's set-point away from a predicted
     # mover, also while the failure transition owns it: rotor 4 lost at 1 s
@@ -341,20 +382,23 @@ def test_evasion_prefers_a_buffer_beyond_the_margin():
 
 
 @pytest.mark.slow
-def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike():
+@pytest.mark.parametrize("remember", [False, True])
+def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike(remember):
     """Issue 21: a shuttle crosses the route, turns back where the vehicle
     cannot see it (4.3 m from the route's nearest point, beyond the 3 m
     range) and comes back across the route at 1 m/s: the constant-velocity
     prediction made before the turn is wrong, and the mission must still
     keep clear - it senses the mover again every sense_interval and
-    remembers it, widened, while out of sight - with a loss of rotor 4 on
-    the way."""
+    (``planner.remember_movers``) remembers it, widened, while out of sight
+    - with a loss of rotor 4 on the way."""
+    cfg = Config()
+    cfg.planner.remember_movers = remember
     w = World(bounds=[0, 8, 0, 8, 0, 6], pillars=[[6.5, 6.5, 0.4]], start=[1.0, 2.0],
               goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], sensing_range=3.0,
               moving_obstacles=[{"radius": 0.4, "speed": 1.0,
                                  "waypoints": [[4.0, 0.3], [4.0, 6.7]]}],
               name="reversing_test")
-    r = run_mission(Config(), w, [RotorFailure([4], 12.0)], seed=0)
+    r = run_mission(cfg, w, [RotorFailure([4], 12.0)], seed=0)
     assert r.info["strike_time_s"] is None, (r.info.get("strike_with"), r.info["strike_time_s"])
     assert r.info["min_clearance_moving_m"] > 0
     assert r.outcome in ("reached_goal", "no_path"), r.outcome

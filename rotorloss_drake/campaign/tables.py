@@ -257,8 +257,17 @@ def guarded(store) -> bool:
     return "max_blocked_time" in str(store.manifest.get("config", ""))
 
 
+USAGE = ("usage: python -m rotorloss_drake.campaign.tables DIR [DIR ...]\n"
+         "       python -m rotorloss_drake.campaign.tables --compare OLD_DIR NEW_DIR\n"
+         "Prints the Markdown tables of campaign results directories, or the outcome\n"
+         "transition between two runs on the same case ids.")
+
+
 def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(USAGE)
+        return
     if argv[:1] == ["--compare"]:
         if len(argv) != 3:
             raise SystemExit("usage: python -m rotorloss_drake.campaign.tables "

@@ -37,3 +37,10 @@ def test_mission_tables_count_strikes_inside_the_exposure():
     assert "| default | all | 2 | 1/2 = 50.0 %" in md
     assert "| inside the route's exposure | 2 | 1 |" in md
     assert "struck a wall" in failing_table(rows, mission=True)
+
+
+def test_the_tables_module_prints_its_usage(capsys):
+    from rotorloss_drake.campaign.tables import main
+    for argv in ([], ["--help"], ["-h"]):
+        main(argv)
+        assert capsys.readouterr().out.startswith("usage: python -m rotorloss_drake.campaign.tables")

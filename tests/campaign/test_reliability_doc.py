@@ -84,3 +84,26 @@ def test_final_gating_rerun_in_the_page_is_the_data():
     n, ok = len(rows), sum(r["outcome"] == "recovered" for r in rows)
     assert f"**{ok:,} of {n:,} recovered**" in DOC
     assert f"{n:,} of the 2,000 ids" in DOC
+
+
+def test_the_second_campaign_in_the_page_is_the_data():
+    """docs/reliability.md, "A second campaign": the counts and the tables
+    are the committed rows of examples/campaigns/inflight_wide.yaml."""
+    import statistics
+
+    from rotorloss_drake.campaign.tables import inflight_tables
+    rows = ResultStore.reader(ROOT / "docs" / "studies" / "reliability_s8" / "inflight_wide") \
+        .read_rows()
+    n = len(rows)
+    assert {r["case_id"] for r in rows} == set(range(n))  # the first n ids
+    ok = sum(r["outcome"] == "recovered" for r in rows)
+    assert f"**{ok:,} of {n:,} recovered**" in DOC
+    assert f"the first **{n} of the 2,000\nids** (ids 0-{n - 1};" in DOC
+    assert all(r["cruise"] == "steady" and r["detector"] == "residual" for r in rows)
+    iso = sum(bool(r["isolation_correct"]) for r in rows)
+    d = statistics.median(r["detection_delay_s"] for r in rows
+                          if r["detection_delay_s"] is not None)
+    assert f"isolated the lost set in {iso} of {n} (median delay\n{d * 1000:.0f} ms)" in DOC
+    blocks = inflight_tables(rows).split("\n\n")
+    for b in blocks[:4]:
+        assert b in DOC

@@ -43,4 +43,5 @@ def test_the_tables_module_prints_its_usage(capsys):
     from rotorloss_drake.campaign.tables import main
     for argv in ([], ["--help"], ["-h"]):
         main(argv)
-        assert capsys.readouterr().out.startswith("usage: python -m rotorloss_drake.campaign.tables")
+        out = capsys.readouterr().out
+        assert out.startswith("usage: python -m rotorloss_drake.campaign.tables")

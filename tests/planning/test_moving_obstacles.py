@@ -408,3 +408,23 @@ def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike(remember):
     assert r.info["strike_time_s"] is None, (r.info.get("strike_with"), r.info["strike_time_s"])
     assert r.info["min_clearance_moving_m"] > 0
     assert r.outcome in ("reached_goal", "no_path"), r.outcome
+
+
+def test_the_unchosen_ids_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 8": the ids not chosen for strikes, their
+    counts and the transition from the guarded study, from the rows."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import compare_outcomes
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    rows = ResultStore.reader(root / "docs" / "studies" / "moving_s8_more").read_rows()
+    old = ResultStore.reader(root / "docs" / "studies" / "moving_guarded").read_rows()
+    n = {o: sum(r["mission_outcome"] == o for r in rows)
+         for o in ("reached_goal", "crashed", "no_path")}
+    assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
+            f"struck, {n['no_path']} `no_path`**") in doc
+    for line in compare_outcomes(old, rows).split("\n"):
+        assert line in doc
+    assert f"strikes in {n['crashed']} of {len(rows)}" in doc

@@ -182,6 +182,17 @@ def adjacent_refusal(case: "FailureCase", what: str) -> ValueError:
                       "(1,3 or 2,4), three rotors")
 
 
+def check_no_adjacent_stage(failures, what: str) -> None:
+    """Raise :func:`adjacent_refusal` if any stage of the staged ``failures``
+    (RotorFailure-like: ``rotors``, ``time``) leaves two adjacent rotors lost."""
+    stage = set()
+    for f in sorted(failures, key=lambda f: f.time):
+        stage |= set(f.rotors)
+        case = FailureCase.of(sorted(stage))
+        if case.kind == "two_adjacent":
+            raise adjacent_refusal(case, what)
+
+
 def controllable_lost_sets() -> Tuple[Tuple[int, ...], ...]:
     """The lost-rotor sets the detectors decide and the planner, the
     missions and the live view fly: the four single losses, the two

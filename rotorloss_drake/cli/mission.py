@@ -57,12 +57,11 @@ def failures_from_args(failed, times):
         FailureCase.of(all_lost)  # all four lost is an error
     except ValueError as e:
         raise ValueError(f"--failed {' --failed '.join(failed)}: {e}")
-    for k in range(1, len(out) + 1):  # no stage may leave two adjacent rotors lost
-        stage = FailureCase.of(sorted({r for o in out[:k] for r in o.rotors}))
-        if stage.kind == "two_adjacent":
-            from ..failure_cases import adjacent_refusal
-            raise ValueError(f"--failed {' --failed '.join(failed)}: "
-                             f"{adjacent_refusal(stage, 'a mission')}")
+    from ..failure_cases import check_no_adjacent_stage
+    try:
+        check_no_adjacent_stage(out, "a mission")
+    except ValueError as e:
+        raise ValueError(f"--failed {' --failed '.join(failed)}: {e}")
     return out
 
 

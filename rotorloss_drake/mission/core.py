@@ -39,7 +39,7 @@ from .. import dynamics
 from ..config import Config
 from ..envelope import in_intervals
 from ..failure import RotorFailure
-from ..failure_cases import FailureCase
+from ..failure_cases import FailureCase, check_no_adjacent_stage
 from ..planning.execute import execute
 from ..planning.planner import plan_case, prune_tree, steer_for, waypoint_targets
 from ..planning.symmetry import NodeState
@@ -83,12 +83,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     for f in failures:
         lost |= set(f.rotors)
     lost = FailureCase.of(sorted(lost))  # all four lost is an error
-    stage = set()
-    for f in sorted(failures, key=lambda f: f.time):  # no stage with two adjacent lost
-        stage |= set(f.rotors)
-        if FailureCase.of(sorted(stage)).kind == "two_adjacent":
-            from ..failure_cases import adjacent_refusal
-            raise adjacent_refusal(FailureCase.of(sorted(stage)), "a mission")
+    check_no_adjacent_stage(failures, "a mission")
     pp = config.planner
     cp = config.controller
     rp0 = route if route is not None else prepare_route(config, world, seed)

@@ -284,13 +284,13 @@ def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: flo
     if kind == "two_opposing":
         rate_pts = _spinup_points(eq, pts[0], vp, cp, cp.spinup, form, horizon)
     elif kind == "two_adjacent":
-        rate_pts = _scaled_spinup_points(eq, pts[0], vp, cp, w, form, horizon)
+        rate_pts = _spinup_points(eq, pts[0], vp, cp, w, form, horizon, level=False)
         mq = solve_equilibrium(case, vp, 1.0 / eq.lam)
         mp = [_point_from_equilibrium(mq, vp, cp, w, form, horizon)]
         mirror = CaseDesign(case, M, c, state_indices(case), names, mp,
                             thrust_margin(mp[-1], vp),
-                            rate_points=_scaled_spinup_points(mq, mp[0], vp, cp, w, form,
-                                                              horizon))
+                            rate_points=_spinup_points(mq, mp[0], vp, cp, w, form, horizon,
+                                                       level=False))
         return CaseDesign(case, M, c, state_indices(case), names, pts,
                           thrust_margin(pts[-1], vp), rate_points=rate_pts, mirror=mirror)
     return CaseDesign(case, M, c, state_indices(case), names, pts, thrust_margin(pts[-1], vp),
@@ -298,43 +298,29 @@ def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: flo
 
 
 def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, horizon,
-                   samples: int = 8) -> List[DesignPoint]:
-    """LQR gains along the level spin-up of the two-opposing case.
+                   samples: int = 8, level: bool = True) -> List[DesignPoint]:
+    """LQR gains along the spin-up, scheduled on the measured |r|.
 
-    At yaw rate r < r_bar the level attitude (n = e3, w = (0, 0, r), the
-    equilibrium rotor speeds) is not an equilibrium (r still accelerates),
-    but r changes slowly (time constant Jzz / gamma = 2 s) against the
-    attitude modes, so each frozen instant is linearised (autodiff, no
-    equilibrium check) and given its own LQR gain.  At small r, roll is
-    reached only through the rotors' gyroscopic coupling, which these
-    linearisations contain and the equilibrium design does not.  At r = 0
-    exactly the horizontal angular momentum is conserved (p + 5.8 n_x for
-    the default vehicle) and the pair is not stabilisable, so the schedule
-    starts at 10 % of r_bar and holds that gain below it.
+    ``level`` (two opposing lost): at yaw rate r < r_bar the level attitude
+    (n = e3, w = (0, 0, r), the equilibrium rotor speeds) is not an
+    equilibrium (r still accelerates), but r changes slowly (time constant
+    Jzz / gamma = 2 s) against the attitude modes, so each frozen instant is
+    linearised (autodiff, no equilibrium check) and given its own LQR gain.
+    At small r, roll is reached only through the rotors' gyroscopic coupling,
+    which these linearisations contain and the equilibrium design does not.
+    At r = 0 exactly the horizontal angular momentum is conserved (p + 5.8 n_x
+    for the default vehicle) and the pair is not stabilisable, so the
+    schedule starts at 10 % of r_bar and holds that gain below it.
+
+    Not ``level`` (two adjacent lost): the frozen instants are the rates
+    s w_bar (s from 0.1 to 1) with the final reduced attitude n_bar.
     """
     out = []
     r_bar = abs(eq.omega_body[2])
     sign = np.sign(eq.omega_body[2])
-    for r in np.linspace(0.1 * r_bar, r_bar, samples)[:-1]:
-        pseudo = dc.replace(eq, omega_body=np.array([0.0, 0.0, sign * r]))
-        lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
-        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(cp))
-        out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(r),
-                              w_bar=pseudo.omega_body))
-    out.append(dc.replace(final, r=float(r_bar)))
-    return out
-
-
-def _scaled_spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, horizon,
-                          samples: int = 8) -> List[DesignPoint]:
-    """LQR gains along the spin-up of the two-adjacent case: frozen-time
-    linearisations (not equilibria) at the rates ``s w_bar`` (s from 0.1 to
-    1) with the final reduced attitude n_bar, scheduled on the measured
-    |r| (as :func:`_spinup_points`)."""
-    out = []
-    r_bar = abs(eq.omega_body[2])
     for s in np.linspace(0.1, 1.0, samples)[:-1]:
-        pseudo = dc.replace(eq, omega_body=s * eq.omega_body)
+        w = np.array([0.0, 0.0, sign * s * r_bar]) if level else s * eq.omega_body
+        pseudo = dc.replace(eq, omega_body=w)
         lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
         K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(cp))
         out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(s * r_bar),

@@ -10,6 +10,17 @@ import numpy as np
 from ..planning.world import densify
 
 
+def waypoints_left(leg_waypoints, index: int, prefix: int = 0) -> np.ndarray:
+    """The plan's waypoints [x, y] [m] still to fly when a plan leg is
+    interrupted: the leg's own list (``leg_waypoints`` (N, 2)) from the one
+    it is heading for (``index``), less the first ``prefix`` entries that
+    are not the plan's (the way back to it after a hold).  Taken from the
+    leg itself: an index into another list skips a waypoint (case 35 of the
+    mover study cut a corner into a pillar that way)."""
+    w = np.asarray(leg_waypoints, float).reshape(-1, 2)
+    return w[min(max(int(index), int(prefix)), len(w) - 1):]
+
+
 class Guard:
     """Sensing and obstacle replanning along the mission (worlds with
     moving obstacles): the flight is simulated in chunks of
@@ -303,6 +314,7 @@ class Guard:
         t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
         t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
         t_resumed = -np.inf  # the last resume [s]
+        prefix = 0  # 1: the plan leg flying now starts with the way back to the plan
         decided = False  # the transition's hold point chosen (flown)
         if hold:
             mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
@@ -375,7 +387,7 @@ class Guard:
                 # mover_time_tolerance (against flip-flopping).
                 if t - t_resumed < 1.0:
                     t_resume = t + pp.mover_time_tolerance
-                wps = wps[min(fl.view.waypoint_index(), len(wps) - 1):]
+                wps = waypoints_left(fl.waypoints[:, 0:2], fl.view.waypoint_index(), prefix)
                 segments.append((label, *fl.trajectory()))
                 target, mode, t_hold, t_block = xy, "hold", t, t
                 if flown_on():
@@ -432,7 +444,8 @@ class Guard:
             if len(plan) and t >= t_resume and \
                     not self.resume_blocked(preds, xy, plan, k, t, delta):
                 p0 = plan[k, 1:3]
-                back = wps if np.hypot(*(p0 - xy)) <= delta else np.vstack([p0[None, :], wps])
+                near = np.hypot(*(p0 - xy)) <= delta
+                back = wps if near else np.vstack([p0[None, :], wps])
                 new = None
                 # The way back, flown ahead and checked (also past the budget:
                 # the way back from an evasion is where the straight model
@@ -446,6 +459,7 @@ class Guard:
                 segments.append(("hold (mover)", *fl.trajectory()))
                 until = lengthen(until, t)
                 fl, mode = (new if new is not None else leg(back, False, cur, t)), "plan"
+                prefix = 0 if near else 1
                 self.info["obstacle_resumes"].append(round(float(t), 3))
                 t_resumed = t
                 continue
@@ -467,7 +481,7 @@ class Guard:
             f = rp.result.flight()
             plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
                 np.zeros((0, 4))
-            k, mode = 0, "plan"
+            k, mode, prefix = 0, "plan", 0
             until = lengthen(until, t)
             if not failures and len(f):  # after the loss: time for the new plan
                 until = max(until, t + 2.0 * (f[-1, 0] - f[0, 0]) + 20.0)

@@ -181,3 +181,18 @@ def test_the_static_strike_rerun_in_the_planning_docs_is_the_data():
     for r in rows:
         if r["outcome"] != "reached_goal":
             assert r["command"].replace("rotorloss mission ", "") in doc.replace("\n  ", " ")
+
+
+def test_waypoints_left_after_a_resume_skip_none_of_the_plan():
+    """Blocked again on the way back to the plan, the waypoints still to fly
+    come from the leg's own list: the way-back point is dropped, and no plan
+    waypoint is skipped (case 35 of the mover study skipped one and cut a
+    corner into a pillar)."""
+    from rotorloss_drake.mission.guard import waypoints_left
+    plan = np.array([[1.64, 7.43], [2.6, 7.26], [3.39, 7.8]])
+    back = np.vstack([[1.08, 6.72], plan])  # the way back, then the plan
+    np.testing.assert_array_equal(waypoints_left(back, 0, prefix=1), plan)
+    np.testing.assert_array_equal(waypoints_left(back, 1, prefix=1), plan)
+    np.testing.assert_array_equal(waypoints_left(back, 2, prefix=1), plan[1:])
+    np.testing.assert_array_equal(waypoints_left(plan, 1), plan[1:])
+    np.testing.assert_array_equal(waypoints_left(plan, 7), plan[-1:])

@@ -253,7 +253,8 @@ class Guard:
             return None
         self.info["obstacle_replans"].append({
             "time": round(float(t), 3), "success": rp.result.success,
-            "nodes": rp.result.tree.n, "pruned": pruned, "guides": len(guides),
+            "nodes": rp.result.tree.n, "iterations": rp.result.iterations,
+            "edges_simulated": rp.result.edges_simulated, "pruned": pruned, "guides": len(guides),
             "root_matches_converged_hover": steer.last_match["matched"],
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
             "path": rp.result.waypoints.tolist() if rp.result.success else []})

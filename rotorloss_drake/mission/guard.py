@@ -244,7 +244,8 @@ class Guard:
             for m in margins:
                 rp = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=seed,
                                root=root, guides=guides, predictions=preds,
-                               start_time=float(t), progress=progress, margin=m)
+                               start_time=float(t), progress=progress, margin=m,
+                               flight_budget=pp.mover_plan_flights)
                 if rp.result.success:
                     break
         except ValueError as e:  # e.g. the vehicle is inside a pillar's clearance

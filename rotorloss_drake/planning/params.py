@@ -139,9 +139,13 @@ class PlannerParams:
     # by at most this much in all [s]; a vehicle still held when the limit
     # comes ends the mission as no_path (it holds safely, blocked).
     max_blocked_time: float = 120.0
-    # Wall-time budget of one obstacle replan [s] (a root that is not the
-    # converged hover makes every FLY a simulation).
-    mover_plan_time: float = 2.0
+    # Budget of one obstacle replan: FLYs simulated afresh [-] (a root that
+    # is not the converged hover makes every FLY a simulation, ~0.2 s each
+    # on this machine; reused library flights are not counted), so that a
+    # mission flies the same on an idle or a loaded machine; and a wall-time
+    # cap [s] that binds only on a very slow machine.
+    mover_plan_flights: int = 10
+    mover_plan_time: float = 20.0
     # Flown candidates (docs/planning.md, "Flown manoeuvres"): every hold,
     # evasion and resume among movers is chosen among up to this many
     # candidates, each flown ahead by the closed loop from the current full
@@ -229,6 +233,8 @@ class PlannerParams:
         check_number("planner.mover_unseen_growth", self.mover_unseen_growth, 0.0, 10.0)
         check_number("planner.max_obstacle_replans", self.max_obstacle_replans, 0, 1000,
                      integer=True)
+        check_number("planner.mover_plan_flights", self.mover_plan_flights, 1,
+                     MAX_PLAN_ITERATIONS, integer=True)
         check_number("planner.evade_speed", self.evade_speed, 0.0, 100.0, lo_open=True,
                      unit="m/s")
         check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")

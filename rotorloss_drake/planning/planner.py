@@ -160,7 +160,8 @@ def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
 def plan_case(config: Config, world: World, failed=(), start=None, goal=None, seed=None,
               root=None, tree=None, progress=None, guides=None,
               margin: float | None = None, predictions=None,
-              start_time: float | None = None) -> CasePlan:
+              start_time: float | None = None,
+              flight_budget: int | None = None) -> CasePlan:
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
     NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
     ``planner.clearance_margin``) beyond the hull; ``seed`` (default
@@ -168,7 +169,10 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     root's mission time) the edges are checked, time-aware, against the
     predicted movers ``predictions`` too (the case's delta +
     ``planner.mover_margin`` beyond the hull, ``planner.mover_time_tolerance``
-    s either side).  Raises WorldError for a bad start/goal."""
+    s either side).  ``flight_budget``: at most this many FLYs simulated
+    afresh (reused library flights are not counted), a budget that does
+    not depend on the machine's load.  Raises WorldError for a bad
+    start/goal."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
@@ -187,8 +191,15 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
         free = moving_edge_checker(free, list(predictions or []), radius,
                                    st.delta + pp.mover_margin, pp.mover_time_tolerance,
                                    pp.check_interval)
+    exhausted = None
+    if flight_budget is not None:
+        first = st.simulated_calls
+
+        def exhausted():
+            return st.simulated_calls - first >= flight_budget
     res = plan(start, root, goal, st, sampler(world, radius, guides, pp.guide_bias), free,
-               settings, tree=tree, progress=progress, start_time=start_time)
+               settings, tree=tree, progress=progress, start_time=start_time,
+               exhausted=exhausted)
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
 
 

@@ -171,7 +171,8 @@ def extend(v_xy, u_xy, step):
 def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
          edge_free: Callable, settings: PlannerSettings, tree: Optional[Tree] = None,
          progress: Optional[Callable] = None,
-         start_time: Optional[float] = None) -> PlanResult:
+         start_time: Optional[float] = None,
+         exhausted: Optional[Callable[[], bool]] = None) -> PlanResult:
     """RRT_FLY from ``start`` to ``goal``; RRT* when ``settings.rrt_star``.
 
     ``tree``: continue from an existing (repaired) tree whose root is the
@@ -179,6 +180,9 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
     ``start_time`` [s]: the root's time; edges are then checked by
     ``edge_free(result, t_parent)`` (time-aware).  RRT*'s rewiring moves a
     subtree's times without re-checking it: use plain RRT_FLY there.
+    ``exhausted()``: True ends the search (a budget of the steering
+    function's own work, e.g. its simulated flights: the same result on an
+    idle or a loaded machine, unlike ``settings.max_time``).
     """
     s = settings
     rng = np.random.default_rng(s.seed)
@@ -206,7 +210,7 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
     for it in range(1, s.max_iterations + 1):
         if progress:
             progress(it, s.max_iterations)
-        if time.perf_counter() - t_start > s.max_time:
+        if time.perf_counter() - t_start > s.max_time or (exhausted is not None and exhausted()):
             it -= 1
             break
         if best_goal is not None and (not s.rrt_star or extra_left <= 0):
@@ -266,7 +270,9 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
             extra_left -= 1
     elapsed = time.perf_counter() - t_start
     if best_goal is None:
-        why = ("wall-time budget" if elapsed > s.max_time else "iteration budget")
+        why = ("wall-time budget" if elapsed > s.max_time else
+               "steering budget" if exhausted is not None and exhausted() else
+               "iteration budget")
         return PlanResult(False, f"no path within budget ({why}: {it} iterations, "
                                  f"{elapsed:.1f} s, {tree.n} nodes)", [], tree, it, simulated,
                           rejected, elapsed)

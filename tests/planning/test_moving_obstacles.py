@@ -382,13 +382,7 @@ def test_evasion_prefers_a_buffer_beyond_the_margin():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("remember", [
-    pytest.param(False, marks=pytest.mark.xfail(strict=False, reason=(
-        "issue 21 finding (docs/planning.md, 'Session 8'): without the out-of-sight memory "
-        "(the default) the one-rotor vehicle strikes the returning shuttle at 52.89 s when "
-        "the machine is loaded, and keeps clear when it is idle: the obstacle replans' "
-        "wall-time budget (planner.mover_plan_time) makes the outcome depend on the load"))),
-    True])
+@pytest.mark.parametrize("remember", [False, True])
 def test_a_mover_reversing_outside_the_sensing_range_causes_no_strike(remember):
     """Issue 21: a shuttle crosses the route, turns back where the vehicle
     cannot see it (4.3 m from the route's nearest point, beyond the 3 m

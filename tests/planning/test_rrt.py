@@ -64,6 +64,33 @@ def test_unreachable_goal_ends_with_no_path_within_budget():
     assert not r.success and "wall-time budget" in r.message
 
 
+def test_a_steering_budget_ends_the_search_at_the_same_point_whatever_the_load():
+    """``exhausted`` (the mission's obstacle replans: FLYs simulated
+    afresh) stops the search after the same work on any machine."""
+    ring = [[8 + 1.6 * math.cos(a), 8 + 1.6 * math.sin(a), 0.9]
+            for a in np.linspace(0, 2 * math.pi, 10, endpoint=False)]
+    w = World(pillars=ring, start=[1.0, 1.0], goal=[8.0, 8.0])
+    calls = []
+
+    def steer(payload, target):
+        calls.append(1)
+        return fake_steer(payload, target)
+
+    def sample(rng):
+        return rng.uniform([0.0, 0.0], [12.0, 12.0])
+    runs = []
+    for _ in range(2):
+        calls.clear()
+        r = plan(np.array(w.start), np.array(w.start), np.array(w.goal), steer, sample,
+                 lambda r: w.segment_free(r.trajectory[:, 1:4], RADIUS),
+                 PlannerSettings(seed=5, max_iterations=10 ** 6),
+                 exhausted=lambda: len(calls) >= 25)
+        runs.append(r)
+        assert not r.success and "steering budget" in r.message
+        assert len(calls) == 25 and r.edges_simulated == 25
+    assert runs[0].tree.n == runs[1].tree.n
+
+
 def test_rrt_star_is_not_longer_than_rrt_on_average():
     w = load_world()
     plain = [_run(w, s).path_length_m for s in range(8)]

@@ -12,6 +12,7 @@ HELP = ("The whole mission: fly the route on four rotors; at --failure-time the 
         f"{MAX_FAILURE_TIME:g} s; planner.rrt.max_iterations <= {MAX_PLAN_ITERATIONS}, "
         f"planner.rrt.max_time <= {MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss mission --failed 4 --failure-time 15 --seed 0 --json"
+ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.core.ON_LOSS
 
 
 def add_arguments(p):
@@ -21,7 +22,18 @@ def add_arguments(p):
                    type=number(0.0, MAX_FAILURE_TIME, unit="s"), default=None, metavar="T",
                    help=f"time of each failure [s], 0-{MAX_FAILURE_TIME:g} (default 15); one per "
                         "--failed, in increasing order")
-    p.add_argument("--world", metavar="FILE", default=None, help="world YAML")
+    p.add_argument("--world", metavar="FILE", default=None,
+                   help="world YAML, or the name of a packaged world (default, field_a, "
+                        "field_b, movers, racks, warehouse)")
+    p.add_argument("--route", metavar="FILE", default=None,
+                   help="inspection route: a YAML list of [x, y] points [m] visited in order "
+                        "between start and goal, RRT_FLY planning each leg (replaces the "
+                        "world's inspection points)")
+    p.add_argument("--on-loss", choices=ON_LOSS_CHOICES, default=None,
+                   help="after a loss: 'station' returns to the world's station (the default "
+                        "when it has one), 'goal' goes to the goal (the default otherwise), "
+                        "'continue' finishes the inspection route, 'land' lands at the "
+                        "nearest clear spot; three lost rotors always land")
     p.add_argument("--seed", type=seed_type(), default=None,
                    help="seed of the planner (>= 0; default: planner.rrt.seed of --config, 0)")
     p.add_argument("--plot", metavar="FILE", default=None,
@@ -70,7 +82,16 @@ def check(args, config, outputs):
     args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.failures = failures_from_args(args.failed, args.failure_time)
     world = args.world_data = load_world(args.world)
+    if args.route is not None:
+        from ..planning.world import load_route
+        world.inspection = load_route(args.route)
+        world.route = []
     world.validate(config.vehicle.radius)
+    from ..mission.core import resolve_on_loss
+    try:
+        args.on_loss = resolve_on_loss(world, args.on_loss)
+    except ValueError as e:
+        raise ValueError(f"--on-loss {args.on_loss}: {e}") from None
     if args.plot is not None:
         args.plot_target = outputs.file("--plot", args.plot, image=True)
         args.plot = args.plot_target.final  # with .png added to a name without suffix
@@ -85,7 +106,7 @@ def run(args, config, outputs):
     world, failures = args.world_data, args.failures
     from .progress import progress_bar
     with progress_bar("replanning", config.planner.rrt.max_iterations, args.quiet) as bar:
-        r = run_mission(config, world, failures, args.seed, progress=bar)
+        r = run_mission(config, world, failures, args.seed, progress=bar, on_loss=args.on_loss)
     flight = r.flight()
     out = {
         "success": r.success,
@@ -102,7 +123,9 @@ def run(args, config, outputs):
                   "goal": world.goal, "altitude": world.altitude,
                   "moving_obstacles": world.moving_obstacles,
                   "sensing_range": world.sensing_range,
-                  **({"boxes": world.boxes} if world.boxes else {})},
+                  **({"boxes": world.boxes} if world.boxes else {}),
+                  **({"inspection": world.inspection} if world.inspection else {}),
+                  **({"station": world.station} if world.station else {})},
         "seed": args.seed,
     }
     out.update({k: v for k, v in r.info.items()})
@@ -117,11 +140,16 @@ def run(args, config, outputs):
                         path if path else None, None, r.info.get("delta_m")))
     if args.plot:
         from ..plotting.planning_figures import plot_mission
-        colours = ["tab:blue", "tab:orange", "tab:green"]
-        segs = [(x[0:2].T, label, colours[i % 3]) for i, (label, t, x) in enumerate(r.segments)]
+        colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:olive"]
+        order = list(dict.fromkeys(label for label, _, _ in r.segments))  # one colour a label
+        segs = [(x[0:2].T, label, colours[order.index(label) % len(colours)])
+                for label, t, x in r.segments]
+        where = {"station": "the station", "goal": "the goal", "continue": "the route's end",
+                 "land": "a landing spot"}[r.info.get("on_loss", "goal")]
         plot_mission(world, segs, outputs.stage(args.plot_target),
                      f"Mission: rotors {','.join(map(str, r.lost))} lost at "
-                     f"{r.failure_time:g} s -> {r.outcome}")
+                     f"{r.failure_time:g} s -> {r.outcome} (on loss: {where})",
+                     route=r.info.get("route"))
         out["files"] = [args.plot]
     return out
 
@@ -141,6 +169,16 @@ def format_human(r):
                      f"{n_obs} obstacle replan(s), {r.get('evasions', 0)} evasion(s), "
                      f"{len(r.get('obstacle_resumes') or [])} resume(s), "
                      f"{r.get('blocked_time_s', 0.0):.1f} s held")
+    if r.get("inspection_visits"):
+        v = r["inspection_visits"]
+        done = [e for e in v if e["time_s"] is not None]
+        lines.append(f"inspection: {len(done)} of {len(v)} points visited"
+                     + (" (" + ", ".join(f"{e['point']} at {e['time_s']:.1f} s" for e in done)
+                        + ")" if done else ""))
+    if r.get("on_loss"):
+        tg = r.get("loss_targets") or []
+        lines.append(f"after the loss: {r['on_loss']}"
+                     + (" -> " + " -> ".join(f"({p[0]:g}, {p[1]:g})" for p in tg) if tg else ""))
     if r.get("strike_time_s") is not None:
         lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
     if "touchdown_speed_m_s" in r:

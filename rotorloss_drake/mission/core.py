@@ -47,8 +47,35 @@ from ..planning.world import World, densify
 from ..run import resample
 from .guard import Guard
 from .phases import hold_point, land_phase, landing_spot, route_phase
-from .route import RoutePlan, prepare_route, yaw_offset
+from .route import RoutePlan, leg_tolerance, prepare_route, visits, yaw_offset
 from .strikes import first_strike, moving_clearance
+
+
+# What a damaged vehicle does (``mission --on-loss``): return to the world's
+# station, go on to the goal, finish the inspection route, or land nearby.
+ON_LOSS = ("station", "goal", "continue", "land")
+# A plan flown after the loss has LOSS_TIME_FACTOR x its planned duration +
+# LOSS_TIME_SLACK_S [s] before the mission gives up on it (no_path).
+LOSS_TIME_FACTOR = 2.0
+LOSS_TIME_SLACK_S = 20.0
+# Random stream of the planner seeds of the legs after the first [-].
+LOSS_LEG_STREAM = 31
+
+
+def loss_targets(on_loss: str, world: World, seen) -> list:
+    """The points [x, y] [m] the damaged vehicle flies to in turn:
+    ``station`` the station, ``goal`` the goal, ``continue`` the inspection
+    points not visited before the loss (``seen``: their visit times, None
+    for not yet) and then the goal; ``land``: none here (the landing spot
+    is chosen where the vehicle holds)."""
+    if on_loss == "station":
+        return [np.asarray(world.station, float)]
+    if on_loss == "goal":
+        return [np.asarray(world.goal, float)]
+    if on_loss == "continue":
+        rest = [np.asarray(p, float) for p, v in zip(world.inspection, seen) if v is None]
+        return rest + [np.asarray(world.goal, float)]
+    return []
 
 
 @dc.dataclass
@@ -69,14 +96,32 @@ class MissionResult:
         order = np.argsort(t, kind="stable")
         return resample(t[order], x[0:3, order], dt)
 
+def resolve_on_loss(world: World, on_loss: str | None) -> str:
+    """What a damaged vehicle does (:data:`ON_LOSS`): ``on_loss``, or by
+    default ``station`` when the world has one, else ``goal``.  Raises
+    ValueError naming the bad value."""
+    if on_loss is None:
+        return "station" if world.station else "goal"
+    if on_loss not in ON_LOSS:
+        raise ValueError(f"on_loss = {on_loss!r}: must be one of {', '.join(ON_LOSS)}")
+    if on_loss == "station" and not world.station:
+        raise ValueError(f"on_loss = 'station': world {world.name!r} has no station "
+                         "(add station: [x, y] to the world file)")
+    return on_loss
+
+
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
-                progress=None, route: RoutePlan | None = None) -> MissionResult:
+                progress=None, route: RoutePlan | None = None,
+                on_loss: str | None = None) -> MissionResult:
     """The whole mission (see the module docstring).  ``route``: a
     :func:`prepare_route` result for this world and seed, to reuse;
-    ``seed`` defaults to ``planner.rrt.seed``."""
+    ``seed`` defaults to ``planner.rrt.seed``; ``on_loss``: where the
+    damaged vehicle goes (:func:`resolve_on_loss`; three lost rotors always
+    land)."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
+    on_loss = resolve_on_loss(world, on_loss)
     if not failures:
         raise ValueError("a mission needs at least one failure (--failed)")
     lost = set()
@@ -110,16 +155,37 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         segments = []
         x0 = np.array(dynamics.hover_state(config.vehicle,
                                            (route[0][0], route[0][1], world.altitude)))
-        end, t_now, why = watch.fly((), NodeState(x0, x0[0:6].copy()), 0.0, route,
-                                    np.column_stack([rp0.t, rp0.x[0:3].T]), pp.min_delta, t_end,
-                                    segments, "route (four rotors) and failure",
-                                    failures=failures, t_fail=t_fail, yaw=yaw_offset(config),
-                                    stop_at_goal=False, progress=progress)
+        # Leg by leg (one leg without inspection points): an obstacle replan
+        # goes to the leg's end, so no inspection point is skipped.
+        end, t_now, why = NodeState(x0, x0[0:6].copy()), 0.0, None
+        flown_free = np.column_stack([rp0.t, rp0.x[0:3].T])
+        first = 0
+        for j, last_i in enumerate(rp0.leg_ends):
+            final = j == len(rp0.leg_ends) - 1
+            t_leg = 0.0 if j == 0 else (rp0.leg_times[j - 1] or 0.0)
+            watch.goal = route[last_i]
+            end, t_now, why = watch.fly((), end, t_now, route[first:last_i + 1],
+                                        flown_free[flown_free[:, 0] >= t_leg], pp.min_delta,
+                                        t_end, segments, "route (four rotors) and failure",
+                                        failures=failures, t_fail=t_fail,
+                                        yaw=yaw_offset(config), stop_at_goal=not final,
+                                        progress=progress)
+            # On to the next leg only while the failure has not come (a leg
+            # ended by arriving after it leaves the rest to phase B).
+            if why != "arrived" or final or t_now >= t_fail:
+                break
+            first = last_i
         tA = np.concatenate([sg[1] for sg in segments])
         xA = np.concatenate([sg[2] for sg in segments], axis=1)
         o = np.argsort(tA, kind="stable")
         tA, xA = tA[o], xA[:, o]
         flags = {"crashed": why == "ground contact", "done": why == "arrived"}
+    tol = leg_tolerance(config)
+    points = np.asarray(world.inspection, float).reshape(-1, 2)
+    seen = visits(points, tA, xA, tol)
+    seen = [v if v is not None and v <= t_fail else None for v in seen]
+    info["on_loss"] = "land" if lost.kind == "three" else on_loss
+    info["inspection_visits"] = [{"point": i, "time_s": v} for i, v in enumerate(seen)]
     i0 = int(np.searchsorted(tA, t_fail))
     if i0 < len(tA):
         w = (tA >= t_fail) & (tA <= t_fail + 3.0)
@@ -136,9 +202,10 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info["predicted_clearance_m"] = pred if pred is None or np.isfinite(pred) else None
     replan_time = 0.0
 
-    def goal_error(node) -> float:
-        """Distance of the vehicle from the goal [m]."""
-        return float(np.linalg.norm(node.x[0:3] - np.array([*world.goal, world.altitude])))
+    def goal_error(node, target=None) -> float:
+        """Distance of the vehicle from ``target`` (default the goal) [m]."""
+        target = world.goal if target is None else target
+        return float(np.linalg.norm(node.x[0:3] - np.array([*target, world.altitude])))
 
     def finish(outcome, **extra):
         allx = np.concatenate([s[2] for s in segments], axis=1)
@@ -163,6 +230,12 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             info["flown_budget_used"] = watch.flown_count >= pp.flown_budget
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
+        if len(world.inspection):
+            tt = np.concatenate([s[1] for s in segments])
+            o = np.argsort(tt, kind="stable")
+            done = visits(np.asarray(world.inspection, float), tt[o], allx[:, o],
+                          leg_tolerance(config))
+            info["inspection_visits"] = [{"point": i, "time_s": v} for i, v in enumerate(done)]
         info["collision"] = hit
         info["strike_time_s"] = t_hit
         info["strike_with"] = what
@@ -194,91 +267,148 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
         return finish("landed")
 
-    # Phase B: replan from the current (spinning) state, repairing the tree.
+    legs = []  # after the loss: one record per target planned for
+    info["loss_legs"] = legs
+
+    def damaged_leg(j, node, t_cur, target, center):
+        """RRT_FLY for the damaged case from the full state ``node`` at
+        ``t_cur`` [s] to ``target`` [x, y] (the first leg repairs the healthy
+        tree), then the plan flown (guarded among movers).  ``center``: the
+        set-point the vehicle holds about.  Returns (status: "arrived",
+        "crashed", "no_path" or "no_path:<note>", end NodeState, time [s],
+        the set-point it ends about)."""
+        nonlocal replan_time
+        t0 = time.perf_counter()
+        guides, preds, tree = np.zeros((0, 2)), None, healthy_tree if j == 0 else None
+        if watch is not None:  # the movers known now, and the latest tree
+            preds = watch.sense(node.x[0:2], t_cur)
+            if j == 0:
+                tree = None if watch.tree is None else \
+                    dc.replace(watch.tree, valid=list(watch.tree.valid))
+        if tree is not None:
+            guides, pruned = prune_tree(tree, world, radius, steer.delta + pp.clearance_margin,
+                                        pp.check_interval, sweeps=preds or ())
+            if j == 0:
+                info["tree_repair"] = {"healthy_nodes": tree.n, "pruned": pruned,
+                                       "reused_as_guides": len(guides)}
+        # The vehicle has settled where it held: if its state is the case's
+        # converged hover (up to yaw), reused flights apply from the root.
+        root = steer.as_library_node(node, center)
+        if j == 0:
+            info["root_matches_converged_hover"] = steer.last_match
+        leg_seed = seed if j == 0 else \
+            int(np.random.default_rng([seed, LOSS_LEG_STREAM, j]).integers(0, 2 ** 31))
+        timed = {} if watch is None else {"predictions": preds, "start_time": t_cur}
+        try:
+            rp = plan_case(config, world, lost.failed, start=node.x[0:2].copy(),
+                           goal=np.asarray(target, float), seed=leg_seed, root=root,
+                           progress=progress, guides=guides, **timed)
+        except ValueError as e:
+            legs.append({"target": [float(v) for v in target], "success": False,
+                         "message": str(e)})
+            return "no_path:" + str(e), node, t_cur, center
+        if watch is not None:
+            watch.tree = rp.result.tree
+        replan_time += time.perf_counter() - t0
+        legs.append({"target": [float(v) for v in target], "success": rp.result.success,
+                     "nodes": rp.result.tree.n, "message": rp.result.message})
+        if j == 0:
+            info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
+                         "delta_m": rp.steer.delta,
+                         "replan_path": rp.result.waypoints.tolist()})
+        if not rp.result.success:
+            if watch is None:
+                return "no_path", node, t_cur, center
+            # Among movers the hold is not safe by itself: keep guarding it
+            # (evading, and replanning as the movers move) until the time limit.
+            e_end, t_e, why = watch.fly(lost.failed, node, t_cur, center[None, :],
+                                        np.zeros((0, 4)), rp.steer.delta, t_cur, segments,
+                                        "hold (no path)", progress=progress, hold=True)
+            if why == "ground contact":
+                flags["ground"] = float(t_e)
+                return "crashed", e_end, t_e, center
+            if why == "arrived":  # an obstacle replan from the hold reached the target
+                return "arrived", e_end, t_e, np.asarray(target, float)
+            return "no_path", e_end, t_e, center
+        fl = rp.result.flight()
+        if len(fl) < 2:  # the vehicle already holds within the target's tolerance
+            legs[-1]["note"] = "held there: the target within the tolerance"
+            return "arrived", node, t_cur, center
+        wps = waypoint_targets(rp)
+        until = t_cur + LOSS_TIME_FACTOR * (fl[-1, 0] - fl[0, 0]) + LOSS_TIME_SLACK_S
+        if watch is not None:
+            n0 = len(segments)
+            e_end, t_e, why = watch.fly(
+                lost.failed, node, t_cur, wps,
+                np.column_stack([fl[:, 0] - fl[0, 0] + t_cur, fl[:, 1:4]]), rp.steer.delta,
+                until, segments, "replanned path (rotors lost)", progress=progress)
+            info["segments_after_loss"] = info.get("segments_after_loss", 0) + len(segments) - n0
+            if why == "ground contact":
+                flags["ground"] = float(t_e)
+                return "crashed", e_end, t_e, center
+            if why == "blocked":
+                return ("no_path:held for movers until the time limit "
+                        "(planner.max_blocked_time used up)"), e_end, t_e, center
+            if why != "arrived":  # nothing struck: the time limit came first
+                return ("no_path:the time limit came before the target (flying its plan)",
+                        e_end, t_e, center)
+            return "arrived", e_end, t_e, wps[-1]
+        ex = execute(config, world, lost.failed, node, wps, rp.steer.delta,
+                     duration=until - t_cur, t0=t_cur)
+        segments.append(("replanned path (rotors lost)", ex.t, ex.x))
+        if ex.crashed:
+            flags["ground"] = float(ex.t[-1])
+            return "crashed", ex.end, float(ex.t[-1]), center
+        if not ex.reached_goal:  # nothing struck: the time limit came first
+            return ("no_path:the time limit came before the target (flying its plan)", ex.end,
+                    float(ex.t[-1]), center)
+        return "arrived", ex.end, float(ex.t[-1]), wps[-1]
+
+    # Phase B: replan from the current (spinning) state, repairing the tree,
+    # to each target of the on-loss choice in turn.
+    targets = loss_targets(on_loss, world, seen)
+    if on_loss == "land":
+        spot, spot_clear = landing_spot(world, end.x[0:2], radius, pp.land_clearance,
+                                        pp.land_search_radius)
+        info["landing_target"] = spot.tolist()
+        info["landing_target_clearance_m"] = spot_clear
+        targets = [] if np.hypot(*(spot - hold_point(tA, xA))) <= pp.min_delta else [spot]
+    info["loss_targets"] = [[round(float(v), 3) for v in p] for p in targets]
     # The damaged case's FLY calibration (delta, T, reusable flights) is a
     # one-off design step, like its LQR synthesis: done before the clock.
     tc = time.perf_counter()
     steer = steer_for(config, lost.failed, world.altitude)
     info["calibration_time_s"] = time.perf_counter() - tc
-    t0 = time.perf_counter()
-    guides = np.zeros((0, 2))
-    preds = None
-    if watch is not None:  # the movers known now, and the latest tree
-        preds = watch.sense(end.x[0:2], t_now)
-        healthy_tree = None if watch.tree is None else \
-            dc.replace(watch.tree, valid=list(watch.tree.valid))
-    if healthy_tree is not None:
-        guides, pruned = prune_tree(healthy_tree, world, radius,
-                                    steer.delta + pp.clearance_margin, pp.check_interval,
-                                    sweeps=preds or ())
-        info["tree_repair"] = {"healthy_nodes": healthy_tree.n, "pruned": pruned,
-                               "reused_as_guides": len(guides)}
-    start_xy = end.x[0:2].copy()
     try:
-        world.check_point(start_xy, radius, "replan start")
+        world.check_point(end.x[0:2].copy(), radius, "replan start")
     except ValueError:
         return finish("crashed", note="the vehicle is inside an obstacle after the failure")
-    # The vehicle has settled where it held: if its state is the case's
-    # converged hover (up to yaw), reused flights apply from the root.
-    hold_xy = hold_point(tA, xA)
-    root = steer.as_library_node(end, hold_xy)
-    info["root_matches_converged_hover"] = steer.last_match
+    center = hold_point(tA, xA)  # where the vehicle settled (its hover's centre)
     replans.append({"time": round(float(t_now), 3), "reason": "rotor_loss"})
-    if watch is None:
-        rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
-                       progress=progress, guides=guides)
-    else:
-        rp = plan_case(config, world, lost.failed, start=start_xy, seed=seed, root=root,
-                       progress=progress, guides=guides, predictions=preds, start_time=t_now)
-        watch.tree = rp.result.tree
-    replan_time = time.perf_counter() - t0
-    info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
-                 "delta_m": rp.steer.delta, "replan_path": rp.result.waypoints.tolist()})
-    if not rp.result.success:
-        if watch is None:
-            return finish("no_path")
-        # Among movers the hold is not safe by itself: keep guarding it
-        # (evading, and replanning as the movers move) until the time limit.
-        e_end, t_e, why = watch.fly(lost.failed, end, t_now, hold_xy[None, :], np.zeros((0, 4)),
-                                    rp.steer.delta, t_now, segments, "hold (no path)",
-                                    progress=progress, hold=True)
-        if why == "ground contact":
-            flags["ground"] = float(t_e)
+    node, t_cur = end, t_now
+    for j, target in enumerate(targets):
+        if watch is not None:
+            watch.goal = np.asarray(target, float)
+        status, node, t_cur, center = damaged_leg(j, node, t_cur, target, center)
+        if status == "crashed":
             return finish("crashed")
-        if why == "arrived":
-            return finish("reached_goal", goal_error_m=goal_error(e_end))
-        return finish("no_path")
-    fl = rp.result.flight()
-    if len(fl) < 2:  # the vehicle already holds within the goal tolerance
-        return finish("reached_goal", note="the failure came at the goal: held there",
-                      goal_error_m=float(np.hypot(*(end.x[0:2] - np.asarray(world.goal)))))
-    if watch is not None:
-        n0 = len(segments)
-        e_end, t_e, why = watch.fly(
-            lost.failed, end, t_now, waypoint_targets(rp),
-            np.column_stack([fl[:, 0] - fl[0, 0] + t_now, fl[:, 1:4]]), rp.steer.delta,
-            t_now + 2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, segments,
-            "replanned path (rotors lost)", progress=progress)
-        if why == "ground contact":
-            flags["ground"] = float(t_e)
-            return finish("crashed")
-        err = goal_error(e_end)
-        info["segments_after_loss"] = len(segments) - n0
-        if why == "blocked":
-            return finish("no_path", goal_error_m=err,
-                          note="held for movers until the time limit "
-                               "(planner.max_blocked_time used up)")
-        if why != "arrived":  # nothing struck: the time limit came first
-            return finish("no_path", goal_error_m=err,
-                          note="the time limit came before the goal (flying its plan)")
-        return finish("reached_goal", goal_error_m=err)
-    ex = execute(config, world, lost.failed, end, waypoint_targets(rp), rp.steer.delta,
-                 duration=2.0 * (fl[-1, 0] - fl[0, 0]) + 20.0, t0=t_now)
-    segments.append(("replanned path (rotors lost)", ex.t, ex.x))
-    if ex.crashed:
-        flags["ground"] = float(ex.t[-1])
-        return finish("crashed")
-    if not ex.reached_goal:  # nothing struck: the time limit came first
-        return finish("no_path", goal_error_m=ex.goal_error_m,
-                      note="the time limit came before the goal (flying its plan)")
-    return finish("reached_goal", goal_error_m=ex.goal_error_m)
+        if status == "no_path" or status.startswith("no_path:"):
+            return finish("no_path", goal_error_m=goal_error(node, target),
+                          **({"note": status[8:]} if status.startswith("no_path:") else {}))
+        if status == "reached_goal":  # held there, the target within tolerance
+            return finish("reached_goal", goal_error_m=goal_error(node, targets[-1]))
+    if on_loss == "land":
+        spot = np.asarray(info["landing_target"], float)
+        tB, xB, v = land_phase(config, world, lost.failed, node, t_cur, spot)
+        segments.append(("land (rotors lost)", tB, xB))
+        if v is None:
+            return finish("crashed", note="no touchdown within the time limit")
+        speed = float(np.linalg.norm(v))
+        info["touchdown_speed_m_s"] = speed
+        info["touchdown_vertical_speed_m_s"] = float(-v[2])
+        info["landing_spot"] = xB[0:2, -1].tolist()
+        if speed > pp.safe_touchdown_speed:
+            flags["ground"] = float(tB[-1])
+            return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
+        return finish("landed")
+    return finish("reached_goal", goal_error_m=goal_error(node, targets[-1]))

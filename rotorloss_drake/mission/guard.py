@@ -37,6 +37,7 @@ class Guard:
         self.radius = config.vehicle.radius
         self.replans, self.info = replans, info
         self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
+        self.goal = None  # where obstacle replans go [x, y] [m] (None: the world's goal)
         self.n_obstacle = 0
         self.evasions = 0
         self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
@@ -243,6 +244,7 @@ class Guard:
         try:
             for m in margins:
                 rp = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=seed,
+                               goal=self.goal,
                                root=root, guides=guides, predictions=preds,
                                start_time=float(t), progress=progress, margin=m,
                                flight_budget=pp.mover_plan_flights)

@@ -55,11 +55,24 @@ def landing_spot(world: World, xy, radius: float, clearance: float, search: floa
     return c[k, 0:2].copy(), float(clear[k])
 
 
+# With position control (one rotor or two opposing lost) the landing's
+# set-point lies this far below the height at which the hull touches the
+# ground [m]: the altitude loop slows the descent to ~kp_z/kd_z x this at
+# contact instead of arriving at its full speed.
+LAND_SINK_M = 0.1
+
+
 def land_phase(config, world, lost, start: NodeState, t0, spot):
+    """Descend at ``spot`` [x, y] to ground contact.  Returns (t, x, the
+    velocity at contact [m/s] or None).  Three lost rotors (no position
+    control): the set-point far below the ground keeps the descent at
+    ``land_speed`` down to contact (the altitude loop's speed limit).
+    Otherwise the set-point is ``LAND_SINK_M`` below the touch height."""
+    from ..failure_cases import FailureCase
+    z = -100.0 if FailureCase.of(lost).kind == "three" else \
+        config.vehicle.radius - LAND_SINK_M
     d, h = build_closed_loop(config, initial_failed=lost, log="state",
-                             goal=(spot[0], spot[1], -100.0), name="mission_land")
-    # The set-point far below the ground keeps the descent at land_speed down
-    # to contact (the altitude loop's speed limit), instead of slowing to 0.
+                             goal=(spot[0], spot[1], z), name="mission_land")
     sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
     fl = advance(sim, h, t0 + config.planner.max_land_time, [ground_contact()])
     v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None

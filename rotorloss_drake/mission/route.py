@@ -66,6 +66,59 @@ def healthy_route(config: Config, world: World, seed, lateral: float, library=No
     return np.vstack([hp.start, waypoint_targets(hp)]), hp.result.tree, m, table
 
 
+def inspection_route(config: Config, world: World, seed, lateral: float, library=None):
+    """The healthy route through ``world.inspection`` (issue 25): one
+    failure-aware :func:`healthy_route` per leg, start -> point 1 -> ... ->
+    goal, each leg starting where the last one's set-points ended (its last
+    RRT_FLY node, within the goal tolerance of the point).  Planner seeds
+    per leg derived from ``seed``.  Returns (route (N, 2), the last leg's
+    tree, the least margin used [m], candidates per leg, leg ends: the
+    route index of each leg's last waypoint)."""
+    points = [np.asarray(world.start, float)] + \
+        [np.asarray(p, float) for p in world.inspection] + [np.asarray(world.goal, float)]
+    route, ends, table, margins, tree = [points[0]], [], [], [], None
+    a = points[0]
+    for i, b in enumerate(points[1:]):
+        leg_world = dc.replace(world, start=[float(a[0]), float(a[1])],
+                               goal=[float(b[0]), float(b[1])], inspection=[])
+        s = seed if i == 0 else int(np.random.default_rng([seed, 29, i]).integers(0, 2 ** 31))
+        try:
+            r, tree, m, cands = healthy_route(config, leg_world, s, lateral, library)
+        except ValueError as e:
+            to = "the goal" if i == len(points) - 2 else f"inspection point {i}"
+            raise ValueError(f"inspection leg {i} ({a[0]:g}, {a[1]:g}) -> {to} "
+                             f"({b[0]:g}, {b[1]:g}): {e}") from None
+        route.extend(r[1:])
+        ends.append(len(route) - 1)
+        table.append(cands)
+        margins.append(m)
+        a = r[-1]
+    return np.array(route, float), tree, min(margins), table, ends
+
+
+def visits(points, t, x, tolerance: float, start_index: int = 0):
+    """When the flight (t (N,) [s], x (>=2, N) [m]) first came within
+    ``tolerance`` [m] of each of ``points`` (M, 2), in order (each after the
+    one before): a list of times [s], None from the first point never
+    reached."""
+    t = np.asarray(t, float)
+    out, k = [], int(start_index)
+    for p in np.asarray(points, float).reshape(-1, 2):
+        if k is None or k >= len(t):
+            out.append(None)
+            k = None
+            continue
+        d = np.hypot(x[0, k:] - p[0], x[1, k:] - p[1])
+        hit = np.flatnonzero(d <= tolerance)
+        if len(hit) == 0:
+            out.append(None)
+            k = None
+            continue
+        k = k + int(hit[0])
+        out.append(float(t[k]))
+    return out
+
+
 @dc.dataclass
 class RoutePlan:
     """The healthy route of a mission and what is known of it before a loss."""
@@ -77,6 +130,11 @@ class RoutePlan:
     x: np.ndarray  # ... and plant states (17, N)
     # (M, 2): sample time [s] and the worst predicted clearance of a loss there [m]
     predicted: np.ndarray = dc.field(default_factory=lambda: np.zeros((0, 2)))
+    # The route index of each leg's last waypoint (one leg, the whole route,
+    # without inspection points).
+    leg_ends: list = dc.field(default_factory=list)
+    # When the route flown without failures reached each leg's end [s].
+    leg_times: list = dc.field(default_factory=list)
 
 
 def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
@@ -94,9 +152,17 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
                                                       lib.hover_flights_yaw0),
                              "lateral_m": lib.lateral_m(), "excursion_m": lib.excursion_m()}
     tree = None
+    ends = None
     if world.route:
         route = np.asarray(world.route, float)
         info["route_margin_m"] = None
+    elif world.inspection:
+        lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
+        route, tree, margin, cands, ends = inspection_route(config, world, seed, lateral, lib)
+        info["route_candidates"] = cands
+        info["healthy_plan_nodes"] = tree.n
+        info["route_margin_m"] = margin
+        info["inspection"] = [list(map(float, p)) for p in world.inspection]
     else:
         lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
         route, tree, margin, cands = healthy_route(config, world, seed, lateral, lib)
@@ -116,4 +182,15 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     info["route_reached_goal"] = free.reached_goal
     info["route_min_clearance_m"] = free.min_clearance_m
     pred = np.array([(r[0], r[2]) for r in exp["samples"]]).reshape(-1, 2)
-    return RoutePlan(route, tree, info, free.t, free.x, pred)
+    ends = [len(route) - 1] if ends is None else ends
+    times = visits(route[ends], free.t, free.x, leg_tolerance(config))
+    info["route_leg_times_s"] = times
+    return RoutePlan(route, tree, info, free.t, free.x, pred, ends, times)
+
+
+def leg_tolerance(config: Config) -> float:
+    """How close [m] the vehicle must come to an inspection point (or the
+    end of a leg) for it to count as visited: the planner's goal tolerance
+    (where the leg's last node may lie) plus ``planner.min_delta`` (where
+    the vehicle settles about that node's set-point)."""
+    return float(config.planner.rrt.goal_tolerance + config.planner.min_delta)

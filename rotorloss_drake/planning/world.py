@@ -42,8 +42,15 @@ class World:
     goal: List[float] = dc.field(default_factory=lambda: [11.0, 11.0])
     # Flight altitude [m].
     altitude: float = 3.0
-    # Route of the healthy mission [[x, y], ...]; empty = plan one.
+    # Route of the healthy mission [[x, y], ...], flown as given (the paper's
+    # "predefined trajectory"); empty = plan one with RRT_FLY.
     route: List[List[float]] = dc.field(default_factory=list)
+    # Inspection points [[x, y], ...] [m] the healthy vehicle visits in order
+    # between start and goal, RRT_FLY planning each leg (issue 25); empty: none.
+    inspection: List[List[float]] = dc.field(default_factory=list)
+    # The control station [x, y] [m] a damaged vehicle returns to
+    # (``mission --on-loss station``); empty: none.
+    station: List[float] = dc.field(default_factory=list)
     name: str = "world"
     # Moving obstacles {radius [m], speed [m/s], waypoints [[x, y], ...] [m]}
     # (rotorloss_drake.planning.movers): unknown until sensed.
@@ -103,6 +110,19 @@ class World:
                              "waypoints (or [] to plan one)")
         for i, p in enumerate(self.route):
             self.check_point(p, radius, f"world route[{i}]")
+        if not isinstance(self.inspection, (list, tuple)):
+            raise WorldError(f"world inspection = {short(self.inspection)}: need a list of "
+                             "[x, y] points (or leave it out)")
+        if self.inspection and self.route:
+            raise WorldError("world has both route (flown as given) and inspection (points "
+                             "visited with RRT_FLY legs): give one of them")
+        for i, p in enumerate(self.inspection):
+            self.check_point(p, radius, f"world inspection[{i}]")
+        if not isinstance(self.station, (list, tuple)) or len(self.station) not in (0, 2):
+            raise WorldError(f"world station = {short(self.station)}: need [x, y] (or leave "
+                             "it out)")
+        if self.station:
+            self.check_point(self.station, radius, "world station")
         check_movers(self.moving_obstacles, self.sensing_range, b, "world")
         self._movers = None
 
@@ -322,16 +342,55 @@ def _plain(v):
     return v.tolist() if isinstance(v, np.ndarray) else v
 
 
+WORLDS_DIR = os.path.dirname(DEFAULT_WORLD)
+
+
+def packaged_worlds() -> List[str]:
+    """The names of the worlds that ship with the package."""
+    return sorted(os.path.splitext(f)[0] for f in os.listdir(WORLDS_DIR) if f.endswith(".yaml"))
+
+
+def resolve_world(path):
+    """``path`` itself, or for a bare name that is not a file (``warehouse``)
+    the packaged world of that name; None: the default world."""
+    if path is None:
+        return DEFAULT_WORLD
+    p = os.fspath(path)
+    if not os.path.exists(p) and os.sep not in p and not p.endswith((".yaml", ".yml")):
+        q = os.path.join(WORLDS_DIR, p + ".yaml")
+        if os.path.exists(q):
+            return q
+        raise WorldError(f"world {one_line(p, 80)!r} is neither a file nor a packaged world "
+                         f"({', '.join(packaged_worlds())})")
+    return path
+
+
+def load_route(path) -> List[List[float]]:
+    """Inspection points from YAML: a list of [x, y] [m] (or a mapping with
+    the key ``inspection``).  Raises WorldError naming the bad entry."""
+    where = f"route file {one_line(os.fspath(path), 160)}"
+    data = read_yaml(path, "route file", WorldError)
+    if isinstance(data, dict) and set(data) == {"inspection"}:
+        data = data["inspection"]
+    if not isinstance(data, list) or not data:
+        raise WorldError(f"{where}: need a non-empty list of [x, y] points [m], got "
+                         f"{short(data)}")
+    for i, p in enumerate(data):
+        if not (isinstance(p, list) and len(p) == 2 and all(is_finite(x) for x in p)):
+            raise WorldError(f"{where}: point {i} = {short(p)}: need [x, y], 2 finite numbers")
+    return [[float(x) for x in p] for p in data]
+
+
 def load_world(path=None) -> World:
     """A world from YAML (keys: bounds, pillars, boxes, start, goal, altitude,
-    route, name, moving_obstacles, sensing_range).
+    route, inspection, station, name, moving_obstacles, sensing_range).
 
     Read by the strict reader (size cap, UTF-8, no aliases or duplicate
     keys); every key's type is checked (a list of 6 numbers for ``bounds``,
     ...).  The geometry (start, goal and route free, altitude inside the
     box) needs the vehicle radius: :meth:`World.validate`.
     """
-    path = path or DEFAULT_WORLD
+    path = resolve_world(path)
     where = f"world file {one_line(os.fspath(path), 160)}"
     data = read_yaml(path, "world file", WorldError)
     if not isinstance(data, dict) or not data:
@@ -348,7 +407,16 @@ def load_world(path=None) -> World:
         if v is not None and not (len(v) == n and all(is_finite(x) for x in v)):
             raise WorldError(f"{where} is malformed: {key} = {short(v)}: need {text}, {n} "
                              "finite numbers")
-    for key, (n, text) in {"pillars": (3, "[x, y, radius]"), "route": (2, "[x, y]")}.items():
+    if "inspection" in data and not data["inspection"]:
+        raise WorldError(f"{where} is malformed: inspection = {short(data['inspection'])}: "
+                         "need at least one [x, y] point (or leave the key out)")
+    if "station" in data and not (isinstance(data["station"], list)
+                                  and len(data["station"]) == 2
+                                  and all(is_finite(x) for x in data["station"])):
+        raise WorldError(f"{where} is malformed: station = {short(data['station'])}: need "
+                         "[x, y], 2 finite numbers")
+    for key, (n, text) in {"pillars": (3, "[x, y, radius]"), "route": (2, "[x, y]"),
+                           "inspection": (2, "[x, y]")}.items():
         for i, p in enumerate(data.get(key) or []):
             if not (len(p) == n and all(is_finite(x) for x in p)):
                 raise WorldError(f"{where} is malformed: {key}[{i}] = {short(p)}: need {text}, "
@@ -372,7 +440,7 @@ def load_world(path=None) -> World:
         data["moving_obstacles"] = [{"radius": float(m["radius"]), "speed": float(m["speed"]),
                                      "waypoints": [[float(x) for x in p] for p in m["waypoints"]]}
                                     for m in data["moving_obstacles"] or []]
-    data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route") else
+    data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route", "inspection") else
                 v if k in ("moving_obstacles", "boxes") else
                 [float(x) for x in v] if isinstance(v, list) else
                 float(v) if k in ("altitude", "sensing_range") else v) for k, v in data.items()}

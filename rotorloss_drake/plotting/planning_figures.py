@@ -1,6 +1,7 @@
 """Figs. 20-21: the explored RRT_FLY tree, the solution and the obstacles."""
 
 import matplotlib.pyplot as plt
+import numpy as np
 from matplotlib.patches import Polygon
 
 from ..planning.world import box_array, box_corners
@@ -26,11 +27,23 @@ def _finish(fig, ax, world, title, path_out):
     b = world.bounds
     ax.plot(*world.start, "o", color="tab:blue", ms=8, zorder=5, label="start")
     ax.plot(*world.goal, "*", color="tab:red", ms=14, zorder=5, label="goal")
+    if getattr(world, "station", None):
+        ax.plot(*world.station, "s", mfc="none", mec="tab:purple", mew=2.0, ms=13, zorder=5,
+                label="station")
+    for i, p in enumerate(getattr(world, "inspection", None) or []):
+        ax.plot(*p, "D", color="tab:cyan", mec="k", ms=7, zorder=5,
+                label="inspection point" if i == 0 else None)
+        ax.annotate(str(i), p, fontsize=8, xytext=(5, 5), textcoords="offset points", zorder=6)
     ax.set_xlim(b[0], b[1])
     ax.set_ylim(b[2], b[3])
     ax.set_aspect("equal")
-    ax.set(xlabel="x_E [m]", ylabel="y_E [m]", title=title)
-    ax.legend(loc="lower right", fontsize=7)
+    ax.set(xlabel="x_E [m]", ylabel="y_E [m]")
+    ax.set_title(title, fontsize=10 if len(title) > 60 else 12)
+    handles, labels = ax.get_legend_handles_labels()
+    keep = {}
+    for h_, l_ in zip(handles, labels):  # one entry per label
+        keep.setdefault(l_, h_)
+    ax.legend(list(keep.values()), list(keep), loc="lower right", fontsize=7, framealpha=0.8)
     ax.grid(alpha=0.2)
     fig.tight_layout()
     fig.savefig(path_out, dpi=120)
@@ -58,9 +71,13 @@ def plot_plan(world, tree, path, path_out, title="", flight=None):
     return _finish(fig, ax, world, title, path_out)
 
 
-def plot_mission(world, segments, path_out, title=""):
-    """The mission's flight, coloured by phase: list of (xy (N, 2), label, colour)."""
+def plot_mission(world, segments, path_out, title="", route=None):
+    """The mission's flight, coloured by phase: list of (xy (N, 2), label,
+    colour); ``route`` (M, 2): the healthy route's waypoints, drawn dotted."""
     fig, ax = _field_axes(world)
+    if route is not None and len(route) > 1:
+        r = np.asarray(route, float)
+        ax.plot(r[:, 0], r[:, 1], ":", color="0.5", lw=1.2, zorder=2, label="planned route")
     for xy, label, colour in segments:
         if len(xy):
             ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=2.0, label=label, zorder=3)

@@ -5,7 +5,12 @@ A mover is a ceiling-high cylinder of ``radius`` [m] whose axis moves at
 constant ``speed`` [m/s] along the closed polyline through its
 ``waypoints`` ([x, y] in the world frame W [m]), starting at
 ``waypoints[0]`` at t = 0 and looping (the last waypoint joins the first).
-One waypoint (or speed 0) means it stands still.
+One waypoint (or speed 0) means it stands still.  A **moving box** (a
+forklift: ``size`` [sx, sy] [m] instead of a radius) is a ceiling-high box
+whose long side ``sx`` points along the segment it drives on; it strikes
+as that box (:meth:`Mover.clearance`), while the vehicle, which cannot know
+where it will turn, predicts it as the disc that holds it in every heading
+(``radius`` = half its diagonal).
 
 The vehicle knows a mover only while the mover's surface is within the
 world's ``sensing_range`` [m] of the vehicle's centre, and then with its
@@ -36,12 +41,16 @@ import numpy as np
 class Mover:
     """One moving obstacle (see the module docstring)."""
 
-    radius: float  # [m]
+    radius: float  # [m] (a box: half its diagonal, the disc it is predicted as)
     speed: float  # [m/s]
     waypoints: np.ndarray  # (K, 2) [m]
+    size: Optional[np.ndarray] = None  # a moving box's full sides [sx, sy] [m]
 
     def __post_init__(self):
         self.waypoints = np.asarray(self.waypoints, float).reshape(-1, 2)
+        if self.size is not None:
+            self.size = np.asarray(self.size, float).reshape(2)
+            self.radius = float(0.5 * np.hypot(*self.size))
         closed = np.vstack([self.waypoints, self.waypoints[:1]])
         self._seg = np.diff(closed, axis=0)  # (K, 2) segment vectors
         self._len = np.hypot(self._seg[:, 0], self._seg[:, 1])  # (K,)
@@ -85,9 +94,40 @@ class Mover:
         return out[0] if scalar else out
 
 
+    def heading(self, t) -> np.ndarray:
+        """Direction of travel [rad] at times ``t`` (M,) [s] (the first
+        segment's while it stands still)."""
+        t = np.atleast_1d(np.asarray(t, float))
+        if self.still:
+            d = self._seg[0] if len(self._seg) and self._len[0] > 0 else np.array([1.0, 0.0])
+            return np.full(len(t), math.atan2(d[1], d[0]))
+        k, _ = self._locate(t)
+        return np.arctan2(self._seg[k, 1], self._seg[k, 0])
+
+    def clearance(self, t, xy, radius: float) -> np.ndarray:
+        """Clearance [m] of a hull of ``radius`` at ``xy`` (N, 2) at times
+        ``t`` (N,) [s] from this mover where it really is: its disc, or its
+        box turned along its segment."""
+        t = np.asarray(t, float).reshape(-1)
+        xy = np.atleast_2d(np.asarray(xy, float))
+        p = self.position(t)
+        if self.size is None:
+            return np.hypot(*(xy - p).T) - self.radius - radius
+        a = self.heading(t)
+        d = xy - p
+        u = np.cos(a) * d[:, 0] + np.sin(a) * d[:, 1]  # along the long side
+        v = -np.sin(a) * d[:, 0] + np.cos(a) * d[:, 1]
+        qx, qy = np.abs(u) - 0.5 * self.size[0], np.abs(v) - 0.5 * self.size[1]
+        out = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0)) + \
+            np.minimum(np.maximum(qx, qy), 0.0)
+        return out - radius
+
+
 def movers_of(defs: Sequence[dict]) -> List[Mover]:
-    """Movers from checked world definitions (``{radius, speed, waypoints}``)."""
-    return [Mover(float(d["radius"]), float(d["speed"]), np.asarray(d["waypoints"], float))
+    """Movers from checked world definitions (``{radius | size, speed, waypoints}``)."""
+    return [Mover(float(d.get("radius", 0.0)), float(d["speed"]),
+                  np.asarray(d["waypoints"], float),
+                  None if d.get("size") is None else np.asarray(d["size"], float))
             for d in defs]
 
 
@@ -208,8 +248,7 @@ def true_clearance(movers: Sequence[Mover], t, xy, radius: float) -> np.ndarray:
     xy = np.atleast_2d(np.asarray(xy, float))
     out = np.full(len(xy), np.inf)
     for m in movers:
-        p = m.position(np.asarray(t, float).reshape(-1))
-        out = np.minimum(out, np.hypot(*(xy - p).T) - m.radius - radius)
+        out = np.minimum(out, m.clearance(t, xy, radius))
     return out
 
 

@@ -52,7 +52,8 @@ class World:
     # (``mission --on-loss station``); empty: none.
     station: List[float] = dc.field(default_factory=list)
     name: str = "world"
-    # Moving obstacles {radius [m], speed [m/s], waypoints [[x, y], ...] [m]}
+    # Moving obstacles {radius [m] (or size [sx, sy] [m]: a moving box, sx along
+    # its travel), speed [m/s], waypoints [[x, y], ...] [m]}
     # (rotorloss_drake.planning.movers): unknown until sensed.
     moving_obstacles: List[dict] = dc.field(default_factory=list)
     # A mover is known while its surface is within this distance of the vehicle [m].
@@ -202,24 +203,37 @@ def check_movers(movers, sensing_range, bounds, where: str) -> None:
     if not isinstance(movers, (list, tuple)):
         raise WorldError(f"{where} moving_obstacles = {short(movers)}: need a list of "
                          "{radius, speed, waypoints} (or [])")
-    keys = ("radius", "speed", "waypoints")
+    keys = ("radius", "size", "speed", "waypoints")
     for i, m in enumerate(movers):
         here = f"{where} moving_obstacles[{i}]"
         if not isinstance(m, dict):
-            raise WorldError(f"{here} = {short(m)}: need a mapping with keys radius [m], "
-                             "speed [m/s], waypoints [[x, y], ...]")
+            raise WorldError(f"{here} = {short(m)}: need a mapping with keys radius [m] (or "
+                             "size [sx, sy] [m], a moving box), speed [m/s], waypoints "
+                             "[[x, y], ...]")
         extra = sorted(set(m) - set(keys), key=str)
         if extra:
             raise WorldError(f"{here}: unknown key {short(extra[0])}: allowed keys are "
                              f"{', '.join(keys)}")
-        missing = [k for k in keys if k not in m]
+        if ("radius" in m) == ("size" in m):
+            raise WorldError(f"{here}: give either radius [m] (a cylinder) or size [sx, sy] "
+                             "[m] (a moving box), not " + ("both" if "radius" in m else
+                                                            "neither"))
+        missing = [k for k in ("speed", "waypoints") if k not in m]
         if missing:
-            raise WorldError(f"{here} has no {missing[0]!r}: need radius [m], speed [m/s], "
-                             "waypoints [[x, y], ...]")
-        r, v, wps = m["radius"], m["speed"], m["waypoints"]
-        if isinstance(r, bool) or not (is_finite(r) and 0 < r <= 100):
-            raise WorldError(f"{here}.radius = {short(r)}: must be a finite number > 0 and "
-                             "<= 100 m")
+            raise WorldError(f"{here} has no {missing[0]!r}: need radius [m] (or size), speed "
+                             "[m/s], waypoints [[x, y], ...]")
+        v, wps = m["speed"], m["waypoints"]
+        if "radius" in m:
+            r = m["radius"]
+            if isinstance(r, bool) or not (is_finite(r) and 0 < r <= 100):
+                raise WorldError(f"{here}.radius = {short(r)}: must be a finite number > 0 "
+                                 "and <= 100 m")
+        else:
+            sz = m["size"]
+            if not (isinstance(sz, (list, tuple)) and len(sz) == 2 and all(
+                    is_finite(x) and not isinstance(x, bool) and 0 < x <= 100 for x in sz)):
+                raise WorldError(f"{here}.size = {short(_plain(sz))}: need [sx, sy], two finite "
+                                 "numbers > 0 and <= 100 m (sx along the direction of travel)")
         if isinstance(v, bool) or not (is_finite(v) and 0 <= v <= 100):
             raise WorldError(f"{here}.speed = {short(v)}: must be a finite number >= 0 and "
                              "<= 100 m/s")
@@ -437,9 +451,12 @@ def load_world(path=None) -> World:
                           "size": [float(x) for x in b["size"]],
                           "yaw_deg": float(b.get("yaw_deg", 0.0))} for b in data["boxes"] or []]
     if "moving_obstacles" in data:
-        data["moving_obstacles"] = [{"radius": float(m["radius"]), "speed": float(m["speed"]),
-                                     "waypoints": [[float(x) for x in p] for p in m["waypoints"]]}
-                                    for m in data["moving_obstacles"] or []]
+        data["moving_obstacles"] = [
+            {**({"radius": float(m["radius"])} if "radius" in m else
+                {"size": [float(x) for x in m["size"]]}),
+             "speed": float(m["speed"]),
+             "waypoints": [[float(x) for x in p] for p in m["waypoints"]]}
+            for m in data["moving_obstacles"] or []]
     data = {k: ([list(map(float, p)) for p in v] if k in ("pillars", "route", "inspection") else
                 v if k in ("moving_obstacles", "boxes") else
                 [float(x) for x in v] if isinstance(v, list) else

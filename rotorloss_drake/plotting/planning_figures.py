@@ -78,6 +78,10 @@ def plot_mission(world, segments, path_out, title="", route=None):
     if route is not None and len(route) > 1:
         r = np.asarray(route, float)
         ax.plot(r[:, 0], r[:, 1], ":", color="0.5", lw=1.2, zorder=2, label="planned route")
+    for i, m in enumerate(getattr(world, "movers", None) or []):
+        loop = np.vstack([m.waypoints, m.waypoints[:1]])
+        ax.plot(loop[:, 0], loop[:, 1], "--", color="tab:orange", lw=1.0, zorder=2,
+                label="mover path" if i == 0 else None)
     for xy, label, colour in segments:
         if len(xy):
             ax.plot(xy[:, 0], xy[:, 1], color=colour, lw=2.0, label=label, zorder=3)
@@ -116,6 +120,11 @@ def plot_mission_movers(world, result, path_out, title=""):
                     xytext=(4, 4), textcoords="offset points", zorder=6)
         for m in world.movers:
             p = m.position(tr)
-            ax.add_patch(Circle(p, m.radius, color="tab:orange", alpha=0.5, zorder=4))
+            if m.size is None:
+                ax.add_patch(Circle(p, m.radius, color="tab:orange", alpha=0.5, zorder=4))
+            else:
+                row = [p[0], p[1], 0.5 * m.size[0], 0.5 * m.size[1], m.heading(tr)[0]]
+                ax.add_patch(Polygon(box_corners(row), closed=True, color="tab:orange",
+                                     alpha=0.5, zorder=4))
             ax.annotate(str(k + 1), p, fontsize=7, ha="center", va="center", zorder=6)
     return _finish(fig, ax, world, title, path_out)

@@ -218,15 +218,17 @@ def draw_movers(meshcat, world, t: float = 0.0, vehicle_xy=None, time: float | N
     dz = b[5] - b[4]
     if setup:
         for i, m in enumerate(movers):
-            meshcat.SetObject(f"{MOVERS_PATH}/{i}", Cylinder(float(m.radius), dz),
-                              _color(_MOVER_RGBA))
+            shape = Cylinder(float(m.radius), dz) if m.size is None else \
+                Box(float(m.size[0]), float(m.size[1]), dz)
+            meshcat.SetObject(f"{MOVERS_PATH}/{i}", shape, _color(_MOVER_RGBA))
         a = np.linspace(0.0, 2 * np.pi, 73)
         r = float(world.sensing_range)
         ring = np.vstack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)])
         meshcat.SetLine(SENSING_PATH, ring, 2.0, _color(_SENSING_RGBA))
     for i, m in enumerate(movers):
         p = m.position(float(t))
-        X = RigidTransform([float(p[0]), float(p[1]), b[4] + 0.5 * dz])
+        X = RigidTransform(RotationMatrix.MakeZRotation(float(m.heading(float(t))[0])),
+                           [float(p[0]), float(p[1]), b[4] + 0.5 * dz])
         if time is None:
             meshcat.SetTransform(f"{MOVERS_PATH}/{i}", X)
         else:

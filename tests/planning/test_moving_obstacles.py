@@ -422,3 +422,28 @@ def test_the_unchosen_ids_in_the_planning_docs_are_the_data():
     for line in compare_outcomes(old, rows).split("\n"):
         assert line in doc
     assert f"strikes in {n['crashed']} of {len(rows)}" in doc
+
+
+def test_a_moving_box_strikes_as_a_box_turned_along_its_travel_and_is_predicted_as_its_disc():
+    """Issue 25's forklifts: a box 2 m x 1 m driving along a square loop at
+    1 m/s; distances by hand, on its sides, at a corner and inside, on the
+    leg along x and on the leg along y."""
+    from rotorloss_drake.planning.movers import Mover, sense, true_clearance
+    m = Mover(0.0, 1.0, [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]], size=[2.0, 1.0])
+    assert m.radius == pytest.approx(0.5 * np.hypot(2.0, 1.0))
+    hull = 0.25
+    t = np.full(4, 2.0)  # at (2, 0), heading 0
+    xy = np.array([[2.0, 2.0], [4.0, 0.0], [4.0, 2.0], [2.0, 0.2]])
+    np.testing.assert_allclose(m.clearance(t, xy, hull),
+                               [1.5 - hull, 1.0 - hull, np.hypot(1.0, 1.5) - hull, -0.3 - hull],
+                               atol=1e-12)
+    t = np.full(2, 12.0)  # at (10, 2), heading +y: the long side along y
+    np.testing.assert_allclose(m.clearance(t, [[10.0, 4.0], [12.0, 2.0]], hull),
+                               [1.0 - hull, 1.5 - hull], atol=1e-12)
+    assert m.heading(12.0)[0] == pytest.approx(np.pi / 2)
+    w = World(moving_obstacles=[{"size": [2.0, 1.0], "speed": 1.0,
+                                 "waypoints": [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0],
+                                               [0.0, 10.0]]}])
+    np.testing.assert_allclose(true_clearance(w.movers, [2.0], [[2.0, 2.0]], hull), [1.25])
+    (p,) = sense(w.movers, (2.0, 3.0), 2.0, 3.0, 10.0)
+    assert p.radius == pytest.approx(m.radius)  # predicted as the disc about it

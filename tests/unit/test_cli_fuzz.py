@@ -166,6 +166,12 @@ CASES = [
      world("pillars: []\nstation: [1]\n"), "station"),
     ("world-box-negative", ["mission", "--world", "w.yaml"],
      world("boxes: [{center: [6, 6], size: [-2, 2]}]\n"), "boxes[0]"),
+    ("world-mover-radius-and-size", ["mission", "--world", "w.yaml"],
+     world("pillars: []\nmoving_obstacles: [{radius: 0.4, size: [1, 1], speed: 1, "
+           "waypoints: [[5, 5]]}]\n"), "not both"),
+    ("world-mover-size-negative", ["mission", "--world", "w.yaml"],
+     world("pillars: []\nmoving_obstacles: [{size: [1, -1], speed: 1, "
+           "waypoints: [[5, 5]]}]\n"), "size"),
     ("world-unknown-name", ["mission", "--world", "warehose"], {}, "packaged world"),
     ("route-file-empty", ["mission", "--route", "r.yaml"], {"r.yaml": "[]\n"},
      "non-empty list"),

@@ -129,7 +129,7 @@ def input_row(task) -> dict:
     row.update({k: p.get(k) for k in ("failure_time", "speed", "heading_deg", "detection_delay",
                                       "mass_scale", "inertia_scale", "thrust_coefficient_scale",
                                       "body_rate", "altitude", "world", "route_seed",
-                                      "route_fraction", "cruise")})
+                                      "route_fraction", "cruise", "on_loss")})
     row["case_id"] = task["case_id"]
     row["failed"] = ",".join(map(str, p["failed"]))
     if p.get("movers"):
@@ -260,7 +260,7 @@ def _fly_mission(task, base) -> CaseFlight:
     T = float(rp.info["route_time_s"])
     tfail = round(2.0 + p["route_fraction"] * max(T - 2.0, 0.0), 2)
     failures = [RotorFailure(list(p["failed"]), tfail)]
-    r = run_mission(cfg, world, failures, seed=seed, route=rp)
+    r = run_mission(cfg, world, failures, seed=seed, route=rp, on_loss=p.get("on_loss"))
     sim_s = time.perf_counter() - t0
     info = r.info
     t = np.concatenate([s[1] for s in r.segments])
@@ -283,6 +283,9 @@ def _fly_mission(task, base) -> CaseFlight:
         "strike_time_s": _finite(info.get("strike_time_s")),
         "failure_in_exposure": info.get("failure_in_exposure"),
         "outcome": mission_outcome(r.outcome),
+        "on_loss": info.get("on_loss"),
+        "inspection_visited": sum(v["time_s"] is not None
+                                  for v in info.get("inspection_visits") or []),
     })
     if world.moving_obstacles:
         import json

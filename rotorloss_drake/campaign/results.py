@@ -56,6 +56,10 @@ COLUMNS = (
     ("detection_delay_s", "float"), ("false_alarms", "int"), ("isolation_correct", "bool"),
     # Single flights: "brake" or "steady" (how the flight cruised before the loss).
     ("cruise", "str"),
+    # Missions: what the damaged vehicle did (station, goal, continue, land)
+    # and how many inspection points it visited in all.
+    ("on_loss", "str"),
+    ("inspection_visited", "int"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.

@@ -23,15 +23,15 @@ from .spec import INTEGER_RANGES, CampaignSpec
 DRAWS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay", "mass_scale",
          "inertia_scale", "thrust_coefficient_scale", "body_rate", "body_rate_axis_z",
          "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers",
-         "cruise")
+         "cruise", "on_loss")
 # Factors varied by a grid, in the order of its digits (fastest first).
 GRID_FACTORS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay",
                 "mass_scale", "inertia_scale", "thrust_coefficient_scale", "body_rate",
-                "altitude", "world", "route_seed", "route_fraction", "movers", "cruise")
+                "altitude", "world", "route_seed", "route_fraction", "movers", "cruise", "on_loss")
 FLIGHT_FACTORS = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
                   "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
-CHOICE_FACTORS = ("failed", "world", "cruise")
-MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers")
+CHOICE_FACTORS = ("failed", "world", "cruise", "on_loss")
+MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers", "on_loss")
 
 
 def case_rng(seed: int, case_id: int) -> np.random.Generator:
@@ -74,8 +74,8 @@ def grid_levels(spec: CampaignSpec, name: str) -> list:
     v = _choices(spec, name)
     if not _applies(spec, name):
         return [None]
-    if not v:  # movers left out: none
-        return [0]
+    if not v:  # movers left out: none; on_loss left out: the world's default
+        return [None] if name == "on_loss" else [0]
     if name in CHOICE_FACTORS:
         return v
     if len(v) == 1 or v[0] == v[1] or spec.grid_levels == 1:

@@ -32,12 +32,10 @@ import os
 from typing import Dict, List
 
 from ..failure_cases import FailureCase
+from ..planning.world import WORLDS_DIR, packaged_worlds
 from ..yamlio import check_types, is_finite, is_integer, one_line, read_yaml_text, short
 
 SAMPLERS = ("random", "grid")
-# The worlds shipped with the package, by name (rotorloss_drake/worlds/NAME.yaml).
-WORLDS_DIR = os.path.join(os.path.dirname(os.path.dirname(__file__)), "worlds")
-BUILTIN_WORLDS = ("default", "field_a", "field_b")
 
 MAX_CASES = 1_000_000
 MAX_DURATION = 600.0  # [s] simulated after the failure
@@ -98,6 +96,10 @@ class Factors:
     # to the world, [lo, hi] or [n]; empty: none.  Each one's speed is uniform
     # in mover_speed [m/s].
     movers: List[int] = dc.field(default_factory=list)
+    # Missions only: what a damaged vehicle does (mission.core.ON_LOSS:
+    # station, goal, continue, land), choices, uniform; empty: the world's
+    # default (its station if it has one, else the goal).
+    on_loss: List[str] = dc.field(default_factory=list)
     mover_speed: List[float] = _f(0.3, 1.0)
 
 
@@ -165,8 +167,9 @@ FLIGHT_ONLY = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_sc
 CRUISE_MODES = ("brake", "steady")
 # Factors added after campaigns were recorded: left out of the spec's hash
 # while they keep their default, so the recorded campaigns still resume.
-LATER_FACTORS = {"cruise": ["brake"]}
-MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed")
+LATER_FACTORS = {"cruise": ["brake"], "on_loss": []}
+MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
+ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.core.ON_LOSS
 
 
 @dc.dataclass
@@ -250,7 +253,7 @@ def _check_rotor_sets(sets: list, where: str) -> None:
 def world_path(label: str, base_dir: str) -> str:
     """The YAML file of a world label: a built-in name or a path (relative
     to ``base_dir``)."""
-    if label in BUILTIN_WORLDS:
+    if label in packaged_worlds():  # rotorloss_drake/worlds/NAME.yaml
         return os.path.join(WORLDS_DIR, f"{label}.yaml")
     return label if os.path.isabs(label) else os.path.join(base_dir, label)
 
@@ -294,6 +297,9 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
             or len(set(f.cruise)) != len(f.cruise):
         raise SpecError(f"{where}: factors.cruise = {short(f.cruise)}: list each of "
                         f"{', '.join(CRUISE_MODES)} at most once (choices, uniform)")
+    if any(c not in ON_LOSS_CHOICES for c in f.on_loss) or len(set(f.on_loss)) != len(f.on_loss):
+        raise SpecError(f"{where}: factors.on_loss = {short(f.on_loss)}: list each of "
+                        f"{', '.join(ON_LOSS_CHOICES)} at most once (choices, uniform)")
     if len(set(f.world)) != len(f.world):
         raise SpecError(f"{where}: factors.world = {short(f.world)}: lists a world twice")
     if spec.mission:

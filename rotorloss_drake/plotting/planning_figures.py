@@ -43,7 +43,13 @@ def _finish(fig, ax, world, title, path_out):
     keep = {}
     for h_, l_ in zip(handles, labels):  # one entry per label
         keep.setdefault(l_, h_)
-    ax.legend(list(keep.values()), list(keep), loc="lower right", fontsize=7, framealpha=0.8)
+    if len(keep) > 7:  # a long legend goes beside the field, not over it
+        fig.set_size_inches(8.8, 6.2)
+        ax.legend(list(keep.values()), list(keep), loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                  fontsize=7, borderaxespad=0.0)
+    else:
+        ax.legend(list(keep.values()), list(keep), loc="lower right", fontsize=7,
+                  framealpha=0.8)
     ax.grid(alpha=0.2)
     fig.tight_layout()
     fig.savefig(path_out, dpi=120)

@@ -238,33 +238,60 @@ class Guard:
         # a loss along the new path) only; if it finds nothing the vehicle
         # holds and retries.  The plain margin would let a loss on the new
         # path swing into a pillar.
-        margins = [None]
+        margin = None
         if not failed and (self.info.get("route_margin_m") or 0) > pp.clearance_margin:
-            margins = [self.info["route_margin_m"]]
+            margin = self.info["route_margin_m"]
+        # Four rotors: up to planner.replan_candidates plans (seeds derived
+        # from this replan's), the one of least planned exposure taken (ties:
+        # the shorter), as the route's candidates are ranked - a detour along
+        # a wall would leave a loss there no room to swing (case 2 of the
+        # mover study).
+        n_cand = max(1, pp.replan_candidates) if not failed else 1
+        cands = []
         try:
-            for m in margins:
-                rp = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=seed,
-                               goal=self.goal,
-                               root=root, guides=guides, predictions=preds,
-                               start_time=float(t), progress=progress, margin=m,
-                               flight_budget=pp.mover_plan_flights)
-                if rp.result.success:
-                    break
+            for c in range(n_cand):
+                s_c = seed if c == 0 else \
+                    int(np.random.default_rng([seed, 17, c]).integers(0, 2 ** 31))
+                rp_c = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
+                                 goal=self.goal, root=root, guides=guides, predictions=preds,
+                                 start_time=float(t), progress=progress, margin=margin,
+                                 flight_budget=pp.mover_plan_flights)
+                if not rp_c.result.success:
+                    if c == 0:  # no plan within the budget: hold and retry later
+                        rp = rp_c
+                        break
+                    continue
+                e = self.planned_exposure(rp_c) if n_cand > 1 else 0.0
+                cands.append((e, rp_c.result.path_length_m, c, rp_c))
         except ValueError as e:  # e.g. the vehicle is inside a pillar's clearance
             self.info["obstacle_replans"].append({"time": float(t), "success": False,
                                                   "message": str(e)})
             return None
+        exposures = [round(float(e), 4) for e, _, _, _ in cands]
+        if cands:
+            rp = min(cands, key=lambda r: r[0:3])[3]
         self.info["obstacle_replans"].append({
             "time": round(float(t), 3), "success": rp.result.success,
             "nodes": rp.result.tree.n, "iterations": rp.result.iterations,
             "edges_simulated": rp.result.edges_simulated, "pruned": pruned, "guides": len(guides),
             "root_matches_converged_hover": steer.last_match["matched"],
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
+            "candidate_exposures": exposures,
             "path": rp.result.waypoints.tolist() if rp.result.success else []})
         if not rp.result.success:
             return None
         self.tree = rp.result.tree
         return rp
+
+    def planned_exposure(self, rp) -> float:
+        """The four-rotor exposure of a replanned path, estimated from its
+        planned flight (:func:`envelope.planned_exposure`) [-]."""
+        from ..envelope import planned_exposure, swing_library
+        fl = rp.result.flight()
+        if len(fl) < 2:
+            return 0.0
+        return float(planned_exposure(self.world, fl, swing_library(self.config), self.radius,
+                                      self.pp.exposure_margin)["exposure"])
 
     def fly(self, failed, node, t0, waypoints, plan, delta, until, segments, label,
             failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None,

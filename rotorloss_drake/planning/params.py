@@ -145,6 +145,9 @@ class PlannerParams:
     # mission flies the same on an idle or a loaded machine; and a wall-time
     # cap [s] that binds only on a very slow machine.
     mover_plan_flights: int = 10
+    # Four-rotor obstacle replans: this many plans (derived seeds), the one
+    # of least planned exposure flown (1: the first plan found) [-].
+    replan_candidates: int = 3
     mover_plan_time: float = 20.0
     # Flown candidates (docs/planning.md, "Flown manoeuvres"): every hold,
     # evasion and resume among movers is chosen among up to this many
@@ -235,6 +238,7 @@ class PlannerParams:
                      integer=True)
         check_number("planner.mover_plan_flights", self.mover_plan_flights, 1,
                      MAX_PLAN_ITERATIONS, integer=True)
+        check_number("planner.replan_candidates", self.replan_candidates, 1, 64, integer=True)
         check_number("planner.evade_speed", self.evade_speed, 0.0, 100.0, lo_open=True,
                      unit="m/s")
         check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")

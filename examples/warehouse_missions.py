@@ -38,12 +38,33 @@ def command(failures, on_loss):
     return a
 
 
+def markdown(rows) -> str:
+    """The summary as the Markdown table of docs/planning.md."""
+    out = ["| mission | command | outcome | inspection points visited | strike | closest "
+           "approach, racks / forklifts [m] | touchdown [m/s] | flight [s] |",
+           "|---|---|---|---:|---|---|---:|---:|"]
+    for q in rows:
+        mc = q["min_clearance_moving_m"]
+        td = q["touchdown_speed_m_s"]
+        out.append(f"| {q['label']} | `{q['command']}` | {q['outcome']} | {q['visited']} / "
+                   f"{q['points']} | {q['strike'] or 'none'} | {q['min_clearance_m']:.3f} / "
+                   + ("-" if mc is None else f"{mc:.3f}") + " | "
+                   + ("-" if td is None else f"{td:.2f}") + f" | {q['flight_s']:.0f} |")
+    return "\n".join(out)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", default="out/warehouse", help="figure path prefix")
     p.add_argument("--json", default=None, help="write the summary here")
     p.add_argument("--only", default=None, help="comma list of mission labels")
+    p.add_argument("--table", default=None, metavar="FILE.json",
+                   help="print the Markdown table of a saved summary and exit")
     args = p.parse_args(argv)
+    if args.table:
+        with open(args.table) as fh:
+            print(markdown(json.load(fh)))
+        return 0
     os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
     rows = []
     for label, failures, on_loss in MISSIONS:

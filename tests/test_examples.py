@@ -18,6 +18,8 @@ def _args(name, tmp):
         "reproduce_figure.py": ["--out", str(tmp)],
         "replay_in_meshcat.py": ["--html", str(tmp / "replay.html")],
         "movers_figure.py": [str(tmp / "mission_movers.png")],
+        "warehouse_missions.py": ["--only", "one_station", "--out", str(tmp / "warehouse"),
+                                  "--json", str(tmp / "warehouse.json")],
     }.get(name, [])
 
 

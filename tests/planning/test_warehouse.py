@@ -8,7 +8,7 @@ from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
 from rotorloss_drake.mission.core import ON_LOSS, loss_targets, resolve_on_loss
-from rotorloss_drake.mission.route import leg_tolerance, visits
+from rotorloss_drake.mission.route import visits
 from rotorloss_drake.planning.world import World, WorldError, load_world
 
 
@@ -47,21 +47,46 @@ def test_the_warehouse_world_loads_by_name_with_racks_station_route_and_forklift
         load_world("no_such_world")
 
 
-def test_an_inspection_route_is_visited_and_a_damaged_vehicle_returns_to_the_station():
+def test_an_inspection_route_is_visited_and_a_damaged_vehicle_lands_nearby():
     """One rotor lost on the second leg of a two-point inspection route: the
-    vehicle visited the first point, replans to the station from its
-    spinning state and reaches it without contact."""
+    vehicle visited the first point, and (``on_loss="land"``) lands at the
+    nearest clear spot under position control, touching down slowly, without
+    contact.  (The return to the station is flown by
+    ``examples/warehouse_missions.py --only one_station`` in tests/test_examples.py.)"""
     cfg = Config()
     w = World(bounds=[0, 8, 0, 6, 0, 6], pillars=[[5.5, 2.5, 0.4]],
               boxes=[{"center": [2.5, 3.5], "size": [0.6, 2.0], "yaw_deg": 0.0}],
               start=[1.0, 1.0], goal=[7.0, 5.0], inspection=[[4.0, 1.0], [4.0, 4.5]],
               station=[1.0, 1.0], name="inspection_test")
-    r = run_mission(cfg, w, [RotorFailure([4], 14.0)], seed=0)
+    r = run_mission(cfg, w, [RotorFailure([4], 14.0)], seed=0, on_loss="land")
     info = r.info
-    assert info["on_loss"] == "station" and info["loss_targets"] == [[1.0, 1.0]]
+    assert info["on_loss"] == "land"
     assert info["inspection_visits"][0]["time_s"] is not None
     assert info["inspection_visits"][0]["time_s"] < 14.0
-    assert r.outcome == "reached_goal", (r.outcome, info.get("note"), info["loss_legs"])
+    assert r.outcome == "landed", (r.outcome, info.get("note"), info["loss_legs"])
     assert info["strike_time_s"] is None
-    end = r.segments[-1][2][0:2, -1]
-    assert np.hypot(*(end - np.array(w.station))) <= leg_tolerance(cfg) + 0.2
+    assert info["touchdown_speed_m_s"] <= cfg.planner.safe_touchdown_speed
+    spot = np.asarray(info["landing_target"])
+    assert np.hypot(*(np.asarray(info["landing_spot"]) - spot)) <= 0.2
+    assert info["landing_target_clearance_m"] >= cfg.planner.land_clearance
+
+
+def test_the_warehouse_table_in_the_planning_docs_is_the_data():
+    """docs/planning.md's warehouse table is printed from the committed
+    summary (examples/warehouse_missions.py --table), and the summary says
+    what the docs claim: every mission reached its target or landed, no
+    strike."""
+    import json
+    import pathlib
+    import subprocess
+    import sys
+    root = pathlib.Path(__file__).resolve().parents[2]
+    data = root / "docs" / "studies" / "warehouse" / "missions.json"
+    table = subprocess.run([sys.executable, str(root / "examples" / "warehouse_missions.py"),
+                            "--table", str(data)], capture_output=True, text=True,
+                           check=True).stdout.strip()
+    assert table in (root / "docs" / "planning.md").read_text()
+    rows = json.loads(data.read_text())
+    assert len(rows) == 9
+    assert all(r["outcome"] in ("reached_goal", "landed") and r["strike"] is None for r in rows)
+    assert {r["on_loss"] for r in rows} == {"station", "goal", "continue", "land"}

@@ -284,6 +284,7 @@ def _fly_mission(task, base) -> CaseFlight:
         "failure_in_exposure": info.get("failure_in_exposure"),
         "outcome": mission_outcome(r.outcome),
         "on_loss": info.get("on_loss"),
+        "loss_state_exposed": info.get("loss_state_exposed"),
         "inspection_visited": sum(v["time_s"] is not None
                                   for v in info.get("inspection_visits") or []),
     })

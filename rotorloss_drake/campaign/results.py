@@ -60,6 +60,9 @@ COLUMNS = (
     # and how many inspection points it visited in all.
     ("on_loss", "str"),
     ("inspection_visited", "int"),
+    # Missions: was the state really flown at the loss exposed (the swing
+    # library's prediction from it; mission.core.loss_state_exposure)?
+    ("loss_state_exposed", "bool"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.

@@ -78,6 +78,31 @@ def loss_targets(on_loss: str, world: World, seen) -> list:
     return []
 
 
+def loss_state_exposure(config: Config, world: World, t, x, t_fail: float) -> dict:
+    """Was the state the vehicle was really in at the loss exposed?  The
+    swing library's worst predicted clearance [m] for a loss of each rotor
+    from the flown state at ``t_fail`` [s] (position, velocity, and the
+    track heading its yaw implies), beside the route's exposure that was
+    reported before the flight: holds, evasions and obstacle replans take
+    the vehicle off that route and its timing.  Keys
+    ``loss_predicted_clearance_m`` and ``loss_state_exposed`` (below
+    ``planner.exposure_margin``); empty before any flown sample."""
+    from ..envelope import exposure, swing_library
+    k = int(np.searchsorted(t, t_fail, side="right")) - 1
+    if k < 0:
+        return {}
+    q = x[6:10, k]  # (w, x, y, z)
+    yaw = float(np.arctan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] ** 2 + q[3] ** 2)))
+    offset = yaw_offset(config)
+    h = yaw - (offset or 0.0)
+    e = exposure(world, np.array([t_fail]), x[0:3, k][None, :], x[3:5, k][None, :],
+                 np.array([h]), swing_library(config), config.vehicle.radius,
+                 config.planner.exposure_margin)
+    c = float(e["samples"][0][2])
+    return {"loss_predicted_clearance_m": c if np.isfinite(c) else None,
+            "loss_state_exposed": bool(e["samples"][0][1])}
+
+
 @dc.dataclass
 class MissionResult:
     success: bool
@@ -200,6 +225,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         pred = float(np.min(rp0.predicted[near, 1])) if np.any(near) else None
         info["transition_min_clearance_m"] = flown
         info["predicted_clearance_m"] = pred if pred is None or np.isfinite(pred) else None
+    info.update(loss_state_exposure(config, world, tA, xA, t_fail))
     replan_time = 0.0
 
     def goal_error(node, target=None) -> float:

@@ -90,3 +90,20 @@ def test_the_warehouse_table_in_the_planning_docs_is_the_data():
     assert len(rows) == 9
     assert all(r["outcome"] in ("reached_goal", "landed") and r["strike"] is None for r in rows)
     assert {r["on_loss"] for r in rows} == {"station", "goal", "continue", "land"}
+
+
+def test_the_loss_state_is_exposed_next_to_a_pillar_and_not_in_the_open():
+    """mission.core.loss_state_exposure judges the state really flown at the
+    loss (here a hover) by the swing library: 0.3 m from a pillar the swing
+    of a loss (0.71 m at hover) reaches it; 4 m away it does not."""
+    from rotorloss_drake import dynamics
+    from rotorloss_drake.mission.core import loss_state_exposure
+    cfg = Config()
+    w = World(pillars=[[6.0, 6.0, 0.5]])
+    for gap, exposed in ((0.3, True), (4.0, False)):
+        xy = (6.0 - 0.5 - cfg.vehicle.radius - gap, 6.0)
+        x = np.array(dynamics.hover_state(cfg.vehicle, (xy[0], xy[1], 3.0)))
+        X = np.column_stack([x, x])
+        r = loss_state_exposure(cfg, w, np.array([0.0, 1.0]), X, 1.0)
+        assert r["loss_state_exposed"] is exposed, (gap, r)
+        assert (r["loss_predicted_clearance_m"] < cfg.planner.exposure_margin) is exposed

@@ -50,7 +50,6 @@ from .phases import hold_point, land_phase, landing_spot, route_phase
 from .route import RoutePlan, leg_tolerance, prepare_route, visits, yaw_offset
 from .strikes import first_strike, moving_clearance
 
-
 # What a damaged vehicle does (``mission --on-loss``): return to the world's
 # station, go on to the goal, finish the inspection route, or land nearby.
 ON_LOSS = ("station", "goal", "continue", "land")

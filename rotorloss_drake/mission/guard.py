@@ -9,6 +9,19 @@ import numpy as np
 
 from ..planning.world import densify
 
+# The plan sample nearest the vehicle is searched within this much plan time
+# from the last one [s].
+PLAN_SEARCH_S = 30.0
+# A new evasion point must differ by this much in place and in score [m].
+REEVADE_HYSTERESIS_M = 0.05
+# Blocked again this soon after a resume [s]: the next resume waits a
+# mover_time_tolerance (against flip-flopping).
+FLIP_FLOP_S = 1.0
+# Random streams of the obstacle replans' planner seeds, and of their
+# exposure-ranked candidates [-].
+REPLAN_STREAM = 13
+CANDIDATE_STREAM = 17
+
 
 def waypoints_left(leg_waypoints, index: int, prefix: int = 0) -> np.ndarray:
     """The plan's waypoints [x, y] [m] still to fly when a plan leg is
@@ -71,7 +84,7 @@ class Guard:
         (within its next 30 s)."""
         if len(plan) == 0:
             return 0
-        w = np.flatnonzero(plan[k_prev:, 0] <= plan[k_prev, 0] + 30.0) + k_prev
+        w = np.flatnonzero(plan[k_prev:, 0] <= plan[k_prev, 0] + PLAN_SEARCH_S) + k_prev
         d = np.hypot(plan[w, 1] - xy[0], plan[w, 2] - xy[1])
         return int(w[int(np.argmin(d))])
 
@@ -145,7 +158,8 @@ class Guard:
         threatened (its :meth:`threat` score ``sc`` < 0), or None if nothing
         is clearly better (hysteresis of 0.05 m in place and in score)."""
         new, sc_new = self.evasion(preds, xy, t, delta, room=room)
-        if np.hypot(*(new - current)) > 0.05 and (sc_new >= 0 or sc_new > sc + 0.05):
+        if np.hypot(*(new - current)) > REEVADE_HYSTERESIS_M and \
+                (sc_new >= 0 or sc_new > sc + REEVADE_HYSTERESIS_M):
             return new
         return None
 
@@ -229,7 +243,7 @@ class Guard:
         root = steer.as_library_node(node, hold_xy)
         k = self.n_obstacle
         self.n_obstacle += 1
-        seed = int(np.random.default_rng([self.seed, 13, k]).integers(0, 2 ** 31))
+        seed = int(np.random.default_rng([self.seed, REPLAN_STREAM, k]).integers(0, 2 ** 31))
         self.replans.append({"time": round(float(t), 3), "reason": "obstacle"})
         t0 = time.perf_counter()
         cfg = dc.replace(self.config, planner=dc.replace(pp, rrt=dc.replace(
@@ -251,7 +265,7 @@ class Guard:
         try:
             for c in range(n_cand):
                 s_c = seed if c == 0 else \
-                    int(np.random.default_rng([seed, 17, c]).integers(0, 2 ** 31))
+                    int(np.random.default_rng([seed, CANDIDATE_STREAM, c]).integers(0, 2 ** 31))
                 rp_c = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
                                  goal=self.goal, root=root, guides=guides, predictions=preds,
                                  start_time=float(t), progress=progress, margin=margin,
@@ -416,7 +430,7 @@ class Guard:
                 # Blocked: hold where the vehicle is, or evade.  Blocked again
                 # within a second of a resume: the next resume waits a
                 # mover_time_tolerance (against flip-flopping).
-                if t - t_resumed < 1.0:
+                if t - t_resumed < FLIP_FLOP_S:
                     t_resume = t + pp.mover_time_tolerance
                 wps = waypoints_left(fl.waypoints[:, 0:2], fl.view.waypoint_index(), prefix)
                 segments.append((label, *fl.trajectory()))

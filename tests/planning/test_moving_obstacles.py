@@ -447,3 +447,33 @@ def test_a_moving_box_strikes_as_a_box_turned_along_its_travel_and_is_predicted_
     np.testing.assert_allclose(true_clearance(w.movers, [2.0], [[2.0, 2.0]], hull), [1.25])
     (p,) = sense(w.movers, (2.0, 3.0), 2.0, 3.0, 10.0)
     assert p.radius == pytest.approx(m.radius)  # predicted as the disc about it
+
+
+def test_the_session_9_mover_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 9": the transition tables of the 17
+    session-8 strikes and of the unchosen ids, the strike counts, from the
+    committed rows."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import compare_outcomes
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    studies = root / "docs" / "studies"
+    old = ResultStore.reader(studies / "moving_s8_forget").read_rows() + \
+        ResultStore.reader(studies / "moving_s8_more").read_rows()
+    for name in ("moving_s9_strikes", "moving_s9_more"):
+        rows = ResultStore.reader(studies / name).read_rows()
+        ids = {r["case_id"] for r in rows}
+        for line in compare_outcomes([r for r in old if r["case_id"] in ids], rows).split("\n"):
+            assert line in doc, line
+    strikes = ResultStore.reader(studies / "moving_s9_strikes").read_rows()
+    gone = sum(r["mission_outcome"] != "crashed" for r in strikes)
+    assert f"**No longer strike: {gone} of {len(strikes)}**" in doc
+    more = ResultStore.reader(studies / "moving_s9_more").read_rows()
+    n = sum(r["mission_outcome"] == "crashed" for r in more)
+    ids = {r["case_id"] for r in more}
+    n_old = sum(r["mission_outcome"] == "crashed" for r in old if r["case_id"] in ids)
+    assert (f"**On these {len(more)} ids the mission strikes in {n} "
+            f"({100 * n / len(more):.1f} %), against {n_old} ({100 * n_old / len(more):.1f} %) "
+            "in session 8**") in doc

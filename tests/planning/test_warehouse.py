@@ -107,3 +107,24 @@ def test_the_loss_state_is_exposed_next_to_a_pillar_and_not_in_the_open():
         r = loss_state_exposure(cfg, w, np.array([0.0, 1.0]), X, 1.0)
         assert r["loss_state_exposed"] is exposed, (gap, r)
         assert (r["loss_predicted_clearance_m"] < cfg.planner.exposure_margin) is exposed
+
+
+def test_the_warehouse_campaign_rows_in_the_reliability_docs_are_the_data():
+    """docs/reliability.md, "The warehouse mission campaign": the table of
+    outcomes per on-loss choice and the strikes, from the committed rows."""
+    import collections
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "reliability.md").read_text()
+    rows = ResultStore.reader(root / "docs" / "studies" / "warehouse" / "campaign").read_rows()
+    for ol in ("station", "goal", "continue", "land", None):
+        sub = [r for r in rows if ol is None or r["on_loss"] == ol]
+        c = collections.Counter(r["mission_outcome"] for r in sub)
+        assert (f"| {ol or 'all'} | {len(sub)} | {c['reached_goal']} | {c['landed']} | "
+                f"{c['crashed']} | {c['no_path']} |") in doc
+    struck = sorted(r["case_id"] for r in rows if r["mission_outcome"] == "crashed")
+    assert struck == [5, 9]
+    assert all(r["strike_time_s"] < r["failure_time"] for r in rows if r["case_id"] in struck)
+    assert "partial: 20 of 200" in doc and len(rows) == 20

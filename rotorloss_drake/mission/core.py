@@ -268,6 +268,23 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         return MissionResult(success, outcome, t_fail, lost.failed, replan_time,
                              clear if np.isfinite(clear) else None, segments, info)
 
+    def land_at(node, t_cur, spot, label):
+        """Descend at ``spot`` from ``node`` at ``t_cur`` [s] to touchdown,
+        and finish: ``landed``, or ``crashed`` without a touchdown in time
+        or faster than ``planner.safe_touchdown_speed``."""
+        tB, xB, v = land_phase(config, world, lost.failed, node, t_cur, spot)
+        segments.append((label, tB, xB))
+        if v is None:
+            return finish("crashed", note="no touchdown within the time limit")
+        speed = float(np.linalg.norm(v))
+        info["touchdown_speed_m_s"] = speed
+        info["touchdown_vertical_speed_m_s"] = float(-v[2])
+        info["landing_spot"] = xB[0:2, -1].tolist()
+        if speed > pp.safe_touchdown_speed:
+            flags["ground"] = float(tB[-1])
+            return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
+        return finish("landed")
+
     if flags["crashed"]:
         flags["ground"] = float(tA[-1])
         return finish("crashed")
@@ -279,18 +296,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                                         pp.land_search_radius)
         info["landing_target"] = spot.tolist()
         info["landing_target_clearance_m"] = spot_clear
-        tB, xB, v = land_phase(config, world, lost.failed, end, t_now, spot)
-        segments.append(("hover and land (three rotors lost)", tB, xB))
-        if v is None:
-            return finish("crashed", note="no touchdown within the time limit")
-        speed = float(np.linalg.norm(v))
-        info["touchdown_speed_m_s"] = speed
-        info["touchdown_vertical_speed_m_s"] = float(-v[2])
-        info["landing_spot"] = xB[0:2, -1].tolist()
-        if speed > pp.safe_touchdown_speed:
-            flags["ground"] = float(tB[-1])
-            return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
-        return finish("landed")
+        return land_at(end, t_now, spot, "hover and land (three rotors lost)")
 
     legs = []  # after the loss: one record per target planned for
     info["loss_legs"] = legs
@@ -417,23 +423,10 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         status, node, t_cur, center = damaged_leg(j, node, t_cur, target, center)
         if status == "crashed":
             return finish("crashed")
-        if status == "no_path" or status.startswith("no_path:"):
+        if status.startswith("no_path"):
             return finish("no_path", goal_error_m=goal_error(node, target),
                           **({"note": status[8:]} if status.startswith("no_path:") else {}))
-        if status == "reached_goal":  # held there, the target within tolerance
-            return finish("reached_goal", goal_error_m=goal_error(node, targets[-1]))
     if on_loss == "land":
         spot = np.asarray(info["landing_target"], float)
-        tB, xB, v = land_phase(config, world, lost.failed, node, t_cur, spot)
-        segments.append(("land (rotors lost)", tB, xB))
-        if v is None:
-            return finish("crashed", note="no touchdown within the time limit")
-        speed = float(np.linalg.norm(v))
-        info["touchdown_speed_m_s"] = speed
-        info["touchdown_vertical_speed_m_s"] = float(-v[2])
-        info["landing_spot"] = xB[0:2, -1].tolist()
-        if speed > pp.safe_touchdown_speed:
-            flags["ground"] = float(tB[-1])
-            return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
-        return finish("landed")
+        return land_at(node, t_cur, spot, "land (rotors lost)")
     return finish("reached_goal", goal_error_m=goal_error(node, targets[-1]))

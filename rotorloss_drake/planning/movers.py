@@ -8,9 +8,11 @@ constant ``speed`` [m/s] along the closed polyline through its
 One waypoint (or speed 0) means it stands still.  A **moving box** (a
 forklift: ``size`` [sx, sy] [m] instead of a radius) is a ceiling-high box
 whose long side ``sx`` points along the segment it drives on; it strikes
-as that box (:meth:`Mover.clearance`), while the vehicle, which cannot know
-where it will turn, predicts it as the disc that holds it in every heading
-(``radius`` = half its diagonal).
+as that box (:meth:`Mover.clearance`).  In range, the vehicle sees the box
+and its heading and predicts the box itself sliding on at its velocity
+(:class:`Prediction` ``half``, ``axis``); out of range (remembered), it may
+have turned, and it is predicted as the disc that holds it in every
+heading (``radius`` = half its diagonal), grown as below.
 
 The vehicle knows a mover only while the mover's surface is within the
 world's ``sensing_range`` [m] of the vehicle's centre, and then with its
@@ -150,6 +152,10 @@ class Prediction:
     unseen_xy: Optional[np.ndarray] = None
     unseen_t: float = 0.0
     unseen_range: float = 0.0
+    # A moving box seen in range: half its sides [m] (along ``axis``,
+    # across) and the unit direction of its long side in W at ``t``.
+    half: Optional[np.ndarray] = None
+    axis: Optional[np.ndarray] = None
 
     @property
     def seen(self) -> bool:
@@ -179,7 +185,12 @@ def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
     for i, m in enumerate(movers):
         p = m.position(t)
         if math.hypot(p[0] - xy[0], p[1] - xy[1]) - m.radius <= sensing_range:
-            out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon)))
+            half = axis = None
+            if m.size is not None:
+                a = float(m.heading(t)[0])
+                half, axis = 0.5 * m.size, np.array([math.cos(a), math.sin(a)])
+            out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon),
+                                  half=half, axis=axis))
     return out
 
 
@@ -213,6 +224,21 @@ def _point_segment_distance(q, a, b):
     return np.hypot(*(q - (a + f[:, None] * ab)).T)
 
 
+def _swept_box_distance(q, a, b, half, axis):
+    """Signed distance [m] from points q (N, 2) to a box of half sides
+    ``half`` (along ``axis``, across) whose centre slides from a to b (N, 2
+    each): the distance to the rectangle that holds the sweep (exact when
+    the slide is along ``axis``, as a moving box's is)."""
+    perp = np.array([-axis[1], axis[0]])
+    c, s = 0.5 * (a + b), b - a
+    d = q - c
+    hx = half[0] + 0.5 * np.abs(s @ axis)
+    hy = half[1] + 0.5 * np.abs(s @ perp)
+    qx, qy = np.abs(d @ axis) - hx, np.abs(d @ perp) - hy
+    return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0)) + \
+        np.minimum(np.maximum(qx, qy), 0.0)
+
+
 def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
                         time_tolerance: float = 0.0) -> np.ndarray:
     """Clearance [m] of a hull of ``radius`` at positions ``xy`` (N, 2) and
@@ -220,6 +246,7 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
     distance to where a mover is predicted within ``time_tolerance`` s of
     that time, less the radii.  Points beyond a prediction's horizon (or
     before its sensing time less the tolerance) do not see it (+inf).  A
+    moving box in range is its box sliding on (see the module doc).  A
     remembered mover's radius is its grown one at the window's end, and
     the clearance is at least what its absence from the sensing range at
     the check allows: range - speed x (time since the check) - distance
@@ -233,7 +260,10 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
         ok = hi >= lo
         if not np.any(ok):
             continue
-        d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok])) - p.radius_at(hi[ok])
+        if p.half is not None and p.seen:  # a moving box in range: the box itself
+            d = _swept_box_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok]), p.half, p.axis)
+        else:
+            d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok])) - p.radius_at(hi[ok])
         if not p.seen:
             reach = float(np.hypot(*p.v)) * np.maximum(hi[ok] - p.unseen_t, 0.0)
             d = np.maximum(d, p.unseen_range - reach

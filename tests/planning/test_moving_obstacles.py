@@ -424,7 +424,7 @@ def test_the_unchosen_ids_in_the_planning_docs_are_the_data():
     assert f"strikes in {n['crashed']} of {len(rows)}" in doc
 
 
-def test_a_moving_box_strikes_as_a_box_turned_along_its_travel_and_is_predicted_as_its_disc():
+def test_a_moving_box_strikes_as_a_box_turned_along_its_travel():
     """Issue 25's forklifts: a box 2 m x 1 m driving along a square loop at
     1 m/s; distances by hand, on its sides, at a corner and inside, on the
     leg along x and on the leg along y."""
@@ -445,8 +445,40 @@ def test_a_moving_box_strikes_as_a_box_turned_along_its_travel_and_is_predicted_
                                  "waypoints": [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0],
                                                [0.0, 10.0]]}])
     np.testing.assert_allclose(true_clearance(w.movers, [2.0], [[2.0, 2.0]], hull), [1.25])
+
+
+def test_a_moving_box_in_range_is_predicted_as_its_box_and_remembered_as_its_disc():
+    """The forklift of the test above, seen at t = 2 s at (2, 0) heading +x
+    at 1 m/s: predicted as the 2 m x 1 m box sliding along x (distances by
+    hand, with a time tolerance that sweeps it 1 m), and once out of range
+    as the half-diagonal disc (it may have turned).  Warehouse case 5 of
+    session 9 was cornered by the disc, which leaves no room between a
+    forklift's lane and the wall."""
+    w = World(moving_obstacles=[{"size": [2.0, 1.0], "speed": 1.0,
+                                 "waypoints": [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0],
+                                               [0.0, 10.0]]}])
+    hull = 0.25
     (p,) = sense(w.movers, (2.0, 3.0), 2.0, 3.0, 10.0)
-    assert p.radius == pytest.approx(m.radius)  # predicted as the disc about it
+    assert p.radius == pytest.approx(0.5 * np.hypot(2.0, 1.0))
+    np.testing.assert_allclose(p.half, [1.0, 0.5])
+    np.testing.assert_allclose(p.axis, [1.0, 0.0], atol=1e-12)
+    t = np.full(4, 3.0)  # predicted at (3, 0)
+    xy = np.array([[3.0, 1.0], [5.0, 0.0], [5.0, 1.5], [3.0, 0.0]])
+    np.testing.assert_allclose(predicted_clearance([p], t, xy, hull),
+                               [0.5 - hull, 1.0 - hull, np.hypot(1.0, 1.0) - hull, -0.5 - hull],
+                               atol=1e-12)
+    # A tolerance of 0.5 s: centres (2.5..3.5, 0), the box swept to x in [1.5, 4.5].
+    np.testing.assert_allclose(predicted_clearance([p], t[:2], xy[:2], hull, 0.5),
+                               [0.5 - hull, 0.5 - hull], atol=1e-12)
+    # The disc would have left 1 - 1.118 < 0 above the box: no room there.
+    assert predicted_clearance([dc.replace(p, half=None)], [3.0], [[3.0, 1.0]], 0.0)[0] < 0
+    # Out of range: remembered as the disc, grown.
+    # Out of range (the vehicle at (20, 20) at t = 3 s): remembered as the
+    # disc, grown at 2 x its speed for the 1 s since it was seen.
+    (r,) = remembered({0: p}, [], (20.0, 20.0), 3.0, 3.0, 2.0)
+    assert not r.seen
+    c = predicted_clearance([r], [3.0], [[3.0, 2.0]], hull)[0]
+    assert c == pytest.approx(2.0 - (p.radius + 2.0 * 1.0 * 1.0) - hull, abs=1e-9)
 
 
 def test_the_session_9_mover_rows_in_the_planning_docs_are_the_data():

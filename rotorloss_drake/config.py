@@ -16,8 +16,7 @@ import os
 from pydrake.common.yaml import yaml_load_typed
 
 from .control.params import ControllerParams
-from .openloop import OpenLoopSettings
-from .params import SimulationParams, VehicleParams
+from .params import OpenLoopSettings, SimulationParams, VehicleParams
 from .planning.params import PlannerParams
 from .sensors.params import SensorParams
 from .yamlio import check_types, one_line, read_yaml_text

@@ -172,6 +172,10 @@ class SwingLibrary:
                for s in self.speeds]
         return float(np.interp(speed, self.speeds, lat))
 
+    def hover_excursion_m(self) -> float:
+        """The largest swing of a loss at hover (heading 0) [m]."""
+        return max(f.excursion_m for f in self.hover_flights_yaw0)
+
     def lateral_m(self) -> float:
         """The largest sideways (across-track) swing in the library [m]."""
         return self.lateral_at(self.speeds[-1])

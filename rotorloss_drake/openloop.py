@@ -23,7 +23,6 @@ equilibrium open loop (Figs. 12-13) share one diagram builder here.
 
 import dataclasses as dc
 import math
-from typing import List
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -32,7 +31,7 @@ from pydrake.systems.primitives import VectorLogSink
 
 from . import dynamics
 from .failure import FailureSchedule, RotorFailure
-from .params import VehicleParams
+from .params import OpenLoopSettings, ProfileParams, VehicleParams
 from .plant import RotorLossQuadrotor
 
 # Case name -> rotors (numbers 1-4) lost at t = 0.
@@ -43,81 +42,6 @@ CASES: dict[str, tuple[int, ...]] = {
     "rotors34": (3, 4),
     "rotors234": (2, 3, 4),
 }
-
-
-@dc.dataclass
-class ProfileParams:
-    """The Fig. 2 input profile: hover speed plus one full sine period per interval.
-
-    Interval i (i = 1..4) spans [(i-1) L, i L) with L = ``interval``; within it
-    the excitation is ``a_i sin(2 pi tau / L)``, tau the time into the interval,
-    so each rotor leaves and re-joins the hover speed smoothly and each moment
-    (or thrust change) integrates to zero over its interval: the rate it builds
-    up is taken out again and the angle settles.  The amplitudes are chosen as:
-
-    - roll/pitch: a moment ``4 k l O_h a sin(.)`` (exact for +-a on a pair) ends
-      the interval at ``4 k l O_h a L^2 / (2 pi J)`` = 20.4 deg for a = 15 rad/s
-      -- the paper's "settling at around 20 deg".
-    - yaw: ``8 d O_h a sin(.)`` (all four rotors); with a = 100 rad/s the yaw
-      turns about 15 deg (less the yaw drag) while total thrust stays within
-      5.3 % of hover (sum O_i^2 = 4 O_h^2 + 4 a^2 sin^2).
-    - z: a = 50 rad/s changes the thrust by +24 % / -21 %; the vehicle climbs
-      about 9 cm and ends interval 1 nearly at rest.
-    """
-
-    # Length of each of the four intervals [s].
-    interval: float = 0.5
-    # Interval 1: common change of all four rotor speeds [rad/s].
-    z_amplitude: float = 50.0
-    # Interval 2: +a on rotor 2, -a on rotor 4 (positive roll moment) [rad/s].
-    roll_amplitude: float = 15.0
-    # Interval 3: +a on rotor 3, -a on rotor 1 (positive pitch moment) [rad/s].
-    pitch_amplitude: float = 15.0
-    # Interval 4: +a on rotors 1 and 3, -a on 2 and 4 (positive yaw moment) [rad/s].
-    yaw_amplitude: float = 100.0
-
-    def duration(self) -> float:
-        """Length of the whole profile, four intervals [s]."""
-        return 4.0 * self.interval
-
-
-@dc.dataclass
-class OpenLoopSettings:
-    """Simulation settings of the open-loop studies."""
-
-    profile: ProfileParams = dc.field(default_factory=ProfileParams)
-    # Length of the rotor-off runs (paper: 0.25 s) [s].
-    rotor_off_duration: float = 0.25
-    # Start position p_W, level and at rest [m].
-    start_position: List[float] = dc.field(default_factory=lambda: [0.0, 0.0, 3.0])
-    # Logging period of state and command in the profile case; the paper's step [s].
-    log_period: float = 0.005
-    # Logging period in the rotor-off cases [s]: finer, because near pitch
-    # +-90 deg (gimbal lock) the Euler angles of a tumbling vehicle swing fast.
-    rotor_off_log_period: float = 0.001
-    # Target accuracy of Drake's error-controlled integrator (relative).
-    # 1e-6 keeps the profile's states within 4e-7 of a 1e-10 run at 1/5 the
-    # cost of 1e-8 (measured).
-    integrator_accuracy: float = 1e-6
-    # Largest integrator step [s]: the paper's step.
-    max_step: float = 0.005
-
-    def validate(self):
-        """Raise ValueError naming the first bad field (NaN fails)."""
-        from .yamlio import check_number, check_numbers
-        pr = self.profile
-        check_number("openloop.profile.interval", pr.interval, 0.0, 60.0, lo_open=True,
-                     unit="s")
-        for name in ("z_amplitude", "roll_amplitude", "pitch_amplitude", "yaw_amplitude"):
-            check_number(f"openloop.profile.{name}", getattr(pr, name), -1e4, 1e4,
-                         unit="rad/s")
-        for name, hi in (("rotor_off_duration", 60.0), ("log_period", 1.0),
-                         ("rotor_off_log_period", 1.0), ("max_step", 1.0)):
-            check_number(f"openloop.{name}", getattr(self, name), 0.0, hi, lo_open=True,
-                         unit="s")
-        check_number("openloop.integrator_accuracy", self.integrator_accuracy, 0.0, 1.0,
-                     lo_open=True)
-        check_numbers("openloop.start_position", self.start_position, 3, -1e3, 1e3, unit="m")
 
 
 def profile_speeds(t: float, hover_speed: float, params: ProfileParams) -> np.ndarray:

@@ -44,11 +44,78 @@ def start_state(config: Config, start=(0.0, 0.0, 3.0), failed: Sequence[int] = (
     return equilibrium_state(eq, start, config.vehicle)
 
 
-def _time_fraction(t, flags) -> float:
-    if len(t) < 2 or t[-1] <= t[0]:
+def _time_fraction(t, flags, t0: float = -math.inf) -> float:
+    """Share of the time from ``t0`` (default: the start) to the end with
+    ``flags`` (N,) set, sample-and-hold over the times ``t`` (N,) [s]."""
+    n = min(len(t), len(flags))
+    t, flags = np.asarray(t)[:n], np.asarray(flags)[:n]
+    i = int(np.searchsorted(t, t0)) if math.isfinite(t0) else 0
+    if n - i < 2 or t[-1] <= t[i]:
         return 0.0
-    dt = np.diff(t)
-    return float(np.sum(dt * flags[:-1]) / (t[-1] - t[0]))
+    return float(np.sum(np.diff(t[i:]) * flags[i:-1]) / (t[-1] - t[i]))
+
+
+def flight_measures(t, x, goal, failures=(), sat_t=None, sat=None) -> dict:
+    """The measures of one flown trajectory, the one definition that
+    ``simulate``, the live view and the campaign rows share.
+
+    ``t`` (N,) [s] and ``x`` (17, N) the plant's samples; ``goal`` (3,) [m]
+    the set-point the errors are measured from (None: no error measures);
+    ``failures`` the RotorFailure applied (the first loss is the earliest);
+    ``sat_t`` (M,) [s] and ``sat`` (4, M) the rotor-saturation flags.
+    With a loss inside the trajectory it adds ``failure_time``,
+    ``altitude_lost_m`` (height at the loss less the lowest after it),
+    ``min_altitude_after_failure_m``, ``horizontal_excursion_m`` (from the
+    position at the loss), ``speed_at_failure_m_s``,
+    ``saturation_after_failure`` (time share) and
+    ``settling_time_after_failure`` [s] (None if it never settles)."""
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    m = {"final_position": x[0:3, -1].tolist(), "min_altitude": float(np.min(x[2])),
+         "duration_s": float(t[-1] - t[0])}
+    err = None
+    if goal is not None:
+        err = np.linalg.norm(x[0:3] - np.asarray(goal, float)[:, None], axis=0)
+        m.update(position_error=float(err[-1]), error_band_m=ERROR_BAND_M,
+                 settling_time=settling_time(t, err, ERROR_BAND_M))
+    flags = None
+    if sat is not None and np.size(sat):
+        flags = np.max(np.asarray(sat), axis=0) > 0.5
+        m["max_rotor_saturation"] = _time_fraction(sat_t, flags)
+    elif sat is not None:
+        m["max_rotor_saturation"] = 0.0
+    if failures:
+        tf = min(f.time for f in failures)
+        i0 = int(np.searchsorted(t, tf))
+        if i0 < len(t):
+            p0 = x[0:3, i0]
+            hor = np.hypot(x[0, i0:] - p0[0], x[1, i0:] - p0[1])
+            m.update(failure_time=tf, altitude_lost_m=float(p0[2] - np.min(x[2, i0:])),
+                     min_altitude_after_failure_m=float(np.min(x[2, i0:])),
+                     horizontal_excursion_m=float(np.max(hor)),
+                     speed_at_failure_m_s=float(np.linalg.norm(x[3:6, i0])))
+            if flags is not None:
+                m["saturation_after_failure"] = _time_fraction(sat_t, flags, tf)
+            if err is not None:
+                st = settling_time(t[i0:], err[i0:], ERROR_BAND_M)
+                m["settling_time_after_failure"] = None if st is None else st - tf
+    return m
+
+
+def loop_measures(h, context, x_last) -> dict:
+    """What the closed loop's controllers say at the end of a flight
+    (``h`` the ClosedLoopHandles, ``context`` the root context, ``x_last``
+    (17,) the final plant state): the active case, its thrust margin and
+    position feasibility, and the reduced-attitude error |R^T n_des - n_bar|."""
+    case = tuple(h.switch.active_case(h.switch.GetMyContextFromRoot(context)))
+    att = h.attitude_controllers[case]
+    F = h.position_controller.GetOutputPort("force_desired").Eval(
+        h.position_controller.GetMyContextFromRoot(context))
+    _, pt = att.phase(att.GetMyContextFromRoot(context))
+    R = np.array(dynamics.rotation_matrix(list(x_last[6:10])))
+    n = R.T @ (F / np.linalg.norm(F))
+    return {"reduced_attitude_error": float(np.linalg.norm(n - pt.n_bar)),
+            "final_case": list(case), "thrust_margin": h.designs[case].thrust_margin,
+            "position_control_feasible": h.position_controller.position_feasible(case)}
 
 
 def settling_time(t, err, band) -> Optional[float]:
@@ -155,51 +222,15 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
         last = port.Eval(sys_.GetMyContextFromRoot(ctx))
         sat = np.column_stack([sat] + [last] * (len(t) - sat.shape[1]))
 
-    # Reduced-attitude error at the end: |R^T n_des - n_bar| of the active case.
-    case = h.switch.active_case(h.switch.GetMyContextFromRoot(ctx))
-    att = h.attitude_controllers[case]
-    actx = att.GetMyContextFromRoot(ctx)
-    F = h.position_controller.GetOutputPort("force_desired").Eval(
-        h.position_controller.GetMyContextFromRoot(ctx))
-    _, pt = att.phase(actx)
-    R = np.array(dynamics.rotation_matrix(x[6:10, -1].tolist()))
-    n = R.T @ (F / np.linalg.norm(F))
-    red_err = float(np.linalg.norm(n - pt.n_bar))
-
     if route is not None:  # the follower's final set-point
         goal = h.setpoint.GetOutputPort("position_desired").Eval(
             h.setpoint.GetMyContextFromRoot(ctx))
     goal = np.asarray(goal, dtype=float)
-    err = np.linalg.norm(x[0:3] - goal[:, None], axis=0)
-    metrics = {
-        "final_position": x[0:3, -1].tolist(),
-        "position_error": float(err[-1]),
-        "error_band_m": ERROR_BAND_M,
-        "settling_time": settling_time(t, err, ERROR_BAND_M),
-        "min_altitude": float(np.min(x[2])),
-        "crashed": crashed[0],
-        "max_rotor_saturation": _time_fraction(t, np.max(sat, axis=0) > 0.5),
-        "reduced_attitude_error": red_err,
-        "final_case": list(case),
-        "thrust_margin": h.designs[case].thrust_margin,
-        "position_control_feasible": h.position_controller.position_feasible(case),
-        "duration_s": float(t[-1]),
-    }
+    metrics = flight_measures(t, x, goal, failures, t, sat)
+    metrics["crashed"] = crashed[0]
+    metrics.update(loop_measures(h, ctx, x[:, -1]))
     metrics.update(detection_metrics(config, h, ctx, failures, initial_failed))
     if meshcat is not None:
         metrics["realtime_factor_achieved"] = float(t[-1] / wall) if wall > 0 else None
-    if failures:
-        tf = min(f.time for f in failures)
-        i0 = int(np.searchsorted(t, tf))
-        if i0 < len(t):
-            p0 = x[0:3, i0]
-            after = slice(i0, None)
-            hor = np.hypot(x[0, after] - p0[0], x[1, after] - p0[1])
-            metrics.update({
-                "failure_time": tf,
-                "altitude_lost_m": float(p0[2] - np.min(x[2, after])),
-                "horizontal_excursion_m": float(np.max(hor)),
-            })
-            st = settling_time(t[after], err[after], ERROR_BAND_M)
-            metrics["settling_time_after_failure"] = None if st is None else st - tf
+    red_err = metrics["reduced_attitude_error"]
     return FlightResult(t, x, sat, goal, list(failures), crashed[0], red_err, metrics)

@@ -3,7 +3,8 @@ process pool or a Dask cluster, stored as Parquet, summarised and drawn.
 
 One concern per module:
 
-- :mod:`.spec`: the YAML spec (dataclasses), its checks, what it resolves to;
+- :mod:`.spec`: the YAML spec (dataclasses) and its checks;
+- :mod:`.load`: a spec file read, checked and resolved (configuration, worlds);
 - :mod:`.sampler`: the parameters of case ``i`` from (seed, ``i``) alone;
 - :mod:`.trim`: the trimmed cruise state a single flight starts in;
 - :mod:`.cases`: a case's picklable task and its flight in a worker;
@@ -11,6 +12,7 @@ One concern per module:
 - :mod:`.executors`: serial, process pool and Dask backends (Executors);
 - :mod:`.runner`: running the unfinished cases, writing rows as they finish;
 - :mod:`.results`: the Parquet parts and ``campaign.json`` (resume);
+- :mod:`.stats`: the Wilson interval and the printed rates of every table;
 - :mod:`.summary`: rates with Wilson intervals, the table;
 - :mod:`.report`: the figures.
 

@@ -156,17 +156,6 @@ def plant_vehicle(vehicle, p):
     return v
 
 
-def _fraction_after(t, flags, t0) -> float:
-    """Share of the time from ``t0`` to the end with ``flags`` set (sample-and-hold)."""
-    n = min(len(t), len(flags))
-    t, flags = t[:n], flags[:n]
-    i = int(np.searchsorted(t, t0))
-    if n - i < 2 or t[-1] <= t[i]:
-        return 0.0
-    dt = np.diff(t[i:])
-    return float(np.sum(dt * flags[i:-1]) / (t[-1] - t[i]))
-
-
 def _fly_single(task, base) -> CaseFlight:
     from ..builders import WaypointOptions
     from ..failure import RotorFailure
@@ -210,13 +199,12 @@ def _fly_single(task, base) -> CaseFlight:
     row.update({
         "crashed": bool(res.crashed),
         "altitude_lost_m": _finite(alt_lost),
-        "min_altitude_m": float(np.min(x[2, i0:])) if failed_in_flight else None,
+        "min_altitude_m": m.get("min_altitude_after_failure_m"),
         "max_excursion_m": _finite(m.get("horizontal_excursion_m")),
         "settle_time_s": _finite(settle),
         "final_error_m": _finite(m["position_error"]),
-        "saturation_fraction": _fraction_after(t, np.max(res.saturation, axis=0) > 0.5, tf),
-        "speed_at_failure_m_s": float(np.linalg.norm(x[3:6, i0])) if failed_in_flight
-        else None,
+        "saturation_fraction": m.get("saturation_after_failure", 0.0),
+        "speed_at_failure_m_s": m.get("speed_at_failure_m_s"),
         "position_control": feasible,
         "detector": m["detector"],
         "detected_rotors": ",".join(map(str, m["detected_rotors"])),
@@ -238,7 +226,9 @@ def _fly_mission(task, base) -> CaseFlight:
     from ..failure import RotorFailure
     from ..mission import run_mission
     from ..mission.route import prepare_route
+    from ..mission.segments import join_segments
     from ..planning.world import load_world
+    from ..simulate import flight_measures
     p = task["params"]
     path, wkey = _world_file(task["world_text"])
     world = load_world(path)
@@ -263,20 +253,17 @@ def _fly_mission(task, base) -> CaseFlight:
     r = run_mission(cfg, world, failures, seed=seed, route=rp, on_loss=p.get("on_loss"))
     sim_s = time.perf_counter() - t0
     info = r.info
-    t = np.concatenate([s[1] for s in r.segments])
-    x = np.concatenate([s[2] for s in r.segments], axis=1)
-    order = np.argsort(t, kind="stable")
-    t, x = t[order], x[:, order]
-    i0 = int(np.searchsorted(t, tfail))
+    t, x = join_segments(r.segments)
+    fm = flight_measures(t, x, None, failures)
     row = input_row(task)
     row.update({
         "failure_time": tfail, "route_time_s": T,
         "crashed": r.outcome == "crashed",
-        "altitude_lost_m": float(x[2, i0] - np.min(x[2, i0:])) if i0 < len(t) else None,
-        "min_altitude_m": float(np.min(x[2, i0:])) if i0 < len(t) else None,
+        "altitude_lost_m": fm.get("altitude_lost_m"),
+        "min_altitude_m": fm.get("min_altitude_after_failure_m"),
         "max_excursion_m": _finite(info.get("transition_excursion_m")),
         "final_error_m": _finite(info.get("goal_error_m")),
-        "speed_at_failure_m_s": float(np.linalg.norm(x[3:6, i0])) if i0 < len(t) else None,
+        "speed_at_failure_m_s": fm.get("speed_at_failure_m_s"),
         "mission_outcome": r.outcome, "goal_reached": r.outcome == "reached_goal",
         "strike": info.get("strike_time_s") is not None,
         "strike_with": info.get("strike_with"),

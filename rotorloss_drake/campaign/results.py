@@ -61,7 +61,7 @@ COLUMNS = (
     ("on_loss", "str"),
     ("inspection_visited", "int"),
     # Missions: was the state really flown at the loss exposed (the swing
-    # library's prediction from it; mission.core.loss_state_exposure)?
+    # library's prediction from it; mission.on_loss.loss_state_exposure)?
     ("loss_state_exposed", "bool"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)

@@ -20,9 +20,9 @@ configuration's detection delay).  The file is read by the project's strict
 YAML reader (:mod:`rotorloss_drake.yamlio`: size cap, no aliases or
 duplicate keys), its keys and types checked against :class:`CampaignSpec`
 (an unknown key is an error naming it), and its text loaded with Drake's
-``yaml_load_typed``.  :func:`load_campaign` then checks every value and
-resolves the configuration and worlds the spec names; every problem is a
-:class:`SpecError` of one line.
+``yaml_load_typed``.  :func:`~rotorloss_drake.campaign.load.load_campaign`
+then checks every value and resolves the configuration and worlds the
+spec names; every problem is a :class:`SpecError` of one line.
 """
 
 import dataclasses as dc
@@ -33,7 +33,7 @@ from typing import Dict, List
 
 from ..failure_cases import FailureCase
 from ..planning.world import WORLDS_DIR, packaged_worlds
-from ..yamlio import check_types, is_finite, is_integer, one_line, read_yaml_text, short
+from ..yamlio import is_finite, is_integer, one_line, short
 
 SAMPLERS = ("random", "grid")
 
@@ -96,7 +96,7 @@ class Factors:
     # to the world, [lo, hi] or [n]; empty: none.  Each one's speed is uniform
     # in mover_speed [m/s].
     movers: List[int] = dc.field(default_factory=list)
-    # Missions only: what a damaged vehicle does (mission.core.ON_LOSS:
+    # Missions only: what a damaged vehicle does (mission.on_loss.ON_LOSS:
     # station, goal, continue, land), choices, uniform; empty: the world's
     # default (its station if it has one, else the goal).
     on_loss: List[str] = dc.field(default_factory=list)
@@ -169,7 +169,7 @@ CRUISE_MODES = ("brake", "steady")
 # while they keep their default, so the recorded campaigns still resume.
 LATER_FACTORS = {"cruise": ["brake"], "on_loss": []}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
-ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.core.ON_LOSS
+ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 
 
 @dc.dataclass
@@ -204,7 +204,7 @@ class Campaign:
         return hashlib.sha256(self.config_text.encode()).hexdigest()
 
 
-def _where(path) -> str:
+def spec_location(path) -> str:
     return f"campaign spec {one_line(os.fspath(path), 160)}"
 
 
@@ -317,59 +317,6 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
                             "(mission: true)")
         if "world" in raw:
             raise SpecError(f"{where}: world applies only to a mission campaign (mission: true)")
-
-
-def load_campaign(path, config_file=None) -> Campaign:
-    """Read, check and resolve the spec at ``path``.  ``config_file`` (the
-    command line's --config) may be given instead of the spec's ``config``."""
-    from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
-
-    from ..config import ConfigError, load_config
-    where = _where(path)
-    text, raw = read_yaml_text(path, "campaign spec", SpecError)
-    if raw is None:
-        raise SpecError(f"{where} is empty: give at least 'cases' and 'factors'")
-    check_types(raw, CampaignSpec, where, SpecError)
-    try:
-        spec = yaml_load_typed(schema=CampaignSpec, data=text, defaults=CampaignSpec())
-    except RuntimeError as e:
-        raise SpecError(f"{where}: {one_line(str(e).splitlines()[0], 200)}")
-    except (ValueError, TypeError, AssertionError, OverflowError) as e:
-        raise SpecError(f"{where}: bad value ({one_line(e, 200)})")
-    validate_spec(spec, raw, where)
-    base = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if spec.config and config_file:
-        raise SpecError(f"{where}: names config {short(spec.config)} and --config is given "
-                        "too: give the configuration in one place")
-    cfile = config_file or (os.path.join(base, spec.config) if spec.config else None)
-    try:
-        config = load_config(cfile)
-    except ConfigError as e:
-        raise SpecError(f"{where}: {e}" if spec.config else str(e))
-    if not spec.factors.detection_delay:
-        spec.factors.detection_delay = [float(config.controller.detection_delay)]
-    if spec.sampler == "grid":
-        from .sampler import grid_size
-        n = grid_size(spec)
-        if spec.cases > n:
-            raise SpecError(f"{where}: cases = {spec.cases}: the grid has only {n} points "
-                            "(choices x grid_levels per range); lower cases or raise "
-                            "grid_levels")
-    camp = Campaign(spec, os.fspath(path), config, yaml_dump_typed(config))
-    if spec.mission:
-        from ..planning.world import WorldError, load_world
-        labels = spec.factors.world or [spec.world]
-        for label in labels:
-            wpath = world_path(label, base)
-            try:
-                w = load_world(wpath)
-                w.validate(config.vehicle.radius)
-            except WorldError as e:
-                raise SpecError(f"{where}: world {short(label)}: {e}")
-            with open(wpath, encoding="utf-8") as fh:
-                camp.worlds[label] = fh.read()
-        camp.world_labels = list(labels)
-    return camp
 
 
 def spec_dict(spec: CampaignSpec) -> dict:

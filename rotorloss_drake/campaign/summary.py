@@ -4,8 +4,9 @@
 a row, errors included: a case that raised has not shown a recovery.
 """
 
-from ..mission_study import wilson
 from ..simulate import ERROR_BAND_M
+from .stats import percent as _pct
+from .stats import wilson
 
 
 def _rate(k: int, n: int) -> dict:
@@ -88,10 +89,6 @@ def summarise(rows, cases: int, out=None, run: dict | None = None,
         s["run"] = run
     s["out"] = out
     return s
-
-
-def _pct(v) -> str:
-    return "-" if v is None else f"{100 * v:.1f} %"
 
 
 def format_table(s: dict, max_failing: int = 30) -> str:

@@ -9,16 +9,9 @@ Run ``python -m rotorloss_drake.campaign.tables DIR [DIR ...]``.
 
 import sys
 
-from ..mission_study import wilson
 from .results import ResultStore
+from .stats import rate_with_interval as _pct
 from .summary import cause
-
-
-def _pct(k: int, n: int) -> str:
-    if n == 0:
-        return "–"
-    lo, hi = wilson(k, n)
-    return f"{k}/{n} = {100 * k / n:.1f} % ({100 * lo:.1f}–{100 * hi:.1f} %)"
 
 
 def _bins(rows, key, edges, fmt):
@@ -205,6 +198,20 @@ def mover_tables(rows, cap: int = 12, flown_on_after_cap: bool = True) -> str:
     return "\n".join(parts)
 
 
+def on_loss_table(rows) -> str:
+    """Mission outcomes per after-loss choice (``on_loss``), and all: the
+    warehouse campaign's table (docs/reliability.md)."""
+    import collections
+    out = ["| on loss | missions | reached the target | landed | struck | `no_path` |",
+           "|---|---:|---:|---:|---:|---:|"]
+    for ol in ("station", "goal", "continue", "land", None):
+        sub = [r for r in rows if ol is None or r.get("on_loss") == ol]
+        c = collections.Counter(r["mission_outcome"] for r in sub)
+        out.append(f"| {ol or 'all'} | {len(sub)} | {c['reached_goal']} | {c['landed']} | "
+                   f"{c['crashed']} | {c['no_path']} |")
+    return "\n".join(out)
+
+
 def compare_outcomes(old_rows, new_rows) -> str:
     """The same case ids flown by two versions: how many moved from each
     mission outcome (rows) to each (columns)."""
@@ -281,6 +288,9 @@ def main(argv=None):
         mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
         print(mission_tables(rows) if mission else inflight_tables(rows))
+        if mission and any(r.get("on_loss") for r in rows):
+            print()
+            print(on_loss_table(rows))
         if mission and any(r.get("movers") for r in rows):
             print()
             print(mover_tables(rows, flown_on_after_cap=not guarded(store)))

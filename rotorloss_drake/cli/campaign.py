@@ -75,8 +75,8 @@ def _viz_given(args) -> str | None:
 
 
 def check(args, config, outputs):
+    from ..campaign.load import load_campaign
     from ..campaign.results import MANIFEST, check_compatible, read_manifest, versions
-    from ..campaign.spec import load_campaign
     from ..yamlio import one_line
     del config  # the campaign's configuration: the spec's config file or --config
     viz = _viz_given(args)

@@ -21,7 +21,7 @@ def check(args, config, outputs):
 
 
 def run(args, config, outputs):
-    from ..figures import generate_all
+    from ..studies.paper_figures import generate_all
     from .progress import progress_bar
     t = args.out_target
     with progress_bar("figures", 14, args.quiet) as bar:

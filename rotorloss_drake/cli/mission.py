@@ -13,7 +13,7 @@ HELP = ("The whole mission: fly the route on four rotors; at --failure-time the 
         f"{MAX_FAILURE_TIME:g} s; planner.rrt.max_iterations <= {MAX_PLAN_ITERATIONS}, "
         f"planner.rrt.max_time <= {MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss mission --failed 4 --failure-time 15 --seed 0 --json"
-ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.core.ON_LOSS
+ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 
 
 def add_arguments(p):
@@ -88,7 +88,7 @@ def check(args, config, outputs):
         world.inspection = load_route(args.route)
         world.route = []
     world.validate(config.vehicle.radius)
-    from ..mission.core import resolve_on_loss
+    from ..mission.on_loss import resolve_on_loss
     try:
         args.on_loss = resolve_on_loss(world, args.on_loss)
     except ValueError as e:
@@ -134,8 +134,8 @@ def run(args, config, outputs):
         out["min_clearance_note"] = "no pillars in the world: no closest approach to measure"
     from .viz import show, wanted
     if wanted(args):
-        t = np.concatenate([s[1] for s in r.segments])
-        x = np.concatenate([s[2] for s in r.segments], axis=1)
+        from ..mission.segments import join_segments
+        t, x = join_segments(r.segments)
         path = r.info.get("replan_path")
         out.update(show(args, outputs, t, x, failures, config.vehicle, world,
                         path if path else None, None, r.info.get("delta_m")))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from ..planning.world import box_array, box_distance
+from ..geometry import box_array, box_distance
 
 
 class WaypointFollower(LeafSystem):
@@ -17,7 +17,7 @@ class WaypointFollower(LeafSystem):
     the set-point at the position measured then (the mission's "hold while
     the controller switches and spins up"); later the caller may replan.
     With ``pillars`` ([x, y, r] rows), ``boxes`` (the world's box mappings,
-    or rows of :func:`rotorloss_drake.planning.world.box_array`) and/or
+    or rows of :func:`rotorloss_drake.geometry.box_array`) and/or
     ``walls`` ([x_min, x_max, y_min, y_max]) the hold point retreats: among
     points within ``retreat_radius`` of the vehicle (0.1 m grid) it takes
     the one whose distance to the nearest pillar or box surface or wall is

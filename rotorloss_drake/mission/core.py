@@ -40,66 +40,28 @@ from ..config import Config
 from ..envelope import in_intervals
 from ..failure import RotorFailure
 from ..failure_cases import FailureCase, check_no_adjacent_stage
+from ..geometry import densify
 from ..planning.execute import execute
 from ..planning.planner import plan_case, prune_tree, steer_for, waypoint_targets
 from ..planning.symmetry import NodeState
-from ..planning.world import World, densify
+from ..planning.world import World
 from ..run import resample
 from .guard import Guard
+from .guarded_flight import fly_guarded
+from .on_loss import (
+    LOSS_TIME_FACTOR,
+    LOSS_TIME_SLACK_S,
+    loss_state_exposure,
+    loss_targets,
+    resolve_on_loss,
+)
 from .phases import hold_point, land_phase, landing_spot, route_phase
 from .route import RoutePlan, leg_tolerance, prepare_route, visits, yaw_offset
+from .segments import join_segments
 from .strikes import first_strike, moving_clearance
 
-# What a damaged vehicle does (``mission --on-loss``): return to the world's
-# station, go on to the goal, finish the inspection route, or land nearby.
-ON_LOSS = ("station", "goal", "continue", "land")
-# A plan flown after the loss has LOSS_TIME_FACTOR x its planned duration +
-# LOSS_TIME_SLACK_S [s] before the mission gives up on it (no_path).
-LOSS_TIME_FACTOR = 2.0
-LOSS_TIME_SLACK_S = 20.0
 # Random stream of the planner seeds of the legs after the first [-].
 LOSS_LEG_STREAM = 31
-
-
-def loss_targets(on_loss: str, world: World, seen) -> list:
-    """The points [x, y] [m] the damaged vehicle flies to in turn:
-    ``station`` the station, ``goal`` the goal, ``continue`` the inspection
-    points not visited before the loss (``seen``: their visit times, None
-    for not yet) and then the goal; ``land``: none here (the landing spot
-    is chosen where the vehicle holds)."""
-    if on_loss == "station":
-        return [np.asarray(world.station, float)]
-    if on_loss == "goal":
-        return [np.asarray(world.goal, float)]
-    if on_loss == "continue":
-        rest = [np.asarray(p, float) for p, v in zip(world.inspection, seen) if v is None]
-        return rest + [np.asarray(world.goal, float)]
-    return []
-
-
-def loss_state_exposure(config: Config, world: World, t, x, t_fail: float) -> dict:
-    """Was the state the vehicle was really in at the loss exposed?  The
-    swing library's worst predicted clearance [m] for a loss of each rotor
-    from the flown state at ``t_fail`` [s] (position, velocity, and the
-    track heading its yaw implies), beside the route's exposure that was
-    reported before the flight: holds, evasions and obstacle replans take
-    the vehicle off that route and its timing.  Keys
-    ``loss_predicted_clearance_m`` and ``loss_state_exposed`` (below
-    ``planner.exposure_margin``); empty before any flown sample."""
-    from ..envelope import exposure, swing_library
-    k = int(np.searchsorted(t, t_fail, side="right")) - 1
-    if k < 0:
-        return {}
-    q = x[6:10, k]  # (w, x, y, z)
-    yaw = float(np.arctan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] ** 2 + q[3] ** 2)))
-    offset = yaw_offset(config)
-    h = yaw - (offset or 0.0)
-    e = exposure(world, np.array([t_fail]), x[0:3, k][None, :], x[3:5, k][None, :],
-                 np.array([h]), swing_library(config), config.vehicle.radius,
-                 config.planner.exposure_margin)
-    c = float(e["samples"][0][2])
-    return {"loss_predicted_clearance_m": c if np.isfinite(c) else None,
-            "loss_state_exposed": bool(e["samples"][0][1])}
 
 
 @dc.dataclass
@@ -115,24 +77,8 @@ class MissionResult:
 
     def flight(self, dt=0.05) -> np.ndarray:
         """(t, x, y, z) rows every ``dt`` s over all segments."""
-        t = np.concatenate([s[1] for s in self.segments])
-        x = np.concatenate([s[2] for s in self.segments], axis=1)
-        order = np.argsort(t, kind="stable")
-        return resample(t[order], x[0:3, order], dt)
-
-def resolve_on_loss(world: World, on_loss: str | None) -> str:
-    """What a damaged vehicle does (:data:`ON_LOSS`): ``on_loss``, or by
-    default ``station`` when the world has one, else ``goal``.  Raises
-    ValueError naming the bad value."""
-    if on_loss is None:
-        return "station" if world.station else "goal"
-    if on_loss not in ON_LOSS:
-        raise ValueError(f"on_loss = {on_loss!r}: must be one of {', '.join(ON_LOSS)}")
-    if on_loss == "station" and not world.station:
-        raise ValueError(f"on_loss = 'station': world {world.name!r} has no station "
-                         "(add station: [x, y] to the world file)")
-    return on_loss
-
+        t, x = join_segments(self.segments)
+        return resample(t, x[0:3], dt)
 
 def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], seed=None,
                 progress=None, route: RoutePlan | None = None,
@@ -168,7 +114,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     tr = cp.transition
     t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + pp.settle_after_transition
     replans = []  # [{time, reason}]
-    watch = Guard(config, world, seed, replans, info, healthy_tree) \
+    watch = Guard(config, world, seed, replans, info, healthy_tree,
+                  route_margin=rp0.info.get("route_margin_m"),
+                  hover_excursion=(rp0.info.get("swing_library") or {}).get("hover_excursion_m")) \
         if world.moving_obstacles else None
     if watch is None:
         tA, xA, end, flags, t_now, rec = route_phase(config, world, route, failures,
@@ -188,21 +136,18 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             final = j == len(rp0.leg_ends) - 1
             t_leg = 0.0 if j == 0 else (rp0.leg_times[j - 1] or 0.0)
             watch.goal = route[last_i]
-            end, t_now, why = watch.fly((), end, t_now, route[first:last_i + 1],
-                                        flown_free[flown_free[:, 0] >= t_leg], pp.min_delta,
-                                        t_end, segments, "route (four rotors) and failure",
-                                        failures=failures, t_fail=t_fail,
-                                        yaw=yaw_offset(config), stop_at_goal=not final,
-                                        progress=progress)
+            end, t_now, why = fly_guarded(watch, (), end, t_now, route[first:last_i + 1],
+                                          flown_free[flown_free[:, 0] >= t_leg], pp.min_delta,
+                                          t_end, segments, "route (four rotors) and failure",
+                                          failures=failures, t_fail=t_fail,
+                                          yaw=yaw_offset(config), stop_at_goal=not final,
+                                          progress=progress)
             # On to the next leg only while the failure has not come (a leg
             # ended by arriving after it leaves the rest to phase B).
             if why != "arrived" or final or t_now >= t_fail:
                 break
             first = last_i
-        tA = np.concatenate([sg[1] for sg in segments])
-        xA = np.concatenate([sg[2] for sg in segments], axis=1)
-        o = np.argsort(tA, kind="stable")
-        tA, xA = tA[o], xA[:, o]
+        tA, xA = join_segments(segments)
         flags = {"crashed": why == "ground contact", "done": why == "arrived"}
     tol = leg_tolerance(config)
     points = np.asarray(world.inspection, float).reshape(-1, 2)
@@ -245,9 +190,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info.update(extra)
         info["min_clearance_moving_m"] = None
         if world.moving_obstacles:
-            tt = np.concatenate([s[1] for s in segments])
-            o = np.argsort(tt, kind="stable")
-            _, cm = moving_clearance(world, tt[o], allx[0:3, o].T, radius)
+            ts, xs = join_segments(segments)
+            _, cm = moving_clearance(world, ts, xs[0:3].T, radius)
             info["min_clearance_moving_m"] = float(np.min(cm))
         info["replans"] = replans
         if watch is not None:
@@ -256,10 +200,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
         if len(world.inspection):
-            tt = np.concatenate([s[1] for s in segments])
-            o = np.argsort(tt, kind="stable")
-            done = visits(np.asarray(world.inspection, float), tt[o], allx[:, o],
-                          leg_tolerance(config))
+            ts, xs = join_segments(segments)
+            done = visits(np.asarray(world.inspection, float), ts, xs, leg_tolerance(config))
             info["inspection_visits"] = [{"point": i, "time_s": v} for i, v in enumerate(done)]
         info["collision"] = hit
         info["strike_time_s"] = t_hit
@@ -352,9 +294,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                 return "no_path", node, t_cur, center
             # Among movers the hold is not safe by itself: keep guarding it
             # (evading, and replanning as the movers move) until the time limit.
-            e_end, t_e, why = watch.fly(lost.failed, node, t_cur, center[None, :],
-                                        np.zeros((0, 4)), rp.steer.delta, t_cur, segments,
-                                        "hold (no path)", progress=progress, hold=True)
+            e_end, t_e, why = fly_guarded(watch, lost.failed, node, t_cur, center[None, :],
+                                          np.zeros((0, 4)), rp.steer.delta, t_cur, segments,
+                                          "hold (no path)", progress=progress, hold=True)
             if why == "ground contact":
                 flags["ground"] = float(t_e)
                 return "crashed", e_end, t_e, center
@@ -369,8 +311,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         until = t_cur + LOSS_TIME_FACTOR * (fl[-1, 0] - fl[0, 0]) + LOSS_TIME_SLACK_S
         if watch is not None:
             n0 = len(segments)
-            e_end, t_e, why = watch.fly(
-                lost.failed, node, t_cur, wps,
+            e_end, t_e, why = fly_guarded(
+                watch, lost.failed, node, t_cur, wps,
                 np.column_stack([fl[:, 0] - fl[0, 0] + t_cur, fl[:, 1:4]]), rp.steer.delta,
                 until, segments, "replanned path (rotors lost)", progress=progress)
             info["segments_after_loss"] = info.get("segments_after_loss", 0) + len(segments) - n0

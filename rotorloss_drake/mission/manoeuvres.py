@@ -16,8 +16,9 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from ..geometry import densify
 from ..planning.movers import Prediction, predicted_clearance
-from ..planning.world import World, densify
+from ..planning.world import World
 
 
 @dc.dataclass

@@ -148,8 +148,7 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     info = {}
     lib = swing_library(config)
     info["swing_library"] = {"track_yaw_offset_deg": float(np.degrees(lib.track_yaw_offset)),
-                             "hover_excursion_m": max(f.excursion_m for f in
-                                                      lib.hover_flights_yaw0),
+                             "hover_excursion_m": lib.hover_excursion_m(),
                              "lateral_m": lib.lateral_m(), "excursion_m": lib.excursion_m()}
     tree = None
     ends = None

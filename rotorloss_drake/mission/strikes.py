@@ -4,6 +4,7 @@ wall or moving obstacle, judged where each really was at the time."""
 import numpy as np
 
 from ..planning.movers import true_clearance
+from .segments import join_segments
 
 
 def first_strike(world, segments, radius, interval):
@@ -11,10 +12,8 @@ def first_strike(world, segments, radius, interval):
     moving obstacle (where it really is at that time) along the flown
     segments, or (None, None).  Ground contact is judged by the
     landing/crash logic, not here."""
-    t = np.concatenate([s[1] for s in segments])
-    x = np.concatenate([s[2] for s in segments], axis=1)
-    order = np.argsort(t, kind="stable")
-    t, p = t[order], x[0:3, order].T
+    t, x = join_segments(segments)
+    p = x[0:3].T
     air = p[:, 2] > radius
     walls = world.clearance(p, radius)
     pill = world.pillar_clearance(p, radius)

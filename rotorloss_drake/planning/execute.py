@@ -7,9 +7,10 @@ import numpy as np
 
 from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
+from ..geometry import densify
 from ..run import advance, arrived, ground_contact, resample, start_simulator
 from .symmetry import NodeState
-from .world import World, densify
+from .world import World
 
 
 @dc.dataclass

@@ -38,6 +38,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
+from ..geometry import rectangle_distance
+
 
 @dc.dataclass
 class Mover:
@@ -119,10 +121,7 @@ class Mover:
         d = xy - p
         u = np.cos(a) * d[:, 0] + np.sin(a) * d[:, 1]  # along the long side
         v = -np.sin(a) * d[:, 0] + np.cos(a) * d[:, 1]
-        qx, qy = np.abs(u) - 0.5 * self.size[0], np.abs(v) - 0.5 * self.size[1]
-        out = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0)) + \
-            np.minimum(np.maximum(qx, qy), 0.0)
-        return out - radius
+        return rectangle_distance(u, v, 0.5 * self.size[0], 0.5 * self.size[1]) - radius
 
 
 def movers_of(defs: Sequence[dict]) -> List[Mover]:
@@ -232,11 +231,8 @@ def _swept_box_distance(q, a, b, half, axis):
     perp = np.array([-axis[1], axis[0]])
     c, s = 0.5 * (a + b), b - a
     d = q - c
-    hx = half[0] + 0.5 * np.abs(s @ axis)
-    hy = half[1] + 0.5 * np.abs(s @ perp)
-    qx, qy = np.abs(d @ axis) - hx, np.abs(d @ perp) - hy
-    return np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0)) + \
-        np.minimum(np.maximum(qx, qy), 0.0)
+    return rectangle_distance(d @ axis, d @ perp, half[0] + 0.5 * np.abs(s @ axis),
+                              half[1] + 0.5 * np.abs(s @ perp))
 
 
 def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,

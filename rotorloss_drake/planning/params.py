@@ -3,12 +3,34 @@
 import dataclasses as dc
 
 from ..yamlio import check_number, short
-from .rrt import PlannerSettings
 
 # Upper limits of the planner's budgets (docs/input_contract.md): wall time
 # of one plan [s] and samples of one plan [-].
 MAX_PLAN_TIME = 3600.0
 MAX_PLAN_ITERATIONS = 100_000
+@dc.dataclass
+class PlannerSettings:
+    """RRT_FLY settings (units in comments)."""
+
+    # Extension step epsilon [m].
+    step: float = 1.0
+    # Probability of sampling the goal [-].
+    goal_bias: float = 0.15
+    # The goal counts as reached within this distance [m] (the case's delta
+    # is used if larger).
+    goal_tolerance: float = 0.3
+    # Budgets: iterations (samples) and wall time [s].
+    max_iterations: int = 3000
+    max_time: float = 60.0
+    # RRT*: choose the cheapest parent within this radius [m] and rewire.
+    rrt_star: bool = False
+    star_radius: float = 2.0
+    # After reaching the goal, RRT* keeps improving for this many iterations.
+    star_extra_iterations: int = 150
+    # Seed of the planner's numpy Generator (the command line's --seed wins).
+    seed: int = 0
+
+
 _RRT_FIELDS = {f.name for f in dc.fields(PlannerSettings)}
 
 
@@ -17,7 +39,7 @@ class PlannerParams:
     """RRT_FLY's own settings (``rrt``: the pure planner's step, goal bias
     and tolerance, budgets, RRT*, seed), FLY settings and the mission's."""
 
-    # The pure planner's settings (rotorloss_drake.planning.rrt.PlannerSettings).
+    # The pure planner's settings (PlannerSettings above).
     rrt: PlannerSettings = dc.field(default_factory=PlannerSettings)
 
     # Smallest delta-ball radius [m]; the measured residual error rules when larger.

@@ -11,9 +11,10 @@ import numpy as np
 
 from ..config import Config, KeyedCache, dataclass_key
 from ..failure_cases import FailureCase
+from ..geometry import densify
 from .rrt import PlanResult, plan
 from .steer import SimulatorSteer
-from .world import World, WorldError, densify
+from .world import World, WorldError
 
 
 @dc.dataclass

@@ -24,6 +24,8 @@ from typing import Any, Callable, List, Optional
 
 import numpy as np
 
+from .params import PlannerSettings
+
 
 @dc.dataclass
 class SteerResult:
@@ -35,29 +37,6 @@ class SteerResult:
     trajectory: np.ndarray  # (N, 4) rows t, x, y, z of the flight [s, m]
     cost: float  # edge cost: straight node-to-node length [m]
     status: str = ""  # "reached", "timeout", "crashed"
-
-
-@dc.dataclass
-class PlannerSettings:
-    """RRT_FLY settings (units in comments)."""
-
-    # Extension step epsilon [m].
-    step: float = 1.0
-    # Probability of sampling the goal [-].
-    goal_bias: float = 0.15
-    # The goal counts as reached within this distance [m] (the case's delta
-    # is used if larger).
-    goal_tolerance: float = 0.3
-    # Budgets: iterations (samples) and wall time [s].
-    max_iterations: int = 3000
-    max_time: float = 60.0
-    # RRT*: choose the cheapest parent within this radius [m] and rewire.
-    rrt_star: bool = False
-    star_radius: float = 2.0
-    # After reaching the goal, RRT* keeps improving for this many iterations.
-    star_extra_iterations: int = 150
-    # Seed of the planner's numpy Generator (the command line's --seed wins).
-    seed: int = 0
 
 
 @dc.dataclass

@@ -9,20 +9,17 @@ yaw angle) both reach from the ground to the ceiling.
 """
 
 import dataclasses as dc
-import difflib
 import math
 import os
 from typing import List
 
 import numpy as np
 
+from ..geometry import box_array, box_distance, box_text, densify
 from ..yamlio import check_types, is_finite, one_line, read_yaml, short
+from .world_checks import WorldError, check_boxes, check_movers, plain_value
 
 DEFAULT_WORLD = os.path.join(os.path.dirname(os.path.dirname(__file__)), "worlds", "default.yaml")
-
-
-class WorldError(ValueError):
-    """A world file or a start/goal that cannot be used."""
 
 
 @dc.dataclass
@@ -131,7 +128,7 @@ class World:
         """Raise WorldError if the plane point ``xy`` is not free."""
         if not (isinstance(xy, (list, tuple, np.ndarray)) and len(xy) == 2
                 and all(is_finite(v) for v in xy)):
-            raise WorldError(f"{name} = {short(_plain(xy))}: need two finite numbers [x, y]")
+            raise WorldError(f"{name} = {short(plain_value(xy))}: need two finite numbers [x, y]")
         b = self.bounds
         inside_x = b[0] + radius <= xy[0] <= b[1] - radius
         if not (inside_x and b[2] + radius <= xy[1] <= b[3] - radius):
@@ -193,167 +190,6 @@ class World:
         apart, else it is densified linearly) keeps a clearance >= 0."""
         xyz = densify(np.atleast_2d(xyz), max_gap)
         return bool(np.all(self.clearance(xyz, radius) >= 0.0))
-
-
-def check_movers(movers, sensing_range, bounds, where: str) -> None:
-    """Raise WorldError naming the first bad moving obstacle or sensing range."""
-    if not (is_finite(sensing_range) and 0 < sensing_range <= 1000):
-        raise WorldError(f"{where} sensing_range = {short(sensing_range)}: must be a finite "
-                         "number > 0 and <= 1000 m")
-    if not isinstance(movers, (list, tuple)):
-        raise WorldError(f"{where} moving_obstacles = {short(movers)}: need a list of "
-                         "{radius, speed, waypoints} (or [])")
-    keys = ("radius", "size", "speed", "waypoints")
-    for i, m in enumerate(movers):
-        here = f"{where} moving_obstacles[{i}]"
-        if not isinstance(m, dict):
-            raise WorldError(f"{here} = {short(m)}: need a mapping with keys radius [m] (or "
-                             "size [sx, sy] [m], a moving box), speed [m/s], waypoints "
-                             "[[x, y], ...]")
-        extra = sorted(set(m) - set(keys), key=str)
-        if extra:
-            raise WorldError(f"{here}: unknown key {short(extra[0])}: allowed keys are "
-                             f"{', '.join(keys)}")
-        if ("radius" in m) == ("size" in m):
-            raise WorldError(f"{here}: give either radius [m] (a cylinder) or size [sx, sy] "
-                             "[m] (a moving box), not " + ("both" if "radius" in m else
-                                                            "neither"))
-        missing = [k for k in ("speed", "waypoints") if k not in m]
-        if missing:
-            raise WorldError(f"{here} has no {missing[0]!r}: need radius [m] (or size), speed "
-                             "[m/s], waypoints [[x, y], ...]")
-        v, wps = m["speed"], m["waypoints"]
-        if "radius" in m:
-            r = m["radius"]
-            if isinstance(r, bool) or not (is_finite(r) and 0 < r <= 100):
-                raise WorldError(f"{here}.radius = {short(r)}: must be a finite number > 0 "
-                                 "and <= 100 m")
-        else:
-            sz = m["size"]
-            if not (isinstance(sz, (list, tuple)) and len(sz) == 2 and all(
-                    is_finite(x) and not isinstance(x, bool) and 0 < x <= 100 for x in sz)):
-                raise WorldError(f"{here}.size = {short(_plain(sz))}: need [sx, sy], two finite "
-                                 "numbers > 0 and <= 100 m (sx along the direction of travel)")
-        if isinstance(v, bool) or not (is_finite(v) and 0 <= v <= 100):
-            raise WorldError(f"{here}.speed = {short(v)}: must be a finite number >= 0 and "
-                             "<= 100 m/s")
-        if not isinstance(wps, (list, tuple)) or len(wps) == 0:
-            raise WorldError(f"{here}.waypoints = {short(_plain(wps))}: need a non-empty list "
-                             "of [x, y] (one waypoint: standing still)")
-        for j, p in enumerate(wps):
-            if not (isinstance(p, (list, tuple, np.ndarray)) and len(p) == 2
-                    and all(is_finite(x) and not isinstance(x, bool) for x in p)):
-                raise WorldError(f"{here}.waypoints[{j}] = {short(_plain(p))}: need two finite "
-                                 "numbers [x, y]")
-            if not (bounds[0] <= p[0] <= bounds[1] and bounds[2] <= p[1] <= bounds[3]):
-                raise WorldError(f"{here}.waypoints[{j}] ({p[0]:g}, {p[1]:g}) is outside the "
-                                 f"workspace x in [{bounds[0]:g}, {bounds[1]:g}], y in "
-                                 f"[{bounds[2]:g}, {bounds[3]:g}]")
-
-
-BOX_KEYS = ("center", "size", "yaw_deg")
-# Largest side of a box [m] (a warehouse is tens of metres).
-MAX_BOX_SIZE = 1000.0
-
-
-def check_boxes(boxes, where: str) -> None:
-    """Raise WorldError naming the first bad box: a mapping with ``center``
-    [x, y] [m], ``size`` [sx, sy] [m] (each > 0) and optionally ``yaw_deg`` [deg]."""
-    if not isinstance(boxes, (list, tuple)):
-        raise WorldError(f"{where} boxes = {short(boxes)}: need a list of "
-                         "{center: [x, y], size: [sx, sy], yaw_deg} (or [])")
-    for i, b in enumerate(boxes):
-        here = f"{where} boxes[{i}]"
-        if not isinstance(b, dict):
-            raise WorldError(f"{here} = {short(_plain(b))}: need a mapping {{center: [x, y], "
-                             "size: [sx, sy], yaw_deg}} [m, m, deg]")
-        extra = sorted(set(b) - set(BOX_KEYS), key=str)
-        if extra:
-            close = difflib.get_close_matches(str(extra[0]), BOX_KEYS, n=1, cutoff=0.5)
-            raise WorldError(f"{here}: unknown key {short(extra[0])}: "
-                             + (f"did you mean {close[0]}?" if close else
-                                f"allowed keys are {', '.join(BOX_KEYS)}"))
-        for key in ("center", "size"):
-            if key not in b:
-                raise WorldError(f"{here} has no {key!r}: need center [x, y] [m], size "
-                                 "[sx, sy] [m], optionally yaw_deg [deg]")
-        c, sz = b["center"], b["size"]
-        if not _pair(c):
-            raise WorldError(f"{here}.center = {short(_plain(c))}: need two finite numbers "
-                             "[x, y] [m]")
-        if not (_pair(sz) and all(0 < v <= MAX_BOX_SIZE for v in sz)):
-            raise WorldError(f"{here}.size = {short(_plain(sz))}: need two finite numbers "
-                             f"[sx, sy] > 0 and <= {MAX_BOX_SIZE:g} m (full side lengths)")
-        yaw = b.get("yaw_deg", 0.0)
-        if isinstance(yaw, bool) or not is_finite(yaw):
-            raise WorldError(f"{here}.yaw_deg = {short(yaw)}: must be a finite number [deg]")
-
-
-def _pair(v) -> bool:
-    return (isinstance(v, (list, tuple, np.ndarray)) and len(v) == 2
-            and all(is_finite(x) and not isinstance(x, bool) for x in v))
-
-
-def box_array(boxes) -> np.ndarray:
-    """Box mappings ({center, size, yaw_deg}) as rows [cx, cy, half sx,
-    half sy, yaw [rad]] (an (N, 5) array passes through)."""
-    if isinstance(boxes, np.ndarray):
-        return boxes.reshape(-1, 5).astype(float)
-    rows = [[float(b["center"][0]), float(b["center"][1]), 0.5 * float(b["size"][0]),
-             0.5 * float(b["size"][1]), math.radians(float(b.get("yaw_deg", 0.0)))]
-            for b in boxes or []]
-    return np.array(rows, dtype=float).reshape(-1, 5)
-
-
-def box_distance(xy: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Signed distance [m] from plane points ``xy`` (N, 2) to the rectangles
-    ``boxes`` (M, 5) rows of :func:`box_array`, (N, M): in each box's frame
-    q = |p| - half size; outside |max(q, 0)|, inside max(qx, qy) < 0."""
-    xy = np.atleast_2d(np.asarray(xy, dtype=float))
-    if len(boxes) == 0:
-        return np.zeros((len(xy), 0))
-    dx = xy[:, 0:1] - boxes[None, :, 0]
-    dy = xy[:, 1:2] - boxes[None, :, 1]
-    c, s = np.cos(boxes[None, :, 4]), np.sin(boxes[None, :, 4])
-    qx = np.abs(c * dx + s * dy) - boxes[None, :, 2]
-    qy = np.abs(-s * dx + c * dy) - boxes[None, :, 3]
-    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
-    return outside + np.minimum(np.maximum(qx, qy), 0.0)
-
-
-def box_corners(row) -> np.ndarray:
-    """The four corners (4, 2) [m] of a box row [cx, cy, hx, hy, yaw], counter-clockwise."""
-    cx, cy, hx, hy, yaw = (float(v) for v in row)
-    c, s = math.cos(yaw), math.sin(yaw)
-    local = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
-    return np.column_stack([cx + c * local[:, 0] - s * local[:, 1],
-                            cy + s * local[:, 0] + c * local[:, 1]])
-
-
-def box_text(row) -> str:
-    """E.g. "centre (4, 6), size 2 x 0.5 m, yaw 30 deg"."""
-    cx, cy, hx, hy, yaw = (float(v) for v in row)
-    return (f"centre ({cx:g}, {cy:g}), size {2 * hx:g} x {2 * hy:g} m, yaw "
-            f"{math.degrees(yaw):g} deg")
-
-
-def densify(xyz: np.ndarray, max_gap: float) -> np.ndarray:
-    """Insert points so consecutive ones are at most ``max_gap`` apart."""
-    if len(xyz) < 2:
-        return xyz
-    seg = np.linalg.norm(np.diff(xyz, axis=0), axis=1)
-    if np.all(seg <= max_gap):
-        return xyz
-    out = [xyz[:1]]
-    for i, s in enumerate(seg):
-        k = max(1, int(math.ceil(s / max_gap)))
-        f = np.arange(1, k + 1)[:, None] / k
-        out.append(xyz[i] + f * (xyz[i + 1] - xyz[i]))
-    return np.vstack(out)
-
-
-def _plain(v):
-    return v.tolist() if isinstance(v, np.ndarray) else v
 
 
 WORLDS_DIR = os.path.dirname(DEFAULT_WORLD)

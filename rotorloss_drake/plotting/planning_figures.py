@@ -4,7 +4,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Polygon
 
-from ..planning.world import box_array, box_corners
+from ..geometry import box_array, box_corners
+from ..mission.segments import join_segments
 
 
 def draw_obstacles(ax, world, color="black", zorder=1):
@@ -111,10 +112,7 @@ def plot_mission_movers(world, result, path_out, title=""):
         ax.plot(x[0], x[1], color=colours[key], lw=2.0, zorder=3,
                 label=None if label in seen else label)
         seen.add(label)
-    t_all = np.concatenate([s[1] for s in result.segments])
-    x_all = np.concatenate([s[2] for s in result.segments], axis=1)
-    o = np.argsort(t_all, kind="stable")
-    t_all, x_all = t_all[o], x_all[:, o]
+    t_all, x_all = join_segments(result.segments)
     for i, m in enumerate(world.movers):
         loop = np.vstack([m.waypoints, m.waypoints[:1]])
         ax.plot(loop[:, 0], loop[:, 1], "--", color="tab:orange", lw=1.0, zorder=2)

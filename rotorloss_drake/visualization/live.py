@@ -59,7 +59,7 @@ from pydrake.systems.framework import EventStatus
 from ..builders import build_closed_loop, set_initial_conditions
 from ..failure import RotorFailure
 from ..failure_cases import FailureCase
-from ..run import FlightView, start_simulator
+from ..run import FlightView, arrived, start_simulator
 from ..simulate import start_state
 from .controls import LiveControls
 from .live_result import LiveEvent, LiveResult, flight_measures
@@ -434,9 +434,9 @@ class LiveSession:
         r = self._route
         wp = r["targets"][r["k"]]
         x = self._view.x
-        v = self._view.filtered()[3:6]
-        if np.linalg.norm(x[0:3] - wp) < r["delta"] and \
-                np.linalg.norm(v) < self.config.planner.speed_bound:
+        # The planner's own stop rule (run.arrived): within delta, filtered
+        # speed below planner.speed_bound.
+        if arrived(wp, r["delta"], self.config.planner.speed_bound)(self._view) is not None:
             r["k"] += 1
             if r["k"] == len(r["targets"]):
                 self._route = None

@@ -9,10 +9,10 @@ from typing import List
 
 import numpy as np
 
-from .. import dynamics
 from ..failure import RotorFailure
 from ..failure_cases import FailureCase
-from ..simulate import ERROR_BAND_M, settling_time
+from ..simulate import ERROR_BAND_M, loop_measures
+from ..simulate import flight_measures as trajectory_measures
 
 
 @dc.dataclass
@@ -86,45 +86,13 @@ def flight_measures(h, context, t, x, ts, sat, failures, ground, start) -> dict:
     goal = h.setpoint.GetOutputPort("position_desired").Eval(sub(h.setpoint)).copy()
     lost = FailureCase.from_health(
         h.failure_schedule.GetOutputPort("rotor_health").Eval(sub(h.failure_schedule))).failed
-    err = np.linalg.norm(x[0:3] - goal[:, None], axis=0)
-    case = tuple(h.switch.active_case(sub(h.switch)))
-    att = h.attitude_controllers[case]
-    F = h.position_controller.GetOutputPort("force_desired").Eval(sub(h.position_controller))
-    _, pt = att.phase(sub(att))
-    R = np.array(dynamics.rotation_matrix(x[6:10, -1].tolist()))
-    n = R.T @ (F / np.linalg.norm(F))
-    flags = np.max(sat, axis=0) > 0.5 if sat.size else np.zeros(0, bool)
-    sat_frac = 0.0
-    if len(ts) >= 2 and ts[-1] > ts[0]:
-        sat_frac = float(np.sum(np.diff(ts) * flags[:-1]) / (ts[-1] - ts[0]))
-    m = {
-        "final_position": x[0:3, -1].tolist(),
-        "position_error": float(err[-1]),
-        "error_band_m": ERROR_BAND_M,
-        "settling_time": settling_time(t, err, ERROR_BAND_M),
-        "min_altitude": float(np.min(x[2])),
-        "crashed": bool(ground is not None and not ground[2]),
-        "max_rotor_saturation": sat_frac,
-        "reduced_attitude_error": float(np.linalg.norm(n - pt.n_bar)),
-        "final_case": list(case),
-        "thrust_margin": h.designs[case].thrust_margin,
-        "position_control_feasible": h.position_controller.position_feasible(case),
-        "duration_s": float(t[-1] - t[0]),
-        "failed": list(lost),
-        "goal": goal.tolist(),
-        "start": np.asarray(start, dtype=float).tolist(),
-    }
-    if failures:
-        tf = failures[0].time
-        i0 = int(np.searchsorted(t, tf))
-        if i0 < len(t):
-            p0 = x[0:3, i0]
-            hor = np.hypot(x[0, i0:] - p0[0], x[1, i0:] - p0[1])
-            m.update(failure_time=tf, altitude_lost_m=float(p0[2] - np.min(x[2, i0:])),
-                     horizontal_excursion_m=float(np.max(hor)))
-            st = settling_time(t[i0:], err[i0:], ERROR_BAND_M)
-            m["settling_time_after_failure"] = None if st is None else st - tf
-    settled = bool(err[-1] <= ERROR_BAND_M)
+    m = trajectory_measures(t, x, goal, failures, ts, sat)
+    m["crashed"] = bool(ground is not None and not ground[2])
+    m.update(loop_measures(h, context, x[:, -1]))
+    case = tuple(m["final_case"])
+    m.update(failed=list(lost), goal=goal.tolist(),
+             start=np.asarray(start, dtype=float).tolist())
+    settled = bool(m["position_error"] <= ERROR_BAND_M)
     if ground is not None:
         m["outcome"] = "landed" if ground[2] else "crashed"
         m["touchdown_speed_m_s"] = ground[1]

@@ -7,7 +7,7 @@ import numpy as np
 from pydrake.geometry import Box, Cylinder, Sphere
 from pydrake.math import RigidTransform, RotationMatrix
 
-from ..planning.world import box_array
+from ..geometry import box_array
 from .style import (
     _RECORD_EPS,
     DELTA_BALL_PATH,

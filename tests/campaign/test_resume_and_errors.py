@@ -123,7 +123,7 @@ def test_a_changed_configuration_is_an_error(serial_run, tiny_spec, tmp_path):
 
 def test_a_second_writer_is_refused(serial_run, tiny_spec):
     from rotorloss_drake.campaign.results import ResultsError
-    from rotorloss_drake.campaign.spec import load_campaign
+    from rotorloss_drake.campaign.load import load_campaign
     camp = load_campaign(tiny_spec)
     with ResultStore.open(serial_run[0], camp):
         with pytest.raises(ResultsError, match="another campaign run is writing"):
@@ -140,7 +140,7 @@ def test_sigint_to_a_running_pool_saves_whole_parts(tmp_path):
     import time
 
     from rotorloss_drake.campaign.cases import make_task, run_case
-    from rotorloss_drake.campaign.spec import load_campaign
+    from rotorloss_drake.campaign.load import load_campaign
     spec = write_spec(tmp_path / "s.yaml", TINY.replace("cases: 4", "cases: 400"))
     out = tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "rotorloss_drake", "campaign", str(spec),

@@ -139,7 +139,7 @@ def test_an_undeclared_weak_rotor_leaves_no_standing_offset():
     weak-rotor threshold (not declared), flown on four rotors allocating as
     if healthy; the PD alone held 0.29 m off, the integral brings it within
     the 0.05 m band in 8 s (residual detector, noisy sensors)."""
-    from rotorloss_drake.fdi_study import partial_flight
+    from rotorloss_drake.studies.fdi import partial_flight
     r = partial_flight((20, 0, 3, 0.7, "residual", True, 8.0))
     assert r["detected_rotors"] == []
     assert r["final_error_m"] == pytest.approx(0.044, abs=0.003)

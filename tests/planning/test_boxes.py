@@ -10,16 +10,11 @@ import numpy as np
 import pytest
 
 from rotorloss_drake.cli import main
+from rotorloss_drake.geometry import box_array, box_corners, box_distance
+from rotorloss_drake.planning.params import PlannerSettings
 from rotorloss_drake.planning.planner import prune_tree
-from rotorloss_drake.planning.rrt import PlannerSettings, SteerResult, Tree, plan
-from rotorloss_drake.planning.world import (
-    World,
-    WorldError,
-    box_array,
-    box_corners,
-    box_distance,
-    load_world,
-)
+from rotorloss_drake.planning.rrt import SteerResult, Tree, plan
+from rotorloss_drake.planning.world import World, WorldError, load_world
 
 RADIUS = 0.25
 # Axis-aligned: centre (5, 5), 2 m along x, 1 m along y.

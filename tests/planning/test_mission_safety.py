@@ -7,12 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from rotorloss_drake.campaign.stats import wilson
 from rotorloss_drake.config import Config, continuous_form
 from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure, swing_library
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import first_strike, landing_spot, run_mission
 from rotorloss_drake.mission.route import prepare_route
-from rotorloss_drake.mission_study import _world_path, wilson
+from rotorloss_drake.studies.missions import _world_path
 from rotorloss_drake.planning.world import World, load_world
 
 
@@ -149,7 +150,7 @@ def test_staged_three_rotor_landing_is_clear():
 
 
 def test_levers_can_be_turned_off():
-    from rotorloss_drake.mission_study import lever_config
+    from rotorloss_drake.studies.missions import lever_config
     cfg = lever_config("none")
     assert not (cfg.planner.track_yaw or cfg.planner.failure_aware_route
                 or cfg.planner.hold_from_walls)

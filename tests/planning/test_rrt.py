@@ -7,7 +7,8 @@ import sys
 
 import numpy as np
 
-from rotorloss_drake.planning.rrt import PlannerSettings, SteerResult, Tree, plan
+from rotorloss_drake.planning.params import PlannerSettings
+from rotorloss_drake.planning.rrt import SteerResult, Tree, plan
 from rotorloss_drake.planning.world import World, load_world
 
 RADIUS = 0.25

@@ -7,7 +7,7 @@ import pytest
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
-from rotorloss_drake.mission.core import ON_LOSS, loss_targets, resolve_on_loss
+from rotorloss_drake.mission.on_loss import ON_LOSS, loss_targets, resolve_on_loss
 from rotorloss_drake.mission.route import visits
 from rotorloss_drake.planning.world import World, WorldError, load_world
 
@@ -93,11 +93,11 @@ def test_the_warehouse_table_in_the_planning_docs_is_the_data():
 
 
 def test_the_loss_state_is_exposed_next_to_a_pillar_and_not_in_the_open():
-    """mission.core.loss_state_exposure judges the state really flown at the
+    """mission.on_loss.loss_state_exposure judges the state really flown at the
     loss (here a hover) by the swing library: 0.3 m from a pillar the swing
     of a loss (0.71 m at hover) reaches it; 4 m away it does not."""
     from rotorloss_drake import dynamics
-    from rotorloss_drake.mission.core import loss_state_exposure
+    from rotorloss_drake.mission.on_loss import loss_state_exposure
     cfg = Config()
     w = World(pillars=[[6.0, 6.0, 0.5]])
     for gap, exposed in ((0.3, True), (4.0, False)):
@@ -112,18 +112,14 @@ def test_the_loss_state_is_exposed_next_to_a_pillar_and_not_in_the_open():
 def test_the_warehouse_campaign_rows_in_the_reliability_docs_are_the_data():
     """docs/reliability.md, "The warehouse mission campaign": the table of
     outcomes per on-loss choice and the strikes, from the committed rows."""
-    import collections
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import on_loss_table
     root = pathlib.Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "reliability.md").read_text()
     rows = ResultStore.reader(root / "docs" / "studies" / "warehouse" / "campaign").read_rows()
-    for ol in ("station", "goal", "continue", "land", None):
-        sub = [r for r in rows if ol is None or r["on_loss"] == ol]
-        c = collections.Counter(r["mission_outcome"] for r in sub)
-        assert (f"| {ol or 'all'} | {len(sub)} | {c['reached_goal']} | {c['landed']} | "
-                f"{c['crashed']} | {c['no_path']} |") in doc
+    assert on_loss_table(rows) in doc
     struck = sorted(r["case_id"] for r in rows if r["mission_outcome"] == "crashed")
     assert struck == [5, 9]
     assert all(r["strike_time_s"] < r["failure_time"] for r in rows if r["case_id"] in struck)

@@ -277,7 +277,7 @@ def no_work(monkeypatch):
     """Replace every entry point of real work by a tripwire."""
     import rotorloss_drake.diagrams
     import rotorloss_drake.equilibrium
-    import rotorloss_drake.figures
+    import rotorloss_drake.studies.paper_figures
     import rotorloss_drake.mission
     import rotorloss_drake.openloop
     import rotorloss_drake.planning.planner
@@ -289,7 +289,7 @@ def no_work(monkeypatch):
     for mod, names in ((rotorloss_drake.simulate, ["simulate_flight"]),
                        (rotorloss_drake.planning.planner, ["plan_case"]),
                        (rotorloss_drake.mission, ["run_mission"]),
-                       (rotorloss_drake.figures, ["generate_all"]),
+                       (rotorloss_drake.studies.paper_figures, ["generate_all"]),
                        (rotorloss_drake.openloop, ["simulate_case"]),
                        (rotorloss_drake.diagrams, ["write_diagrams"]),
                        (rotorloss_drake.equilibrium, ["solve_equilibrium", "sweep_lambda",

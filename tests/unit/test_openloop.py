@@ -16,10 +16,10 @@ from rotorloss_drake.config import Config
 from rotorloss_drake.openloop import (
     CASES,
     CSV_COLUMNS,
-    ProfileParams,
     profile_speeds,
     simulate_case,
 )
+from rotorloss_drake.params import ProfileParams
 
 DEG = math.pi / 180.0
 

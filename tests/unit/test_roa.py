@@ -1,4 +1,4 @@
-"""Certified regions of attraction (rotorloss_drake/roa.py, issue 26)."""
+"""Certified regions of attraction (rotorloss_drake/roa/, issue 26)."""
 
 import json
 

@@ -1,7 +1,7 @@
 """The failure-detection study (issue 10, docs/control.md section 11): what
 the residual detector does on noisy sensors, beyond the campaigns.
 
-    python -m rotorloss_drake.fdi_study --out docs/studies/fdi --figures docs/figures/fdi
+    python -m rotorloss_drake.studies.fdi --out docs/studies/fdi --figures docs/figures/fdi
 
 - ``false_alarms.json``: an hour of noisy healthy flight with the residual
   detector - one-minute flights, half hovering, half cruising 6 m out and
@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from .config import Config
+from ..config import Config
 
 HS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
@@ -43,7 +43,7 @@ def _seed(study_seed: int, kind: int, i: int) -> int:
 
 def healthy_flight(args) -> dict:
     """One noisy healthy minute: ``cruise`` out to (6, 0) and back, or hover."""
-    from .simulate import simulate_flight
+    from ..simulate import simulate_flight
     study_seed, i, cruise, minutes = args
     cfg = _config("residual", True, _seed(study_seed, 1, i))
     rows = []
@@ -65,8 +65,8 @@ def healthy_flight(args) -> dict:
 
 def partial_flight(args) -> dict:
     """Rotor ``rotor`` drops to effectiveness ``h`` at 1 s, at hover."""
-    from .failure import RotorFailure
-    from .simulate import simulate_flight
+    from ..failure import RotorFailure
+    from ..simulate import simulate_flight
     study_seed, i, rotor, h, detector, noise, duration = args
     cfg = _config(detector, noise, _seed(study_seed, 2, i))
     res = simulate_flight(cfg, goal=(0, 0, 3), failures=[RotorFailure([rotor], 1.0, h)],
@@ -99,7 +99,7 @@ def run_false_alarms(out, seed=10, flights=60, minutes=1.0, workers=1) -> dict:
                "false_alarms": sum(r["false_alarms"] for r in rows),
                "flights_with_a_declaration": [r["flight"] for r in rows if r["declared"]],
                "crashed": sum(r["crashed"] for r in rows), "seed": seed,
-               "command": f"python -m rotorloss_drake.fdi_study --false-alarms-only "
+               "command": f"python -m rotorloss_drake.studies.fdi --false-alarms-only "
                           f"--flights {flights}"}
     doc = {"summary": summary, "flights": rows}
     _write(out, "false_alarms.json", doc)
@@ -113,12 +113,12 @@ def run_partial_sweep(out, seed=20, hs=HS, workers=1, duration=8.0) -> dict:
             for detector, noise in (("residual", True), ("oracle", False)):
                 tasks.append((seed, len(tasks), rotor, h, detector, noise, duration))
     rows = _pool(partial_flight, tasks, workers)
-    from .control.fdi import h_star
-    from .params import VehicleParams
+    from ..control.fdi import h_star
+    from ..params import VehicleParams
     cfg = Config()
     doc = {"h_star": h_star(VehicleParams(), cfg.controller.fdi.effectiveness_margin),
            "decision_threshold_default_sensors": None, "rows": rows}
-    from .builders import build_closed_loop
+    from ..builders import build_closed_loop
     _, hd = build_closed_loop(_config("residual", True, 0), log=False)
     doc["decision_threshold_default_sensors"] = hd.detector.threshold
     doc["sigma_default_sensors"] = hd.detector.sigma
@@ -140,10 +140,10 @@ def figure_flights(figures):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .builders import build_closed_loop
-    from .failure import RotorFailure
-    from .run import advance, start_simulator
-    from .simulate import start_state
+    from ..builders import build_closed_loop
+    from ..failure import RotorFailure
+    from ..run import advance, start_simulator
+    from ..simulate import start_state
     os.makedirs(figures, exist_ok=True)
     files = []
     for name, rotors, h, title in (
@@ -238,7 +238,7 @@ def figure_sweep(doc, figures):
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(prog="python -m rotorloss_drake.fdi_study",
+    p = argparse.ArgumentParser(prog="python -m rotorloss_drake.studies.fdi",
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("--out", default="docs/studies/fdi")
     p.add_argument("--figures", default="docs/figures/fdi")

@@ -3,7 +3,7 @@ of each case's reduced attitude (with the motor lag), the continuous LQR
 gain against Drake's discrete LQR on the sampled model, and nonlinear
 in-flight losses flown at falling rates.
 
-Run ``python -m rotorloss_drake.control.sampling [--out DIR]``; it writes
+Run ``python -m rotorloss_drake.studies.sampling [--out DIR]``; it writes
 ``summary.md`` and ``results.json`` (docs/control.md quotes them).
 """
 
@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from ..config import Config
+from ..control.design import design_case, zoh_discretize
 from ..failure import RotorFailure
-from .design import design_case, zoh_discretize
 
 CASES = {"nominal": (), "one lost (4)": (4,), "two opposing (2, 4)": (2, 4),
          "three lost (2, 3, 4)": (2, 3, 4)}
@@ -149,7 +149,7 @@ def write_summary(out: str, cfg: Config) -> dict:
     with open(os.path.join(out, "results.json"), "w") as f:
         json.dump(res, f, indent=1, allow_nan=False)
     lines = ["# Sampled-data control: the linear loop and flights at falling rates", "",
-             "Written by `python -m rotorloss_drake.control.sampling`.  Spectral radius of "
+             "Written by `python -m rotorloss_drake.studies.sampling`.  Spectral radius of "
              "the sampled reduced-attitude loop with the motor lag (< 1 stable), with the "
              "continuous LQR gain and with Drake's DiscreteTimeLinearQuadraticRegulator "
              "on the zero-order-hold model at that rate.", "",

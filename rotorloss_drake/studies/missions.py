@@ -1,7 +1,7 @@
 """The random-mission study: missions that lose rotors at random times along
 the whole route, on several pillar fields, run on a local process pool.
 
-    python -m rotorloss_drake.mission_study --single 100 --staged 100 --out docs/studies/missions
+    python -m rotorloss_drake.studies.missions --single 100 --staged 100 --out docs/studies/missions
 
 Each case derives from (study seed, case id) alone, so any row can be rerun
 alone; every strike is listed with the ``rotorloss mission`` command line
@@ -12,25 +12,15 @@ that reproduces it.  Writes ``cases.jsonl`` (one row per case) and
 import argparse
 import concurrent.futures as cf
 import json
-import math
 import os
 import time
 
 import numpy as np
 
-WORLDS_DIR = os.path.join(os.path.dirname(__file__), "worlds")
+from ..campaign.stats import wilson
+from ..planning.world import WORLDS_DIR
+
 FIELDS = ("default", "field_a", "field_b")
-
-
-def wilson(k: int, n: int, z: float = 1.96):
-    """Wilson score interval of k successes in n trials."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return (max(0.0, c - h), min(1.0, c + h))
 
 
 def _world_path(field: str) -> str:
@@ -64,7 +54,7 @@ LEVERS = ("cruise_speed", "track_yaw", "failure_aware_route", "hold_from_walls",
 def lever_config(levers: str):
     import dataclasses as dc
 
-    from .config import Config
+    from ..config import Config
     cfg = Config()
     off = set(LEVERS) if levers == "none" else (
         {levers[3:]} if levers.startswith("no_") else set())
@@ -85,10 +75,10 @@ def lever_config(levers: str):
 
 def run_case(spec: dict) -> dict:
     """Fly one case (in a worker process); returns its row."""
-    from .failure import RotorFailure
-    from .mission import run_mission
-    from .planning.world import load_world
-    from .route import prepare_route
+    from ..failure import RotorFailure
+    from ..mission import run_mission
+    from ..mission.route import prepare_route
+    from ..planning.world import load_world
 
     t0 = time.perf_counter()
     row = dict(spec)
@@ -220,7 +210,7 @@ def main(argv=None):
     if a.workers < 1:
         ap.error(f"--workers {a.workers}: must be >= 1")
     if a.figure:
-        from .plotting.envelope_figures import write_envelope_figure
+        from ..plotting.envelope_figures import write_envelope_figure
         path, e = write_envelope_figure(a.figure, lever_config(a.levers))
         print(f"wrote {path} (route exposure {e:.3f})")
         return

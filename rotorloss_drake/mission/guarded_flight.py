@@ -1,0 +1,228 @@
+"""The guarded flight: a plan flown in chunks among the movers by the
+:class:`~.guard.Guard` that senses them - hold, evade, resume, replan
+(docs/planning.md, "Moving obstacles")."""
+
+import numpy as np
+
+from ..planning.execute import ChunkedFlight
+from ..planning.planner import steer_for, waypoint_targets
+from .guard import FLIP_FLOP_S, waypoints_left
+from .manoeuvres import choose, transition_hold
+from .on_loss import LOSS_TIME_FACTOR, LOSS_TIME_SLACK_S
+
+
+def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments, label,
+                failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None,
+                hold=False):
+    """Fly ``waypoints`` from ``node`` at ``t0`` to ``until`` [s] (or the goal,
+    or the ground), sensing between chunks.  Appends the flown pieces to
+    ``segments``.  Returns (end NodeState, time [s], reason: "arrived",
+    "ground contact", "time", or "blocked": held for movers at the time
+    limit).
+
+    The plan (rows t, x, y, z with times from t0) is checked against the
+    predictions at every chunk, for as long as the mission lasts (also
+    after the last obstacle replan).  When it is blocked the vehicle
+    holds, or evades to a point the predictions leave clear; it resumes
+    the plan as soon as the plan is clear again, and otherwise replans
+    from its full state (up to ``planner.max_obstacle_replans``).  The
+    time spent held lengthens ``until`` (at most by
+    ``planner.max_blocked_time`` in all).  ``hold``: start held at the
+    first waypoint (after a failed replan; the plan may be empty)."""
+    pp = guard.pp
+    plan = np.asarray(plan, float).reshape(-1, 4)
+    wps = np.asarray(waypoints, float).reshape(-1, 2)
+
+    fl = None
+
+    def leg(wp, hold, start, tt, schedule=failures):
+        # Each new flight goes on from the last one's heading: a hold
+        # keeps the track's heading (the transition swing's axis).
+        return ChunkedFlight(guard.config, guard.world, failed, start, wp, delta,
+                             failures=schedule, t0=tt, hold_on_failure=bool(schedule),
+                             stop_at_goal=stop_at_goal and not hold,
+                             track_yaw_offset=yaw,
+                             previous_heading=None if fl is None else fl.heading())
+    def fly_ahead(wp, hold, start, tt):
+        """A new leg and its flight ahead (t, x) over flown_preview_time:
+        before the loss without the failure schedule (the vehicle cannot
+        foresee a loss), the same closed loop otherwise."""
+        real = leg(wp, hold, start, tt)
+        probe = real
+        if failures and tt < t_fail:
+            probe = leg(wp, hold, start, tt, schedule=())
+        return (real, *probe.preview(tt + pp.flown_preview_time))
+    def flown_on():
+        """Flown checks on, and within the mission's budget?"""
+        return pp.flown_candidates > 0 and guard.flown_count < pp.flown_budget
+    hold_after = max(0.0, guard._look() - pp.flown_preview_time)
+    fl = leg(wps[:1] if hold else wps, hold, node, t0)
+    k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
+    t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
+    t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
+    t_resumed = -np.inf  # the last resume [s]
+    prefix = 0  # 1: the plan leg flying now starts with the way back to the plan
+    decided = False  # the transition's hold point chosen (flown)
+    if hold:
+        mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
+    extend = not failures  # phase A ends with the failure transition, not later
+    # Four rotors: an evasion point keeps room for the swing of a loss
+    # there (the swing library's hover excursion), where one is clear.
+    room = None if failed else guard.hover_room
+
+    def lengthen(until_, t_now):
+        """``until_`` lengthened by the time held since t_block, within the budget."""
+        if not extend:
+            return until_
+        dt = min(t_now - t_block, max(0.0, pp.max_blocked_time - guard.blocked_s))
+        guard.blocked_s += dt
+        return until_ + dt
+
+    while True:
+        # While held the limit is the nominal one plus what is left of the budget.
+        lim = until if mode == "plan" or not extend else \
+            until + max(0.0, pp.max_blocked_time - guard.blocked_s)
+        reason = fl.advance_to(min(t + pp.sense_interval, lim))
+        t = fl.time
+        if reason is not None or t >= lim - 1e-9:
+            segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
+            if mode == "hold":  # the last hold counts too (reporting)
+                lengthen(until, t)
+            if reason is None and mode == "hold" and t >= t_fail:
+                reason = "time"  # phase A: the failure transition ends it
+            return fl.node(), t, reason or ("time" if mode == "plan" else "blocked")
+        cur = fl.node()
+        xy = cur.x[0:2].copy()
+        if t >= t_fail:
+            # The failure transition owns the vehicle; once it holds, the
+            # hold point may still move away from a predicted mover (the
+            # transition's room from pillars and walls where possible).
+            if fl.held() and not decided:
+                decided = True
+                rec = transition_hold(fl, guard.world, guard.sense(xy, t), guard.config)
+                guard.info["transition_hold"] = rec
+                if rec is not None:
+                    guard.flown_count += rec["flown"]
+            if fl.held():
+                preds, hp = guard.sense(xy, t), fl.hold_point()
+                sc = guard.threat(preds, xy, hp, t, delta)
+                new = None if sc >= 0 else \
+                    guard.re_evade(preds, xy, t, delta, hp, sc, room=pp.hold_clearance)
+                if new is not None:
+                    fl.move_hold(new)
+                    guard.evasions += 1
+                    guard.info["transition_evasions"].append(
+                        {"time": round(float(t), 3),
+                         "to": [round(float(v), 3) for v in new]})
+            continue
+        preds = guard.sense(xy, t)
+        if mode == "plan":
+            k = guard.remaining(plan, xy, k)
+            # Blocked: the plan as timed, or - whatever the plan's timing,
+            # which the stop-and-go flight may lag - the vehicle where it
+            # is now over the next sense_interval + mover_time_tolerance.
+            if not guard.route_blocked(preds, plan, k, t, delta) and \
+                    guard.threat(preds, xy, xy, t, delta, look=pp.sense_interval) >= 0:
+                continue
+            # Blocked: hold where the vehicle is, or evade.  Blocked again
+            # within a second of a resume: the next resume waits a
+            # mover_time_tolerance (against flip-flopping).
+            if t - t_resumed < FLIP_FLOP_S:
+                t_resume = t + pp.mover_time_tolerance
+            wps = waypoints_left(fl.waypoints[:, 0:2], fl.view.waypoint_index(), prefix)
+            segments.append((label, *fl.trajectory()))
+            target, mode, t_hold, t_block = xy, "hold", t, t
+            if flown_on():
+                cands = guard.candidates(preds, xy, t, delta, room)
+                ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
+                            guard.check(preds, hold_after), pp.clearance_margin,
+                            room=room, limit=pp.flown_candidates)
+                target, fl = cands[ch.index].copy(), ch.leg
+                if np.hypot(*(target - xy)) > 1e-9:
+                    guard.evasions += 1
+                guard.record(t, "hold", ch)
+                continue
+            if guard.threat(preds, xy, target, t, delta) < 0:
+                target, _ = guard.evasion(preds, xy, t, delta, room=room)
+                guard.evasions += 1
+            fl = leg(target[None, :], True, cur, t)
+            continue
+        # Holding (or evading).  Threatened where it goes: evade again.
+        # With flown checks the trigger uses their margins (no delta: the
+        # flight itself is checked), so a hold they judge clear is not
+        # re-flown every recheck.
+        sc = guard.threat(preds, xy, target, t, 0.0 if flown_on() else delta)
+        if sc < 0 and flown_on() and t < t_evade:
+            continue
+        if sc < 0 and flown_on():
+            # Staying (this flight, flown on) is the first candidate.
+            here = fl
+            cands = [None] + list(guard.candidates(preds, xy, t, delta, room))
+
+            def fly_c(c, cur=cur, t=t, here=here):
+                if c is None:
+                    return (here, *here.preview(t + pp.flown_preview_time))
+                return fly_ahead(c[None, :], True, cur, t)
+            ch = choose(cands, fly_c, guard.check(preds, hold_after),
+                        pp.clearance_margin, room=room, limit=pp.flown_candidates + 1)
+            t_evade = t + (pp.flown_recheck_time if ch.clear else pp.mover_hold_time)
+            if ch.index > 0:
+                segments.append(("hold (mover)", *fl.trajectory()))
+                target, t_hold, fl = cands[ch.index].copy(), t, ch.leg
+                guard.evasions += 1
+                guard.record(t, "evade", ch)
+            continue
+        if sc < 0:
+            new = guard.re_evade(preds, xy, t, delta, target, sc, room=room)
+            if new is not None:
+                segments.append(("hold (mover)", *fl.trajectory()))
+                target, t_hold = new, t
+                guard.evasions += 1
+                fl = leg(target[None, :], True, cur, t)
+            continue
+        # The plan clear again: resume it (back to where it was left).
+        if len(plan) and t >= t_resume and \
+                not guard.resume_blocked(preds, xy, plan, k, t, delta):
+            p0 = plan[k, 1:3]
+            near = np.hypot(*(p0 - xy)) <= delta
+            back = wps if near else np.vstack([p0[None, :], wps])
+            new = None
+            # The way back, flown ahead and checked (also past the budget:
+            # the way back from an evasion is where the straight model
+            # failed, case 1 of the mover study).
+            if pp.flown_candidates > 0:
+                new, tt, xx = fly_ahead(back, False, cur, t)
+                fc = guard.check(preds, hold_after)(tt, xx)
+                if fc.score(pp.clearance_margin) < 0:
+                    t_resume = t + pp.mover_time_tolerance
+                    continue
+            segments.append(("hold (mover)", *fl.trajectory()))
+            until = lengthen(until, t)
+            fl, mode = (new if new is not None else leg(back, False, cur, t)), "plan"
+            prefix = 0 if near else 1
+            guard.info["obstacle_resumes"].append(round(float(t), 3))
+            t_resumed = t
+            continue
+        if guard.n_obstacle >= pp.max_obstacle_replans or t < t_retry:
+            continue
+        steer = steer_for(guard.config, failed, guard.world.altitude)
+        steer.as_library_node(cur, target)
+        if not (steer.last_match["matched"] or t - t_hold >= pp.mover_hold_time):
+            continue
+        rp = guard.replan(failed, cur, target, t, preds, progress)
+        if rp is None:
+            t_retry = t + pp.mover_hold_time  # hold on; retry later
+            continue
+        segments.append(("hold (mover)", *fl.trajectory()))
+        label = "replanned path (mover, rotors lost)" if failed else "replanned path (mover)"
+        wps = waypoint_targets(rp)
+        if len(wps) == 0:
+            wps = np.asarray(rp.goal, float)[None, :]
+        f = rp.result.flight()
+        plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
+            np.zeros((0, 4))
+        k, mode, prefix = 0, "plan", 0
+        until = lengthen(until, t)
+        if not failures and len(f):  # after the loss: time for the new plan
+            until = max(until, t + LOSS_TIME_FACTOR * (f[-1, 0] - f[0, 0]) + LOSS_TIME_SLACK_S)
+        fl = leg(wps, False, cur, t)

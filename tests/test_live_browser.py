@@ -26,6 +26,7 @@ CLICK_SLACK_S = 0.3  # the click is read between 0.05 s increments, plus the pag
 SIZE = (1280, 800)  # viewport [px]
 PANEL = 250  # the controls panel on the right [px], left out of the colour count
 SETTLE_S = 4.0  # from the click to "Stop" [s]
+RED_TIMEOUT_S = 30.0  # the lost rotor's red must show on the page within this of the click [s]
 
 
 def _chromium():
@@ -184,8 +185,20 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
         before = browser.screenshot(tmp_path / "before.png")
         browser.click(button)
         t_click = time.time()
-        time.sleep(1.5)  # detection, switch, spin-up
-        after = browser.screenshot(tmp_path / "after.png")
+        # The lost rotor turns red at the click: polled until it shows on the
+        # page (at most RED_TIMEOUT_S; a loaded machine delays the page, and
+        # the printed latency says by how much).
+        time.sleep(0.25)
+        latency = None
+        while True:
+            after = browser.screenshot(tmp_path / "after.png")
+            if red_fraction(after) > 1e-4:
+                latency = time.time() - t_click
+                break
+            if time.time() > t_click + RED_TIMEOUT_S:
+                break
+            time.sleep(0.25)
+        print(f"click to the red rotor on the page: {latency} s")
         keep = os.environ.get("ROTORLOSS_LIVE_SCREENSHOT")
         if keep:
             shutil.copyfile(after, keep)
@@ -220,4 +233,5 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
     assert r["altitude_lost_m"] < ALTITUDE_LOSS_M, r["altitude_lost_m"]
     # The screenshots: no red before the click; the lost rotor's red disc after.
     assert red_fraction(before) < 2e-5, red_fraction(before)
-    assert red_fraction(after) > 1e-4, red_fraction(after)
+    assert red_fraction(after) > 1e-4, (red_fraction(after), f"no red {RED_TIMEOUT_S} s "
+                                        "after the click")

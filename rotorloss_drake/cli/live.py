@@ -46,7 +46,7 @@ def add_arguments(p):
 
 
 def _failures(args):
-    from ..visualization.live import refusal
+    from ..visualization.live_cases import refusal
     from .mission import failures_from_args
     if args.failure_time and not args.failed:
         raise ValueError("--failure-time needs --failed (which rotors fail)")

@@ -56,6 +56,7 @@ from .on_loss import (
     resolve_on_loss,
 )
 from .phases import hold_point, land_phase, landing_spot, route_phase
+from .report import MissionReport
 from .route import RoutePlan, leg_tolerance, prepare_route, visits, yaw_offset
 from .segments import join_segments
 from .strikes import first_strike, moving_clearance
@@ -73,7 +74,7 @@ class MissionResult:
     replan_time_s: float
     min_clearance_m: float
     segments: List[tuple]  # (label, t (N,), x (17, N))
-    info: dict
+    info: MissionReport  # the report (mission/report.py FIELDS)
 
     def flight(self, dt=0.05) -> np.ndarray:
         """(t, x, y, z) rows every ``dt`` s over all segments."""
@@ -102,7 +103,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     pp = config.planner
     cp = config.controller
     rp0 = route if route is not None else prepare_route(config, world, seed)
-    info = dict(rp0.info)
+    info = MissionReport(rp0.info)
     route, healthy_tree = rp0.route, rp0.tree
     if healthy_tree is not None:  # the repair prunes a copy; the plan stays reusable
         healthy_tree = dc.replace(healthy_tree, valid=list(healthy_tree.valid))

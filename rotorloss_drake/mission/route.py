@@ -13,6 +13,7 @@ from ..planning.execute import execute
 from ..planning.planner import plan_case, waypoint_targets
 from ..planning.symmetry import NodeState
 from ..planning.world import World
+from .report import MissionReport
 
 
 def yaw_offset(config: Config):
@@ -125,7 +126,7 @@ class RoutePlan:
 
     route: np.ndarray  # (N, 2) waypoints [m], the start first
     tree: object  # the healthy RRT_FLY tree (None for a given world.route)
-    info: dict  # margin, exposure, exposed intervals, route time, swing library
+    info: MissionReport  # the route's part of the report: margin, exposure, route time, ...
     t: np.ndarray  # the route flown without failures: times [s] (N,)
     x: np.ndarray  # ... and plant states (17, N)
     # (M, 2): sample time [s] and the worst predicted clearance of a loss there [m]
@@ -145,7 +146,7 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     radius = config.vehicle.radius
     world.validate(radius)
     pp, cp = config.planner, config.controller
-    info = {}
+    info = MissionReport()
     lib = swing_library(config)
     info["swing_library"] = {"track_yaw_offset_deg": float(np.degrees(lib.track_yaw_offset)),
                              "hover_excursion_m": lib.hover_excursion_m(),

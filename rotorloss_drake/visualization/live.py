@@ -40,88 +40,41 @@ loops, the runner changes the context between ``AdvanceTo`` calls: the
 schedule's health, the set-point's position.  The diagram itself is the
 one every other command flies.
 
-The controls are :mod:`.controls`, the planning process :mod:`.live_plan`,
-the events and measures :mod:`.live_result`.
+The controls are :mod:`.controls`, what their actions do :mod:`.live_actions`,
+the planning process :mod:`.live_plan`, the plan followed :mod:`.live_route`,
+the lost-rotor sets flown :mod:`.live_cases`, the events and measures
+:mod:`.live_result`.
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import time as _time
-from typing import List, Optional, Sequence
+from typing import List, Sequence
 
 import numpy as np
-from pydrake.geometry import Sphere
-from pydrake.math import RigidTransform
 from pydrake.systems.framework import EventStatus
 
-from ..builders import build_closed_loop, set_initial_conditions
+from ..builders import build_closed_loop
 from ..failure import RotorFailure
 from ..failure_cases import FailureCase
-from ..run import FlightView, arrived, start_simulator
+from ..run import FlightView, start_simulator
 from ..simulate import start_state
 from .controls import LiveControls
+from .live_actions import LiveActions
+from .live_cases import CONTROLLABLE_CASES, camera_position, case_text, refusal
 from .live_result import LiveEvent, LiveResult, flight_measures
-from .scene import draw_delta_ball, draw_movers, draw_tree, draw_world
-from .style import PLAN_PATH, PREFIX, VisualStyle, _color
+from .live_route import LivePlanning
+from .scene import draw_movers, draw_world
+from .style import PLAN_PATH, VisualStyle
 
-LIVE_PATH = PREFIX + "/live"
-GOAL_MARKER_PATH = LIVE_PATH + "/goal"
-# A goal on the ground lands: the set-point goes this far below it [m], so
-# that the descent ends in a touchdown (at the altitude loop's speed there,
-# ~0.2 m/s) rather than in a hover just above the ground.
-TOUCHDOWN_DEPTH = 0.2
 # The camera starts this far behind the start [m] (horizontally, on the side
 # away from the field's centre) and this high above it: close enough that a
 # rotor disc is tens of pixels wide, with the field behind the vehicle.
 CAMERA_BACK, CAMERA_UP = 2.4, 1.1
 
 
-def _all_sets():
-    for n in range(4):
-        yield from itertools.combinations((1, 2, 3, 4), n)
-
-
-def refusal(failed) -> Optional[str]:
-    """Why the live view does not fly the lost-rotor set ``failed``, or None if it does."""
-    failed = tuple(sorted(set(failed)))
-    if len(failed) == 4:
-        return "all four rotors lost: nothing can fly"
-    case = FailureCase(failed)
-    if case.kind == "two_adjacent":
-        return (f"rotors {case.label()} are adjacent: the live view does not fly two "
-                "adjacent lost rotors (no recovery at its altitude; docs/control.md "
-                "section 13)")
-    return None
-
-
-# Every lost-rotor set with a controller: none, each single rotor, both
-# opposing pairs and the four triples (not two adjacent rotors, not all four).
-CONTROLLABLE_CASES = tuple(c for c in _all_sets() if refusal(c) is None)
-
-
-def camera_position(world, target) -> np.ndarray:
-    """Where the live view's camera starts, looking at ``target`` (3,) [m]:
-    :data:`CAMERA_BACK` behind it, away from the field's centre, and
-    :data:`CAMERA_UP` above it."""
-    b = world.bounds
-    d = np.array([0.5 * (b[0] + b[1]) - target[0], 0.5 * (b[2] + b[3]) - target[1]])
-    n = float(np.linalg.norm(d))
-    d = d / n if n > 1e-9 else np.array([0.0, 1.0])
-    return np.asarray(target, dtype=float) + np.array([-CAMERA_BACK * d[0],
-                                                       -CAMERA_BACK * d[1], CAMERA_UP])
-
-
-def case_text(failed) -> str:
-    """"four rotors", "rotor 3 lost", "rotors 2,4 lost"."""
-    failed = tuple(failed)
-    if not failed:
-        return "four rotors"
-    return f"rotor{'s' if len(failed) > 1 else ''} {','.join(map(str, failed))} lost"
-
-
-class LiveSession:
+class LiveSession(LiveActions, LivePlanning):
     """The live flight (see the module docstring).
 
     Args:
@@ -289,192 +242,7 @@ class LiveSession:
         self.events.append(e)
         return e
 
-    def fail(self, rotors, source: str = "button") -> bool:
-        """Lose ``rotors`` now (if the resulting set has a controller)."""
-        rotors = sorted(set(int(r) for r in rotors))
-        lost = set(self.lost)
-        if self._ground is not None:
-            self.message = "on the ground: Reset first"
-            self._event("ignored", source, rotors, self.message)
-            return False
-        if set(rotors) <= lost:
-            self.message = f"{case_text(rotors).replace(' lost', '')} already lost"
-            self._event("ignored", source, rotors, self.message)
-            return False
-        why = refusal(lost | set(rotors))
-        if why:
-            union = sorted(lost | set(rotors))
-            self.message = ("refused: all four lost" if len(union) == 4 else
-                            f"refused: {','.join(map(str, union))} adjacent, not flown here")
-            self._event("refused", source, rotors, why)
-            return False
-        h = self.health
-        for r in rotors:
-            h[r - 1] = 0.0
-        self._sub(self.h.failure_schedule).get_mutable_discrete_state_vector().SetFromVector(h)
-        self._flight_failures.append(RotorFailure(rotors, self.time))
-        self.message = f"{case_text(rotors)} at {self.time:.2f} s"
-        self._event("fail", source, rotors, self.message)
-        if self._route is not None:
-            self._abort_route(f"plan aborted ({case_text(rotors)}): holding")
-        return True
-
-    def set_goal_position(self, xyz, source="button") -> None:
-        """Fly straight to ``xyz`` [m] (the position set-point); a goal at or
-        below the ground lands (:data:`TOUCHDOWN_DEPTH`)."""
-        if self._route is not None:
-            self._route = None
-            self.meshcat.Delete(PLAN_PATH)
-        xyz = np.asarray(xyz, dtype=float)
-        ground = float(self.world.bounds[4])
-        land = xyz[2] <= ground + 1e-9
-        target = np.array([xyz[0], xyz[1], ground - TOUCHDOWN_DEPTH]) if land else xyz
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), target)
-        self.message = f"{'landing at' if land else 'flying to'} ({xyz[0]:.1f}, {xyz[1]:.1f}" + \
-            ("" if land else f", {xyz[2]:.1f}") + ")"
-        self._event("fly_to_goal", source, message=self.message, goal=xyz.tolist(),
-                    setpoint=target.tolist(), land=bool(land))
-
-    def _abort_route(self, message):
-        self._route = None
-        self.meshcat.Delete(PLAN_PATH + "/delta_ball")
-        hold = self._view.x[0:3]
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), hold)
-        self.message = message
-        self._event("plan_aborted", "system", self.lost, message, hold=hold.tolist())
-
-    def reset(self, source: str = "button") -> None:
-        """Back at the start, hovering on four rotors; the plan is dropped."""
-        s = self.h.failure_schedule
-        self._sub(s).get_mutable_discrete_state_vector().SetFromVector(np.ones(4))
-        self.h.detector.set_detected(self._sub(self.h.detector), np.ones(4))
-        set_initial_conditions(self.diagram, self.h, self.ctx,
-                               start_state(self.config, self.start_position),
-                               goal=self.start_position)
-        self._route = None
-        self._plan_request = None  # a reply still coming is dropped
-        self.meshcat.Delete(PLAN_PATH)
-        self._ground = None
-        self._flight += 1
-        self._flight_t0 = self.time
-        self._flight_failures = []
-        self._resets += 1
-        self.sim.Initialize()  # redraws the vehicle, clears the trail, re-anchors the clock
-        self._switch_seen = self._switch_time()
-        self._rtf_window = [_time.perf_counter(), self.time]
-        self.message = "reset: hovering at the start"
-        self._event("reset", source, message="back at the start, hovering on four rotors")
-
-    def request_plan(self, source: str = "button") -> bool:
-        """Start RRT_FLY to the goal's (x, y) for the lost rotors."""
-        lost, goal = self.lost, self.controls.goal
-        why = None
-        if self._ground is not None:
-            why = "on the ground: Reset first"
-        elif self.planning:
-            why = "already planning"
-        elif self.detected != lost:
-            why = "wait: the loss is not yet detected"
-        elif FailureCase(lost).kind == "three":
-            why = ("three rotors lost: position control is infeasible, no plan; set goal z = 0 "
-                   "and Fly to goal to land")
-        if why:
-            self.message = why if len(why) <= 40 else "3 rotors lost: no plan; land: z = 0"
-            self._event("plan_failed", source, lost, why)
-            return False
-        x, filt = self._view.x, self._view.filter_state()
-        rid = self.planner.submit(lost, x[0:2], goal[0:2], x, filt, self.setpoint[0:2],
-                                  self.config.planner.rrt.seed)
-        self._plan_request = (rid, lost, self._flight)
-        self.message = f"planning to ({goal[0]:.1f}, {goal[1]:.1f}) ..."
-        self._event("plan_requested", source, lost,
-                    f"RRT_FLY to ({goal[0]:.2f}, {goal[1]:.2f}) with {case_text(lost)}",
-                    goal=list(goal[0:2]))
-        return True
-
-    def _take_plan(self, reply) -> None:
-        if self._plan_request is None:  # asked before a reset: dropped
-            self._event("plan_discarded", "system", reply.get("failed", ()),
-                        "the plan was asked for before the reset")
-            return
-        rid, lost, flight = self._plan_request
-        self._plan_request = None
-        if reply.get("id") != rid or flight != self._flight or self.lost != lost:
-            self.message = "plan dropped: rotors changed; Plan again"
-            self._event("plan_discarded", "system", lost, "the lost rotors changed while "
-                        "planning")
-            return
-        if not reply.get("success"):
-            self.message = f"no plan: {reply.get('message', '')}"
-            self._event("plan_failed", "system", lost, reply.get("message", ""))
-            return
-        alt = self.world.altitude
-        targets = np.column_stack([reply["targets"], np.full(len(reply["targets"]), alt)])
-        draw_tree(self.meshcat, reply["edges"], reply["waypoints"], self.style, altitude=alt)
-        if len(targets) == 0:
-            self.message = "already at the goal"
-            self._event("arrived", "system", lost, self.message)
-            return
-        self._route = {"targets": targets, "k": 0, "delta": float(reply["delta"])}
-        self._goto_waypoint()
-        self.message = f"flying the plan: {len(targets)} waypoints"
-        self._event("plan_ready", "system", lost, self.message, nodes=reply.get("nodes"),
-                    delta=float(reply["delta"]),
-                    waypoints=np.round(reply["waypoints"], 4).tolist(),
-                    calibration_time_s=reply.get("calibration_time_s"),
-                    planning_time_s=reply.get("planning_time_s"))
-
-    def _goto_waypoint(self):
-        r = self._route
-        wp = r["targets"][r["k"]]
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), wp)
-        draw_delta_ball(self.meshcat, wp, r["delta"], None, self.style)
-
-    def _follow_route(self):
-        r = self._route
-        wp = r["targets"][r["k"]]
-        x = self._view.x
-        # The planner's own stop rule (run.arrived): within delta, filtered
-        # speed below planner.speed_bound.
-        if arrived(wp, r["delta"], self.config.planner.speed_bound)(self._view) is not None:
-            r["k"] += 1
-            if r["k"] == len(r["targets"]):
-                self._route = None
-                self.meshcat.Delete(PLAN_PATH + "/delta_ball")
-                self.message = "arrived at the goal"
-                self._event("arrived", "system", self.lost, self.message,
-                            position=x[0:3].tolist())
-                return
-            self._event("waypoint", "system", self.lost, f"waypoint {r['k']}",
-                        index=r["k"])
-            self._goto_waypoint()
-
-    def _draw_goal(self, goal):
-        m, s = self.meshcat, self.style
-        if not m.HasPath(GOAL_MARKER_PATH):
-            m.SetObject(GOAL_MARKER_PATH, Sphere(1.2 * s.goal_radius),
-                        _color([s.goal_rgba[0], s.goal_rgba[1], s.goal_rgba[2], 0.45]))
-        m.SetTransform(GOAL_MARKER_PATH, RigidTransform(np.asarray(goal, dtype=float)))
-
     # -- the loop ------------------------------------------------------------------
-    def handle(self, actions) -> None:
-        """Apply the browser's actions (see :meth:`LiveControls.poll`)."""
-        for a in actions:
-            if a.kind == "fail":
-                self.fail([a.rotor])
-            elif a.kind == "goal":
-                self._draw_goal(a.goal)
-            elif a.kind == "fly":
-                if self._ground is None:
-                    self.set_goal_position(self.controls.goal)
-            elif a.kind == "plan":
-                self.request_plan()
-            elif a.kind == "reset":
-                self.reset()
-            elif a.kind == "stop":
-                self._stop = True
-                self._event("stop", "button", message="stopped from the browser")
-
     def step(self, until: float | None = None) -> bool:
         """One increment: read the controls, advance (or wait on the ground),
         apply what is due.  ``until``: the session's end (session time

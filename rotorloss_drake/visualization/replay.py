@@ -12,8 +12,7 @@ import numpy as np
 
 from .. import dynamics
 from ..params import VehicleParams
-from .scene import (draw_delta_ball, draw_movers, draw_path, draw_world, frame_points,
-                    frame_world)
+from .scene import draw_delta_ball, draw_movers, draw_path, draw_world, frame_points, frame_world
 from .style import VisualStyle, _as_xyz
 from .vehicle import VehicleDrawer
 

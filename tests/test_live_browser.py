@@ -29,21 +29,13 @@ SETTLE_S = 4.0  # from the click to "Stop" [s]
 RED_TIMEOUT_S = 30.0  # the lost rotor's red must show on the page within this of the click [s]
 
 
-def _chromium():
-    for name in ("chromium", "chromium-browser"):
-        p = shutil.which(name)
-        if p:
-            return p
-    return None
-
-
 class DevTools:
     """Chromium under the DevTools protocol over a pipe (one page)."""
 
-    def __init__(self, url, profile, size=SIZE):
+    def __init__(self, chromium, url, profile, size=SIZE):
         cmd_r, self._cmd = os.pipe()
         self._rep, rep_w = os.pipe()
-        args = [_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+        args = [chromium, "--headless", "--no-sandbox", "--disable-gpu",
                 "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
                 "--disable-background-networking", "--disable-component-update",
                 "--disable-sync", "--no-first-run", f"--user-data-dir={profile}",
@@ -163,9 +155,7 @@ def _url_from(stderr, timeout=60.0):
     raise AssertionError(f"no Meshcat URL from rotorloss live: {''.join(seen)[-500:]}")
 
 
-def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
-    if _chromium() is None:
-        pytest.skip("Chromium not installed (.ci/run installs Debian's chromium)")
+def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path, chromium):
     duration = 60.0  # an upper bound: the browser's "Stop" ends the session
     # The clock starts when the browser connects (--wait).
     live = subprocess.Popen([sys.executable, "-m", "rotorloss_drake", "live", "--port", "0",
@@ -174,7 +164,7 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
     browser = None
     try:
         url = _url_from(live.stderr)
-        browser = DevTools(url, tmp_path / "profile")
+        browser = DevTools(chromium, url, tmp_path / "profile")
         _wait("the live controls", lambda: browser.control_centre("Fail rotor 3"), 60.0)
         opener = browser.control_centre("Open Controls")
         if opener:  # headless Chromium shows Meshcat's panel closed
@@ -187,8 +177,9 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
         t_click = time.time()
         # The lost rotor turns red at the click: polled until it shows on the
         # page (at most RED_TIMEOUT_S; a loaded machine delays the page, and
-        # the printed latency says by how much).
-        time.sleep(0.25)
+        # the printed latency says by how much).  Each screenshot costs the
+        # software renderer CPU that the live flight needs: one a second.
+        time.sleep(1.5)
         latency = None
         while True:
             after = browser.screenshot(tmp_path / "after.png")
@@ -197,7 +188,7 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path):
                 break
             if time.time() > t_click + RED_TIMEOUT_S:
                 break
-            time.sleep(0.25)
+            time.sleep(1.0)
         print(f"click to the red rotor on the page: {latency} s")
         keep = os.environ.get("ROTORLOSS_LIVE_SCREENSHOT")
         if keep:

@@ -100,11 +100,11 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         lost |= set(f.rotors)
     lost = FailureCase.of(sorted(lost))  # all four lost is an error
     check_no_adjacent_stage(failures, "a mission")
-    pp = config.planner
-    cp = config.controller
-    rp0 = route if route is not None else prepare_route(config, world, seed)
-    info = MissionReport(rp0.info)
-    route, healthy_tree = rp0.route, rp0.tree
+    planner = config.planner
+    controller = config.controller
+    route_plan = route if route is not None else prepare_route(config, world, seed)
+    info = MissionReport(route_plan.info)
+    route, healthy_tree = route_plan.route, route_plan.tree
     if healthy_tree is not None:  # the repair prunes a copy; the plan stays reusable
         healthy_tree = dc.replace(healthy_tree, valid=list(healthy_tree.valid))
 
@@ -112,18 +112,20 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     t_fail = min(f.time for f in failures)
     t_last = max(f.time for f in failures)
     info["failure_in_exposure"] = in_intervals(t_fail, info["exposed_intervals_s"], 0.1)
-    tr = cp.transition
-    t_end = t_last + cp.detection_delay + tr.hold_time + tr.ramp_time + pp.settle_after_transition
+    tr = controller.transition
+    t_end = (t_last + controller.detection_delay + tr.hold_time + tr.ramp_time
+             + planner.settle_after_transition)
     replans = []  # [{time, reason}]
     watch = Guard(config, world, seed, replans, info, healthy_tree,
-                  route_margin=rp0.info.get("route_margin_m"),
-                  hover_excursion=(rp0.info.get("swing_library") or {}).get("hover_excursion_m")) \
+                  route_margin=route_plan.info.get("route_margin_m"),
+                  hover_excursion=(route_plan.info.get("swing_library")
+                                   or {}).get("hover_excursion_m")) \
         if world.moving_obstacles else None
     if watch is None:
-        tA, xA, end, flags, t_now, rec = route_phase(config, world, route, failures,
-                                                      pp.min_delta, t_end, yaw_offset(config))
+        t_route, x_route, end, flags, t_now, rec = route_phase(config, world, route, failures,
+                                                      planner.min_delta, t_end, yaw_offset(config))
         info["transition_hold"] = rec
-        segments = [("route (four rotors) and failure", tA, xA)]
+        segments = [("route (four rotors) and failure", t_route, x_route)]
     else:
         segments = []
         x0 = np.array(dynamics.hover_state(config.vehicle,
@@ -131,14 +133,14 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         # Leg by leg (one leg without inspection points): an obstacle replan
         # goes to the leg's end, so no inspection point is skipped.
         end, t_now, why = NodeState(x0, x0[0:6].copy()), 0.0, None
-        flown_free = np.column_stack([rp0.t, rp0.x[0:3].T])
+        flown_free = np.column_stack([route_plan.t, route_plan.x[0:3].T])
         first = 0
-        for j, last_i in enumerate(rp0.leg_ends):
-            final = j == len(rp0.leg_ends) - 1
-            t_leg = 0.0 if j == 0 else (rp0.leg_times[j - 1] or 0.0)
+        for j, last_i in enumerate(route_plan.leg_ends):
+            final = j == len(route_plan.leg_ends) - 1
+            t_leg = 0.0 if j == 0 else (route_plan.leg_times[j - 1] or 0.0)
             watch.goal = route[last_i]
             end, t_now, why = fly_guarded(watch, (), end, t_now, route[first:last_i + 1],
-                                          flown_free[flown_free[:, 0] >= t_leg], pp.min_delta,
+                                          flown_free[flown_free[:, 0] >= t_leg], planner.min_delta,
                                           t_end, segments, "route (four rotors) and failure",
                                           failures=failures, t_fail=t_fail,
                                           yaw=yaw_offset(config), stop_at_goal=not final,
@@ -148,29 +150,30 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             if why != "arrived" or final or t_now >= t_fail:
                 break
             first = last_i
-        tA, xA = join_segments(segments)
+        t_route, x_route = join_segments(segments)
         flags = {"crashed": why == "ground contact", "done": why == "arrived"}
     tol = leg_tolerance(config)
     points = np.asarray(world.inspection, float).reshape(-1, 2)
-    seen = visits(points, tA, xA, tol)
+    seen = visits(points, t_route, x_route, tol)
     seen = [v if v is not None and v <= t_fail else None for v in seen]
     info["on_loss"] = "land" if lost.kind == "three" else on_loss
     info["inspection_visits"] = [{"point": i, "time_s": v} for i, v in enumerate(seen)]
-    i0 = int(np.searchsorted(tA, t_fail))
-    if i0 < len(tA):
-        w = (tA >= t_fail) & (tA <= t_fail + 3.0)
+    i0 = int(np.searchsorted(t_route, t_fail))
+    if i0 < len(t_route):
+        w = (t_route >= t_fail) & (t_route <= t_fail + 3.0)
         info["transition_excursion_m"] = float(np.max(np.hypot(
-            xA[0, w] - xA[0, i0], xA[1, w] - xA[1, i0]))) if np.any(w) else 0.0
+            x_route[0, w] - x_route[0, i0], x_route[1, w] - x_route[1, i0]))) if np.any(w) else 0.0
         # The prediction against what happened: the worst clearance predicted
         # for a loss within 0.1 s of this one, and the clearance flown in the
         # 3 s after it (a finite number only when there are obstacles).
-        pts = densify(xA[0:3, w].T, pp.check_interval) if np.any(w) else np.zeros((0, 3))
+        pts = densify(x_route[0:3, w].T, planner.check_interval) if np.any(w) else np.zeros((0, 3))
         flown = float(np.min(world.clearance(pts, radius))) if len(pts) else None
-        near = np.abs(rp0.predicted[:, 0] - t_fail) <= 0.1 + 1e-9 if len(rp0.predicted) else []
-        pred = float(np.min(rp0.predicted[near, 1])) if np.any(near) else None
+        predicted = route_plan.predicted
+        near = np.abs(predicted[:, 0] - t_fail) <= 0.1 + 1e-9 if len(predicted) else []
+        pred = float(np.min(route_plan.predicted[near, 1])) if np.any(near) else None
         info["transition_min_clearance_m"] = flown
         info["predicted_clearance_m"] = pred if pred is None or np.isfinite(pred) else None
-    info.update(loss_state_exposure(config, world, tA, xA, t_fail))
+    info.update(loss_state_exposure(config, world, t_route, x_route, t_fail))
     replan_time = 0.0
 
     def goal_error(node, target=None) -> float:
@@ -180,9 +183,9 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
 
     def finish(outcome, **extra):
         allx = np.concatenate([s[2] for s in segments], axis=1)
-        pts = densify(allx[0:3].T, pp.check_interval)
+        pts = densify(allx[0:3].T, planner.check_interval)
         clear = float(np.min(world.pillar_clearance(pts, radius)))
-        t_hit, what = first_strike(world, segments, radius, pp.check_interval)
+        t_hit, what = first_strike(world, segments, radius, planner.check_interval)
         if outcome == "crashed" and t_hit is None and flags.get("ground"):
             t_hit, what = flags["ground"], "ground"
         hit = t_hit is not None
@@ -197,7 +200,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info["replans"] = replans
         if watch is not None:
             info["flown_candidates"] = watch.flown_count
-            info["flown_budget_used"] = watch.flown_count >= pp.flown_budget
+            info["flown_budget_used"] = watch.flown_count >= planner.flown_budget
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
         if len(world.inspection):
@@ -215,28 +218,28 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         """Descend at ``spot`` from ``node`` at ``t_cur`` [s] to touchdown,
         and finish: ``landed``, or ``crashed`` without a touchdown in time
         or faster than ``planner.safe_touchdown_speed``."""
-        tB, xB, v = land_phase(config, world, lost.failed, node, t_cur, spot)
-        segments.append((label, tB, xB))
+        t_land, x_land, v = land_phase(config, world, lost.failed, node, t_cur, spot)
+        segments.append((label, t_land, x_land))
         if v is None:
             return finish("crashed", note="no touchdown within the time limit")
         speed = float(np.linalg.norm(v))
         info["touchdown_speed_m_s"] = speed
         info["touchdown_vertical_speed_m_s"] = float(-v[2])
-        info["landing_spot"] = xB[0:2, -1].tolist()
-        if speed > pp.safe_touchdown_speed:
-            flags["ground"] = float(tB[-1])
+        info["landing_spot"] = x_land[0:2, -1].tolist()
+        if speed > planner.safe_touchdown_speed:
+            flags["ground"] = float(t_land[-1])
             return finish("crashed", note="touchdown faster than planner.safe_touchdown_speed")
         return finish("landed")
 
     if flags["crashed"]:
-        flags["ground"] = float(tA[-1])
+        flags["ground"] = float(t_route[-1])
         return finish("crashed")
     if t_now < t_fail:
         return finish("reached_goal", note="route finished before the failure time")
 
     if lost.kind == "three":
-        spot, spot_clear = landing_spot(world, end.x[0:2], radius, pp.land_clearance,
-                                        pp.land_search_radius)
+        spot, spot_clear = landing_spot(world, end.x[0:2], radius, planner.land_clearance,
+                                        planner.land_search_radius)
         info["landing_target"] = spot.tolist()
         info["landing_target_clearance_m"] = spot_clear
         return land_at(end, t_now, spot, "hover and land (three rotors lost)")
@@ -260,8 +263,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                 tree = None if watch.tree is None else \
                     dc.replace(watch.tree, valid=list(watch.tree.valid))
         if tree is not None:
-            guides, pruned = prune_tree(tree, world, radius, steer.delta + pp.clearance_margin,
-                                        pp.check_interval, sweeps=preds or ())
+            guides, pruned = prune_tree(tree, world, radius, steer.delta + planner.clearance_margin,
+                                        planner.check_interval, sweeps=preds or ())
             if j == 0:
                 info["tree_repair"] = {"healthy_nodes": tree.n, "pruned": pruned,
                                        "reused_as_guides": len(guides)}
@@ -274,7 +277,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             int(np.random.default_rng([seed, LOSS_LEG_STREAM, j]).integers(0, 2 ** 31))
         timed = {} if watch is None else {"predictions": preds, "start_time": t_cur}
         try:
-            rp = plan_case(config, world, lost.failed, start=node.x[0:2].copy(),
+            case_plan = plan_case(config, world, lost.failed, start=node.x[0:2].copy(),
                            goal=np.asarray(target, float), seed=leg_seed, root=root,
                            progress=progress, guides=guides, **timed)
         except ValueError as e:
@@ -282,21 +285,22 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                          "message": str(e)})
             return "no_path:" + str(e), node, t_cur, center
         if watch is not None:
-            watch.tree = rp.result.tree
+            watch.tree = case_plan.result.tree
         replan_time += time.perf_counter() - t0
-        legs.append({"target": [float(v) for v in target], "success": rp.result.success,
-                     "nodes": rp.result.tree.n, "message": rp.result.message})
+        legs.append({"target": [float(v) for v in target], "success": case_plan.result.success,
+                     "nodes": case_plan.result.tree.n, "message": case_plan.result.message})
         if j == 0:
-            info.update({"replan_nodes": rp.result.tree.n, "replan_message": rp.result.message,
-                         "delta_m": rp.steer.delta,
-                         "replan_path": rp.result.waypoints.tolist()})
-        if not rp.result.success:
+            info.update({"replan_nodes": case_plan.result.tree.n,
+                         "replan_message": case_plan.result.message,
+                         "delta_m": case_plan.steer.delta,
+                         "replan_path": case_plan.result.waypoints.tolist()})
+        if not case_plan.result.success:
             if watch is None:
                 return "no_path", node, t_cur, center
             # Among movers the hold is not safe by itself: keep guarding it
             # (evading, and replanning as the movers move) until the time limit.
             e_end, t_e, why = fly_guarded(watch, lost.failed, node, t_cur, center[None, :],
-                                          np.zeros((0, 4)), rp.steer.delta, t_cur, segments,
+                                          np.zeros((0, 4)), case_plan.steer.delta, t_cur, segments,
                                           "hold (no path)", progress=progress, hold=True)
             if why == "ground contact":
                 flags["ground"] = float(t_e)
@@ -304,17 +308,17 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             if why == "arrived":  # an obstacle replan from the hold reached the target
                 return "arrived", e_end, t_e, np.asarray(target, float)
             return "no_path", e_end, t_e, center
-        fl = rp.result.flight()
+        fl = case_plan.result.flight()
         if len(fl) < 2:  # the vehicle already holds within the target's tolerance
             legs[-1]["note"] = "held there: the target within the tolerance"
             return "arrived", node, t_cur, center
-        wps = waypoint_targets(rp)
+        wps = waypoint_targets(case_plan)
         until = t_cur + LOSS_TIME_FACTOR * (fl[-1, 0] - fl[0, 0]) + LOSS_TIME_SLACK_S
         if watch is not None:
             n0 = len(segments)
             e_end, t_e, why = fly_guarded(
                 watch, lost.failed, node, t_cur, wps,
-                np.column_stack([fl[:, 0] - fl[0, 0] + t_cur, fl[:, 1:4]]), rp.steer.delta,
+                np.column_stack([fl[:, 0] - fl[0, 0] + t_cur, fl[:, 1:4]]), case_plan.steer.delta,
                 until, segments, "replanned path (rotors lost)", progress=progress)
             info["segments_after_loss"] = info.get("segments_after_loss", 0) + len(segments) - n0
             if why == "ground contact":
@@ -327,7 +331,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                 return ("no_path:the time limit came before the target (flying its plan)",
                         e_end, t_e, center)
             return "arrived", e_end, t_e, wps[-1]
-        ex = execute(config, world, lost.failed, node, wps, rp.steer.delta,
+        ex = execute(config, world, lost.failed, node, wps, case_plan.steer.delta,
                      duration=until - t_cur, t0=t_cur)
         segments.append(("replanned path (rotors lost)", ex.t, ex.x))
         if ex.crashed:
@@ -342,11 +346,12 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     # to each target of the on-loss choice in turn.
     targets = loss_targets(on_loss, world, seen)
     if on_loss == "land":
-        spot, spot_clear = landing_spot(world, end.x[0:2], radius, pp.land_clearance,
-                                        pp.land_search_radius)
+        spot, spot_clear = landing_spot(world, end.x[0:2], radius, planner.land_clearance,
+                                        planner.land_search_radius)
         info["landing_target"] = spot.tolist()
         info["landing_target_clearance_m"] = spot_clear
-        targets = [] if np.hypot(*(spot - hold_point(tA, xA))) <= pp.min_delta else [spot]
+        held = hold_point(t_route, x_route)
+        targets = [] if np.hypot(*(spot - held)) <= planner.min_delta else [spot]
     info["loss_targets"] = [[round(float(v), 3) for v in p] for p in targets]
     # The damaged case's FLY calibration (delta, T, reusable flights) is a
     # one-off design step, like its LQR synthesis: done before the clock.
@@ -357,7 +362,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         world.check_point(end.x[0:2].copy(), radius, "replan start")
     except ValueError:
         return finish("crashed", note="the vehicle is inside an obstacle after the failure")
-    center = hold_point(tA, xA)  # where the vehicle settled (its hover's centre)
+    center = hold_point(t_route, x_route)  # where the vehicle settled (its hover's centre)
     replans.append({"time": round(float(t_now), 3), "reason": "rotor_loss"})
     node, t_cur = end, t_now
     for j, target in enumerate(targets):

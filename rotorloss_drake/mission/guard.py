@@ -59,7 +59,7 @@ class Guard:
         # there, where one is clear [m] (None: no room kept).
         self.hover_room = (float(hover_excursion) + config.planner.clearance_margin
                            if hover_excursion else None)
-        self.pp = config.planner
+        self.planner = config.planner
         self.radius = config.vehicle.radius
         self.replans, self.info = replans, info
         self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
@@ -82,15 +82,16 @@ class Guard:
         then those remembered from earlier sightings, widened
         (:func:`movers.remembered`)."""
         from ..planning.movers import remembered, sense
-        preds = sense(self.world.movers, xy, t, self.world.sensing_range, self.pp.mover_horizon)
+        preds = sense(self.world.movers, xy, t, self.world.sensing_range,
+                      self.planner.mover_horizon)
         now = {p.index for p in preds}
         for i in sorted(now - self.known):
             self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})
         self.known = now
-        if not self.pp.remember_movers:
+        if not self.planner.remember_movers:
             return preds
         return preds + remembered(self.memory, preds, xy, t, self.world.sensing_range,
-                                  self.pp.mover_unseen_growth)
+                                  self.planner.mover_unseen_growth)
 
     def remaining(self, plan, xy, k_prev):
         """Index of the plan sample nearest to ``xy`` at or after ``k_prev``
@@ -112,27 +113,27 @@ class Guard:
             return False
         rest = plan[k:]
         eta = t + rest[:, 0] - rest[0, 0]
-        near = eta <= t + self.pp.mover_horizon
+        near = eta <= t + self.planner.mover_horizon
         if not np.any(near):
             return False
         c = predicted_clearance(preds, eta[near], rest[near, 1:3],
-                                self.radius + delta + f * self.pp.mover_margin,
-                                f * self.pp.mover_time_tolerance)
+                                self.radius + delta + f * self.planner.mover_margin,
+                                f * self.planner.mover_time_tolerance)
         return bool(np.min(c) < 0)
 
     def _look(self):
-        return self.pp.mover_hold_time + self.pp.mover_time_tolerance
+        return self.planner.mover_hold_time + self.planner.mover_time_tolerance
 
     def threat(self, preds, xy, target, t, delta, look=None) -> float:
         """Least predicted clearance [m] of moving from ``xy`` to ``target``
         at evade_speed and holding there over the hold time (or ``look`` s;
         < 0: threatened)."""
         from ..planning.movers import approach_clearance
-        pp = self.pp
-        return float(approach_clearance(preds, xy, [target], t, pp.evade_speed,
+        planner = self.planner
+        return float(approach_clearance(preds, xy, [target], t, planner.evade_speed,
                                         self._look() if look is None else look,
-                                        self.radius + delta + pp.mover_margin,
-                                        pp.mover_time_tolerance)[0])
+                                        self.radius + delta + planner.mover_margin,
+                                        planner.mover_time_tolerance)[0])
 
     def static_free(self, need, from_start=False):
         """Does the straight move a -> b keep ``need`` [m] beyond the hull
@@ -142,7 +143,7 @@ class Guard:
 
         def free(a, b):
             z = self.world.altitude
-            pts = densify(np.array([[a[0], a[1], z], [b[0], b[1], z]]), self.pp.check_interval)
+            pts = densify(np.array([[a[0], a[1], z], [b[0], b[1], z]]), self.planner.check_interval)
             c = self.world.clearance(pts, self.radius)
             return bool(np.min(c) >= (min(need, c[0] - 1e-9) if from_start else need))
         return free
@@ -153,26 +154,26 @@ class Guard:
         beyond the hull from the pillars and walls; with a larger ``room``
         that leaves nothing clear of the movers, the default one."""
         from ..planning.movers import evasion_target
-        pp = self.pp
+        planner = self.planner
         best = None
-        for need in ([room] if room is not None else []) + [delta + pp.clearance_margin]:
-            tg, sc = evasion_target(preds, xy, t, pp.evade_speed, self._look(),
-                                    self.radius + delta + pp.mover_margin,
-                                    pp.mover_time_tolerance, pp.evade_distance,
-                                    self.static_free(need), prefer=pp.mover_margin)
-            if sc >= 0:
-                return tg, sc
-            if best is None or sc > best[1]:
-                best = (tg, sc)
+        for need in ([room] if room is not None else []) + [delta + planner.clearance_margin]:
+            target, score = evasion_target(preds, xy, t, planner.evade_speed, self._look(),
+                                    self.radius + delta + planner.mover_margin,
+                                    planner.mover_time_tolerance, planner.evade_distance,
+                                    self.static_free(need), prefer=planner.mover_margin)
+            if score >= 0:
+                return target, score
+            if best is None or score > best[1]:
+                best = (target, score)
         return best
 
-    def re_evade(self, preds, xy, t, delta, current, sc, room=None):
+    def re_evade(self, preds, xy, t, delta, current, score, room=None):
         """A new evasion point for a vehicle whose hold point ``current`` is
-        threatened (its :meth:`threat` score ``sc`` < 0), or None if nothing
+        threatened (its :meth:`threat` score ``score`` < 0), or None if nothing
         is clearly better (hysteresis of 0.05 m in place and in score)."""
-        new, sc_new = self.evasion(preds, xy, t, delta, room=room)
+        new, score_new = self.evasion(preds, xy, t, delta, room=room)
         if np.hypot(*(new - current)) > REEVADE_HYSTERESIS_M and \
-                (sc_new >= 0 or sc_new > sc + REEVADE_HYSTERESIS_M):
+                (score_new >= 0 or score_new > score + REEVADE_HYSTERESIS_M):
             return new
         return None
 
@@ -181,18 +182,20 @@ class Guard:
         evade_speed) and then the rest of the plan meet the predictions
         or, on the way back, a pillar or wall?"""
         from ..planning.movers import approach_clearance
-        pp = self.pp
+        planner = self.planner
         p0 = plan[k, 1:3]
         back = float(np.hypot(*(p0 - xy)))
         if back > 1e-3:
-            if not self.static_free(delta + pp.clearance_margin)(xy, p0):
+            if not self.static_free(delta + planner.clearance_margin)(xy, p0):
                 return True
-            c = approach_clearance(preds, xy, [p0], t, pp.evade_speed, 0.0,
-                                   self.radius + delta + pp.mover_margin,
-                                   pp.mover_time_tolerance, n=max(2, int(np.ceil(back / 0.1)) + 1))
+            c = approach_clearance(preds, xy, [p0], t, planner.evade_speed, 0.0,
+                                   self.radius + delta + planner.mover_margin,
+                                   planner.mover_time_tolerance,
+                                   n=max(2, int(np.ceil(back / 0.1)) + 1))
             if c[0] < 0:
                 return True
-        return self.route_blocked(preds, plan, k, t + back / pp.evade_speed, delta, strict=True)
+        return self.route_blocked(preds, plan, k, t + back / planner.evade_speed, delta,
+                                  strict=True)
 
     def candidates(self, preds, xy, t, delta, room=None):
         """Hold and evasion points for a vehicle at ``xy``, best first by the
@@ -203,17 +206,17 @@ class Guard:
         first within each of the model's groups (clear beyond the mover
         margin, clear, not clear)."""
         from ..planning.movers import evasion_candidates
-        pp = self.pp
-        cand, score = evasion_candidates(preds, xy, t, pp.evade_speed, self._look(),
-                                         self.radius + delta + pp.mover_margin,
-                                         pp.mover_time_tolerance, pp.evade_distance,
-                                         self.static_free(delta + pp.clearance_margin,
+        planner = self.planner
+        cand, score = evasion_candidates(preds, xy, t, planner.evade_speed, self._look(),
+                                         self.radius + delta + planner.mover_margin,
+                                         planner.mover_time_tolerance, planner.evade_distance,
+                                         self.static_free(delta + planner.clearance_margin,
                                                           from_start=True),
-                                         prefer=pp.mover_margin)
+                                         prefer=planner.mover_margin)
         if room is not None and len(cand):
             z = np.full((len(cand), 1), self.world.altitude)
             short = self.world.clearance(np.hstack([cand, z]), self.radius) < room
-            group = np.where(score >= pp.mover_margin, 0, np.where(score >= 0, 1, 2))
+            group = np.where(score >= planner.mover_margin, 0, np.where(score >= 0, 1, 2))
             cand = cand[np.lexsort((np.arange(len(cand)), short, group))]
         return cand
 
@@ -221,12 +224,12 @@ class Guard:
         """The flown check of a candidate's flight (t, x) against the field
         and ``preds`` (:func:`manoeuvres.check_flight`)."""
         from .manoeuvres import check_flight
-        pp = self.pp
+        planner = self.planner
 
         def f(t, x):
             self.flown_count += 1
-            return check_flight(self.world, preds, t, x, self.radius, pp.mover_margin,
-                                pp.mover_time_tolerance, pp.check_interval,
+            return check_flight(self.world, preds, t, x, self.radius, planner.mover_margin,
+                                planner.mover_time_tolerance, planner.check_interval,
                                 hold_after=hold_after)
         return f
 
@@ -245,35 +248,35 @@ class Guard:
         repairing the latest tree by the predicted sweeps.  Returns the
         CasePlan or None."""
         from ..planning.planner import plan_case, prune_tree, steer_for
-        pp = self.pp
+        planner = self.planner
         steer = steer_for(self.config, failed, self.world.altitude)
         guides = np.zeros((0, 2))
         pruned = 0
         if self.tree is not None:
             tr = dc.replace(self.tree, valid=list(self.tree.valid))
-            guides, pruned = prune_tree(tr, self.world, self.radius, pp.clearance_margin,
-                                        pp.check_interval, sweeps=preds)
+            guides, pruned = prune_tree(tr, self.world, self.radius, planner.clearance_margin,
+                                        planner.check_interval, sweeps=preds)
         root = steer.as_library_node(node, hold_xy)
         k = self.n_obstacle
         self.n_obstacle += 1
         seed = int(np.random.default_rng([self.seed, REPLAN_STREAM, k]).integers(0, 2 ** 31))
         self.replans.append({"time": round(float(t), 3), "reason": "obstacle"})
         t0 = time.perf_counter()
-        cfg = dc.replace(self.config, planner=dc.replace(pp, rrt=dc.replace(
-            pp.rrt, max_time=min(pp.rrt.max_time, pp.mover_plan_time))))
+        cfg = dc.replace(self.config, planner=dc.replace(planner, rrt=dc.replace(
+            planner.rrt, max_time=min(planner.rrt.max_time, planner.mover_plan_time))))
         # Four rotors: the route's failure-aware margin (room for the swing of
         # a loss along the new path) only; if it finds nothing the vehicle
         # holds and retries.  The plain margin would let a loss on the new
         # path swing into a pillar.
         margin = None
-        if not failed and (self.route_margin or 0) > pp.clearance_margin:
+        if not failed and (self.route_margin or 0) > planner.clearance_margin:
             margin = self.route_margin
         # Four rotors: up to planner.replan_candidates plans (seeds derived
         # from this replan's), the one of least planned exposure taken (ties:
         # the shorter), as the route's candidates are ranked - a detour along
         # a wall would leave a loss there no room to swing (case 2 of the
         # mover study).
-        n_cand = max(1, pp.replan_candidates) if not failed else 1
+        n_cand = max(1, planner.replan_candidates) if not failed else 1
         cands = []
         try:
             for c in range(n_cand):
@@ -282,10 +285,10 @@ class Guard:
                 rp_c = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
                                  goal=self.goal, root=root, guides=guides, predictions=preds,
                                  start_time=float(t), progress=progress, margin=margin,
-                                 flight_budget=pp.mover_plan_flights)
+                                 flight_budget=planner.mover_plan_flights)
                 if not rp_c.result.success:
                     if c == 0:  # no plan within the budget: hold and retry later
-                        rp = rp_c
+                        case_plan = rp_c
                         break
                     continue
                 e = self.planned_exposure(rp_c) if n_cand > 1 else 0.0
@@ -296,26 +299,27 @@ class Guard:
             return None
         exposures = [round(float(e), 4) for e, _, _, _ in cands]
         if cands:
-            rp = min(cands, key=lambda r: r[0:3])[3]
+            case_plan = min(cands, key=lambda r: r[0:3])[3]
         self.info["obstacle_replans"].append({
-            "time": round(float(t), 3), "success": rp.result.success,
-            "nodes": rp.result.tree.n, "iterations": rp.result.iterations,
-            "edges_simulated": rp.result.edges_simulated, "pruned": pruned, "guides": len(guides),
+            "time": round(float(t), 3), "success": case_plan.result.success,
+            "nodes": case_plan.result.tree.n, "iterations": case_plan.result.iterations,
+            "edges_simulated": case_plan.result.edges_simulated, "pruned": pruned,
+            "guides": len(guides),
             "root_matches_converged_hover": steer.last_match["matched"],
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
             "candidate_exposures": exposures,
-            "path": rp.result.waypoints.tolist() if rp.result.success else []})
-        if not rp.result.success:
+            "path": case_plan.result.waypoints.tolist() if case_plan.result.success else []})
+        if not case_plan.result.success:
             return None
-        self.tree = rp.result.tree
-        return rp
+        self.tree = case_plan.result.tree
+        return case_plan
 
-    def planned_exposure(self, rp) -> float:
+    def planned_exposure(self, case_plan) -> float:
         """The four-rotor exposure of a replanned path, estimated from its
         planned flight (:func:`envelope.planned_exposure`) [-]."""
         from ..envelope import planned_exposure, swing_library
-        fl = rp.result.flight()
+        fl = case_plan.result.flight()
         if len(fl) < 2:
             return 0.0
         return float(planned_exposure(self.world, fl, swing_library(self.config), self.radius,
-                                      self.pp.exposure_margin)["exposure"])
+                                      self.planner.exposure_margin)["exposure"])

@@ -29,7 +29,7 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
     time spent held lengthens ``until`` (at most by
     ``planner.max_blocked_time`` in all).  ``hold``: start held at the
     first waypoint (after a failed replan; the plan may be empty)."""
-    pp = guard.pp
+    planner = guard.planner
     plan = np.asarray(plan, float).reshape(-1, 4)
     wps = np.asarray(waypoints, float).reshape(-1, 2)
 
@@ -51,11 +51,11 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
         probe = real
         if failures and tt < t_fail:
             probe = leg(wp, hold, start, tt, schedule=())
-        return (real, *probe.preview(tt + pp.flown_preview_time))
+        return (real, *probe.preview(tt + planner.flown_preview_time))
     def flown_on():
         """Flown checks on, and within the mission's budget?"""
-        return pp.flown_candidates > 0 and guard.flown_count < pp.flown_budget
-    hold_after = max(0.0, guard._look() - pp.flown_preview_time)
+        return planner.flown_candidates > 0 and guard.flown_count < planner.flown_budget
+    hold_after = max(0.0, guard._look() - planner.flown_preview_time)
     fl = leg(wps[:1] if hold else wps, hold, node, t0)
     k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
     t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
@@ -64,7 +64,7 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
     prefix = 0  # 1: the plan leg flying now starts with the way back to the plan
     decided = False  # the transition's hold point chosen (flown)
     if hold:
-        mode, target, t_retry = "hold", wps[0].copy(), t0 + pp.mover_hold_time
+        mode, target, t_retry = "hold", wps[0].copy(), t0 + planner.mover_hold_time
     extend = not failures  # phase A ends with the failure transition, not later
     # Four rotors: an evasion point keeps room for the swing of a loss
     # there (the swing library's hover excursion), where one is clear.
@@ -74,15 +74,15 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
         """``until_`` lengthened by the time held since t_block, within the budget."""
         if not extend:
             return until_
-        dt = min(t_now - t_block, max(0.0, pp.max_blocked_time - guard.blocked_s))
+        dt = min(t_now - t_block, max(0.0, planner.max_blocked_time - guard.blocked_s))
         guard.blocked_s += dt
         return until_ + dt
 
     while True:
         # While held the limit is the nominal one plus what is left of the budget.
         lim = until if mode == "plan" or not extend else \
-            until + max(0.0, pp.max_blocked_time - guard.blocked_s)
-        reason = fl.advance_to(min(t + pp.sense_interval, lim))
+            until + max(0.0, planner.max_blocked_time - guard.blocked_s)
+        reason = fl.advance_to(min(t + planner.sense_interval, lim))
         t = fl.time
         if reason is not None or t >= lim - 1e-9:
             segments.append((label if mode == "plan" else "hold (mover)", *fl.trajectory()))
@@ -105,9 +105,9 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
                     guard.flown_count += rec["flown"]
             if fl.held():
                 preds, hp = guard.sense(xy, t), fl.hold_point()
-                sc = guard.threat(preds, xy, hp, t, delta)
-                new = None if sc >= 0 else \
-                    guard.re_evade(preds, xy, t, delta, hp, sc, room=pp.hold_clearance)
+                score = guard.threat(preds, xy, hp, t, delta)
+                new = None if score >= 0 else \
+                    guard.re_evade(preds, xy, t, delta, hp, score, room=planner.hold_clearance)
                 if new is not None:
                     fl.move_hold(new)
                     guard.evasions += 1
@@ -122,21 +122,21 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             # which the stop-and-go flight may lag - the vehicle where it
             # is now over the next sense_interval + mover_time_tolerance.
             if not guard.route_blocked(preds, plan, k, t, delta) and \
-                    guard.threat(preds, xy, xy, t, delta, look=pp.sense_interval) >= 0:
+                    guard.threat(preds, xy, xy, t, delta, look=planner.sense_interval) >= 0:
                 continue
             # Blocked: hold where the vehicle is, or evade.  Blocked again
             # within a second of a resume: the next resume waits a
             # mover_time_tolerance (against flip-flopping).
             if t - t_resumed < FLIP_FLOP_S:
-                t_resume = t + pp.mover_time_tolerance
+                t_resume = t + planner.mover_time_tolerance
             wps = waypoints_left(fl.waypoints[:, 0:2], fl.view.waypoint_index(), prefix)
             segments.append((label, *fl.trajectory()))
             target, mode, t_hold, t_block = xy, "hold", t, t
             if flown_on():
                 cands = guard.candidates(preds, xy, t, delta, room)
                 ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
-                            guard.check(preds, hold_after), pp.clearance_margin,
-                            room=room, limit=pp.flown_candidates)
+                            guard.check(preds, hold_after), planner.clearance_margin,
+                            room=room, limit=planner.flown_candidates)
                 target, fl = cands[ch.index].copy(), ch.leg
                 if np.hypot(*(target - xy)) > 1e-9:
                     guard.evasions += 1
@@ -151,29 +151,29 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
         # With flown checks the trigger uses their margins (no delta: the
         # flight itself is checked), so a hold they judge clear is not
         # re-flown every recheck.
-        sc = guard.threat(preds, xy, target, t, 0.0 if flown_on() else delta)
-        if sc < 0 and flown_on() and t < t_evade:
+        score = guard.threat(preds, xy, target, t, 0.0 if flown_on() else delta)
+        if score < 0 and flown_on() and t < t_evade:
             continue
-        if sc < 0 and flown_on():
+        if score < 0 and flown_on():
             # Staying (this flight, flown on) is the first candidate.
             here = fl
             cands = [None] + list(guard.candidates(preds, xy, t, delta, room))
 
             def fly_c(c, cur=cur, t=t, here=here):
                 if c is None:
-                    return (here, *here.preview(t + pp.flown_preview_time))
+                    return (here, *here.preview(t + planner.flown_preview_time))
                 return fly_ahead(c[None, :], True, cur, t)
             ch = choose(cands, fly_c, guard.check(preds, hold_after),
-                        pp.clearance_margin, room=room, limit=pp.flown_candidates + 1)
-            t_evade = t + (pp.flown_recheck_time if ch.clear else pp.mover_hold_time)
+                        planner.clearance_margin, room=room, limit=planner.flown_candidates + 1)
+            t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)
             if ch.index > 0:
                 segments.append(("hold (mover)", *fl.trajectory()))
                 target, t_hold, fl = cands[ch.index].copy(), t, ch.leg
                 guard.evasions += 1
                 guard.record(t, "evade", ch)
             continue
-        if sc < 0:
-            new = guard.re_evade(preds, xy, t, delta, target, sc, room=room)
+        if score < 0:
+            new = guard.re_evade(preds, xy, t, delta, target, score, room=room)
             if new is not None:
                 segments.append(("hold (mover)", *fl.trajectory()))
                 target, t_hold = new, t
@@ -190,11 +190,11 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             # The way back, flown ahead and checked (also past the budget:
             # the way back from an evasion is where the straight model
             # failed, case 1 of the mover study).
-            if pp.flown_candidates > 0:
+            if planner.flown_candidates > 0:
                 new, tt, xx = fly_ahead(back, False, cur, t)
                 fc = guard.check(preds, hold_after)(tt, xx)
-                if fc.score(pp.clearance_margin) < 0:
-                    t_resume = t + pp.mover_time_tolerance
+                if fc.score(planner.clearance_margin) < 0:
+                    t_resume = t + planner.mover_time_tolerance
                     continue
             segments.append(("hold (mover)", *fl.trajectory()))
             until = lengthen(until, t)
@@ -203,22 +203,22 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             guard.info["obstacle_resumes"].append(round(float(t), 3))
             t_resumed = t
             continue
-        if guard.n_obstacle >= pp.max_obstacle_replans or t < t_retry:
+        if guard.n_obstacle >= planner.max_obstacle_replans or t < t_retry:
             continue
         steer = steer_for(guard.config, failed, guard.world.altitude)
         steer.as_library_node(cur, target)
-        if not (steer.last_match["matched"] or t - t_hold >= pp.mover_hold_time):
+        if not (steer.last_match["matched"] or t - t_hold >= planner.mover_hold_time):
             continue
-        rp = guard.replan(failed, cur, target, t, preds, progress)
-        if rp is None:
-            t_retry = t + pp.mover_hold_time  # hold on; retry later
+        case_plan = guard.replan(failed, cur, target, t, preds, progress)
+        if case_plan is None:
+            t_retry = t + planner.mover_hold_time  # hold on; retry later
             continue
         segments.append(("hold (mover)", *fl.trajectory()))
         label = "replanned path (mover, rotors lost)" if failed else "replanned path (mover)"
-        wps = waypoint_targets(rp)
+        wps = waypoint_targets(case_plan)
         if len(wps) == 0:
-            wps = np.asarray(rp.goal, float)[None, :]
-        f = rp.result.flight()
+            wps = np.asarray(case_plan.goal, float)[None, :]
+        f = case_plan.result.flight()
         plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
             np.zeros((0, 4))
         k, mode, prefix = 0, "plan", 0

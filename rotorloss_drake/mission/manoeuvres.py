@@ -114,31 +114,31 @@ def transition_hold(flight, world: World, preds, config, look: Optional[float] =
     mover, else the candidate of :func:`transition_candidates` whose flown
     transition keeps most clearance.  Moves the hold point and returns a
     record {time, from, to, score_m, flown} (None if kept without search)."""
-    pp = config.planner
+    planner = config.planner
     radius = config.vehicle.radius
-    if pp.transition_candidates <= 0:
+    if planner.transition_candidates <= 0:
         return None
     t = flight.time
-    until = t + (pp.transition_preview_time if look is None else look)
+    until = t + (planner.transition_preview_time if look is None else look)
     hp = flight.hold_point()
 
     def score(xy):
         tt, xx = flight.preview(until, hold_xy=xy)
-        fc = check_flight(world, preds or (), tt, xx, radius, pp.mover_margin,
-                          pp.mover_time_tolerance, pp.check_interval)
+        fc = check_flight(world, preds or (), tt, xx, radius, planner.mover_margin,
+                          planner.mover_time_tolerance, planner.check_interval)
         return min(fc.static_m, fc.moving_m)
 
     s0 = score(hp)
-    if s0 >= pp.transition_search_clearance:
+    if s0 >= planner.transition_search_clearance:
         return None
     best, best_s, flown = hp, s0, 1
-    for c in transition_candidates(hp, world, radius, pp.transition_shift,
-                                   pp.transition_candidates)[1:]:
+    for c in transition_candidates(hp, world, radius, planner.transition_shift,
+                                   planner.transition_candidates)[1:]:
         s = score(c)
         flown += 1
         if s > best_s:
             best, best_s = c, s
-        if best_s >= pp.transition_search_clearance:
+        if best_s >= planner.transition_search_clearance:
             break
     rec = {"time": round(float(t), 3), "from": [round(float(v), 3) for v in hp],
            "to": [round(float(v), 3) for v in best], "score_m": round(float(best_s), 4),

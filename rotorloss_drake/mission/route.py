@@ -26,15 +26,15 @@ def _tiered_plan(config: Config, world: World, seed, lateral: float):
     sideways swing), then half of it, then the plain
     ``planner.clearance_margin``, beyond the hull: the first tier that finds
     a path within ``planner.route_tier_time`` s.  Returns (plan, margin)."""
-    pp = config.planner
-    base = pp.clearance_margin
+    planner = config.planner
+    base = planner.clearance_margin
     tiers = [m for m in (base + lateral, base + 0.5 * lateral) if m > base] + [base]
     last = None
     for k, m in enumerate(tiers):
         cfg = config
         if k < len(tiers) - 1:  # the last tier has the full budget
-            cfg = dc.replace(config, planner=dc.replace(pp, rrt=dc.replace(
-                pp.rrt, max_time=min(pp.rrt.max_time, pp.route_tier_time))))
+            cfg = dc.replace(config, planner=dc.replace(planner, rrt=dc.replace(
+                planner.rrt, max_time=min(planner.rrt.max_time, planner.route_tier_time))))
         last = plan_case(cfg, world, (), seed=seed, margin=m)
         if last.result.success:
             return last, m
@@ -47,16 +47,16 @@ def healthy_route(config: Config, world: World, seed, lateral: float, library=No
     exposure estimated on its planned flight (ties: the shorter).  Returns
     (route (N, 2), tree, margin used [m], candidates [(seed, margin,
     exposure, length)])."""
-    pp = config.planner
+    planner = config.planner
     best, table, last = None, [], None
-    for k in range(max(1, pp.route_candidates)):
+    for k in range(max(1, planner.route_candidates)):
         s = seed if k == 0 else int(np.random.default_rng([seed, k]).integers(0, 2 ** 31))
         hp, m = _tiered_plan(config, world, s, lateral)
         last = hp
         if m is None:
             continue
         e = (planned_exposure(world, hp.result.flight(), library, config.vehicle.radius,
-                              pp.exposure_margin)["exposure"] if library is not None else 0.0)
+                              planner.exposure_margin)["exposure"] if library is not None else 0.0)
         table.append({"seed": s, "margin_m": m, "planned_exposure": e,
                       "length_m": hp.result.path_length_m})
         if best is None or (e, hp.result.path_length_m) < (best[2], best[0].result.path_length_m):
@@ -145,7 +145,7 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.validate(radius)
-    pp, cp = config.planner, config.controller
+    planner, controller = config.planner, config.controller
     info = MissionReport()
     lib = swing_library(config)
     info["swing_library"] = {"track_yaw_offset_deg": float(np.degrees(lib.track_yaw_offset)),
@@ -157,14 +157,16 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
         route = np.asarray(world.route, float)
         info["route_margin_m"] = None
     elif world.inspection:
-        lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
+        lateral = (lib.lateral_at(controller.position.cruise_speed)
+                   if planner.failure_aware_route else 0.0)
         route, tree, margin, cands, ends = inspection_route(config, world, seed, lateral, lib)
         info["route_candidates"] = cands
         info["healthy_plan_nodes"] = tree.n
         info["route_margin_m"] = margin
         info["inspection"] = [list(map(float, p)) for p in world.inspection]
     else:
-        lateral = lib.lateral_at(cp.position.cruise_speed) if pp.failure_aware_route else 0.0
+        lateral = (lib.lateral_at(controller.position.cruise_speed)
+                   if planner.failure_aware_route else 0.0)
         route, tree, margin, cands = healthy_route(config, world, seed, lateral, lib)
         info["route_candidates"] = cands
         info["healthy_plan_nodes"] = tree.n
@@ -172,9 +174,9 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     info["route"] = route.tolist()
     x0 = np.array(dynamics.hover_state(config.vehicle, (route[0][0], route[0][1],
                                                         world.altitude)))
-    free = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route, pp.min_delta,
-                   pp.max_route_time, track_yaw_offset=yaw_offset(config))
-    exp = route_exposure(world, free.t, free.x, lib, radius, pp.exposure_margin,
+    free = execute(config, world, (), NodeState(x0, x0[0:6].copy()), route, planner.min_delta,
+                   planner.max_route_time, track_yaw_offset=yaw_offset(config))
+    exp = route_exposure(world, free.t, free.x, lib, radius, planner.exposure_margin,
                          track_yaw_offset=yaw_offset(config))
     info["exposure"] = exp["exposure"]
     info["exposed_intervals_s"] = [[round(a, 2), round(b, 2)] for a, b in exp["intervals"]]

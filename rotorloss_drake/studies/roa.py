@@ -37,6 +37,28 @@ def table(results: Sequence[RoaResult]) -> str:
     return "\n".join(rows)
 
 
+def dense_check(results: Sequence[RoaResult], config, count: int = 1000,
+                seed: int = 2026) -> str:
+    """The docs' dense check: ``count`` states uniform in each certified set
+    V <= rho, flown in the polynomial model and in the true reduced loop
+    (sqrt, saturating mixer; batched RK4) for the case's flight duration.
+    Returns the Markdown table (converged of ``count``, per model)."""
+    import numpy as np
+
+    from ..roa import closed_loop_model, converged_batch, flight_duration, sample_in_set
+    rows = ["| rotors lost | states | converged, polynomial model | converged, reduced loop |",
+            "|---|---:|---:|---:|"]
+    for r in results:
+        model = closed_loop_model(tuple(r.failed), config, r.order)
+        S = np.array(r.lyapunov_matrix)
+        X0 = sample_in_set(S, r.level, count, np.random.default_rng(seed))
+        T = flight_duration(model)
+        ok_p = int(np.sum(converged_batch(model, S, X0, T, True, r.level)))
+        ok_t = int(np.sum(converged_batch(model, S, X0, T, False, r.level)))
+        rows.append(f"| {FailureCase(tuple(r.failed)).label()} | {count} | {ok_p} | {ok_t} |")
+    return "\n".join(rows)
+
+
 def main(argv=None) -> int:
     """``python -m rotorloss_drake.studies.roa --table [--figure PNG] [--samples N]``:
     certify every case, print the docs' table (and write the figure)."""
@@ -52,6 +74,9 @@ def main(argv=None) -> int:
                     help="only these cases, ';'-separated lost-rotor lists ('none' = four "
                          "rotors), e.g. '2,4;2,3,4' (default: all of CASES)")
     ap.add_argument("--save", default=None, help="write the results (JSON) here")
+    ap.add_argument("--dense", type=int, default=0, metavar="N",
+                    help="also print the dense check: N states in each certified set flown "
+                         "in the polynomial model and the true reduced loop")
     ap.add_argument("--load", default=None,
                     help="read results written by --save; compute only the cases missing")
     args = ap.parse_args(argv)
@@ -79,6 +104,8 @@ def main(argv=None) -> int:
     results.sort(key=lambda r: order.get(tuple(r.failed), len(order)))
     if args.table:
         print(table(results))
+    if args.dense:
+        print(dense_check(results, config, args.dense))
     if args.figure:
         from ..plotting.roa_figures import plot_roa_slices
         plot_roa_slices([slice_data(r, config) for r in results], args.figure)

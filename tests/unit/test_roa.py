@@ -114,3 +114,21 @@ def test_roa_cli_bad_input_usage_error(capsys, args):
         main(["roa"] + args)
     assert e.value.code == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_the_dense_check_flies_states_of_each_certified_set(config):
+    """docs/planning.md's dense check (studies/roa.py dense_check), here on
+    the saved rotor-4 certificate with 40 states: each converges in the
+    polynomial model and in the true reduced loop; the docs' table of 1,000
+    per case is in docs/planning.md."""
+    import pathlib
+
+    from rotorloss_drake.studies.roa import dense_check
+    root = pathlib.Path(__file__).resolve().parents[2]
+    saved = json.loads((root / "docs" / "studies" / "roa" / "results.json").read_text())
+    r4 = [roa.RoaResult(**d) for d in saved if tuple(d["failed"]) == (4,)]
+    table = dense_check(r4, config, 40, seed=7)
+    assert "| 4 | 40 | 40 | 40 |" in table, table
+    doc = (root / "docs" / "planning.md").read_text()
+    assert "| rotors lost | states | converged, polynomial model | converged, reduced loop |" \
+        in doc

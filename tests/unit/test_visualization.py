@@ -338,29 +338,21 @@ def test_meshcat_is_opt_in():
 
 
 # -- the real browser ------------------------------------------------------------------
-def _chromium():
-    for name in ("chromium", "chromium-browser"):
-        p = shutil.which(name)
-        if p:
-            return p
-    return None
-
-
-def _chromium_cmd(profile_dir, size, timeout_ms):
+def _chromium_cmd(chromium, profile_dir, size, timeout_ms):
     # --timeout (wall clock) rather than --virtual-time-budget: with Chromium
     # 156 the virtual-time budget left 3 to 6 of 10 runs of an animated replay
     # hanging; --timeout rendered every run in 2-4 s.
-    return [_chromium(), "--headless", "--no-sandbox", "--disable-gpu",
+    return [chromium, "--headless", "--no-sandbox", "--disable-gpu",
             "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
             "--disable-background-networking", "--disable-component-update", "--disable-sync",
             "--no-first-run", f"--user-data-dir={profile_dir}",
             f"--window-size={size[0]},{size[1]}", f"--timeout={timeout_ms}"]
 
 
-def run_chromium(args, html_path, profile_dir, size=(1024, 768), timeout_ms=6000):
+def run_chromium(chromium, args, html_path, profile_dir, size=(1024, 768), timeout_ms=6000):
     """Headless Chromium (software WebGL, no network) on a local HTML file;
     returns its stdout.  A hung run (60 s) is retried once."""
-    cmd = _chromium_cmd(profile_dir, size, timeout_ms) + list(args) + \
+    cmd = _chromium_cmd(chromium, profile_dir, size, timeout_ms) + list(args) + \
         ["file://" + os.path.abspath(html_path)]
     for attempt in range(2):
         try:
@@ -389,12 +381,10 @@ BODY = dict(hue_deg=(12.0, 40.0), sat=(0.6, 1.0), val=(0.3, 1.0))
 PILLAR = dict(hue_deg=(110.0, 165.0), sat=(0.08, 0.6), val=(0.1, 0.9))
 
 
-def test_browser_draws_the_replay(replay, tmp_path):
-    if _chromium() is None:
-        pytest.skip("Chromium not installed (.ci/run installs Debian's chromium)")
+def test_browser_draws_the_replay(replay, tmp_path, chromium):
     from matplotlib.image import imread
     png = tmp_path / "replay.png"
-    run_chromium([f"--screenshot={png}"], replay["still"], tmp_path / "profile")
+    run_chromium(chromium, [f"--screenshot={png}"], replay["still"], tmp_path / "profile")
     img = imread(str(png))[..., :3]
     assert img.shape[:2] == (768, 1024)
     # Not blank: a flat page has a pixel standard deviation near 0.
@@ -411,12 +401,10 @@ def test_browser_draws_the_replay(replay, tmp_path):
     assert red > 1e-4, f"lost-rotor red on {red:.2%} of the pixels"
 
 
-def test_browser_shows_the_time_slider(replay, tmp_path):
+def test_browser_shows_the_time_slider(replay, tmp_path, chromium):
     """The autoplaying replay, opened offline: Meshcat's animation controls
     (play, pause, reset, the time slider) are in the page."""
-    if _chromium() is None:
-        pytest.skip("Chromium not installed (.ci/run installs Debian's chromium)")
-    dom = run_chromium(["--dump-dom"], replay["path"], tmp_path / "profile")
+    dom = run_chromium(chromium, ["--dump-dom"], replay["path"], tmp_path / "profile")
     assert "Animations" in dom
     for control in ("play", "pause", "reset", "time", "timeScale"):
         assert f'<span class="property-name">{control}</span>' in dom, control

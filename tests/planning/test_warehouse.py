@@ -120,7 +120,15 @@ def test_the_warehouse_campaign_rows_in_the_reliability_docs_are_the_data():
     doc = (root / "docs" / "reliability.md").read_text()
     rows = ResultStore.reader(root / "docs" / "studies" / "warehouse" / "campaign").read_rows()
     assert on_loss_table(rows) in doc
+    assert f"partial: {len(rows)} of 200" in doc
     struck = sorted(r["case_id"] for r in rows if r["mission_outcome"] == "crashed")
-    assert struck == [5, 9]
-    assert all(r["strike_time_s"] < r["failure_time"] for r in rows if r["case_id"] in struck)
-    assert "partial: 20 of 200" in doc and len(rows) == 20
+    if struck:
+        assert "strikes: cases " + ", ".join(map(str, struck)) in doc.lower()
+    else:
+        assert "No mission struck anything" in doc
+    # The session-9 rows (the disc prediction) kept beside them: cases 5 and 9
+    # struck a forklift on four rotors, before the loss.
+    old = ResultStore.reader(root / "docs" / "studies" / "warehouse" / "campaign_s9").read_rows()
+    assert sorted(r["case_id"] for r in old if r["mission_outcome"] == "crashed") == [5, 9]
+    assert all(r["strike_time_s"] < r["failure_time"] for r in old
+               if r["mission_outcome"] == "crashed")

@@ -193,8 +193,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             outcome = "crashed"
         info.update(extra)
         info["min_clearance_moving_m"] = None
+        ts, xs = join_segments(segments)  # the whole flight, in time order
         if world.moving_obstacles:
-            ts, xs = join_segments(segments)
             _, cm = moving_clearance(world, ts, xs[0:3].T, radius)
             info["min_clearance_moving_m"] = float(np.min(cm))
         info["replans"] = replans
@@ -204,7 +204,6 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
         if len(world.inspection):
-            ts, xs = join_segments(segments)
             done = visits(np.asarray(world.inspection, float), ts, xs, leg_tolerance(config))
             info["inspection_visits"] = [{"point": i, "time_s": v} for i, v in enumerate(done)]
         info["collision"] = hit

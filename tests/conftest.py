@@ -1,7 +1,10 @@
 """Test-wide settings: a non-interactive matplotlib backend (the library
 never chooses one; the CLI sets Agg for its own runs), and a persistent
 cache (rotorloss_drake.cache) of the session's own: a fresh temporary
-folder, never the user's cache, removed at exit (subprocesses inherit it)."""
+folder, never the user's cache, removed at exit (subprocesses inherit it).
+Under pytest-xdist (the default run, ``-n auto``) the workers share the
+controller's folder, so each design and calibration is computed once per run
+(the cache writes are atomic, ``os.replace``)."""
 
 import atexit
 import os
@@ -12,10 +15,14 @@ import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
-_cache_dir = tempfile.mkdtemp(prefix="rotorloss-test-cache-")
-os.environ["ROTORLOSS_CACHE_DIR"] = _cache_dir
+if os.environ.get("PYTEST_XDIST_WORKER") and os.environ.get("_ROTORLOSS_TEST_CACHE_DIR"):
+    # An xdist worker: the controller made the folder and removes it.
+    os.environ["ROTORLOSS_CACHE_DIR"] = os.environ["_ROTORLOSS_TEST_CACHE_DIR"]
+else:
+    _cache_dir = tempfile.mkdtemp(prefix="rotorloss-test-cache-")
+    os.environ["ROTORLOSS_CACHE_DIR"] = os.environ["_ROTORLOSS_TEST_CACHE_DIR"] = _cache_dir
+    atexit.register(shutil.rmtree, _cache_dir, True)
 os.environ.pop("ROTORLOSS_NO_CACHE", None)
-atexit.register(shutil.rmtree, _cache_dir, True)
 
 
 @pytest.fixture

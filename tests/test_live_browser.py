@@ -26,7 +26,8 @@ CLICK_SLACK_S = 0.3  # the click is read between 0.05 s increments, plus the pag
 SIZE = (1280, 800)  # viewport [px]
 PANEL = 250  # the controls panel on the right [px], left out of the colour count
 SETTLE_S = 4.0  # from the click to "Stop" [s]
-RED_TIMEOUT_S = 30.0  # the lost rotor's red must show on the page within this of the click [s]
+RED_TIMEOUT_S = 60.0  # the lost rotor's red must show on the page within this of the click [s]
+# (14-21 s measured with four processes on two cores; the suite runs two workers)
 
 
 class DevTools:

@@ -238,7 +238,7 @@ def _fly_mission(task, base) -> CaseFlight:
             int(task.get("campaign_seed", 0)), spawn_key=(int(task["case_id"]), 1))))
         world.moving_obstacles = random_movers(world, int(p["movers"]),
                                                list(p["mover_speed_range"]), rng)
-        world.validate(base.vehicle.radius)
+    world.validate(base.vehicle.radius)  # once, here: run_mission trusts it
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
     seed = int(p["route_seed"])

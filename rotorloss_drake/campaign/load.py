@@ -53,8 +53,7 @@ def load_campaign(path, config_file=None) -> Campaign:
         for label in labels:
             wpath = world_path(label, base)
             try:
-                w = load_world(wpath)
-                w.validate(config.vehicle.radius)
+                load_world(wpath, config.vehicle.radius)
             except WorldError as e:
                 raise SpecError(f"{where}: world {short(label)}: {e}")
             with open(wpath, encoding="utf-8") as fh:

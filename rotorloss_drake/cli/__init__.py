@@ -63,8 +63,9 @@ def build_parser():
         if name in NOISE_COMMANDS:
             p.add_argument("--noise", metavar="none|default|FILE.yaml", default=None,
                            help="fly on noisy measurements (motion capture, gyro, accelerometer, "
-                                "rotor-speed telemetry; docs/control.md section 10): 'default' noise, a "
-                                "YAML file of sensors settings, or 'none' (the true state)")
+                                "rotor-speed telemetry; docs/control.md section 10): 'default' "
+                                "noise, a YAML file of sensors settings, or 'none' (the true "
+                                "state)")
             p.add_argument("--noise-seed", metavar="N", type=int, default=None,
                            help="seed of the sensor noise (sensors.seed), 0 to 2^32-1")
             p.add_argument("--detector", choices=("oracle", "residual"), default=None,

@@ -74,8 +74,7 @@ def check(args, config, outputs):
 
     from ..planning.world import load_world
     from ..visualization.server import create_meshcat
-    world = args.world_data = load_world(args.world)
-    world.validate(config.vehicle.radius)
+    args.world_data = load_world(args.world, config.vehicle.radius)
     args.failures = _failures(args)
     host = args.host
     if host is not None and not re.fullmatch(r"\*|[A-Za-z0-9_.:%-]{1,253}", host):

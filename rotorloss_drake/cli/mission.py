@@ -82,12 +82,7 @@ def check(args, config, outputs):
     from ..planning.world import load_world
     args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.failures = failures_from_args(args.failed, args.failure_time)
-    world = args.world_data = load_world(args.world)
-    if args.route is not None:
-        from ..planning.world import load_route
-        world.inspection = load_route(args.route)
-        world.route = []
-    world.validate(config.vehicle.radius)
+    world = args.world_data = load_world(args.world, config.vehicle.radius, args.route)
     from ..mission.on_loss import resolve_on_loss
     try:
         args.on_loss = resolve_on_loss(world, args.on_loss)

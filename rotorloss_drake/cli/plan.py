@@ -50,9 +50,8 @@ def check(args, config, outputs):
     from ..planning.world import load_world
     args.seed = config.planner.rrt.seed if args.seed is None else args.seed
     args.failed_set = failed_from_arg(args.failed)
-    world = args.world_data = load_world(args.world)
     radius = config.vehicle.radius
-    world.validate(radius)
+    world = args.world_data = load_world(args.world, radius)
     for name in ("start", "goal"):
         if getattr(args, name) is not None:
             world.check_point(getattr(args, name), radius, f"--{name}")

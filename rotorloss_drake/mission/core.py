@@ -91,7 +91,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
     land)."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
-    world.validate(radius)
+    world.require_valid(radius)
     on_loss = resolve_on_loss(world, on_loss)
     if not failures:
         raise ValueError("a mission needs at least one failure (--failed)")

@@ -144,7 +144,7 @@ def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     to ``planner.rrt.seed``."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
-    world.validate(radius)
+    world.require_valid(radius)
     planner, controller = config.planner, config.controller
     info = MissionReport()
     lib = swing_library(config)

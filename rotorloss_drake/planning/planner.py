@@ -176,7 +176,7 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     start/goal."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
-    world.validate(radius)
+    world.require_valid(radius)
     start = np.asarray(start if start is not None else world.start, float)
     goal = np.asarray(goal if goal is not None else world.goal, float)
     world.check_point(start, radius, "start")

@@ -60,6 +60,7 @@ class World:
         self._p = np.array(self.pillars, dtype=float).reshape(-1, 3)
         self._b = None
         self._movers = None
+        self._validated = None
 
     @property
     def box_array(self) -> np.ndarray:
@@ -123,6 +124,21 @@ class World:
             self.check_point(self.station, radius, "world station")
         check_movers(self.moving_obstacles, self.sensing_range, b, "world")
         self._movers = None
+        self._validated = self._fingerprint(radius)
+
+    def _fingerprint(self, radius: float) -> str:
+        """What :meth:`validate` checked, as text (a changed world differs)."""
+        return repr((float(radius), self.bounds, self.pillars, self.boxes, self.start,
+                     self.goal, self.altitude, self.route, self.inspection, self.station,
+                     self.moving_obstacles, self.sensing_range))
+
+    def require_valid(self, radius: float) -> None:
+        """Validate, unless this world was validated for ``radius`` where it
+        was loaded (:func:`load_world` with a radius) and has not changed
+        since.  The library's entry points (the mission, the route, the
+        planner, the live view) call this: a world is checked once."""
+        if self._validated != self._fingerprint(radius):
+            self.validate(radius)
 
     def check_point(self, xy, radius: float, name: str = "point") -> None:
         """Raise WorldError if the plane point ``xy`` is not free."""
@@ -231,15 +247,28 @@ def load_route(path) -> List[List[float]]:
     return [[float(x) for x in p] for p in data]
 
 
-def load_world(path=None) -> World:
+def load_world(path=None, radius: float | None = None, route_file=None) -> World:
     """A world from YAML (keys: bounds, pillars, boxes, start, goal, altitude,
     route, inspection, station, name, moving_obstacles, sensing_range).
 
     Read by the strict reader (size cap, UTF-8, no aliases or duplicate
     keys); every key's type is checked (a list of 6 numbers for ``bounds``,
-    ...).  The geometry (start, goal and route free, altitude inside the
-    box) needs the vehicle radius: :meth:`World.validate`.
+    ...).  ``route_file`` (a YAML list of [x, y] points, :func:`load_route`)
+    replaces the world's route by those inspection points.  With the vehicle
+    ``radius`` [m] the geometry is checked here too (start, goal and route
+    free, altitude inside the box: :meth:`World.validate`), the one place a
+    loaded world is validated.
     """
+    w = _read_world(path)
+    if route_file is not None:
+        w.inspection = load_route(route_file)
+        w.route = []
+    if radius is not None:
+        w.validate(radius)
+    return w
+
+
+def _read_world(path) -> World:
     path = resolve_world(path)
     where = f"world file {one_line(os.fspath(path), 160)}"
     data = read_yaml(path, "world file", WorldError)

@@ -106,14 +106,14 @@ def plot_mission_movers(world, result, path_out, title=""):
                "replanned path (mover, rotors lost)": "tab:olive",
                "replanned path (rotors lost)": "tab:green"}
     seen = set()
-    for label, t, x in result.segments:
+    for label, _t, x in result.segments:
         key = label if label in colours else \
             next((k for k in colours if label.startswith(k)), "route")
         ax.plot(x[0], x[1], color=colours[key], lw=2.0, zorder=3,
                 label=None if label in seen else label)
         seen.add(label)
     t_all, x_all = join_segments(result.segments)
-    for i, m in enumerate(world.movers):
+    for m in world.movers:
         loop = np.vstack([m.waypoints, m.waypoints[:1]])
         ax.plot(loop[:, 0], loop[:, 1], "--", color="tab:orange", lw=1.0, zorder=2)
     for k, e in enumerate(result.info.get("replans", [])):

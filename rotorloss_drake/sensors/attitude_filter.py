@@ -90,7 +90,7 @@ class AttitudeFilter(LeafSystem):
     def _update(self, context, ds):
         x = self._in.Eval(context).tolist()
         z = context.get_discrete_state(self._z).get_value().tolist()
-        q, b, qm_last = z[0:4], z[4:7], z[7:11]
+        q, b = z[0:4], z[4:7]  # z[7:11]: the last measured quaternion
         qm = x[6:10]
         n = int(z[11])
         if n == 0:  # the start: the inputs are the initial state, q is its estimate

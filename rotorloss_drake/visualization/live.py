@@ -101,7 +101,7 @@ class LiveSession(LiveActions, LivePlanning):
             raise ValueError(f"realtime_rate {realtime_rate!r}: must be a finite number >= 0")
         self.config, self.world, self.meshcat = config, world, meshcat
         self.style = style if style is not None else VisualStyle()
-        world.validate(config.vehicle.radius)
+        world.require_valid(config.vehicle.radius)
         self.scripted = sorted((RotorFailure(list(f.rotors), float(f.time), float(f.health))
                                 for f in failures), key=lambda f: f.time)
         lost = set()

@@ -4,8 +4,8 @@ import os
 
 import pytest
 
-from rotorloss_drake.campaign.sampler import case_parameters
 from rotorloss_drake.campaign.load import load_campaign
+from rotorloss_drake.campaign.sampler import case_parameters
 
 HERE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(
     __file__)))), "examples", "campaigns")

@@ -10,9 +10,9 @@ import pytest
 from campaign_util import without_timing
 
 from rotorloss_drake.campaign.executors import open_backend
+from rotorloss_drake.campaign.load import load_campaign
 from rotorloss_drake.campaign.results import ResultsError, ResultStore, empty_row
 from rotorloss_drake.campaign.runner import CampaignStopped, run_campaign
-from rotorloss_drake.campaign.load import load_campaign
 
 
 def _row(i, outcome="recovered", wall=1.0):

@@ -122,8 +122,8 @@ def test_a_changed_configuration_is_an_error(serial_run, tiny_spec, tmp_path):
 
 
 def test_a_second_writer_is_refused(serial_run, tiny_spec):
-    from rotorloss_drake.campaign.results import ResultsError
     from rotorloss_drake.campaign.load import load_campaign
+    from rotorloss_drake.campaign.results import ResultsError
     camp = load_campaign(tiny_spec)
     with ResultStore.open(serial_run[0], camp):
         with pytest.raises(ResultsError, match="another campaign run is writing"):

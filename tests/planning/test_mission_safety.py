@@ -13,8 +13,8 @@ from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure, 
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import first_strike, landing_spot, run_mission
 from rotorloss_drake.mission.route import prepare_route
-from rotorloss_drake.studies.missions import _world_path
 from rotorloss_drake.planning.world import World, load_world
+from rotorloss_drake.studies.missions import _world_path
 
 
 def test_hover_swing_is_symmetric_and_lies_on_the_diagonal():

@@ -428,7 +428,7 @@ def test_a_moving_box_strikes_as_a_box_turned_along_its_travel():
     """Issue 25's forklifts: a box 2 m x 1 m driving along a square loop at
     1 m/s; distances by hand, on its sides, at a corner and inside, on the
     leg along x and on the leg along y."""
-    from rotorloss_drake.planning.movers import Mover, sense, true_clearance
+    from rotorloss_drake.planning.movers import Mover, true_clearance
     m = Mover(0.0, 1.0, [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]], size=[2.0, 1.0])
     assert m.radius == pytest.approx(0.5 * np.hypot(2.0, 1.0))
     hull = 0.25

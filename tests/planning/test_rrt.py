@@ -133,3 +133,21 @@ def test_tree_repair_prunes_branches_too_close_for_the_damaged_vehicle():
     assert pruned == 2 and t.valid[a] and not t.valid[b] and not t.valid[c]
     np.testing.assert_allclose(kept, [[1.0, 1.0], [3.0, 1.0]])
     assert t.nearest(np.array([5.0, 3.5])) in (0, a)  # pruned nodes are never nearest
+
+
+def test_a_world_is_validated_once_where_it_is_loaded_and_again_only_if_changed(monkeypatch):
+    import pytest
+
+    from rotorloss_drake.planning.world import WorldError
+    w = load_world(None, 0.2)  # the default field, validated for a 0.2 m hull
+    calls = []
+    real = World.validate
+    monkeypatch.setattr(World, "validate", lambda self, r: (calls.append(r), real(self, r)))
+    w.require_valid(0.2)  # what run_mission, prepare_route and plan_path call
+    assert calls == []
+    w.require_valid(0.3)  # another hull: checked again
+    assert calls == [0.3]
+    p = w.pillars[0]
+    w.start = [p[0], p[1]]  # edited after the load: checked again, and refused
+    with pytest.raises(WorldError, match="world start"):
+        w.require_valid(0.3)

@@ -277,11 +277,11 @@ def no_work(monkeypatch):
     """Replace every entry point of real work by a tripwire."""
     import rotorloss_drake.diagrams
     import rotorloss_drake.equilibrium
-    import rotorloss_drake.studies.paper_figures
     import rotorloss_drake.mission
     import rotorloss_drake.openloop
     import rotorloss_drake.planning.planner
     import rotorloss_drake.simulate
+    import rotorloss_drake.studies.paper_figures
 
     def tripwire(*a, **k):
         raise AssertionError("work started before the bad input was rejected")

@@ -17,15 +17,19 @@ from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
 from .control.detector import FailureDetector
+from .control.fdi import ResidualDetector, h_star
 from .control.mixer import Mixer
 from .control.position_controller import PositionController
 from .control.setpoint import PositionSetpoint
 from .control.switch import ControllerSwitch
 from .control.waypoints import WaypointFollower
 from .failure import FailureSchedule, RotorFailure
-from .failure_cases import FailureCase, port_label
+from .failure_cases import FailureCase, controllable_lost_sets, port_label
 from .params import VehicleParams
 from .plant import RotorLossQuadrotor
+from .sensors.attitude_filter import AttitudeFilter
+from .sensors.measurement import add_sensors, seed_sensors
+from .visualization import add_visualizer
 
 
 @dc.dataclass
@@ -157,8 +161,6 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     the measurement filter are integrated.
     """
     vp, cp = config.vehicle, config.controller
-    from .control.fdi import ResidualDetector, h_star
-    from .failure_cases import controllable_lost_sets
     hstar = h_star(vp, cp.fdi.effectiveness_margin)
     cases = reachable_cases(failures, initial_failed, hstar)
     if cp.detector == "residual":  # it may decide any set: a controller for each
@@ -208,12 +210,10 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     measured = att_filter = None
     detector_holds = ()
     if config.sensors.enabled:
-        from .sensors.measurement import add_sensors
         measured, sensor_sources = add_sensors(b, plant.get_state_output_port(), config.sensors,
                                                plant.get_specific_force_output_port())
         sensed = measured.GetOutputPort("measured_state")
         if config.sensors.attitude_filter:
-            from .sensors.attitude_filter import AttitudeFilter
             sp = config.sensors
             att_filter = b.AddNamedSystem("attitude_filter", AttitudeFilter(
                 1.0 / sp.imu_rate_hz, sp.attitude_filter_gain, sp.attitude_filter_bias_gain,
@@ -306,7 +306,6 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         handles.estimate_log = logger(detector.GetOutputPort("estimated_health"),
                                       "estimate_log")
     if meshcat is not None:
-        from .visualization import add_visualizer
         handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
                                             meshcat, vp)
     diagram = b.Build()
@@ -362,7 +361,6 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
         af = handles.attitude_filter
         af.reset(af.GetMyContextFromRoot(context), state[6:10])
     if handles.measured_state is not None:
-        from .sensors.measurement import seed_sensors
         seed_sensors(context, handles.measured_state, handles.sensor_sources,
                      handles.measured_state.params, state, force0)
     # The holds start with what the controller computes in the initial state

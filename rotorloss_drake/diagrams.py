@@ -13,29 +13,27 @@ import re
 import shutil
 import subprocess
 
+from .builders import build_closed_loop
 from .config import Config
 from .failure import RotorFailure
+from .openloop import build_openloop_diagram
 
 DIAGRAMS_DIR = "diagrams"  # default output, relative to the working directory
 
 
 def _closed_loop_nominal(cfg):
-    from .builders import build_closed_loop
     return build_closed_loop(cfg, log=False)[0]
 
 
 def _closed_loop_rotor4(cfg):
-    from .builders import build_closed_loop
     return build_closed_loop(cfg, failures=[RotorFailure([4], 2.0)], log=False)[0]
 
 
 def _closed_loop_rotors24(cfg):
-    from .builders import build_closed_loop
     return build_closed_loop(cfg, failures=[RotorFailure([2, 4], 2.0)], log=False)[0]
 
 
 def _openloop(cfg):
-    from .openloop import build_openloop_diagram
     return build_openloop_diagram("rotor4", cfg.vehicle)[0]
 
 

@@ -33,7 +33,10 @@ from typing import Dict, List, Sequence, Tuple
 import numpy as np
 
 from . import cache, dynamics
+from .builders import WaypointOptions, build_closed_loop
 from .config import Config, KeyedCache, dataclass_key
+from .failure import RotorFailure
+from .run import advance, start_simulator
 
 DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
 T_FAIL = 0.05  # [s] failure time within a swing flight (after the start state settles)
@@ -65,9 +68,6 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     The set-point leads the vehicle by the distance at which the PD holds
     ``speed`` (kd v / kp), as on a route leg; at detection it holds.
     """
-    from .builders import WaypointOptions, build_closed_loop
-    from .failure import RotorFailure
-    from .run import advance, start_simulator
 
     cfg = config
     if detection_delay is not None:

@@ -28,6 +28,7 @@ from scipy.optimize import least_squares, minimize_scalar
 from . import dynamics
 from .failure_cases import FailureCase
 from .params import VehicleParams
+from .plant import RotorLossQuadrotor
 from .reduced_attitude import linearize_reduced_attitude
 
 STABILITY_TOL = 1e-6  # [1/s] real-part band treated as zero
@@ -284,7 +285,6 @@ def verify_with_plant(eq: Equilibrium, vehicle: VehicleParams | None = None) -> 
     Returns the norms |w_dot| [rad/s^2], |n_dot| [1/s] (n_dot from the plant's
     quaternion rate) and the vertical acceleration [m/s^2].
     """
-    from .plant import RotorLossQuadrotor
 
     vp = vehicle or VehicleParams()
     plant = RotorLossQuadrotor(vp)

@@ -14,6 +14,8 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 from pydrake.systems.framework import EventStatus
 
+from .builders import set_initial_conditions
+
 
 @dc.dataclass
 class Trajectory:
@@ -122,7 +124,6 @@ def start_simulator(config, diagram, handles, state, filt=None, t0: float = 0.0,
 
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
-    from .builders import set_initial_conditions
     sim = Simulator(diagram)
     sc = config.simulation.simulator
     if accuracy is not None:

@@ -9,6 +9,7 @@ import numpy as np
 from . import dynamics
 from .builders import build_closed_loop
 from .config import Config
+from .control.fdi import h_star
 from .equilibrium import equilibrium_state, solve_equilibrium
 from .failure import RotorFailure
 from .run import advance, ground_contact, resample, start_simulator
@@ -143,7 +144,6 @@ def detection_metrics(config: Config, handles, context, failures, initial_failed
     - ``isolation_correct``: the decided lost set is the true one (rotors
       whose health fell below h*); None without a failure.
     """
-    from .control.fdi import h_star
     det = handles.detector
     dctx = det.GetMyContextFromRoot(context)
     rec = det.GetOutputPort("decision_record").Eval(dctx)

@@ -39,7 +39,15 @@ import traceback
 
 import numpy as np
 
-from ..config import KeyedCache
+from ..builders import WaypointOptions
+from ..config import Config, KeyedCache
+from ..failure import RotorFailure
+from ..mission import run_mission
+from ..mission.route import prepare_route
+from ..mission.segments import join_segments
+from ..planning.movers import random_movers
+from ..planning.world import load_world
+from ..simulate import flight_measures, simulate_flight
 from ..yamlio import one_line
 from .outcome import flight_outcome, mission_outcome
 from .results import empty_row, versions
@@ -102,7 +110,6 @@ def _config(task):
     if key not in _CONFIGS:
         from pydrake.common.yaml import yaml_load_typed
 
-        from ..config import Config
         cfg = yaml_load_typed(schema=Config, data=task["config_text"], defaults=Config())
         cfg.validate()
         _CONFIGS.clear()
@@ -157,9 +164,6 @@ def plant_vehicle(vehicle, p):
 
 
 def _fly_single(task, base) -> CaseFlight:
-    from ..builders import WaypointOptions
-    from ..failure import RotorFailure
-    from ..simulate import simulate_flight
     p = task["params"]
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
@@ -223,17 +227,10 @@ def _fly_single(task, base) -> CaseFlight:
 
 
 def _fly_mission(task, base) -> CaseFlight:
-    from ..failure import RotorFailure
-    from ..mission import run_mission
-    from ..mission.route import prepare_route
-    from ..mission.segments import join_segments
-    from ..planning.world import load_world
-    from ..simulate import flight_measures
     p = task["params"]
     path, wkey = _world_file(task["world_text"])
     world = load_world(path)
     if p.get("movers"):  # moving obstacles: seeded by (campaign seed, case id) alone
-        from ..planning.movers import random_movers
         rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
             int(task.get("campaign_seed", 0)), spawn_key=(int(task["case_id"]), 1))))
         world.moving_obstacles = random_movers(world, int(p["movers"]),

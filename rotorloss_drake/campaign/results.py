@@ -25,6 +25,7 @@ import re
 import uuid
 
 from ..yamlio import one_line
+from .spec import spec_dict
 
 # Every column of a results table, with its type: inputs, then outcome.
 COLUMNS = (
@@ -183,7 +184,6 @@ class ResultStore:
         """Create ``out`` or reopen it for the same campaign.  Raises
         ResultsError for a directory of another spec or configuration, one
         that is not a campaign directory, or one another run is writing."""
-        from .spec import spec_dict
         out = os.fspath(out)
         check_compatible(out, campaign)  # before creating anything
         os.makedirs(os.path.join(out, RESULTS), exist_ok=True)

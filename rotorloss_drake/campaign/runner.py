@@ -12,7 +12,7 @@ import concurrent.futures as cf
 import dataclasses as dc
 import time
 
-from .cases import WorkerMismatch, execute_case, make_task
+from .cases import WorkerMismatch, error_row, execute_case, make_task
 
 
 class CampaignStopped(RuntimeError):
@@ -111,7 +111,6 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
                     if not _is_killed_worker(e):
                         raise CampaignStopped(f"case {i}: the executor failed: "
                                               f"{type(e).__name__}: {e}")
-                    from .cases import error_row
                     row = error_row(make_task(campaign, i), e)
                     row["error"] = ("KilledWorker: the case killed its worker process "
                                     "repeatedly (out of memory or a crash in native code)")

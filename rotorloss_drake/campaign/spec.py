@@ -31,7 +31,7 @@ import json
 import os
 from typing import Dict, List
 
-from ..failure_cases import FailureCase
+from ..failure_cases import FailureCase, adjacent_refusal
 from ..planning.world import WORLDS_DIR, packaged_worlds
 from ..yamlio import is_finite, is_integer, one_line, short
 
@@ -242,7 +242,6 @@ def _check_rotor_sets(sets: list, where: str) -> None:
         except ValueError as e:
             raise SpecError(f"{where}: {here}: {e}")
         if case.kind == "two_adjacent":
-            from ..failure_cases import adjacent_refusal
             raise SpecError(f"{where}: {here}: {adjacent_refusal(case, 'a campaign')}")
         if case.failed in seen:
             raise SpecError(f"{where}: {here}: rotor set {case.label()} is listed twice "

@@ -9,6 +9,7 @@ Run ``python -m rotorloss_drake.campaign.tables DIR [DIR ...]``.
 
 import sys
 
+from ..config import Config
 from .results import ResultStore
 from .stats import rate_with_interval as _pct
 from .summary import cause
@@ -119,7 +120,6 @@ def mission_tables(rows) -> str:
 
 def _transition_s() -> float:
     """The failure transition's length after detection [s] (the default config)."""
-    from ..config import Config
     c = Config()
     tr = c.controller.transition
     return tr.hold_time + tr.ramp_time + c.planner.settle_after_transition

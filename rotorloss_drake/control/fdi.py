@@ -47,6 +47,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from .. import dynamics
 from ..failure_cases import controllable_lost_sets
 from ..params import VehicleParams
+from ..sensors.params import SensorParams
 from .fdi_design import (
     decide,
     decision_threshold,
@@ -100,7 +101,6 @@ class ResidualDetector(LeafSystem):
         self.telemetry = bool(sensors.enabled and sensors.telemetry)
         # Without sensors (the true state, sampled) the filter is weighted
         # and thresholded for the default sensors: the same detector, noise-free.
-        from ..sensors.params import SensorParams
         ref = sensors if sensors.enabled else SensorParams()
         gstd = max(ref.gyro_noise_std, 1e-6)
         astd = max(ref.accel_noise_std, 1e-5)

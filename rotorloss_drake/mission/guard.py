@@ -7,7 +7,18 @@ import time
 
 import numpy as np
 
+from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
+from ..planning.movers import (
+    approach_clearance,
+    evasion_candidates,
+    evasion_target,
+    predicted_clearance,
+    remembered,
+    sense,
+)
+from ..planning.planner import plan_case, prune_tree, steer_for
+from .manoeuvres import check_flight
 
 # The plan sample nearest the vehicle is searched within this much plan time
 # from the last one [s].
@@ -81,7 +92,6 @@ class Guard:
         """The movers in range at time ``t`` [s] of a vehicle at ``xy`` [m],
         then those remembered from earlier sightings, widened
         (:func:`movers.remembered`)."""
-        from ..planning.movers import remembered, sense
         preds = sense(self.world.movers, xy, t, self.world.sensing_range,
                       self.planner.mover_horizon)
         now = {p.index for p in preds}
@@ -108,7 +118,6 @@ class Guard:
         the planning margin and time tolerance, or (``strict``: to resume a
         plan after a hold) all of them - hysteresis against flip-flopping."""
         f = 1.0 if strict else 0.5
-        from ..planning.movers import predicted_clearance
         if not preds or len(plan) == 0:
             return False
         rest = plan[k:]
@@ -128,7 +137,6 @@ class Guard:
         """Least predicted clearance [m] of moving from ``xy`` to ``target``
         at evade_speed and holding there over the hold time (or ``look`` s;
         < 0: threatened)."""
-        from ..planning.movers import approach_clearance
         planner = self.planner
         return float(approach_clearance(preds, xy, [target], t, planner.evade_speed,
                                         self._look() if look is None else look,
@@ -153,7 +161,6 @@ class Guard:
         straight move keeping ``room`` [m] (default delta + clearance_margin)
         beyond the hull from the pillars and walls; with a larger ``room``
         that leaves nothing clear of the movers, the default one."""
-        from ..planning.movers import evasion_target
         planner = self.planner
         best = None
         for need in ([room] if room is not None else []) + [delta + planner.clearance_margin]:
@@ -181,7 +188,6 @@ class Guard:
         """Would flying back from ``xy`` to plan sample k (straight, at
         evade_speed) and then the rest of the plan meet the predictions
         or, on the way back, a pillar or wall?"""
-        from ..planning.movers import approach_clearance
         planner = self.planner
         p0 = plan[k, 1:3]
         back = float(np.hypot(*(p0 - xy)))
@@ -205,7 +211,6 @@ class Guard:
         the pillars and walls (the swing of a loss during the hold) come
         first within each of the model's groups (clear beyond the mover
         margin, clear, not clear)."""
-        from ..planning.movers import evasion_candidates
         planner = self.planner
         cand, score = evasion_candidates(preds, xy, t, planner.evade_speed, self._look(),
                                          self.radius + delta + planner.mover_margin,
@@ -223,7 +228,6 @@ class Guard:
     def check(self, preds, hold_after=0.0):
         """The flown check of a candidate's flight (t, x) against the field
         and ``preds`` (:func:`manoeuvres.check_flight`)."""
-        from .manoeuvres import check_flight
         planner = self.planner
 
         def f(t, x):
@@ -247,7 +251,6 @@ class Guard:
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
         repairing the latest tree by the predicted sweeps.  Returns the
         CasePlan or None."""
-        from ..planning.planner import plan_case, prune_tree, steer_for
         planner = self.planner
         steer = steer_for(self.config, failed, self.world.altitude)
         guides = np.zeros((0, 2))
@@ -317,7 +320,6 @@ class Guard:
     def planned_exposure(self, case_plan) -> float:
         """The four-rotor exposure of a replanned path, estimated from its
         planned flight (:func:`envelope.planned_exposure`) [-]."""
-        from ..envelope import planned_exposure, swing_library
         fl = case_plan.result.flight()
         if len(fl) < 2:
             return 0.0

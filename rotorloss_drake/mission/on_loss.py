@@ -5,6 +5,7 @@ state it was really in at the loss was exposed."""
 import numpy as np
 
 from ..config import Config
+from ..envelope import exposure, swing_library
 from ..planning.world import World
 from .route import yaw_offset
 
@@ -56,7 +57,6 @@ def loss_state_exposure(config: Config, world: World, t, x, t_fail: float) -> di
     the vehicle off that route and its timing.  Keys
     ``loss_predicted_clearance_m`` and ``loss_state_exposed`` (below
     ``planner.exposure_margin``); empty before any flown sample."""
-    from ..envelope import exposure, swing_library
     k = int(np.searchsorted(t, t_fail, side="right")) - 1
     if k < 0:
         return {}

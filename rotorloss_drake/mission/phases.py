@@ -6,10 +6,12 @@ import numpy as np
 
 from .. import dynamics
 from ..builders import build_closed_loop
+from ..failure_cases import FailureCase
 from ..planning.execute import ChunkedFlight
 from ..planning.symmetry import NodeState
 from ..planning.world import World
 from ..run import advance, ground_contact, start_simulator
+from .manoeuvres import transition_hold
 
 
 def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offset):
@@ -18,7 +20,6 @@ def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offs
     ``duration`` [s]).  At the detection the hold point is the flown choice
     of :func:`manoeuvres.transition_hold`.  Returns (t, x, end NodeState,
     flags {crashed, done}, end time [s], the transition's record or None)."""
-    from .manoeuvres import transition_hold
     x0 = np.array(dynamics.hover_state(config.vehicle,
                                        (route_xy[0][0], route_xy[0][1], world.altitude)))
     fl = ChunkedFlight(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
@@ -68,7 +69,6 @@ def land_phase(config, world, lost, start: NodeState, t0, spot):
     control): the set-point far below the ground keeps the descent at
     ``land_speed`` down to contact (the altitude loop's speed limit).
     Otherwise the set-point is ``LAND_SINK_M`` below the touch height."""
-    from ..failure_cases import FailureCase
     z = -100.0 if FailureCase.of(lost).kind == "three" else \
         config.vehicle.radius - LAND_SINK_M
     d, h = build_closed_loop(config, initial_failed=lost, log="state",

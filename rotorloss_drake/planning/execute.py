@@ -8,7 +8,7 @@ import numpy as np
 from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
 from ..geometry import densify
-from ..run import advance, arrived, ground_contact, resample, start_simulator
+from ..run import FlightView, advance, arrived, ground_contact, resample, start_simulator
 from .symmetry import NodeState
 from .world import World
 
@@ -85,7 +85,6 @@ class ChunkedFlight:
         one goes on from (with ``track_yaw_offset``; see WaypointFollower)."""
         from pydrake.systems.framework import EventStatus
 
-        from ..run import FlightView
         sb = config.planner.speed_bound if speed_bound is None else speed_bound
         wps = np.column_stack([np.asarray(waypoints_xy, float).reshape(-1, 2),
                                np.full(len(waypoints_xy), world.altitude)])
@@ -140,7 +139,6 @@ class ChunkedFlight:
         from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
         from pydrake.systems.framework import EventStatus
 
-        from ..run import FlightView
         now = self.time
         if self.reason is not None or until <= now:
             return np.array([now]), self.view.x[:, None].copy()

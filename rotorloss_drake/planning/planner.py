@@ -10,8 +10,9 @@ import dataclasses as dc
 import numpy as np
 
 from ..config import Config, KeyedCache, dataclass_key
-from ..failure_cases import FailureCase
+from ..failure_cases import FailureCase, adjacent_refusal
 from ..geometry import densify
+from .movers import predicted_clearance, swept_clearance
 from .rrt import PlanResult, plan
 from .steer import SimulatorSteer
 from .world import World, WorldError
@@ -69,7 +70,6 @@ def steer_for(config: Config, failed, altitude: float) -> SimulatorSteer:
                          "margin below controller.position.min_thrust_margin); the planner "
                          "cannot steer - use `rotorloss mission` for hover-and-land")
     if case.kind == "two_adjacent":
-        from ..failure_cases import adjacent_refusal
         raise adjacent_refusal(case, "the planner")
     # A new entry holds a copy: later edits of ``config`` do not leak in.
     st = _STEERS.get((dataclass_key(config), case.failed, float(altitude)),
@@ -111,7 +111,6 @@ def moving_edge_checker(static_free, predictions, radius: float, clearance: floa
     predicted mover is within ``time_tolerance`` s of that time
     (:func:`.movers.predicted_clearance`); an edge that starts closer than
     that keeps at least half the clearance it starts with.  ``edge_free(res, t0)``."""
-    from .movers import predicted_clearance
 
     def edge_free(res, t0):
         if not static_free(res):
@@ -143,7 +142,6 @@ def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
     capsule a predicted mover sweeps over its horizon (``sweeps``: a list of
     :class:`.movers.Prediction`; space only).  Returns surviving xy and the
     number pruned."""
-    from .movers import swept_clearance
     bad = set()
     for i in range(1, tree.n):
         e = tree.edges[i]

@@ -17,6 +17,7 @@ import numpy as np
 
 from ..geometry import box_array, box_distance, box_text, densify
 from ..yamlio import check_types, is_finite, one_line, read_yaml, short
+from .movers import movers_of
 from .world_checks import WorldError, check_boxes, check_movers, plain_value
 
 DEFAULT_WORLD = os.path.join(os.path.dirname(os.path.dirname(__file__)), "worlds", "default.yaml")
@@ -73,7 +74,6 @@ class World:
     def movers(self):
         """The moving obstacles as :class:`~.movers.Mover` (checked by :meth:`validate`)."""
         if self._movers is None:
-            from .movers import movers_of
             self._movers = movers_of(self.moving_obstacles)
         return self._movers
 

@@ -5,6 +5,12 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..config import Config
+from ..envelope import route_exposure, swing_library
+from ..mission.route import prepare_route
+from ..planning.world import load_world
+from .planning_figures import draw_obstacles
+
 
 def plot_envelope(lib, path_out, world=None, route=None, exposed=None):
     """Left: the hover swings at heading 0 (body frame, rotor numbers) and
@@ -38,7 +44,6 @@ def plot_envelope(lib, path_out, world=None, route=None, exposed=None):
     ax.grid(alpha=0.3)
     if world is not None:
         ax = axs[2]
-        from .planning_figures import draw_obstacles
         draw_obstacles(ax, world, zorder=None)
         if route is not None:
             t, xy, ex = route
@@ -58,10 +63,6 @@ def plot_envelope(lib, path_out, world=None, route=None, exposed=None):
 def write_envelope_figure(path_out, config=None, world=None, seed: int = 0):
     """The envelope figure of ``config`` with the exposure of the route that
     the mission flies on ``world`` (default field) with ``seed``."""
-    from ..config import Config
-    from ..envelope import route_exposure, swing_library
-    from ..mission.route import prepare_route
-    from ..planning.world import load_world
     cfg = config or Config()
     world = world or load_world()
     lib = swing_library(cfg)

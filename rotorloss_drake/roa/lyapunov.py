@@ -11,7 +11,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from ..config import Config
-from ..control.design import CaseDesign
+from ..control.design import CaseDesign, _weights
 from .model import FULL_NAMES, SOLVERS, ClosedLoopModel, quiet_objects
 
 
@@ -40,7 +40,6 @@ def _riccati(design: CaseDesign, config: Config):
     from pydrake.systems.controllers import LinearQuadraticRegulator
     from scipy.linalg import solve_continuous_lyapunov
 
-    from ..control.design import _weights
     pt = design.final
     cp = config.controller
     w = _weights(cp, design.case.kind)

@@ -11,7 +11,7 @@ import numpy as np
 from .. import dynamics
 from ..config import Config
 from ..control.design import CaseDesign, design_case
-from ..failure_cases import FailureCase
+from ..failure_cases import FailureCase, adjacent_refusal
 
 # Default Taylor order of the polynomial model [-] (cubic: V_dot of degree 4).
 DEFAULT_ORDER = 3
@@ -130,7 +130,6 @@ def closed_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> Clo
     vp, cp = config.vehicle, config.controller
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if case.kind == "two_adjacent":
-        from ..failure_cases import adjacent_refusal
         raise adjacent_refusal(case, "the certificate (not built yet)")
     design = design_case(case, vp, cp)
     pt = design.final

@@ -24,7 +24,13 @@ import time
 
 import numpy as np
 
+from ..builders import build_closed_loop
 from ..config import Config
+from ..control.fdi import h_star
+from ..failure import RotorFailure
+from ..params import VehicleParams
+from ..run import advance, start_simulator
+from ..simulate import simulate_flight, start_state
 
 HS = (0.0, 0.1, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
@@ -43,7 +49,6 @@ def _seed(study_seed: int, kind: int, i: int) -> int:
 
 def healthy_flight(args) -> dict:
     """One noisy healthy minute: ``cruise`` out to (6, 0) and back, or hover."""
-    from ..simulate import simulate_flight
     study_seed, i, cruise, minutes = args
     cfg = _config("residual", True, _seed(study_seed, 1, i))
     rows = []
@@ -65,8 +70,6 @@ def healthy_flight(args) -> dict:
 
 def partial_flight(args) -> dict:
     """Rotor ``rotor`` drops to effectiveness ``h`` at 1 s, at hover."""
-    from ..failure import RotorFailure
-    from ..simulate import simulate_flight
     study_seed, i, rotor, h, detector, noise, duration = args
     cfg = _config(detector, noise, _seed(study_seed, 2, i))
     res = simulate_flight(cfg, goal=(0, 0, 3), failures=[RotorFailure([rotor], 1.0, h)],
@@ -113,12 +116,9 @@ def run_partial_sweep(out, seed=20, hs=HS, workers=1, duration=8.0) -> dict:
             for detector, noise in (("residual", True), ("oracle", False)):
                 tasks.append((seed, len(tasks), rotor, h, detector, noise, duration))
     rows = _pool(partial_flight, tasks, workers)
-    from ..control.fdi import h_star
-    from ..params import VehicleParams
     cfg = Config()
     doc = {"h_star": h_star(VehicleParams(), cfg.controller.fdi.effectiveness_margin),
            "decision_threshold_default_sensors": None, "rows": rows}
-    from ..builders import build_closed_loop
     _, hd = build_closed_loop(_config("residual", True, 0), log=False)
     doc["decision_threshold_default_sensors"] = hd.detector.threshold
     doc["sigma_default_sensors"] = hd.detector.sigma
@@ -140,10 +140,6 @@ def figure_flights(figures):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..builders import build_closed_loop
-    from ..failure import RotorFailure
-    from ..run import advance, start_simulator
-    from ..simulate import start_state
     os.makedirs(figures, exist_ok=True)
     files = []
     for name, rotors, h, title in (

@@ -18,7 +18,12 @@ import time
 import numpy as np
 
 from ..campaign.stats import wilson
-from ..planning.world import WORLDS_DIR
+from ..config import Config
+from ..failure import RotorFailure
+from ..mission import run_mission
+from ..mission.route import prepare_route
+from ..planning.world import WORLDS_DIR, load_world
+from ..plotting.envelope_figures import write_envelope_figure
 
 FIELDS = ("default", "field_a", "field_b")
 
@@ -54,7 +59,6 @@ LEVERS = ("cruise_speed", "track_yaw", "failure_aware_route", "hold_from_walls",
 def lever_config(levers: str):
     import dataclasses as dc
 
-    from ..config import Config
     cfg = Config()
     off = set(LEVERS) if levers == "none" else (
         {levers[3:]} if levers.startswith("no_") else set())
@@ -75,10 +79,6 @@ def lever_config(levers: str):
 
 def run_case(spec: dict) -> dict:
     """Fly one case (in a worker process); returns its row."""
-    from ..failure import RotorFailure
-    from ..mission import run_mission
-    from ..mission.route import prepare_route
-    from ..planning.world import load_world
 
     t0 = time.perf_counter()
     row = dict(spec)
@@ -210,7 +210,6 @@ def main(argv=None):
     if a.workers < 1:
         ap.error(f"--workers {a.workers}: must be >= 1")
     if a.figure:
-        from ..plotting.envelope_figures import write_envelope_figure
         path, e = write_envelope_figure(a.figure, lever_config(a.levers))
         print(f"wrote {path} (route exposure {e:.3f})")
         return

@@ -8,13 +8,23 @@ import os
 
 import numpy as np
 
+from .. import dynamics
 from ..config import Config
+from ..control.design import design_case
+from ..equilibrium import minimum_rate_equilibrium, sweep_lambda
+from ..openloop import CASES, equilibrium_open_loop, simulate_case
+from ..planning.planner import plan_case
+from ..planning.world import load_world
+from ..plotting.closed_loop_figures import plot_flight
+from ..plotting.equilibrium_figures import plot_lambda_sweep
+from ..plotting.openloop_figures import write_case_figures
+from ..plotting.planning_figures import plot_plan
+from ..simulate import simulate_flight, start_state
 
 
 def _angles_figure(t, x, path, title):
     import matplotlib.pyplot as plt
 
-    from .. import dynamics
     eul = np.degrees(np.unwrap(np.array([dynamics.euler_angles(x[6:10, i].tolist())
                                          for i in range(x.shape[1])]), axis=0))
     fig, axs = plt.subplots(2, 1, figsize=(7, 5.2), sharex=True)
@@ -34,16 +44,6 @@ def _angles_figure(t, x, path, title):
 
 def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=None) -> list:
     """Write Figs. 2-21 into ``out_dir``; returns the file paths."""
-    from ..control.design import design_case
-    from ..equilibrium import minimum_rate_equilibrium, sweep_lambda
-    from ..openloop import CASES, equilibrium_open_loop, simulate_case
-    from ..planning.planner import plan_case
-    from ..planning.world import load_world
-    from ..plotting.closed_loop_figures import plot_flight
-    from ..plotting.equilibrium_figures import plot_lambda_sweep
-    from ..plotting.openloop_figures import write_case_figures
-    from ..plotting.planning_figures import plot_plan
-    from ..simulate import simulate_flight, start_state
 
     cfg = config or Config()
     os.makedirs(out_dir, exist_ok=True)

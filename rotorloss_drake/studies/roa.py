@@ -12,7 +12,19 @@ from typing import Sequence
 
 from ..config import load_config
 from ..failure_cases import FailureCase
-from ..roa import CASES, DEFAULT_SAMPLES, SOLVERS, RoaResult, certify, slice_data
+from ..plotting.roa_figures import plot_roa_slices
+from ..roa import (
+    CASES,
+    DEFAULT_SAMPLES,
+    SOLVERS,
+    RoaResult,
+    certify,
+    closed_loop_model,
+    converged_batch,
+    flight_duration,
+    sample_in_set,
+    slice_data,
+)
 
 
 def table(results: Sequence[RoaResult]) -> str:
@@ -45,7 +57,6 @@ def dense_check(results: Sequence[RoaResult], config, count: int = 1000,
     Returns the Markdown table (converged of ``count``, per model)."""
     import numpy as np
 
-    from ..roa import closed_loop_model, converged_batch, flight_duration, sample_in_set
     rows = ["| rotors lost | states | converged, polynomial model | converged, reduced loop |",
             "|---|---:|---:|---:|"]
     for r in results:
@@ -107,7 +118,6 @@ def main(argv=None) -> int:
     if args.dense:
         print(dense_check(results, config, args.dense))
     if args.figure:
-        from ..plotting.roa_figures import plot_roa_slices
         plot_roa_slices([slice_data(r, config) for r in results], args.figure)
     return 0
 

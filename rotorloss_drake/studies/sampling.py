@@ -19,6 +19,7 @@ import numpy as np
 from ..config import Config
 from ..control.design import design_case, zoh_discretize
 from ..failure import RotorFailure
+from ..simulate import simulate_flight, start_state
 
 CASES = {"nominal": (), "one lost (4)": (4,), "two opposing (2, 4)": (2, 4),
          "three lost (2, 3, 4)": (2, 3, 4)}
@@ -93,7 +94,6 @@ def lowest_stable_rate(rows, key: str):
 def _nominal_recovers(c: Config) -> bool:
     """Four rotors from a perturbed start (0.5 m, 2 rad/s): back within 5 cm
     of the hover in 6 s without ground contact."""
-    from ..simulate import simulate_flight, start_state
     x0 = start_state(c, (0.5, -0.4, 2.6))
     x0[10:13] = [2.0, -2.0, 1.0]
     try:
@@ -108,7 +108,6 @@ def flight_table(cfg: Config, rates=(500.0, 250.0, 100.0, 50.0, 25.0)):
     flight at hover (t = 2 s, 12 s flown), and the four-rotor recovery from
     a perturbed start (a loss from an exact hover does not excite the
     four-rotor loop's own modes)."""
-    from ..simulate import simulate_flight
     rows = []
     for form in ("continuous", "discrete"):
         for rate in rates:

@@ -63,8 +63,10 @@ from ..simulate import start_state
 from .controls import LiveControls
 from .live_actions import LiveActions
 from .live_cases import CONTROLLABLE_CASES, camera_position, case_text, refusal
+from .live_plan import PlanWorker
 from .live_result import LiveEvent, LiveResult, flight_measures
 from .live_route import LivePlanning
+from .replay import write_replay
 from .scene import draw_movers, draw_world
 from .style import PLAN_PATH, VisualStyle
 
@@ -121,7 +123,6 @@ class LiveSession(LiveActions, LivePlanning):
             [world.bounds[0], world.bounds[1], world.bounds[2], world.bounds[3],
              world.bounds[4], world.bounds[5]])
         if plan_worker is None:
-            from .live_plan import PlanWorker
             plan_worker = PlanWorker(config, world)
         self.planner = plan_worker
         self.events: List[LiveEvent] = []
@@ -370,7 +371,6 @@ class LiveSession(LiveActions, LivePlanning):
 
     def write_html(self, path) -> str:
         """Save what was recorded (``record``) as the self-contained replay."""
-        from .replay import write_replay
         if not self.record:
             raise ValueError("the session was not recorded (record=False)")
         return write_replay(self.meshcat, path)

@@ -29,6 +29,11 @@ from multiprocessing.connection import Connection
 
 import numpy as np
 
+from ..config import Config
+from ..planning.planner import plan_case, steer_for, waypoint_targets
+from ..planning.symmetry import NodeState
+from ..yamlio import one_line
+
 EDGE_POINTS = 20  # points kept per tree edge for drawing (draw_tree keeps as many)
 
 
@@ -124,9 +129,6 @@ class PlanWorker:
 def plan_request(config, world, req) -> dict:
     """Plan one request (see the module docstring); errors become a reply
     with ``success`` False and the error as ``message``."""
-    from ..planning.planner import plan_case, steer_for, waypoint_targets
-    from ..planning.symmetry import NodeState
-    from ..yamlio import one_line
     out = {"id": req["id"], "failed": list(req["failed"]), "goal_xy": list(req["goal_xy"])}
     try:
         t0 = time.perf_counter()
@@ -162,7 +164,6 @@ def _serve(req_fd: int, rep_fd: int) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the live process ends us
     from pydrake.common.yaml import yaml_load_typed
 
-    from ..config import Config
     requests = Connection(req_fd, writable=False)
     replies = Connection(rep_fd, readable=False)
     try:

@@ -116,7 +116,9 @@ def test_simulate_meshcat_flies_live_or_says_it_replays(capsys):
     from rotorloss_drake.cli import main
     base = ["simulate", "--failed", "4", "--failure-time", "0.2", "--duration", "0.6",
             "--meshcat", "--wait", "0", "--json"]
-    assert main(base + ["--rate", "1"]) == 0
+    # 2 s at real time: a late step on a loaded machine (the suite runs a
+    # worker per core) costs little of the achieved rate.
+    assert main(base + ["--rate", "1", "--duration", "2"]) == 0
     cap = capsys.readouterr()
     r = json.loads(cap.out)
     # The browser watched the simulation itself, paced at real time.

@@ -127,3 +127,40 @@ def test_no_import_cycles():
                                             ("visualization.live", 6)])
 def test_layers_are_placed_by_the_longest_prefix(text, expected):
     assert layer_of(text) == expected
+
+
+# The modules that import package modules inside functions, and why: each
+# buys start-up time for a path a user waits on.  Everywhere else the
+# imports sit at the top of the module.
+LAZY = {
+    "cli": "the command line: --help and argument errors answer before pydrake, scipy and "
+           "matplotlib are imported, and each command imports only what it runs",
+    "openloop": "equilibrium (scipy's solvers) only for the equilibrium start of a study; "
+                "the CLI's argument checks read the open-loop cases",
+    "visualization.replay": "failure (pydrake's systems) only when a replay shows the "
+                            "rotors' health; writing the HTML needs neither",
+    "roa.flights": "builders (LQR designs, the Drake systems) only when a state is flown; "
+                   "`rotorloss roa` checks its arguments with the roa package",
+}
+
+
+def _lazy_imports(name: str):
+    tree = ast.parse(MODULES[name].read_text(encoding="utf-8"))
+    out = set()
+    for fn in ast.walk(tree):
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            for node in ast.walk(fn):
+                if isinstance(node, ast.ImportFrom) and (
+                        node.level or (node.module or "").startswith("rotorloss_drake")):
+                    out.add(node.lineno)
+    return out
+
+
+def test_imports_inside_functions_only_where_they_buy_start_up_time():
+    def listed(m):
+        return any(m == k or m.startswith(k + ".") for k in LAZY)
+    found = {m: sorted(_lazy_imports(m)) for m in MODULES if not listed(m)}
+    found = {m: lines for m, lines in found.items() if lines}
+    assert not found, ("package imports inside functions (move them to the top, or list "
+                       f"the module in LAZY with the reason): {found}")
+    assert all(any(m == k or m.startswith(k + ".") for m in MODULES) for k in LAZY)

@@ -139,6 +139,9 @@ def input_row(task) -> dict:
                                       "route_fraction", "cruise", "on_loss")})
     row["case_id"] = task["case_id"]
     row["failed"] = ",".join(map(str, p["failed"]))
+    row["staged"] = bool(p.get("staged"))
+    if p.get("stage_rotors"):
+        row["stage_rotors"] = ",".join(map(str, p["stage_rotors"]))
     if p.get("movers"):
         row["movers"] = int(p["movers"])
     axis = p.get("body_rate_axis")
@@ -163,6 +166,16 @@ def plant_vehicle(vehicle, p):
     return v
 
 
+def case_failures(p, t_first: float) -> list:
+    """The case's losses: its ``failed`` set at ``t_first`` [s], and for a
+    staged case its second set ``stage_delay`` later (rounded to 0.01 s)."""
+    out = [RotorFailure(list(p["failed"]), t_first)]
+    if p.get("staged"):
+        out.append(RotorFailure(list(p["stage_rotors"]),
+                                round(t_first + float(p["stage_delay"]), 2)))
+    return out
+
+
 def _fly_single(task, base) -> CaseFlight:
     p = task["params"]
     cfg = copy.deepcopy(base)
@@ -185,12 +198,14 @@ def _fly_single(task, base) -> CaseFlight:
         # set-point freezes where the loss is detected.
         pos = cfg.controller.position
         pos.cruise_speed = max(float(p["speed"]), 1e-3)
-        far = start + (p["speed"] * (tf + task["duration"]) + STEADY_LEAD_M) * along
+        lasts = tf + float(p.get("stage_delay") or 0.0) + task["duration"]
+        far = start + (p["speed"] * lasts + STEADY_LEAD_M) * along
         route = WaypointOptions(np.array([far]), radius=0.3, hold_on_failure=True)
-    failures = [RotorFailure(list(p["failed"]), tf)]
+    failures = case_failures(p, tf)
+    t_last = failures[-1].time
     t0 = time.perf_counter()
     res = simulate_flight(cfg, goal=goal, x0=x0, failures=failures,
-                          duration=tf + task["duration"], plant_vehicle=vehicle, route=route)
+                          duration=t_last + task["duration"], plant_vehicle=vehicle, route=route)
     sim_s = time.perf_counter() - t0
     m = res.metrics
     t, x = res.t, res.x
@@ -216,6 +231,7 @@ def _fly_single(task, base) -> CaseFlight:
         "detection_delay_s": _finite(m["detection_delay_s"]),
         "false_alarms": int(m["false_alarms"]),
         "isolation_correct": m["isolation_correct"],
+        "stage_time_s": failures[-1].time if len(failures) > 1 else None,
     })
     row["outcome"] = flight_outcome(
         crashed=bool(res.crashed) or not failed_in_flight, position_control=feasible,
@@ -246,7 +262,7 @@ def _fly_mission(task, base) -> CaseFlight:
                      lambda: prepare_route(base, load_world(path), seed))
     T = float(rp.info["route_time_s"])
     tfail = round(2.0 + p["route_fraction"] * max(T - 2.0, 0.0), 2)
-    failures = [RotorFailure(list(p["failed"]), tfail)]
+    failures = case_failures(p, tfail)
     r = run_mission(cfg, world, failures, seed=seed, route=rp, on_loss=p.get("on_loss"))
     sim_s = time.perf_counter() - t0
     info = r.info
@@ -269,6 +285,9 @@ def _fly_mission(task, base) -> CaseFlight:
         "outcome": mission_outcome(r.outcome),
         "on_loss": info.get("on_loss"),
         "loss_state_exposed": info.get("loss_state_exposed"),
+        "stage_time_s": failures[-1].time if len(failures) > 1 else None,
+        "predicted_clearance_m": _finite(info.get("predicted_clearance_m")),
+        "transition_min_clearance_m": _finite(info.get("transition_min_clearance_m")),
         "inspection_visited": sum(v["time_s"] is not None
                                   for v in info.get("inspection_visits") or []),
     })

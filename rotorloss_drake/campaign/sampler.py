@@ -17,20 +17,21 @@ import math
 
 import numpy as np
 
-from .spec import INTEGER_RANGES, CampaignSpec
+from .spec import INTEGER_RANGES, CampaignSpec, stage_options
 
 # The order of the uniform draws of every case (append new factors at the end).
 DRAWS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay", "mass_scale",
          "inertia_scale", "thrust_coefficient_scale", "body_rate", "body_rate_axis_z",
          "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers",
-         "cruise", "on_loss")
+         "cruise", "on_loss", "staged", "stage_delay", "stage_rotor")
 # Factors varied by a grid, in the order of its digits (fastest first).
 GRID_FACTORS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay",
                 "mass_scale", "inertia_scale", "thrust_coefficient_scale", "body_rate",
-                "altitude", "world", "route_seed", "route_fraction", "movers", "cruise", "on_loss")
+                "altitude", "world", "route_seed", "route_fraction", "movers", "cruise", "on_loss",
+                "staged", "stage_delay")
 FLIGHT_FACTORS = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
                   "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
-CHOICE_FACTORS = ("failed", "world", "cruise", "on_loss")
+CHOICE_FACTORS = ("failed", "world", "cruise", "on_loss", "staged")
 MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers", "on_loss")
 
 
@@ -50,6 +51,8 @@ def _choices(spec: CampaignSpec, name: str) -> list:
 
 
 def _applies(spec: CampaignSpec, name: str) -> bool:
+    if name == "stage_delay":
+        return True in spec.factors.staged
     if name in MISSION_FACTORS:
         return spec.mission
     if name in FLIGHT_FACTORS:
@@ -109,6 +112,14 @@ def case_parameters(spec: CampaignSpec, case_id: int) -> dict:
         for name in GRID_FACTORS:
             p[name] = _from_uniform(spec, name, u[name]) if _applies(spec, name) else None
     p["failed"] = tuple(int(r) for r in p["failed"])
+    p["staged"] = bool(p["staged"])
+    p["stage_rotors"] = None
+    if p["staged"]:  # the second set: uniform among the flown ones, per case
+        options = stage_options(p["failed"])
+        p["stage_rotors"] = options[min(int(u["stage_rotor"] * len(options)),
+                                        len(options) - 1)]
+    else:
+        p["stage_delay"] = None
     if spec.mission:
         p["movers"] = int(p["movers"] or 0)
         p["mover_speed_range"] = [float(x) for x in spec.factors.mover_speed]

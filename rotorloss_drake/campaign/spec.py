@@ -101,6 +101,14 @@ class Factors:
     # default (its station if it has one, else the goal).
     on_loss: List[str] = dc.field(default_factory=list)
     mover_speed: List[float] = _f(0.3, 1.0)
+    # Staged losses (choices, uniform): with true, one more rotor fails
+    # ``stage_delay`` after the first set, chosen per case among the rotors
+    # whose loss the controllers fly - the opposite rotor after a single one
+    # (two opposing lost), either remaining rotor after an opposing pair
+    # (three lost).  Single flights then fly ``duration`` after the second loss.
+    staged: List[bool] = _f(False)
+    # Time from the first loss to the second [s] (staged cases only).
+    stage_delay: List[float] = _f(10.0, 30.0)
 
 
 @dc.dataclass
@@ -159,6 +167,7 @@ RANGES = {
     "route_seed": (0, 2**32 - 1, ""),
     "movers": (0, 10, ""),
     "mover_speed": (0.0, 10.0, "m/s"),
+    "stage_delay": (0.0, 600.0, "s"),
 }
 INTEGER_RANGES = ("route_seed", "movers")
 # Factors of single flights only, and of missions only.
@@ -167,7 +176,8 @@ FLIGHT_ONLY = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_sc
 CRUISE_MODES = ("brake", "steady")
 # Factors added after campaigns were recorded: left out of the spec's hash
 # while they keep their default, so the recorded campaigns still resume.
-LATER_FACTORS = {"cruise": ["brake"], "on_loss": []}
+LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
+                 "stage_delay": [10.0, 30.0]}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 
@@ -249,6 +259,17 @@ def _check_rotor_sets(sets: list, where: str) -> None:
         seen.add(case.failed)
 
 
+def stage_options(failed: tuple) -> list:
+    """The rotor sets a staged case may lose after ``failed`` (sorted tuple):
+    the opposite rotor after a single one, either remaining rotor after an
+    opposing pair, none otherwise."""
+    if len(failed) == 1:
+        return [((failed[0] + 1) % 4 + 1,)]
+    if failed in ((1, 3), (2, 4)):
+        return [(r,) for r in (1, 2, 3, 4) if r not in failed]
+    return []
+
+
 def world_path(label: str, base_dir: str) -> str:
     """The YAML file of a world label: a built-in name or a path (relative
     to ``base_dir``)."""
@@ -299,6 +320,20 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
     if any(c not in ON_LOSS_CHOICES for c in f.on_loss) or len(set(f.on_loss)) != len(f.on_loss):
         raise SpecError(f"{where}: factors.on_loss = {short(f.on_loss)}: list each of "
                         f"{', '.join(ON_LOSS_CHOICES)} at most once (choices, uniform)")
+    if not f.staged or any(not isinstance(c, bool) for c in f.staged) \
+            or len(set(f.staged)) != len(f.staged):
+        raise SpecError(f"{where}: factors.staged = {short(f.staged)}: list each of true, "
+                        "false at most once (choices, uniform)")
+    if True in f.staged:
+        for i, s in enumerate(f.failed):
+            if not stage_options(tuple(sorted(s))):
+                raise SpecError(f"{where}: factors.failed[{i}] = {short(s)}: cannot be staged "
+                                "(no further rotor's loss is flown after it: a staged case "
+                                "loses the opposite rotor after one, or a third after an "
+                                "opposing pair); leave it out or set factors.staged: [false]")
+    elif "stage_delay" in given:
+        raise SpecError(f"{where}: factors.stage_delay applies only to staged cases "
+                        "(factors.staged: [true] or [true, false])")
     if len(set(f.world)) != len(f.world):
         raise SpecError(f"{where}: factors.world = {short(f.world)}: lists a world twice")
     if spec.mission:

@@ -118,6 +118,39 @@ def mission_tables(rows) -> str:
     return "\n".join(parts)
 
 
+def staged_table(rows) -> str:
+    """Staged missions (``factors.staged``): by the first set and the second,
+    how many reached the goal or landed, struck, or ended otherwise."""
+    parts = ["| first lost | then lost | missions | reached the goal or landed | strikes | "
+             "other |", "|---|---|---:|---:|---:|---:|"]
+    staged = [r for r in rows if r.get("staged")]
+    keys = sorted({(r["failed"], r["stage_rotors"]) for r in staged})
+    for key in keys + [None]:
+        sub = [r for r in staged if key is None or (r["failed"], r["stage_rotors"]) == key]
+        ok = sum(r["mission_outcome"] in ("reached_goal", "landed") for r in sub)
+        strikes = sum(bool(r["strike"]) for r in sub)
+        first, then = key or ("all", "all")
+        parts.append(f"| {first} | {then} | {len(sub)} | {_pct(ok, len(sub))} | {strikes} | "
+                     f"{len(sub) - ok - strikes} |")
+    return "\n".join(parts)
+
+
+def predictor_line(rows) -> str:
+    """The swing predictor's error: flown minus predicted clearance of the
+    first loss's transition [m] (negative: closer than predicted)."""
+    e = sorted(r["transition_min_clearance_m"] - r["predicted_clearance_m"] for r in rows
+               if r.get("predicted_clearance_m") is not None
+               and r.get("transition_min_clearance_m") is not None)
+    if not e:
+        return ""
+
+    def q(p):  # the nearest-rank percentile
+        return e[min(len(e) - 1, max(0, int(round(p / 100.0 * (len(e) - 1)))))]
+    return (f"Exposure predictor, flown minus predicted clearance after the loss over {len(e)} "
+            f"missions: median {q(50):+.3f} m, 5th percentile {q(5):+.3f} m, 1st {q(1):+.3f} m, "
+            f"worst {e[0]:+.3f} m.")
+
+
 def _transition_s() -> float:
     """The failure transition's length after detection [s] (the default config)."""
     c = Config()
@@ -288,6 +321,12 @@ def main(argv=None):
         mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
         print(mission_tables(rows) if mission else inflight_tables(rows))
+        if mission and any(r.get("staged") for r in rows):
+            print()
+            print(staged_table(rows))
+        if mission and predictor_line(rows):
+            print()
+            print(predictor_line(rows))
         if mission and any(r.get("on_loss") for r in rows):
             print()
             print(on_loss_table(rows))

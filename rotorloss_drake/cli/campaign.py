@@ -158,7 +158,7 @@ def _one_case(args, outputs) -> dict:
     import time
 
     from ..campaign.cases import error_row, fly_case, make_task
-    from ..campaign.results import COLUMN_NAMES, TIMING_COLUMNS, ResultStore
+    from ..campaign.results import COLUMN_NAMES, LATER_COLUMNS, TIMING_COLUMNS, ResultStore
     task = make_task(args.campaign, args.case)
     t0 = time.perf_counter()
     flight = None
@@ -172,8 +172,9 @@ def _one_case(args, outputs) -> dict:
     if args.out is not None and os.path.isdir(os.path.join(args.out, "results")):
         stored = {r["case_id"]: r for r in ResultStore.reader(args.out).read_rows()}
         if args.case in stored:
-            diff = [k for k in COLUMN_NAMES if k not in TIMING_COLUMNS
-                    and stored[args.case][k] != row[k]]
+            old = stored[args.case]
+            diff = [k for k in COLUMN_NAMES if k not in TIMING_COLUMNS and old[k] != row[k]
+                    and not (k in LATER_COLUMNS and old[k] is None)]
             out["matches_stored"] = not diff
             out["differs_in"] = diff
     from .viz import show, wanted

@@ -33,3 +33,23 @@ def test_documented_mission_campaign():
     s = camp.spec
     assert s.cases >= 200 and s.mission and all(len(r) == 1 for r in s.factors.failed)
     assert "default" in camp.world_labels and len(camp.world_labels) >= 2
+
+
+def test_the_random_mission_study_is_two_campaign_specs():
+    """Issue 24's one study engine: the random-mission study's two kinds
+    (docs/planning.md) as campaign specs - 300 single-rotor missions on three
+    fields, each with its own route seed, and 100 staged ones (an opposing
+    pair, then a third rotor 10-30 s later) on the default field."""
+    camp = load_campaign(os.path.join(HERE, "static.yaml"))
+    s = camp.spec
+    assert s.cases == 300 and s.mission and sorted(map(tuple, s.factors.failed)) == [
+        (1,), (2,), (3,), (4,)]
+    assert camp.world_labels == ["default", "field_a", "field_b"]
+    assert s.factors.route_seed == [0, 999] and s.factors.route_fraction == [0.0, 1.0]
+    camp = load_campaign(os.path.join(HERE, "staged.yaml"))
+    s = camp.spec
+    assert s.cases == 100 and s.factors.staged == [True]
+    assert s.factors.stage_delay == [10.0, 30.0] and s.factors.route_fraction == [0.0, 0.8]
+    for i in range(20):
+        p = case_parameters(s, i)
+        assert p["failed"] in ((1, 3), (2, 4)) and len(set(p["failed"] + p["stage_rotors"])) == 3

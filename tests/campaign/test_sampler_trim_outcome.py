@@ -71,6 +71,30 @@ def test_the_cruise_factor_leaves_the_other_factors_and_the_hash_alone():
     assert Campaign(_spec(cruise=["steady"]), "s.yaml", None, "").spec_hash != h
 
 
+def test_a_staged_case_loses_a_flown_second_set_and_leaves_the_other_factors_alone():
+    """Staged losses (issue 22, and the mission study's staged kind): the
+    second set is the opposite rotor after one, a remaining rotor after an
+    opposing pair, uniform per case; the factors drawn before keep their
+    values, and a spec without stages keeps its hash."""
+    from rotorloss_drake.campaign.spec import Campaign, stage_options
+    assert stage_options((4,)) == [(2,)] and stage_options((1,)) == [(3,)]
+    assert stage_options((2, 4)) == [(1,), (3,)] and stage_options((1, 2, 3)) == []
+    a = case_parameters(_spec(), 42)
+    b = case_parameters(_spec(staged=[True], stage_delay=[10.0, 30.0]), 42)
+    assert a["stage_rotors"] is None and a["stage_delay"] is None and a["staged"] is False
+    assert b["staged"] is True and 10.0 <= b["stage_delay"] <= 30.0
+    assert b["stage_rotors"] in stage_options(b["failed"])
+    same = ("staged", "stage_delay", "stage_rotors")
+    assert {k: v for k, v in a.items() if k not in same} == \
+        {k: v for k, v in b.items() if k not in same}
+    seen = {case_parameters(_spec(staged=[True], failed=[[2, 4]]), i)["stage_rotors"]
+            for i in range(40)}
+    assert seen == {(1,), (3,)}
+    h = Campaign(_spec(), "s.yaml", None, "").spec_hash
+    assert Campaign(_spec(staged=[False]), "s.yaml", None, "").spec_hash == h
+    assert Campaign(_spec(staged=[True]), "s.yaml", None, "").spec_hash != h
+
+
 def test_random_values_cover_their_ranges():
     ps = [case_parameters(_spec(), i) for i in range(600)]
     assert {p["failed"] for p in ps} == {(1,), (2,), (3,), (4,), (1, 3), (2, 4)}

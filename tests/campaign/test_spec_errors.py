@@ -35,6 +35,13 @@ FACTORS = "cases: 3\nfactors:\n"
     ("cases: 3\nmission: true\nworld: nowhere.yaml\n", "does not exist"),
     ("cases: 3\nconfig: missing.yaml\n", "config file"),
     ("", "is empty"),
+    (FACTORS + "  staged: [maybe]\n", "factors.staged[0] = 'maybe': must be true or false"),
+    (FACTORS + "  staged: [true]\n  failed: [[1, 3], [2, 3, 4]]\n",
+     "factors.failed[1] = [2, 3, 4]: cannot be staged"),
+    (FACTORS + "  stage_delay: [5, 10]\n", "applies only to staged cases"),
+    (FACTORS + "  staged: [true, false, true]\n", "factors.staged = [True, False, True]"),
+    (FACTORS + "  staged: [true]\n  stage_delay: [-1, 10]\n",
+     "factors.stage_delay = [-1.0, 10.0]: values must be finite numbers in [0, 600] s"),
 ])
 def test_bad_spec_is_one_line_exit_2(tmp_path, text, fragment):
     spec = write_spec(tmp_path / "s.yaml", text)

@@ -39,3 +39,35 @@ def test_a_loss_in_a_steady_2_5_m_s_cruise_is_met_at_that_speed_and_recovered(tm
         # The error is from the frozen hold point, where the loss was detected.
         assert r["final_error_m"] < 0.05, r
         assert r["max_excursion_m"] > 0.5, r  # it overshoots the hold point, then returns
+
+
+STAGED = """\
+cases: 2
+seed: 5
+duration: 6.0
+factors:
+  failed: [[4], [2, 4]]
+  staged: [true]
+  stage_delay: [3.0]
+  failure_time: [0.5]
+"""
+
+
+def test_staged_losses_fly_both_sets_and_recover_from_the_second(tmp_path):
+    """Issue 22's staged-loss factor: rotor 4 then rotor 2 (two opposing
+    lost), or rotors 2 and 4 then a third (hover-and-land's criterion); the
+    flight lasts ``duration`` after the second loss."""
+    spec = write_spec(tmp_path / "staged.yaml", STAGED)
+    rc, out, err = run_cli(["campaign", spec, "--out", tmp_path / "out", "--workers", "1"])
+    assert rc == 0, err
+    rows = ResultStore.reader(tmp_path / "out").read_rows()
+    assert len(rows) == 2
+    for r in rows:
+        assert r["staged"] is True and r["stage_time_s"] == pytest.approx(3.5), r
+        if r["failed"] == "4":
+            assert r["stage_rotors"] == "2" and r["detected_rotors"] == "2,4", r
+            assert r["outcome"] == "recovered" and r["final_error_m"] < 0.05, r
+        else:
+            assert r["stage_rotors"] in ("1", "3"), r
+            assert len(r["detected_rotors"].split(",")) == 3, r
+            assert r["position_control"] is False and r["outcome"] == "recovered", r

@@ -13,8 +13,7 @@ from rotorloss_drake.envelope import SwingFlight, SwingLibrary, route_exposure, 
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import first_strike, landing_spot, run_mission
 from rotorloss_drake.mission.route import prepare_route
-from rotorloss_drake.planning.world import World, load_world
-from rotorloss_drake.studies.missions import _world_path
+from rotorloss_drake.planning.world import World, load_world, resolve_world
 
 
 def test_hover_swing_is_symmetric_and_lies_on_the_diagonal():
@@ -136,7 +135,7 @@ def test_reported_wall_strike_now_clear():
     # The issue's rotor 3 at 6.88 s, seed 22 struck the wall y = 0 on "another
     # ten-pillar field" (not given); flown on both of the study's fields.
     for field in ("field_a", "field_b"):
-        r = run_mission(Config(), load_world(_world_path(field)), [RotorFailure([3], 6.88)],
+        r = run_mission(Config(), load_world(resolve_world(field)), [RotorFailure([3], 6.88)],
                         seed=22)
         assert r.outcome == "reached_goal", (field, r.info.get("strike_with"))
 
@@ -149,15 +148,26 @@ def test_staged_three_rotor_landing_is_clear():
     assert r.info["landing_target_clearance_m"] >= Config().planner.land_clearance
 
 
-def test_levers_can_be_turned_off():
-    from rotorloss_drake.studies.missions import lever_config
-    cfg = lever_config("none")
-    assert not (cfg.planner.track_yaw or cfg.planner.failure_aware_route
-                or cfg.planner.hold_from_walls)
-    assert math.isinf(cfg.controller.position.cruise_speed)
-    assert cfg.controller.nominal.Q[0] == 100.0 and cfg.planner.route_candidates == 1
-    assert cfg.controller.position.land_accel_xy == 0.0
-    assert Config().controller.nominal.Q[0] == 1000.0  # lever_config copies, never mutates
-    assert dc.replace(lever_config("no_track_yaw").planner, track_yaw=True) == Config().planner
-    with pytest.raises(ValueError, match="allowed"):
-        lever_config("some")
+@pytest.mark.parametrize("name", ["none", "no_cruise_speed", "no_stiff_nominal",
+                                  "no_track_yaw"])
+def test_the_lever_configurations_turn_off_what_they_name(name):
+    """The study's lever sets (examples/configs/levers/): 'none' turns every
+    lever off, 'no_X' only X; every other value is the default."""
+    from rotorloss_drake.config import load_config
+    cfg, base = load_config(f"examples/configs/levers/{name}.yaml"), Config()
+    off = {"none": {"cruise_speed", "stiff_nominal", "track_yaw", "failure_aware_route",
+                    "hold_from_walls", "route_candidates", "land_guidance"}}.get(
+        name, {name[3:]})
+    assert math.isinf(cfg.controller.position.cruise_speed) == ("cruise_speed" in off)
+    assert (cfg.controller.nominal.Q[0] == 100.0) == ("stiff_nominal" in off)
+    assert base.controller.nominal.Q[0] == 1000.0
+    assert cfg.planner.track_yaw == ("track_yaw" not in off)
+    assert cfg.planner.failure_aware_route == ("failure_aware_route" not in off)
+    assert cfg.planner.hold_from_walls == ("hold_from_walls" not in off)
+    assert (cfg.planner.route_candidates == 1) == ("route_candidates" in off)
+    assert (cfg.controller.position.land_accel_xy == 0.0) == ("land_guidance" in off)
+    keep = dc.replace(cfg.planner, track_yaw=base.planner.track_yaw,
+                      failure_aware_route=base.planner.failure_aware_route,
+                      hold_from_walls=base.planner.hold_from_walls,
+                      route_candidates=base.planner.route_candidates)
+    assert keep == base.planner

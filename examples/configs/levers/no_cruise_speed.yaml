@@ -1,0 +1,4 @@
+# Every mission-safety lever but the four-rotor cruise-speed limit (a per-lever ablation).
+controller:
+  position:
+    cruise_speed: .inf

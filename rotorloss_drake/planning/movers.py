@@ -21,6 +21,12 @@ the sensing instant** (:class:`Prediction`): the vehicle does not know the
 polyline.  It is refreshed at every sensing check, so a mover that turns
 at a corner is re-predicted within one check interval.
 
+With ``planner.mover_reversal`` a mover in range may also **reverse** at
+any instant (a shuttle at the end of its run; the vehicle does not know
+where that is): ``s`` seconds after the sensing it is anywhere on its line
+of travel within ``s x speed`` of where it was seen, ahead or behind
+(:meth:`Prediction.behind`), a set that grows along the line only.
+
 A mover that has left the range is **remembered** (:func:`remembered`): its
 last prediction is kept until its horizon ends, widened by what the vehicle
 cannot know - the mover may have turned.  Its radius grows by ``growth``
@@ -155,6 +161,9 @@ class Prediction:
     # across) and the unit direction of its long side in W at ``t``.
     half: Optional[np.ndarray] = None
     axis: Optional[np.ndarray] = None
+    # It may reverse at any instant (planner.mover_reversal): s seconds
+    # after ``t`` it is anywhere between p - s v and p + s v.
+    reversal: bool = False
 
     @property
     def seen(self) -> bool:
@@ -171,15 +180,26 @@ class Prediction:
         t = np.atleast_1d(np.asarray(t, float))
         return self.radius + self.growth * np.maximum(t - self.t, 0.0)
 
+    def behind(self, t) -> np.ndarray:
+        """The other end of where it may be at times ``t`` (M,) [s]: the
+        constant-velocity point itself, or with ``reversal`` the point as far
+        behind the sensed position (M, 2)."""
+        if not self.reversal:
+            return self.at(t)
+        t = np.atleast_1d(np.asarray(t, float))
+        return self.p[None, :] - np.maximum(t - self.t, 0.0)[:, None] * self.v[None, :]
+
     def sweep(self):
         """The capsule it sweeps over the horizon: (start (2,), end (2,), radius [m])."""
-        return self.p.copy(), self.p + self.horizon * self.v, self.radius
+        start = self.p - self.horizon * self.v if self.reversal else self.p.copy()
+        return start, self.p + self.horizon * self.v, self.radius
 
 
 def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
-          horizon: float) -> List[Prediction]:
+          horizon: float, reversal: bool = False) -> List[Prediction]:
     """The movers known at time ``t`` [s] to a vehicle at ``xy`` [m]: those whose
-    surface is within ``sensing_range`` [m] of it, with their current state."""
+    surface is within ``sensing_range`` [m] of it, with their current state
+    (``reversal``: each may reverse, :attr:`Prediction.reversal`)."""
     out = []
     for i, m in enumerate(movers):
         p = m.position(t)
@@ -189,7 +209,7 @@ def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
                 a = float(m.heading(t)[0])
                 half, axis = 0.5 * m.size, np.array([math.cos(a), math.sin(a)])
             out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon),
-                                  half=half, axis=axis))
+                                  half=half, axis=axis, reversal=bool(reversal)))
     return out
 
 
@@ -256,10 +276,14 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
         ok = hi >= lo
         if not np.any(ok):
             continue
+        # Where it may be in the window: from its constant-velocity point at
+        # lo to the one at hi; with reversal, anywhere on its line of travel
+        # within speed x (hi - t_sensed) behind or ahead.
+        a = p.behind(hi[ok]) if p.reversal else p.at(lo[ok])
         if p.half is not None and p.seen:  # a moving box in range: the box itself
-            d = _swept_box_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok]), p.half, p.axis)
+            d = _swept_box_distance(xy[ok], a, p.at(hi[ok]), p.half, p.axis)
         else:
-            d = _point_segment_distance(xy[ok], p.at(lo[ok]), p.at(hi[ok])) - p.radius_at(hi[ok])
+            d = _point_segment_distance(xy[ok], a, p.at(hi[ok])) - p.radius_at(hi[ok])
         if not p.seen:
             reach = float(np.hypot(*p.v)) * np.maximum(hi[ok] - p.unseen_t, 0.0)
             d = np.maximum(d, p.unseen_range - reach

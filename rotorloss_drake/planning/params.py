@@ -135,6 +135,13 @@ class PlannerParams:
     # the wall time (docs/planning.md, "Movers out of sight").
     remember_movers: bool = False
     mover_unseen_growth: float = 1.0
+    # With mover_reversal, a mover in range may also reverse at any instant
+    # (a shuttle at the end of its run, which the vehicle cannot see): t s
+    # after the sensing it is predicted anywhere on its line of travel
+    # within speed x t of where it was seen, ahead or behind, instead of at
+    # the one constant-velocity point (docs/planning.md, "Shuttles that
+    # reverse").  Off by default: not measured on the mover study yet.
+    mover_reversal: bool = False
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:
@@ -275,7 +282,7 @@ class PlannerParams:
         for name in ("transition_shift", "transition_search_clearance"):
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
-                     "hold_from_walls", "remember_movers"):
+                     "hold_from_walls", "remember_movers", "mover_reversal"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

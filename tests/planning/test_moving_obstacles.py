@@ -509,3 +509,23 @@ def test_the_session_9_mover_rows_in_the_planning_docs_are_the_data():
     assert (f"**On these {len(more)} ids the mission strikes in {n} "
             f"({100 * n / len(more):.1f} %), against {n_old} ({100 * n_old / len(more):.1f} %) "
             "in session 8**") in doc
+
+
+def test_a_mover_that_may_reverse_is_predicted_on_its_line_behind_as_ahead():
+    """planner.mover_reversal (issue 21, case 80's shuttle): a 1 m/s mover of
+    radius 0.4 m seen at (0, 0) at t = 0 driving +x is, 2 s later, anywhere
+    from (-2, 0) to (2, 0); without reversal only at (2, 0).  By hand, for a
+    0.2 m hull: at (-3, 0), 1 - 0.6 = 0.4 m (5 - 0.6 = 4.4 m without); at
+    (0, 1), 1 - 0.6 = 0.4 m either way (the line passes under it: sqrt(4 + 1)
+    - 0.6 without reversal); the swept capsule reaches 10 s behind too."""
+    from rotorloss_drake.planning.movers import Prediction, predicted_clearance, \
+        swept_clearance
+    kw = dict(index=0, t=0.0, p=np.zeros(2), v=np.array([1.0, 0.0]), radius=0.4, horizon=10.0)
+    fwd, rev = Prediction(**kw), Prediction(**kw, reversal=True)
+    xy, t = np.array([[-3.0, 0.0], [0.0, 1.0]]), np.array([2.0, 2.0])
+    np.testing.assert_allclose(predicted_clearance([fwd], t, xy, 0.2), [4.4, 5 ** 0.5 - 0.6])
+    np.testing.assert_allclose(predicted_clearance([rev], t, xy, 0.2), [0.4, 0.4])
+    # A time tolerance widens the window to [1, 3] s: reversal reaches 3 m behind.
+    np.testing.assert_allclose(predicted_clearance([rev], t[:1], xy[:1], 0.2, 1.0), [-0.6])
+    np.testing.assert_allclose(swept_clearance([rev], [[-9.0, 1.0]], 0.2), [0.4])
+    assert swept_clearance([fwd], [[-9.0, 1.0]], 0.2)[0] > 8.0

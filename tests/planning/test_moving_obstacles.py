@@ -518,8 +518,7 @@ def test_a_mover_that_may_reverse_is_predicted_on_its_line_behind_as_ahead():
     0.2 m hull: at (-3, 0), 1 - 0.6 = 0.4 m (5 - 0.6 = 4.4 m without); at
     (0, 1), 1 - 0.6 = 0.4 m either way (the line passes under it: sqrt(4 + 1)
     - 0.6 without reversal); the swept capsule reaches 10 s behind too."""
-    from rotorloss_drake.planning.movers import Prediction, predicted_clearance, \
-        swept_clearance
+    from rotorloss_drake.planning.movers import Prediction, predicted_clearance, swept_clearance
     kw = dict(index=0, t=0.0, p=np.zeros(2), v=np.array([1.0, 0.0]), radius=0.4, horizon=10.0)
     fwd, rev = Prediction(**kw), Prediction(**kw, reversal=True)
     xy, t = np.array([[-3.0, 0.0], [0.0, 1.0]]), np.array([2.0, 2.0])

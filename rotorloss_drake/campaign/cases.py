@@ -136,7 +136,7 @@ def input_row(task) -> dict:
     row.update({k: p.get(k) for k in ("failure_time", "speed", "heading_deg", "detection_delay",
                                       "mass_scale", "inertia_scale", "thrust_coefficient_scale",
                                       "body_rate", "altitude", "world", "route_seed",
-                                      "route_fraction", "cruise", "on_loss")})
+                                      "route_fraction", "cruise", "on_loss", "health")})
     row["case_id"] = task["case_id"]
     row["failed"] = ",".join(map(str, p["failed"]))
     row["staged"] = bool(p.get("staged"))
@@ -167,9 +167,11 @@ def plant_vehicle(vehicle, p):
 
 
 def case_failures(p, t_first: float) -> list:
-    """The case's losses: its ``failed`` set at ``t_first`` [s], and for a
-    staged case its second set ``stage_delay`` later (rounded to 0.01 s)."""
-    out = [RotorFailure(list(p["failed"]), t_first)]
+    """The case's losses: its ``failed`` set at ``t_first`` [s] (keeping the
+    case's ``health``), and for a staged case its second set ``stage_delay``
+    later (lost; rounded to 0.01 s)."""
+    h = p.get("health")
+    out = [RotorFailure(list(p["failed"]), t_first, float(h) if h is not None else 0.0)]
     if p.get("staged"):
         out.append(RotorFailure(list(p["stage_rotors"]),
                                 round(t_first + float(p["stage_delay"]), 2)))

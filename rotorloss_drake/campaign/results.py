@@ -69,6 +69,8 @@ COLUMNS = (
     # Missions: the swing library's predicted clearance of the first loss's
     # transition and the least clearance flown in it [m] (the predictor's error).
     ("predicted_clearance_m", "float"), ("transition_min_clearance_m", "float"),
+    # Single flights: the effectiveness the failed rotors kept (0: lost).
+    ("health", "float"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.
@@ -76,7 +78,7 @@ TIMING_COLUMNS = ("wall_s",)
 # Columns added after campaigns were recorded: a part written before them
 # reads them as None, which a rerun's value is not compared with.
 LATER_COLUMNS = ("loss_state_exposed", "staged", "stage_rotors", "stage_time_s",
-                 "predicted_clearance_m", "transition_min_clearance_m")
+                 "predicted_clearance_m", "transition_min_clearance_m", "health")
 MANIFEST = "campaign.json"
 RESULTS = "results"
 PART_RE = re.compile(r"^part-(\d{6,})-[0-9a-f]{8}\.parquet$")

@@ -23,14 +23,14 @@ from .spec import INTEGER_RANGES, CampaignSpec, stage_options
 DRAWS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay", "mass_scale",
          "inertia_scale", "thrust_coefficient_scale", "body_rate", "body_rate_axis_z",
          "body_rate_axis_phi", "altitude", "world", "route_seed", "route_fraction", "movers",
-         "cruise", "on_loss", "staged", "stage_delay", "stage_rotor")
+         "cruise", "on_loss", "staged", "stage_delay", "stage_rotor", "health")
 # Factors varied by a grid, in the order of its digits (fastest first).
 GRID_FACTORS = ("failed", "failure_time", "speed", "heading_deg", "detection_delay",
                 "mass_scale", "inertia_scale", "thrust_coefficient_scale", "body_rate",
                 "altitude", "world", "route_seed", "route_fraction", "movers", "cruise", "on_loss",
-                "staged", "stage_delay")
+                "staged", "stage_delay", "health")
 FLIGHT_FACTORS = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
-                  "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
+                  "thrust_coefficient_scale", "body_rate", "altitude", "cruise", "health")
 CHOICE_FACTORS = ("failed", "world", "cruise", "on_loss", "staged")
 MISSION_FACTORS = ("world", "route_seed", "route_fraction", "movers", "on_loss")
 

@@ -101,6 +101,10 @@ class Factors:
     # default (its station if it has one, else the goal).
     on_loss: List[str] = dc.field(default_factory=list)
     mover_speed: List[float] = _f(0.3, 1.0)
+    # Single flights: the effectiveness the ``failed`` rotors keep after the
+    # failure [-] (0: the propeller lost; 0 < h < 1: a weak rotor, declared
+    # lost below the detector's h*, else flown on four rotors).
+    health: List[float] = _f(0.0)
     # Staged losses (choices, uniform): with true, one more rotor fails
     # ``stage_delay`` after the first set, chosen per case among the rotors
     # whose loss the controllers fly - the opposite rotor after a single one
@@ -168,16 +172,17 @@ RANGES = {
     "movers": (0, 10, ""),
     "mover_speed": (0.0, 10.0, "m/s"),
     "stage_delay": (0.0, 600.0, "s"),
+    "health": (0.0, 0.99, ""),
 }
 INTEGER_RANGES = ("route_seed", "movers")
 # Factors of single flights only, and of missions only.
 FLIGHT_ONLY = ("failure_time", "speed", "heading_deg", "mass_scale", "inertia_scale",
-               "thrust_coefficient_scale", "body_rate", "altitude", "cruise")
+               "thrust_coefficient_scale", "body_rate", "altitude", "cruise", "health")
 CRUISE_MODES = ("brake", "steady")
 # Factors added after campaigns were recorded: left out of the spec's hash
 # while they keep their default, so the recorded campaigns still resume.
 LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
-                 "stage_delay": [10.0, 30.0]}
+                 "stage_delay": [10.0, 30.0], "health": [0.0]}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

@@ -118,6 +118,22 @@ def mission_tables(rows) -> str:
     return "\n".join(parts)
 
 
+def health_table(rows) -> str:
+    """Partial losses (``factors.health``): by the effectiveness h the failed
+    rotors kept, how many recovered, how many were decided lost (the detector's
+    h*) and the largest final error [m]."""
+    parts = ["| h | cases | recovered | decided lost | largest final error [m] |",
+             "|---:|---:|---:|---:|---:|"]
+    for h in sorted({round(r["health"], 4) for r in rows if r.get("health") is not None}):
+        sub = [r for r in rows if r.get("health") is not None and round(r["health"], 4) == h]
+        rec = sum(r["outcome"] == "recovered" for r in sub)
+        lost = sum(bool(r["detected_rotors"]) for r in sub)
+        err = [r["final_error_m"] for r in sub if r.get("final_error_m") is not None]
+        parts.append(f"| {h:g} | {len(sub)} | {rec} | {lost} | "
+                     f"{max(err):.3f} |" if err else f"| {h:g} | {len(sub)} | {rec} | {lost} | - |")
+    return "\n".join(parts)
+
+
 def staged_table(rows) -> str:
     """Staged missions (``factors.staged``): by the first set and the second,
     how many reached the goal or landed, struck, or ended otherwise."""
@@ -333,6 +349,9 @@ def main(argv=None):
         if mission and any(r.get("movers") for r in rows):
             print()
             print(mover_tables(rows, flown_on_after_cap=not guarded(store)))
+        if not mission and any((r.get("health") or 0.0) > 0.0 for r in rows):
+            print()
+            print(health_table(rows))
         if not mission:
             print()
             print(cause_groups(rows))

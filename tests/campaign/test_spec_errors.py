@@ -39,6 +39,9 @@ FACTORS = "cases: 3\nfactors:\n"
     (FACTORS + "  staged: [true]\n  failed: [[1, 3], [2, 3, 4]]\n",
      "factors.failed[1] = [2, 3, 4]: cannot be staged"),
     (FACTORS + "  stage_delay: [5, 10]\n", "applies only to staged cases"),
+    (FACTORS + "  health: [0, 1]\n", "factors.health = [0.0, 1.0]: values must be finite numbers "
+     "in [0, 0.99]"),
+    ("cases: 3\nmission: true\nfactors:\n  health: [0.5]\n", "does not apply to a mission"),
     (FACTORS + "  staged: [true, false, true]\n", "factors.staged = [True, False, True]"),
     (FACTORS + "  staged: [true]\n  stage_delay: [-1, 10]\n",
      "factors.stage_delay = [-1.0, 10.0]: values must be finite numbers in [0, 600] s"),
@@ -83,14 +86,18 @@ def test_out_that_is_not_a_campaign_directory(tmp_path):
     assert rc == 2 and "is not empty and holds no campaign" in err
 
 
-def test_unreachable_dask_scheduler_fails_within_10_s(tmp_path):
+def test_unreachable_dask_scheduler_fails_instead_of_hanging(tmp_path):
+    # The scheduler's connect timeout is 5 s; the bound leaves room for
+    # Dask's import and a loaded machine (it failed at 10 s once with a
+    # campaign running beside the suite): it guards against a hang, it does
+    # not time the error.
     spec = write_spec(tmp_path / "s.yaml", TINY)
     t0 = time.monotonic()
     rc, out, err = run_cli(["campaign", spec, "--out", tmp_path / "o", "--dask",
                             "tcp://127.0.0.1:9"])
     elapsed = time.monotonic() - t0
     assert rc == 2 and out == "" and "cannot reach a Dask scheduler" in err, err
-    assert err.count("\n") == 1 and elapsed < 10.0, (elapsed, err)
+    assert err.count("\n") == 1 and elapsed < 60.0, (elapsed, err)
 
 
 def test_cases_list_parses_and_rejects_bad_entries():

@@ -71,3 +71,34 @@ def test_staged_losses_fly_both_sets_and_recover_from_the_second(tmp_path):
             assert r["stage_rotors"] in ("1", "3"), r
             assert len(r["detected_rotors"].split(",")) == 3, r
             assert r["position_control"] is False and r["outcome"] == "recovered", r
+
+
+PARTIAL = """\
+cases: 2
+seed: 20
+duration: 7.0
+sampler: grid
+grid_levels: 2
+factors:
+  failed: [[3]]
+  failure_time: [1.0]
+  health: [0.0, 0.5]
+"""
+
+
+def test_a_partial_loss_factor_flies_a_weak_rotor_on_four_rotors():
+    """The partial-loss sweep's factor (examples/campaigns/partial_sweep.yaml):
+    rotor 3 lost (h = 0) is flown on the rotor-3 controller; at h = 0.5 it is
+    above the oracle's h* = 0.25 (controller.fdi): not declared lost, flown on
+    four rotors, and held (the position loop's integral takes out the offset)."""
+    import tempfile
+    from pathlib import Path
+    with tempfile.TemporaryDirectory() as d:
+        spec = write_spec(Path(d) / "partial.yaml", PARTIAL)
+        rc, out, err = run_cli(["campaign", spec, "--out", Path(d) / "out", "--workers", "1"])
+        assert rc == 0, err
+        rows = {r["health"]: r for r in ResultStore.reader(Path(d) / "out").read_rows()}
+    assert sorted(rows) == [0.0, 0.5]
+    assert rows[0.0]["detected_rotors"] == "3" and rows[0.0]["outcome"] == "recovered"
+    assert rows[0.5]["detected_rotors"] == "" and rows[0.5]["outcome"] == "recovered"
+    assert rows[0.5]["final_error_m"] < 0.05, rows[0.5]

@@ -49,7 +49,7 @@ from ..planning.movers import random_movers
 from ..planning.world import load_world
 from ..simulate import flight_measures, simulate_flight
 from ..yamlio import one_line
-from .outcome import flight_outcome, mission_outcome
+from .outcome import flight_outcome, healthy_outcome, mission_outcome
 from .results import empty_row, versions
 from .sampler import case_parameters
 from .trim import cruise_state
@@ -170,6 +170,8 @@ def case_failures(p, t_first: float) -> list:
     """The case's losses: its ``failed`` set at ``t_first`` [s] (keeping the
     case's ``health``), and for a staged case its second set ``stage_delay``
     later (lost; rounded to 0.01 s)."""
+    if not p["failed"]:  # a healthy flight
+        return []
     h = p.get("health")
     out = [RotorFailure(list(p["failed"]), t_first, float(h) if h is not None else 0.0)]
     if p.get("staged"):
@@ -204,7 +206,7 @@ def _fly_single(task, base) -> CaseFlight:
         far = start + (p["speed"] * lasts + STEADY_LEAD_M) * along
         route = WaypointOptions(np.array([far]), radius=0.3, hold_on_failure=True)
     failures = case_failures(p, tf)
-    t_last = failures[-1].time
+    t_last = failures[-1].time if failures else tf
     t0 = time.perf_counter()
     res = simulate_flight(cfg, goal=goal, x0=x0, failures=failures,
                           duration=t_last + task["duration"], plant_vehicle=vehicle, route=route)
@@ -235,6 +237,10 @@ def _fly_single(task, base) -> CaseFlight:
         "isolation_correct": m["isolation_correct"],
         "stage_time_s": failures[-1].time if len(failures) > 1 else None,
     })
+    if not failures:  # healthy: no crash and no rotor declared
+        row["outcome"] = healthy_outcome(crashed=bool(res.crashed),
+                                         declared=list(m["detected_faulty"]))
+        return CaseFlight(row, sim_s, t, x, failures, real)
     row["outcome"] = flight_outcome(
         crashed=bool(res.crashed) or not failed_in_flight, position_control=feasible,
         settle_time_s=settle, flown_after_failure_s=float(t[-1] - tf),

@@ -16,6 +16,11 @@ Single flights (the hold point is where the vehicle was at the failure):
   touchdown speed a mission counts as a landing); else ``not_settled``.
 - ``error``: the case raised (the message is in the row's ``error``).
 
+Healthy flights (``failed: []``, no loss: the false-alarm cases of the
+detection study): ``recovered`` when the hull never touched the ground and
+the detector declared no rotor faulty, ``not_settled`` when it declared one
+(a false alarm), else ``crashed``.
+
 Missions: ``reached_goal`` and ``landed`` are ``recovered``, ``crashed``
 (a strike on a pillar, a wall or the ground) is ``crashed``, and
 ``no_path`` (the vehicle holds safely but no path to the goal was found)
@@ -47,6 +52,14 @@ def flight_outcome(*, crashed: bool, position_control: bool, settle_time_s,
             and final_descent_speed <= safe_descent_speed:
         return "recovered"
     return "not_settled"
+
+
+def healthy_outcome(*, crashed: bool, declared) -> str:
+    """The outcome of a flight without a loss (see the module docstring);
+    ``declared``: the rotors the detector declared faulty."""
+    if crashed:
+        return "crashed"
+    return "not_settled" if declared else "recovered"
 
 
 def mission_outcome(outcome: str) -> str:

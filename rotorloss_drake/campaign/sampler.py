@@ -114,12 +114,12 @@ def case_parameters(spec: CampaignSpec, case_id: int) -> dict:
     p["failed"] = tuple(int(r) for r in p["failed"])
     p["staged"] = bool(p["staged"])
     p["stage_rotors"] = None
-    if p["staged"]:  # the second set: uniform among the flown ones, per case
+    if p["staged"] and p["failed"]:  # the second set: uniform among the flown ones, per case
         options = stage_options(p["failed"])
         p["stage_rotors"] = options[min(int(u["stage_rotor"] * len(options)),
                                         len(options) - 1)]
     else:
-        p["stage_delay"] = None
+        p["staged"], p["stage_delay"] = False, None
     if spec.mission:
         p["movers"] = int(p["movers"] or 0)
         p["mover_speed_range"] = [float(x) for x in spec.factors.mover_speed]

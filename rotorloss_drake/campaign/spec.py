@@ -56,7 +56,8 @@ class Factors:
     the random sampler, ``grid_levels`` even steps for the grid) or
     ``[value]``; ``failed`` and ``world`` are lists of choices (uniform)."""
 
-    # Rotor sets that fail, e.g. [[4], [2, 4]] (one, two opposing or three rotors).
+    # Rotor sets that fail, e.g. [[4], [2, 4]] (one, two opposing or three rotors);
+    # single flights may list [] (no loss: a healthy flight, for false alarms).
     failed: list[list[int]] = dc.field(default_factory=lambda: [[4]])
     # Time from the start of the case's flight to the failure [s].  The flight
     # starts in trimmed cruise at ``speed``; keep this short (the four-rotor
@@ -243,7 +244,7 @@ def _check_range(name: str, v: list, where: str) -> None:
                         f"[lo, hi] with lo <= hi")
 
 
-def _check_rotor_sets(sets: list, where: str) -> None:
+def _check_rotor_sets(sets: list, where: str, mission: bool = False) -> None:
     if not sets:
         raise SpecError(f"{where}: factors.failed = []: empty; list the rotor sets that fail, "
                         "e.g. [[4], [2, 4]]")
@@ -251,7 +252,13 @@ def _check_rotor_sets(sets: list, where: str) -> None:
     for i, s in enumerate(sets):
         here = f"factors.failed[{i}] = {short(s)}"
         if not s:
-            raise SpecError(f"{where}: {here}: empty rotor set; name the rotors that fail (1-4)")
+            if mission:
+                raise SpecError(f"{where}: {here}: empty rotor set; name the rotors that fail "
+                                "(1-4): a mission campaign loses rotors")
+            if () in seen:
+                raise SpecError(f"{where}: {here}: the healthy flight [] is listed twice")
+            seen.add(())
+            continue
         try:
             case = FailureCase.of(s)
         except ValueError as e:
@@ -309,7 +316,7 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
         raise SpecError(f"{where}: recovery.max_altitude_loss = {short(r.max_altitude_loss)}: "
                         "must be a finite number > 0 m")
     f = spec.factors
-    _check_rotor_sets(f.failed, where)
+    _check_rotor_sets(f.failed, where, spec.mission)
     for name in RANGES:
         v = getattr(f, name)
         if name in ("detection_delay", "movers") and not v and name not in given:
@@ -331,7 +338,7 @@ def validate_spec(spec: CampaignSpec, raw: dict, where: str) -> None:
                         "false at most once (choices, uniform)")
     if True in f.staged:
         for i, s in enumerate(f.failed):
-            if not stage_options(tuple(sorted(s))):
+            if s and not stage_options(tuple(sorted(s))):
                 raise SpecError(f"{where}: factors.failed[{i}] = {short(s)}: cannot be staged "
                                 "(no further rotor's loss is flown after it: a staged case "
                                 "loses the opposite rotor after one, or a third after an "

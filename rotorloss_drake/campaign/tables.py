@@ -29,7 +29,8 @@ def _sets(rows):
 
 def _cross(rows, key, edges, fmt, title):
     sets = _sets(rows)
-    lines = [f"| {title} | " + " | ".join(f"lost {s}" for s in sets) + " | all |",
+    lines = [f"| {title} | " + " | ".join(f"lost {s}" if s else "healthy" for s in sets)
+             + " | all |",
              "|---|" + "---|" * (len(sets) + 1)]
     for label, sel in _bins(rows, key, edges, fmt):
         cells = []
@@ -50,7 +51,8 @@ def inflight_tables(rows) -> str:
         sub = [r for r in rows if s is None or r["failed"] == s]
         c = {o: sum(r["outcome"] == o for r in sub)
              for o in ("recovered", "crashed", "not_settled", "error")}
-        parts.append(f"| {s or 'all'} | {c['recovered']} | {c['crashed']} | "
+        label = "all" if s is None else (s or "none (healthy)")
+        parts.append(f"| {label} | {c['recovered']} | {c['crashed']} | "
                      f"{c['not_settled']} | {c['error']} | {_pct(c['recovered'], len(sub))} |")
     parts += ["", "**Recovered / cases, by speed at the failure [m/s]:**", "",
               _cross(rows, "speed_at_failure_m_s", [0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.01], rng,

@@ -14,7 +14,8 @@ HERE = os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.absp
 @pytest.mark.parametrize("name", sorted(n for n in os.listdir(HERE) if n.endswith(".yaml")))
 def test_example_spec_loads(name):
     camp = load_campaign(os.path.join(HERE, name))
-    assert case_parameters(camp.spec, camp.spec.cases - 1)["failed"]
+    p = case_parameters(camp.spec, camp.spec.cases - 1)
+    assert p["failed"] or camp.spec.factors.failed == [[]]  # [] is the healthy flight
 
 
 def test_documented_inflight_campaign():

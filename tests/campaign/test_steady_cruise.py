@@ -102,3 +102,35 @@ def test_a_partial_loss_factor_flies_a_weak_rotor_on_four_rotors():
     assert rows[0.0]["detected_rotors"] == "3" and rows[0.0]["outcome"] == "recovered"
     assert rows[0.5]["detected_rotors"] == "" and rows[0.5]["outcome"] == "recovered"
     assert rows[0.5]["final_error_m"] < 0.05, rows[0.5]
+
+
+HEALTHY = """\
+cases: 2
+seed: 10
+duration: 3.0
+factors:
+  failed: [[]]
+  failure_time: [0.0]
+  cruise: [steady]
+  speed: [1.0]
+"""
+
+
+def test_a_healthy_flight_counts_a_false_alarm_as_a_failure(tmp_path):
+    """failed: [[]] (the detection study's healthy minutes on the campaign
+    engine): no loss; with the residual detector on noisy sensors the case is
+    recovered only if no rotor is declared faulty."""
+    from rotorloss_drake.campaign.outcome import healthy_outcome
+    assert healthy_outcome(crashed=False, declared=[]) == "recovered"
+    assert healthy_outcome(crashed=False, declared=[2]) == "not_settled"
+    assert healthy_outcome(crashed=True, declared=[]) == "crashed"
+    spec = write_spec(tmp_path / "healthy.yaml", HEALTHY)
+    rc, out, err = run_cli(["campaign", spec, "--out", tmp_path / "out", "--workers", "1",
+                            "--detector", "residual", "--noise", "default"])
+    assert rc == 0, err
+    rows = ResultStore.reader(tmp_path / "out").read_rows()
+    assert len(rows) == 2
+    for r in rows:
+        assert r["failed"] == "" and r["detector"] == "residual", r
+        assert r["false_alarms"] == 0 and r["detected_faulty"] == "", r
+        assert r["outcome"] == "recovered", r

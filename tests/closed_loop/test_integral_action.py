@@ -139,7 +139,12 @@ def test_an_undeclared_weak_rotor_leaves_no_standing_offset():
     weak-rotor threshold (not declared), flown on four rotors allocating as
     if healthy; the PD alone held 0.29 m off, the integral brings it within
     the 0.05 m band in 8 s (residual detector, noisy sensors)."""
-    from rotorloss_drake.studies.fdi import partial_flight
-    r = partial_flight((20, 0, 3, 0.7, "residual", True, 8.0))
-    assert r["detected_rotors"] == []
-    assert r["final_error_m"] == pytest.approx(0.044, abs=0.003)
+    cfg = Config()
+    cfg.controller.detector = "residual"
+    cfg.sensors.enabled = True
+    # The noise seed the detection study's former engine drew for this flight.
+    cfg.sensors.seed = int(np.random.SeedSequence([20, 2, 0]).generate_state(1)[0])
+    m = simulate_flight(cfg, goal=(0, 0, 3), failures=[RotorFailure([3], 1.0, 0.7)],
+                        duration=8.0).metrics
+    assert m["detected_rotors"] == []
+    assert m["position_error"] == pytest.approx(0.044, abs=0.003)

@@ -124,15 +124,16 @@ def health_table(rows) -> str:
     """Partial losses (``factors.health``): by the effectiveness h the failed
     rotors kept, how many recovered, how many were decided lost (the detector's
     h*) and the largest final error [m]."""
-    parts = ["| h | cases | recovered | decided lost | largest final error [m] |",
-             "|---:|---:|---:|---:|---:|"]
+    parts = ["| h | cases | recovered | decided lost | declared weak, flown on four | "
+             "largest final error [m] |", "|---:|---:|---:|---:|---:|---:|"]
     for h in sorted({round(r["health"], 4) for r in rows if r.get("health") is not None}):
         sub = [r for r in rows if r.get("health") is not None and round(r["health"], 4) == h]
         rec = sum(r["outcome"] == "recovered" for r in sub)
         lost = sum(bool(r["detected_rotors"]) for r in sub)
+        weak = sum(bool(r["detected_faulty"]) and not r["detected_rotors"] for r in sub)
         err = [r["final_error_m"] for r in sub if r.get("final_error_m") is not None]
-        parts.append(f"| {h:g} | {len(sub)} | {rec} | {lost} | "
-                     f"{max(err):.3f} |" if err else f"| {h:g} | {len(sub)} | {rec} | {lost} | - |")
+        worst = f"{max(err):.3f}" if err else "-"
+        parts.append(f"| {h:g} | {len(sub)} | {rec} | {lost} | {weak} | {worst} |")
     return "\n".join(parts)
 
 

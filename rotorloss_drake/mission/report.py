@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from collections.abc import MutableMapping
 
+import numpy as np
+
 # key -> what it is, with its unit.  Grouped by the phase that writes it.
 FIELDS = {
     # The healthy route (mission/route.py: prepare_route).
@@ -87,9 +89,51 @@ FIELDS = {
 }
 
 
+# key -> the kind of its value (None is allowed for every key: not known).
+_FLOAT = ("route_margin_m", "exposure", "route_time_s", "route_min_clearance_m",
+          "blocked_time_s", "min_clearance_moving_m", "transition_excursion_m",
+          "transition_min_clearance_m", "predicted_clearance_m", "loss_predicted_clearance_m",
+          "calibration_time_s", "delta_m", "landing_target_clearance_m", "touchdown_speed_m_s",
+          "touchdown_vertical_speed_m_s", "strike_time_s", "goal_error_m")
+_INT = ("healthy_plan_nodes", "flown_candidates", "evasions", "replan_nodes",
+        "segments_after_loss")
+_BOOL = ("route_reached_goal", "flown_budget_used", "failure_in_exposure",
+         "loss_state_exposed", "collision")
+_STR = ("on_loss", "replan_message", "strike_with", "note")
+_DICT = ("swing_library", "transition_hold", "tree_repair", "root_matches_converged_hover")
+KINDS = {**{k: float for k in _FLOAT}, **{k: int for k in _INT}, **{k: bool for k in _BOOL},
+         **{k: str for k in _STR}, **{k: dict for k in _DICT}}
+KINDS.update({k: list for k in FIELDS if k not in KINDS})
+
+
+def _typed(key: str, value):
+    """``value`` as its declared kind (numpy scalars and arrays made plain),
+    or TypeError naming the key."""
+    kind = KINDS[key]
+    if value is None:
+        return None
+    if kind is float and isinstance(value, (int, float, np.integer, np.floating)) \
+            and not isinstance(value, (bool, np.bool_)):
+        return float(value)
+    if kind is int and isinstance(value, (int, np.integer)) \
+            and not isinstance(value, (bool, np.bool_)):
+        return int(value)
+    if kind is bool and isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if kind is list and isinstance(value, (list, tuple, np.ndarray)):
+        return value.tolist() if isinstance(value, np.ndarray) else list(value)
+    if isinstance(value, kind) and kind in (str, dict):
+        return value
+    raise TypeError(f"mission report key {key!r} = {str(value)[:60]!r} "
+                    f"({type(value).__name__}): must be {kind.__name__} or None")
+
+
 class MissionReport(MutableMapping):
     """The report of one mission (see the module doc): a mapping over the
-    declared :data:`FIELDS`, in the order they were written."""
+    declared :data:`FIELDS`, in the order they were written, each value of
+    its declared kind (:data:`KINDS`: float, int, bool, str, list, dict, or
+    None); also read as attributes (``report.route_time_s``: None while
+    unwritten)."""
 
     def __init__(self, values=()):
         self._values = {}
@@ -99,10 +143,16 @@ class MissionReport(MutableMapping):
         if key not in FIELDS:
             raise KeyError(f"mission report key {key!r}: not declared in "
                            "rotorloss_drake.mission.report.FIELDS")
-        self._values[key] = value
+        self._values[key] = _typed(key, value)
 
     def __getitem__(self, key):
         return self._values[key]
+
+    def __getattr__(self, name):
+        if name.startswith("_") or name not in FIELDS:
+            raise AttributeError(f"mission report has no field {name!r} (see "
+                                 "rotorloss_drake.mission.report.FIELDS)")
+        return self._values.get(name)
 
     def __delitem__(self, key):
         del self._values[key]

@@ -373,7 +373,6 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         if status.startswith("no_path"):
             return finish("no_path", goal_error_m=goal_error(node, target),
                           **({"note": status[8:]} if status.startswith("no_path:") else {}))
-    if on_loss == "land":
-        spot = np.asarray(info["landing_target"], float)
+    if on_loss == "land":  # the spot chosen above (not read back from the report)
         return land_at(node, t_cur, spot, "land (rotors lost)")
     return finish("reached_goal", goal_error_m=goal_error(node, targets[-1]))

@@ -258,3 +258,26 @@ def test_the_partial_loss_sweep_in_the_docs_is_the_data():
     assert worst <= 0.05
     with open(os.path.join(root, "docs", "control.md"), encoding="utf-8") as f:
         assert f"at most **{worst * 1000:.1f} mm**" in f.read()
+
+
+def test_the_campaign_sweep_in_the_docs_is_the_data():
+    """docs/control.md, 'The sweep on the campaign engine': the committed rows of
+    examples/campaigns/partial_sweep.yaml (residual on noisy sensors, and the
+    oracle) - every case recovered, the worst final errors and the one weak
+    rotor decided lost, as quoted."""
+    import os
+
+    from rotorloss_drake.campaign.results import ResultStore
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    doc = open(os.path.join(root, "docs", "control.md"), encoding="utf-8").read()
+    res = ResultStore.reader(os.path.join(root, "docs", "studies", "fdi", "sweep_residual"))
+    orc = ResultStore.reader(os.path.join(root, "docs", "studies", "fdi", "sweep_oracle"))
+    res, orc = res.read_rows(), orc.read_rows()
+    assert len(res) == len(orc) == 80
+    assert all(r["outcome"] == "recovered" for r in res + orc)
+    worst = max(r["final_error_m"] for r in res)
+    assert worst <= 0.05 and f"at most **{worst * 1000:.1f} mm**" in doc
+    assert f"the oracle's at most {max(r['final_error_m'] for r in orc) * 1000:.1f} mm" in doc
+    odd = [r for r in res if 0.287 < r["health"] < 0.66 and r["detected_rotors"]]
+    assert [(r["case_id"], r["failed"]) for r in odd] == [(24, "1")]
+    assert "rotor 1 at h = 0.30** (case 24)" in doc

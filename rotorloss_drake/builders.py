@@ -29,7 +29,6 @@ from .params import VehicleParams
 from .plant import RotorLossQuadrotor
 from .sensors.attitude_filter import AttitudeFilter
 from .sensors.measurement import add_sensors, seed_sensors
-from .visualization import add_visualizer
 
 
 @dc.dataclass
@@ -306,6 +305,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         handles.estimate_log = logger(detector.GetOutputPort("estimated_health"),
                                       "estimate_log")
     if meshcat is not None:
+        from .visualization import add_visualizer  # Meshcat is opt-in: see LAZY
         handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
                                             meshcat, vp)
     diagram = b.Build()

@@ -210,11 +210,19 @@ def test_a_browser_click_fails_rotor_3_and_the_vehicle_recovers(tmp_path, chromi
     assert len(fails) == 1, r["events"]
     e = fails[0]
     assert e["rotors"] == [3] and e["source"] == "button"
-    # Rotor 3 is lost at the click: in wall time, and in simulated time (the
-    # clock ran at real time from started_wall_time).
+    # Rotor 3 is lost at the click: in wall time, and in simulated time.  At
+    # real time the simulated clock is the wall time since started_wall_time;
+    # on a loaded machine (the default run flies tests side by side) the
+    # flight falls behind the wall clock, never ahead of it, so the lag is
+    # bounded above only when the session kept real time.
     assert abs(e["wall_time"] - t_click) < CLICK_SLACK_S, e["wall_time"] - t_click
-    assert abs(e["time"] - (t_click - r["started_wall_time"])) < CLICK_SLACK_S, \
-        (e["time"], t_click - r["started_wall_time"])
+    lag = (t_click - r["started_wall_time"]) - e["time"]
+    rtf = r["realtime_factor_achieved"]
+    print(f"simulated clock behind the wall clock at the click: {lag:.2f} s "
+          f"(achieved real-time factor {rtf:.2f})")
+    assert lag > -CLICK_SLACK_S, (e["time"], t_click - r["started_wall_time"])
+    if rtf >= 0.98:
+        assert lag < CLICK_SLACK_S, (e["time"], t_click - r["started_wall_time"], rtf)
     det = [d for d in r["events"] if d["kind"] == "detected"]
     assert len(det) == 1 and det[0]["rotors"] == [3]
     assert det[0]["time"] == pytest.approx(e["time"] + 0.1, abs=0.01)

@@ -133,6 +133,9 @@ def test_layers_are_placed_by_the_longest_prefix(text, expected):
 # buys start-up time for a path a user waits on.  Everywhere else the
 # imports sit at the top of the module.
 LAZY = {
+    "builders": "the visualisation layer (Meshcat, the vehicle's drawing) only when a flight "
+                "is drawn: building, simulating and planning never import it "
+                "(test_visualization.test_meshcat_is_opt_in)",
     "cli": "the command line: --help and argument errors answer before pydrake, scipy and "
            "matplotlib are imported, and each command imports only what it runs",
     "openloop": "equilibrium (scipy's solvers) only for the equilibrium start of a study; "

@@ -23,7 +23,14 @@ def _args(name, tmp):
     }.get(name, [])
 
 
-@pytest.mark.parametrize("name", EXAMPLES)
+# Each ~2 min on 2 cores; what they fly is tested in the default run
+# (tests/planning/test_warehouse.py; test_moving_obstacles.py flies and draws
+# the movers figure's mission): they run with -m slow.
+SLOW = {"movers_figure.py", "warehouse_missions.py"}
+
+
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in SLOW else n
+                                  for n in EXAMPLES])
 def test_example_runs(name, tmp_path):
     cmd = [sys.executable, os.path.join(HERE, "examples", name)] + _args(name, tmp_path)
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300, cwd=tmp_path)

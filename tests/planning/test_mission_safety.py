@@ -131,13 +131,14 @@ def test_reported_pillar_strike_now_clear(form):
     assert r.min_clearance_m > 0.0
 
 
-def test_reported_wall_strike_now_clear():
+@pytest.mark.parametrize("field", ["field_a", pytest.param("field_b", marks=pytest.mark.slow)])
+def test_reported_wall_strike_now_clear(field):
     # The issue's rotor 3 at 6.88 s, seed 22 struck the wall y = 0 on "another
-    # ten-pillar field" (not given); flown on both of the study's fields.
-    for field in ("field_a", "field_b"):
-        r = run_mission(Config(), load_world(resolve_world(field)), [RotorFailure([3], 6.88)],
-                        seed=22)
-        assert r.outcome == "reached_goal", (field, r.info.get("strike_with"))
+    # ten-pillar field" (not given); flown on each of the study's fields
+    # (field_b with -m slow: ~100 s each).
+    r = run_mission(Config(), load_world(resolve_world(field)), [RotorFailure([3], 6.88)],
+                    seed=22)
+    assert r.outcome == "reached_goal", (field, r.info.get("strike_with"))
 
 
 def test_staged_three_rotor_landing_is_clear():

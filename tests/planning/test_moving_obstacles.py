@@ -24,6 +24,7 @@ from rotorloss_drake.planning.movers import (
 from rotorloss_drake.planning.planner import moving_edge_checker
 from rotorloss_drake.planning.rrt import SteerResult
 from rotorloss_drake.planning.world import World, WorldError, load_world
+from rotorloss_drake.plotting.planning_figures import plot_mission_movers
 
 
 def test_motion_model_against_hand_computed_positions():
@@ -208,6 +209,10 @@ def test_two_crossing_movers_and_a_rotor_loss_reach_the_goal(capsys, tmp_path):
     assert r.outcome == "reached_goal", (r.outcome, r.info.get("replan_message"))
     assert r.min_clearance_m > 0 and r.info["min_clearance_moving_m"] > 0
     assert r.info["strike_time_s"] is None
+    # The flight of examples/movers_figure.py (docs/figures/mission_movers.png), drawn.
+    png = tmp_path / "mission_movers.png"
+    plot_mission_movers(w, r, str(png), "rotor 4 lost at 6 s, two movers")
+    assert png.stat().st_size > 10_000
 
 
 def test_without_replans_the_vehicle_still_waits_for_a_mover_and_resumes():

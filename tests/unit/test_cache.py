@@ -291,7 +291,15 @@ def mission_runs(tmp_path_factory):
     return runs
 
 
-def test_a_mission_warm_gives_the_cold_missions_json(mission_runs):
+def test_a_warm_mission_reads_every_entry_and_flies_the_cold_one(mission_runs):
+    """One test over the two runs (each ~2 min): side by side, the default
+    run's workers would otherwise each fly both."""
+    _warm_gives_the_cold_missions_json(mission_runs)
+    _fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs)
+    _swing_library_from_disk_equals_the_flown_one(mission_runs)
+
+
+def _warm_gives_the_cold_missions_json(mission_runs):
     cold, warm = mission_runs["cold"], mission_runs["warm"]
     assert {"design", "fly_library", "swing_library"} <= set(cold["info"]["kinds"])
     assert cold["stats"]["misses"] > 0 and cold["stats"]["hits"] == 0
@@ -302,7 +310,7 @@ def test_a_mission_warm_gives_the_cold_missions_json(mission_runs):
     assert warm["json"]["outcome"] == cold["json"]["outcome"]
 
 
-def test_fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs):
+def _fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs):
     """The FLY calibration (delta, T) and library flights of each case of
     the mission (four rotors; rotor 4 lost), flown (cold) and read (warm);
     and a simulated FLY on each is the same flight (reading the library
@@ -326,7 +334,7 @@ def test_fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs
         _same(fa.trajectory, fb.trajectory)
 
 
-def test_swing_library_from_disk_equals_the_flown_one(mission_runs):
+def _swing_library_from_disk_equals_the_flown_one(mission_runs):
     from rotorloss_drake.envelope import SwingLibrary
     cold, warm = mission_runs["cold"]["swing"], mission_runs["warm"]["swing"]
     assert len(cold) == 1 and set(cold) == set(warm)

@@ -119,6 +119,8 @@ def test_three_lost_rotors_are_isolated_and_the_vehicle_descends():
     assert m["position_control_feasible"] is False
 
 
+@pytest.mark.slow  # ~55 s; the default run flies healthy noisy flights in
+# tests/campaign/test_steady_cruise.py (the campaign's health factor)
 def test_no_false_alarm_in_a_seeded_noisy_healthy_minute():
     """A minute of noisy flight: a 6 m cruise out and back, then hover."""
     cfg = _residual(seed=11)

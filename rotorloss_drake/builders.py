@@ -128,7 +128,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                       extra_cases: Sequence[Sequence[int]] = (), log=True,
                       meshcat=None, name: str = "rotorloss_closed_loop",
                       route: Optional[WaypointOptions] = None,
-                      plant_vehicle: Optional[VehicleParams] = None):
+                      plant_vehicle: Optional[VehicleParams] = None,
+                      command_inputs: bool = False):
     """Plant + failure schedule + detector + per-case controllers + switch.
 
     Args:
@@ -147,6 +148,12 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
       plant_vehicle: the vehicle the plant simulates, when it differs from
         ``config.vehicle`` that the controllers are designed for (model
         uncertainty: a heavier vehicle, a weaker propeller); None: the same.
+      command_inputs: True: the diagram has two input ports for a loop that
+        drives the flight from outside (the live view): ``health_command``
+        (4, in [0, 1]; the plant's health is the minimum of the schedule's
+        and this) and ``position_command`` (3, the set-point p_W [m]).  Left
+        without a value they change nothing.  Lost-rotor sets they may reach
+        need controllers: list them in ``extra_cases``.  Not with ``route``.
     Returns:
       (diagram, ClosedLoopHandles).  Raises ValueError naming any failure set
       that has no controller (all four rotors).
@@ -180,7 +187,11 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     all_failures = list(failures)
     if initial_failed:
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
-    schedule = b.AddNamedSystem("failure_schedule", FailureSchedule(all_failures))
+    if command_inputs and route is not None:
+        raise ValueError("command_inputs drive a fixed set-point: not with a route "
+                         "(the waypoint follower makes its own set-point)")
+    schedule = b.AddNamedSystem("failure_schedule",
+                                FailureSchedule(all_failures, command_input=command_inputs))
     period = cp.period
     if cp.detector == "residual":
         det_period = period if period > 0 else 1.0 / config.sensors.imu_rate_hz
@@ -190,7 +201,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         detector = b.AddNamedSystem("failure_detector",
                                     FailureDetector(cp.detection_delay, period, hstar))
     if route is None:
-        setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(goal, cp.yaw_desired))
+        setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(
+            goal, cp.yaw_desired, command_input=command_inputs))
     else:
         h0 = FailureCase(tuple(sorted(initial_failed))).health
         r = route
@@ -308,6 +320,9 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         from .visualization import add_visualizer  # Meshcat is opt-in: see LAZY
         handles.visualizer = add_visualizer(b, plant, schedule.GetOutputPort("rotor_health"),
                                             meshcat, vp)
+    if command_inputs:
+        b.ExportInput(schedule.GetInputPort("health_command"), "health_command")
+        b.ExportInput(setpoint.GetInputPort("position_command"), "position_command")
     diagram = b.Build()
     diagram.set_name(name)
     return diagram, handles

@@ -52,17 +52,27 @@ class FailureSchedule(LeafSystem):
     .. pydrake_system::
 
         name: FailureSchedule
+        input_ports:
+        - health_command (optional)
         output_ports:
         - rotor_health
 
     The health is discrete state, changed by an event exactly at each failure
     time, so the integrator never straddles the discontinuity.  An
     initialisation event applies every failure at or before the start time.
+
+    With ``command_input``, the optional ``health_command`` input (4, in
+    [0, 1]) lowers the health from outside the diagram: ``rotor_health`` is
+    the elementwise minimum of the scheduled health and the command (an
+    unconnected, unfixed command: all ones).  The live view feeds the
+    browser's "Fail rotor k" through it (a fixed value set between
+    ``AdvanceTo`` calls invalidates what depends on it, as a discrete
+    event's would).
     """
 
     _PERIOD = 1.0e9  # [s] one-shot events: the period is never reached.
 
-    def __init__(self, failures: List[RotorFailure] | None = None):
+    def __init__(self, failures: List[RotorFailure] | None = None, command_input: bool = False):
         super().__init__()
         # Validated copies: the caller's RotorFailure objects are left as given.
         self.failures = [dc.replace(f, rotors=list(parse_rotor_set(f.rotors)) if f.rotors else [])
@@ -73,7 +83,13 @@ class FailureSchedule(LeafSystem):
             if f.time < 0.0:
                 raise ValueError(f"failure time {f.time!r} s is negative: must be >= 0")
         self._health_index = self.DeclareDiscreteState(np.ones(4))
-        self.DeclareStateOutputPort("rotor_health", self._health_index)
+        if command_input:
+            self._command = self.DeclareVectorInputPort("health_command", 4)
+            self.DeclareVectorOutputPort("rotor_health", 4, self._commanded_health,
+                                         {self.xd_ticket(), self._command.ticket()})
+        else:
+            self._command = None
+            self.DeclareStateOutputPort("rotor_health", self._health_index)
         self.DeclareInitializationDiscreteUpdateEvent(self._on_init)
         for t in sorted({f.time for f in self.failures}):
             if t > 0.0:
@@ -96,3 +112,9 @@ class FailureSchedule(LeafSystem):
         # The event fires at the failure time; time has reached it.
         discrete_state.set_value(self._health_index, self.health_at(context.get_time() + 1e-12))
         return EventStatus.Succeeded()
+
+    def _commanded_health(self, context, output):
+        h = context.get_discrete_state(self._health_index).get_value()
+        if self._command.HasValue(context):
+            h = np.minimum(h, np.clip(self._command.Eval(context), 0.0, 1.0))
+        output.SetFromVector(h)

@@ -7,14 +7,15 @@ the world, adds the controls (:class:`~.controls.LiveControls`) and runs the
 Drake ``Simulator`` at a target real-time rate in short increments.  Between
 increments it reads the browser's controls and applies what they ask:
 
-- "Fail rotor k": rotor k is lost at the simulation time of the click (the
-  failure schedule's discrete health is written in the root context, exactly
-  as its own events would); the detector sees it and switches after
+- "Fail rotor k": rotor k is lost at the simulation time of the click
+  (through the closed loop's ``health_command`` input port); the detector
+  sees it and switches after
   ``controller.detection_delay``.  All four rotors, and two adjacent
   rotors (not flown here: no recovery at the live view's altitude), are
   refused, with the reason in the readout;
 - the goal sliders move the goal marker; "Fly to goal" moves the position
-  set-point there (a straight flight, as ``simulate --goal``);
+  set-point there (the ``position_command`` input port: a straight flight,
+  as ``simulate --goal``);
 - "Plan to goal": RRT_FLY from the current closed-loop state to the goal's
   (x, y) at the world's altitude, for the lost rotors, computed in a second
   process (:class:`~.live_plan.PlanWorker`) while the vehicle keeps
@@ -31,14 +32,19 @@ ground contact the flight stops ("landed" at a touchdown speed up to
 ``planner.safe_touchdown_speed``, else "crashed") until "Reset"; the session
 clock keeps running.
 
-Why the runner and not a system reads the browser: Drake's pattern for
-Meshcat input is a system whose output port carries it (``JointSliders``),
-but the closed loop's ``rotor_health`` comes from its FailureSchedule,
-wired inside :func:`~rotorloss_drake.builders.build_closed_loop`.  So, as in
-manipulation's ``while meshcat.GetButtonClicks("Stop Simulation") < 1``
-loops, the runner changes the context between ``AdvanceTo`` calls: the
-schedule's health, the set-point's position.  The diagram itself is the
-one every other command flies.
+How the browser reaches the flight: through two input ports of the closed
+loop (``build_closed_loop(..., command_inputs=True)``): ``health_command``
+into the failure schedule and ``position_command`` into the set-point.  The
+runner reads the controls between ``AdvanceTo`` calls and fixes the ports'
+values (:meth:`~.live_actions.LiveActions.command`), as a loop that drives a
+diagram from outside does; Drake invalidates what depends on a fixed value,
+so the next step flies it.  The controls are not read inside a system (as
+``JointSliders`` reads its sliders in an output's Calc) because a click is
+an event with rules (a refused rotor set, a plan aborted, a reset) that the
+session records, and the plan follower shares the set-point; what enters
+the flight is still only what the ports carry.  A "Reset" re-initialises
+the state, as a new flight does.  The diagram is the one every other
+command flies, with the two ports added.
 
 The controls are :mod:`.controls`, what their actions do :mod:`.live_actions`,
 the planning process :mod:`.live_plan`, the plan followed :mod:`.live_route`,
@@ -117,7 +123,7 @@ class LiveSession(LiveActions, LivePlanning):
         self.start_position = np.array([world.start[0], world.start[1], world.altitude])
         self.diagram, self.h = build_closed_loop(
             config, extra_cases=CONTROLLABLE_CASES, goal=self.start_position, log=True,
-            meshcat=meshcat, name="rotorloss_live")
+            meshcat=meshcat, name="rotorloss_live", command_inputs=True)
         self.controls = LiveControls(
             meshcat, (world.goal[0], world.goal[1], world.altitude),
             [world.bounds[0], world.bounds[1], world.bounds[2], world.bounds[3],
@@ -201,6 +207,7 @@ class LiveSession(LiveActions, LivePlanning):
             m.StartRecording(1.0 / self.h.visualizer.publish_period, True)
         x0 = start_state(self.config, p)
         self.sim, self.ctx = start_simulator(self.config, self.diagram, self.h, x0)
+        self.command(health=np.ones(4), position=p)
         self.sim.set_target_realtime_rate(self.realtime_rate)
         self.sim.set_monitor(self._monitor)
         self._view = FlightView(self.h, self.ctx)

@@ -3,10 +3,10 @@ flight: a rotor lost, the goal moved or flown to, a reset, a stop
 (:mod:`rotorloss_drake.visualization.live`).
 
 :class:`LiveActions` is a part of
-:class:`~rotorloss_drake.visualization.live.LiveSession`: it changes the
-session's context between ``AdvanceTo`` calls (the failure schedule's
-health, the set-point's position; see the session's module doc) and records
-each action as an event.
+:class:`~rotorloss_drake.visualization.live.LiveSession`: it sets the
+commands on the closed loop's input ports between ``AdvanceTo`` calls
+(the rotor health, the position set-point: :meth:`LiveActions.command`; a
+reset re-initialises the state) and records each action as an event.
 """
 
 from __future__ import annotations
@@ -34,6 +34,20 @@ TOUCHDOWN_DEPTH = 0.2
 class LiveActions:
     """The actions of a live session (see the module doc)."""
 
+    def command(self, health=None, position=None) -> None:
+        """Feed the flight through the closed loop's input ports: the rotor
+        health command (4, in [0, 1]; the plant flies the minimum of it and
+        the schedule) and the position set-point p_W (3) [m].  The value is
+        fixed on the port between ``AdvanceTo`` calls; Drake invalidates what
+        depends on it, so the next step flies it."""
+        if health is not None:
+            self._health_command = np.clip(np.asarray(health, dtype=float), 0.0, 1.0)
+            self.diagram.GetInputPort("health_command").FixValue(self.ctx, self._health_command)
+        if position is not None:
+            self._position_command = np.asarray(position, dtype=float).copy()
+            self.diagram.GetInputPort("position_command").FixValue(self.ctx,
+                                                                   self._position_command)
+
     def fail(self, rotors, source: str = "button") -> bool:
         """Lose ``rotors`` now (if the resulting set has a controller)."""
         rotors = sorted(set(int(r) for r in rotors))
@@ -56,7 +70,7 @@ class LiveActions:
         h = self.health
         for r in rotors:
             h[r - 1] = 0.0
-        self._sub(self.h.failure_schedule).get_mutable_discrete_state_vector().SetFromVector(h)
+        self.command(health=h)
         self._flight_failures.append(RotorFailure(rotors, self.time))
         self.message = f"{case_text(rotors)} at {self.time:.2f} s"
         self._event("fail", source, rotors, self.message)
@@ -74,7 +88,7 @@ class LiveActions:
         ground = float(self.world.bounds[4])
         land = xyz[2] <= ground + 1e-9
         target = np.array([xyz[0], xyz[1], ground - TOUCHDOWN_DEPTH]) if land else xyz
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), target)
+        self.command(position=target)
         self.message = f"{'landing at' if land else 'flying to'} ({xyz[0]:.1f}, {xyz[1]:.1f}" + \
             ("" if land else f", {xyz[2]:.1f}") + ")"
         self._event("fly_to_goal", source, message=self.message, goal=xyz.tolist(),
@@ -82,12 +96,10 @@ class LiveActions:
 
     def reset(self, source: str = "button") -> None:
         """Back at the start, hovering on four rotors; the plan is dropped."""
-        s = self.h.failure_schedule
-        self._sub(s).get_mutable_discrete_state_vector().SetFromVector(np.ones(4))
+        self.command(health=np.ones(4), position=self.start_position)
         self.h.detector.set_detected(self._sub(self.h.detector), np.ones(4))
         set_initial_conditions(self.diagram, self.h, self.ctx,
-                               start_state(self.config, self.start_position),
-                               goal=self.start_position)
+                               start_state(self.config, self.start_position))
         self._route = None
         self._plan_request = None  # a reply still coming is dropped
         self.meshcat.Delete(PLAN_PATH)

@@ -88,7 +88,7 @@ class LivePlanning:
     def _goto_waypoint(self):
         r = self._route
         wp = r["targets"][r["k"]]
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), wp)
+        self.command(position=wp)
         draw_delta_ball(self.meshcat, wp, r["delta"], None, self.style)
 
     def _follow_route(self):
@@ -114,6 +114,6 @@ class LivePlanning:
         self._route = None
         self.meshcat.Delete(PLAN_PATH + "/delta_ball")
         hold = self._view.x[0:3]
-        self.h.setpoint.set_position(self._sub(self.h.setpoint), hold)
+        self.command(position=hold)
         self.message = message
         self._event("plan_aborted", "system", self.lost, message, hold=hold.tolist())

@@ -70,6 +70,12 @@ def test_a_click_loses_the_rotor_at_the_click_time_and_the_switch_catches_it(ses
     assert len(det) == 1 and det[0].rotors == [3]
     assert 1.0 + delay - 1e-9 <= det[0].time <= 1.0 + delay + period + 1e-9
     assert session.health.tolist() == [1.0, 1.0, 0.0, 1.0]
+    # The click came in through the closed loop's input port, not by writing
+    # the schedule's state: the schedule itself still holds four rotors.
+    port = session.diagram.GetInputPort("health_command")
+    assert port.Eval(session.ctx).tolist() == [1.0, 1.0, 0.0, 1.0]
+    sched = session.h.failure_schedule.GetMyContextFromRoot(session.ctx)
+    assert sched.get_discrete_state_vector().get_value().tolist() == [1.0] * 4
     assert session.active_case == (3,)
     r = session.result()
     assert r.metrics["failure_time"] == pytest.approx(1.0, abs=1e-9)

@@ -166,10 +166,10 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     action update at the same instants.  Only the plant, its motors and
     the measurement filter are integrated.
     """
-    vp, cp = config.vehicle, config.controller
-    hstar = h_star(vp, cp.fdi.effectiveness_margin)
+    vp, controller = config.vehicle, config.controller
+    hstar = h_star(vp, controller.fdi.effectiveness_margin)
     cases = reachable_cases(failures, initial_failed, hstar)
-    if cp.detector == "residual":  # it may decide any set: a controller for each
+    if controller.detector == "residual":  # it may decide any set: a controller for each
         extra_cases = list(extra_cases) + list(controllable_lost_sets())
     for c in extra_cases:
         c = FailureCase.of(c).failed
@@ -178,7 +178,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     designs = {}
     for c in cases:
         try:
-            designs[c] = design_case(c, vp, cp)
+            designs[c] = design_case(c, vp, controller)
         except ValueError as e:
             raise ValueError(f"the flight reaches lost rotors {list(c)}: {e}") from None
 
@@ -192,27 +192,29 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                          "(the waypoint follower makes its own set-point)")
     schedule = b.AddNamedSystem("failure_schedule",
                                 FailureSchedule(all_failures, command_input=command_inputs))
-    period = cp.period
-    if cp.detector == "residual":
+    period = controller.period
+    if controller.detector == "residual":
         det_period = period if period > 0 else 1.0 / config.sensors.imu_rate_hz
         detector = b.AddNamedSystem("failure_detector", ResidualDetector(
-            vp, config.sensors, cp.fdi, det_period, allowed_sets=set(designs) - {()}))
+            vp, config.sensors, controller.fdi, det_period, allowed_sets=set(designs) - {()}))
     else:
         detector = b.AddNamedSystem("failure_detector",
-                                    FailureDetector(cp.detection_delay, period, hstar))
+                                    FailureDetector(controller.detection_delay, period, hstar))
     if route is None:
         setpoint = b.AddNamedSystem("position_setpoint", PositionSetpoint(
-            goal, cp.yaw_desired, command_input=command_inputs))
+            goal, controller.yaw_desired, command_input=command_inputs))
     else:
         h0 = FailureCase(tuple(sorted(initial_failed))).health
         r = route
         setpoint = b.AddNamedSystem("waypoint_follower", WaypointFollower(
             r.waypoints, r.radius, r.speed, r.hold_on_failure, h0, r.hold_pillars,
-            r.hold_clearance, yaw_desired=cp.yaw_desired, track_yaw_offset=r.track_yaw_offset,
+            r.hold_clearance, yaw_desired=controller.yaw_desired,
+            track_yaw_offset=r.track_yaw_offset,
             walls=r.hold_walls, period=period, boxes=r.hold_boxes))
-    feasible = {c: d.thrust_margin >= cp.position.min_thrust_margin for c, d in designs.items()}
-    posctl = b.AddNamedSystem("position_controller", PositionController(vp, cp.position, feasible,
-                                                                         period))
+    margin = controller.position.min_thrust_margin
+    feasible = {c: d.thrust_margin >= margin for c, d in designs.items()}
+    posctl = b.AddNamedSystem("position_controller", PositionController(
+        vp, controller.position, feasible, period))
     switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
@@ -231,7 +233,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                 1.0 / sp.mocap_rate_hz))
             b.Connect(sensed, att_filter.GetInputPort("measured_state"))
             sensed = att_filter.GetOutputPort("filtered_state")
-    if cp.detector == "residual":
+    if controller.detector == "residual":
         if measured is not None:
             imu = measured.GetOutputPort("measured_state")
             force = measured.GetOutputPort("specific_force")
@@ -246,7 +248,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
         b.Connect(force, detector.GetInputPort("specific_force"))
     else:
         b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
-    meas, filt = _measurement_filter(cp.position.velocity_filter_time_constant)
+    meas, filt = _measurement_filter(controller.position.velocity_filter_time_constant)
     b.AddSystem(meas)
     b.Connect(sensed, meas.GetInputPort("state"))
     b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
@@ -263,7 +265,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     for c, d in designs.items():
         label = port_label(c)
         a = b.AddNamedSystem(f"attitude_{label}",
-                             ReducedAttitudeController(d, cp.transition, period))
+                             ReducedAttitudeController(d, controller.transition, period))
         m = b.AddNamedSystem(f"mixer_{label}", Mixer(d.M, d.c, vp))
         b.Connect(sensed, a.GetInputPort("state"))
         b.Connect(posctl.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
@@ -297,7 +299,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             b.Connect(saturation, handles.saturation_hold.get_input_port())
             saturation = handles.saturation_hold.get_output_port()
     b.Connect(command, plant.get_rotor_speed_command_input_port())
-    if cp.detector == "residual":
+    if controller.detector == "residual":
         b.Connect(command, detector.GetInputPort("rotor_speed_command"))
 
     lp = config.simulation.log_period

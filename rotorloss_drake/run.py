@@ -125,11 +125,11 @@ def start_simulator(config, diagram, handles, state, filt=None, t0: float = 0.0,
     from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 
     sim = Simulator(diagram)
-    sc = config.simulation.simulator
+    sim_config = config.simulation.simulator
     if accuracy is not None:
-        sc = copy.copy(sc)
-        sc.accuracy = float(accuracy)
-    ApplySimulatorConfig(sc, sim)
+        sim_config = copy.copy(sim_config)
+        sim_config.accuracy = float(accuracy)
+    ApplySimulatorConfig(sim_config, sim)
     ctx = sim.get_mutable_context()
     ctx.SetTime(t0)
     set_initial_conditions(diagram, handles, ctx, state, filt=filt)

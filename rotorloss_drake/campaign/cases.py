@@ -266,12 +266,12 @@ def _fly_mission(task, base) -> CaseFlight:
     t0 = time.perf_counter()
     # The route is planned with the campaign's configuration (its nominal
     # detection delay): the planner does not know the case's delay.
-    rp = _ROUTES.get((task["config_hash"], wkey, seed),
+    prepared = _ROUTES.get((task["config_hash"], wkey, seed),
                      lambda: prepare_route(base, load_world(path), seed))
-    T = float(rp.info["route_time_s"])
+    T = float(prepared.info["route_time_s"])
     tfail = round(2.0 + p["route_fraction"] * max(T - 2.0, 0.0), 2)
     failures = case_failures(p, tfail)
-    r = run_mission(cfg, world, failures, seed=seed, route=rp, on_loss=p.get("on_loss"))
+    r = run_mission(cfg, world, failures, seed=seed, route=prepared, on_loss=p.get("on_loss"))
     sim_s = time.perf_counter() - t0
     info = r.info
     t, x = join_segments(r.segments)

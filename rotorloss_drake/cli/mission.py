@@ -172,9 +172,10 @@ def format_human(r):
                      + (" (" + ", ".join(f"{e['point']} at {e['time_s']:.1f} s" for e in done)
                         + ")" if done else ""))
     if r.get("on_loss"):
-        tg = r.get("loss_targets") or []
+        targets = r.get("loss_targets") or []
         lines.append(f"after the loss: {r['on_loss']}"
-                     + (" -> " + " -> ".join(f"({p[0]:g}, {p[1]:g})" for p in tg) if tg else ""))
+                     + (" -> " + " -> ".join(f"({p[0]:g}, {p[1]:g})" for p in targets)
+                        if targets else ""))
     if r.get("strike_time_s") is not None:
         lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
     if "touchdown_speed_m_s" in r:

@@ -71,32 +71,35 @@ def run(args, config, outputs):
         config.planner.rrt.rrt_star = True
     from .progress import progress_bar
     with progress_bar("planning", config.planner.rrt.max_iterations, args.quiet) as bar:
-        cp = plan_case(config, world, failed, args.start, args.goal, args.seed, progress=bar)
-    out = cp.to_dict(config.vehicle.radius)
+        case_plan = plan_case(config, world, failed, args.start, args.goal, args.seed, progress=bar)
+    out = case_plan.to_dict(config.vehicle.radius)
     out["seed"] = args.seed
     out["rrt_star"] = bool(config.planner.rrt.rrt_star)
     from .viz import show, wanted
-    if wanted(args) and cp.result.success:
+    if wanted(args) and case_plan.result.success:
         # Replay the plan flown in one continuous closed-loop simulation (the
         # true, spinning attitude), over the explored tree and the path.
         from ..planning.execute import execute
         from ..planning.planner import waypoint_targets
-        fl = cp.result.flight()
-        ex = execute(config, world, failed, cp.result.tree.payload[0], waypoint_targets(cp),
-                     cp.steer.delta, duration=2.0 * fl[-1, 0] + 20.0)
+        fl = case_plan.result.flight()
+        ex = execute(config, world, failed, case_plan.result.tree.payload[0],
+                     waypoint_targets(case_plan), case_plan.steer.delta,
+                     duration=2.0 * fl[-1, 0] + 20.0)
         out["executed"] = {"reached_goal": ex.reached_goal, "collision_free": ex.collision_free,
                            "min_clearance_m": ex.min_clearance_m, "duration_s": float(ex.t[-1])}
         health = [RotorFailure(list(failed), 0.0)] if failed else None
         out.update(show(args, outputs, ex.t, ex.x, health, config.vehicle, world,
-                        cp.result.waypoints, cp.result.tree.edges[:cp.result.tree.n],
-                        cp.steer.delta))
+                        case_plan.result.waypoints,
+                        case_plan.result.tree.edges[:case_plan.result.tree.n],
+                        case_plan.steer.delta))
     if args.plot:
         from ..plotting.planning_figures import plot_plan
         label = ",".join(map(str, failed)) or "none"
         fig = {(4,): "Fig. 20", (2, 4): "Fig. 21"}.get(failed, "RRT_FLY")
-        plot_plan(world, cp.result.tree, cp.result.path, outputs.stage(args.plot_target),
-                  f"{fig}: rotors lost {label}; {cp.result.tree.n} nodes, "
-                  f"delta = {cp.steer.delta:.2f} m")
+        plot_plan(world, case_plan.result.tree, case_plan.result.path,
+                  outputs.stage(args.plot_target),
+                  f"{fig}: rotors lost {label}; {case_plan.result.tree.n} nodes, "
+                  f"delta = {case_plan.steer.delta:.2f} m")
         out["files"] = [args.plot]
     return out
 

@@ -182,21 +182,21 @@ def lqr_gain(A, B, weights: LqrWeights, integral: bool = False, horizon: float =
     return K, np.zeros((m, 0))
 
 
-def _lqr_period(cp: ControllerParams) -> float:
+def _lqr_period(control: ControllerParams) -> float:
     """The period a discrete LQR design is made at [s]; 0: continuous."""
-    return cp.period if cp.lqr_form == "discrete" else 0.0
+    return control.period if control.lqr_form == "discrete" else 0.0
 
 
-def _weights(cp: ControllerParams, kind: str) -> LqrWeights:
-    return {"one": cp.one, "two_opposing": cp.two_opposing, "three": cp.three,
-            "two_adjacent": cp.two_adjacent, "none": cp.nominal}[kind]
+def _weights(control: ControllerParams, kind: str) -> LqrWeights:
+    return {"one": control.one, "two_opposing": control.two_opposing, "three": control.three,
+            "two_adjacent": control.two_adjacent, "none": control.nominal}[kind]
 
 
-def _point_from_equilibrium(eq: Equilibrium, vp, cp, weights, form, horizon) -> DesignPoint:
+def _point_from_equilibrium(eq: Equilibrium, vp, control, weights, form, horizon) -> DesignPoint:
     lin = reduced_linearization(eq, vp, form=form)
     integral = len(weights.Q_integral) > 0
     C_int = integrated_outputs(lin.A, lin.B, len(weights.Q_integral)) if integral else None
-    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon, C_int, _lqr_period(cp))
+    K, K_i = lqr_gain(lin.A, lin.B, weights, integral, horizon, C_int, _lqr_period(control))
     M, c, _ = eq.case.input_map()
     f_bar = vp.k_thrust * eq.case.health * eq.rotor_speeds ** 2
     T_bar = float(np.sum(f_bar))
@@ -224,7 +224,7 @@ def integrated_outputs(A, B, k: int) -> np.ndarray:
     return C
 
 
-def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPoint:
+def _nominal_point(vp: VehicleParams, control: ControllerParams, horizon) -> DesignPoint:
     case = FailureCase(())
     Oh = vp.hover_rotor_speed()
     n = np.array([0.0, 0.0, 1.0])
@@ -244,32 +244,33 @@ def _nominal_point(vp: VehicleParams, cp: ControllerParams, horizon) -> DesignPo
             if rj is not None:
                 A[i, j] = A6[idx[ri], idx[rj]]
         B[i] = B6[idx[ri]]
-    K, K_i = lqr_gain(A, B, cp.nominal, False, horizon, period=_lqr_period(cp))
+    K, K_i = lqr_gain(A, B, control.nominal, False, horizon, period=_lqr_period(control))
     return DesignPoint(None, n, np.zeros(3), np.zeros(3), 1.0, K, K_i, A, B, np.full(4, Oh))
 
 
 _DESIGNS = KeyedCache(64)
 
 
-def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: float) -> CaseDesign:
+def _design(failed: tuple, vp: VehicleParams, control: ControllerParams,
+            horizon: float) -> CaseDesign:
     case = FailureCase(failed)
     kind = case.kind
     M, c, names = case.input_map()
     if kind == "none":
-        pt = _nominal_point(vp, cp, horizon)
+        pt = _nominal_point(vp, control, horizon)
         return CaseDesign(case, M, c, [0, 1, 6, 3, 4, 5], names, [pt], thrust_margin(pt, vp))
-    w = _weights(cp, kind)
-    form = cp.linearization
+    w = _weights(control, kind)
+    form = control.linearization
     if kind == "one":
-        final = (solve_equilibrium(case, vp, cp.lambda_one) if cp.lambda_one > 0
+        final = (solve_equilibrium(case, vp, control.lambda_one) if control.lambda_one > 0
                  else minimum_rate_equilibrium(case, vp))
-        tp = cp.transition
+        tp = control.transition
         lams = np.linspace(min(tp.lambda_start, final.lam), final.lam, max(tp.samples, 2))
-        pts = [_point_from_equilibrium(solve_equilibrium(case, vp, float(lam)), vp, cp, w,
+        pts = [_point_from_equilibrium(solve_equilibrium(case, vp, float(lam)), vp, control, w,
                                        form, horizon) for lam in lams[:-1]]
-        pts.append(_point_from_equilibrium(final, vp, cp, w, form, horizon))
+        pts.append(_point_from_equilibrium(final, vp, control, w, form, horizon))
         i = case.failed[0]
-        pair = design_case(sorted({i, (i + 1) % 4 + 1}), vp, cp, horizon)
+        pair = design_case(sorted({i, (i + 1) % 4 + 1}), vp, control, horizon)
         # Solve M (L u + l T) + c T = M_pair u + c_pair T for L and l.
         L = np.linalg.lstsq(M, pair.M, rcond=None)[0]
         l_T = np.linalg.lstsq(M, pair.c - c, rcond=None)[0]
@@ -279,17 +280,17 @@ def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: flo
         return d
     eq = minimum_rate_equilibrium(case, vp) if kind == "two_adjacent" else \
         solve_equilibrium(case, vp)
-    pts = [_point_from_equilibrium(eq, vp, cp, w, form, horizon)]
+    pts = [_point_from_equilibrium(eq, vp, control, w, form, horizon)]
     rate_pts = []
     if kind == "two_opposing":
-        rate_pts = _spinup_points(eq, pts[0], vp, cp, cp.spinup, form, horizon)
+        rate_pts = _spinup_points(eq, pts[0], vp, control, control.spinup, form, horizon)
     elif kind == "two_adjacent":
-        rate_pts = _spinup_points(eq, pts[0], vp, cp, w, form, horizon, level=False)
+        rate_pts = _spinup_points(eq, pts[0], vp, control, w, form, horizon, level=False)
         mq = solve_equilibrium(case, vp, 1.0 / eq.lam)
-        mp = [_point_from_equilibrium(mq, vp, cp, w, form, horizon)]
+        mp = [_point_from_equilibrium(mq, vp, control, w, form, horizon)]
         mirror = CaseDesign(case, M, c, state_indices(case), names, mp,
                             thrust_margin(mp[-1], vp),
-                            rate_points=_spinup_points(mq, mp[0], vp, cp, w, form, horizon,
+                            rate_points=_spinup_points(mq, mp[0], vp, control, w, form, horizon,
                                                        level=False))
         return CaseDesign(case, M, c, state_indices(case), names, pts,
                           thrust_margin(pts[-1], vp), rate_points=rate_pts, mirror=mirror)
@@ -297,7 +298,7 @@ def _design(failed: tuple, vp: VehicleParams, cp: ControllerParams, horizon: flo
                       rate_points=rate_pts)
 
 
-def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, horizon,
+def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, control, weights, form, horizon,
                    samples: int = 8, level: bool = True) -> List[DesignPoint]:
     """LQR gains along the spin-up, scheduled on the measured |r|.
 
@@ -322,7 +323,7 @@ def _spinup_points(eq: Equilibrium, final: DesignPoint, vp, cp, weights, form, h
         w = np.array([0.0, 0.0, sign * s * r_bar]) if level else s * eq.omega_body
         pseudo = dc.replace(eq, omega_body=w)
         lin = reduced_linearization(pseudo, vp, form=form, at_equilibrium=False)
-        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(cp))
+        K, K_i = lqr_gain(lin.A, lin.B, weights, False, horizon, period=_lqr_period(control))
         out.append(dc.replace(final, K=K, K_i=K_i, A=lin.A, B=lin.B, r=float(s * r_bar),
                               w_bar=pseudo.omega_body))
     out.append(dc.replace(final, r=float(r_bar)))
@@ -336,15 +337,16 @@ def thrust_margin(pt: DesignPoint, vp: VehicleParams) -> float:
     return T_max * pt.n_z / (vp.mass * vp.gravity) - 1.0
 
 
-def design_key(cp: ControllerParams) -> tuple:
+def design_key(control: ControllerParams) -> tuple:
     """The controller settings a design reads (weights, linearisation,
     lambda, the transition schedule, the LQR form and horizon, and the rate
     only for a discrete design), as a cache key: flights that differ only in
     detection delay, position gains or heading share their designs."""
-    return dataclass_key((cp.linearization, cp.lambda_one, cp.one, cp.two_opposing, cp.three,
-                          cp.two_adjacent,
-                          cp.spinup, cp.nominal, cp.transition, cp.lqr_horizon, cp.lqr_form,
-                          cp.rate_hz if cp.lqr_form == "discrete" else 0.0))
+    return dataclass_key((control.linearization, control.lambda_one, control.one,
+                          control.two_opposing, control.three, control.two_adjacent,
+                          control.spinup, control.nominal, control.transition,
+                          control.lqr_horizon, control.lqr_form,
+                          control.rate_hz if control.lqr_form == "discrete" else 0.0))
 
 
 def design_case(failed, vehicle: VehicleParams, controller: ControllerParams,

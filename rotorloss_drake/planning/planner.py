@@ -128,12 +128,12 @@ def moving_edge_checker(static_free, predictions, radius: float, clearance: floa
     return edge_free
 
 
-def waypoint_targets(cp: "CasePlan") -> np.ndarray:
+def waypoint_targets(case_plan: "CasePlan") -> np.ndarray:
     """The set-points the solution's FLYs flew to (the node's hover centre for
     a reused flight, else the node's position), root excluded."""
-    t = cp.result.tree
+    t = case_plan.result.tree
     return np.array([t.payload[i].frame[0] if t.payload[i].frame is not None else t.xy[i]
-                     for i in cp.result.path[1:]], dtype=float).reshape(-1, 2)
+                     for i in case_plan.result.path[1:]], dtype=float).reshape(-1, 2)
 
 
 def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
@@ -182,21 +182,21 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     st = steer_for(config, failed, world.altitude)
     if root is None:
         root = st.root(start)
-    pp = config.planner
-    settings = pp.rrt_settings(seed, max(pp.rrt.goal_tolerance, st.delta))
-    free = edge_checker(world, radius, pp.check_interval,
-                        pp.clearance_margin if margin is None else margin)
+    planning = config.planner
+    settings = planning.rrt_settings(seed, max(planning.rrt.goal_tolerance, st.delta))
+    free = edge_checker(world, radius, planning.check_interval,
+                        planning.clearance_margin if margin is None else margin)
     if start_time is not None:
         free = moving_edge_checker(free, list(predictions or []), radius,
-                                   st.delta + pp.mover_margin, pp.mover_time_tolerance,
-                                   pp.check_interval)
+                                   st.delta + planning.mover_margin, planning.mover_time_tolerance,
+                                   planning.check_interval)
     exhausted = None
     if flight_budget is not None:
         first = st.simulated_calls
 
         def exhausted():
             return st.simulated_calls - first >= flight_budget
-    res = plan(start, root, goal, st, sampler(world, radius, guides, pp.guide_bias), free,
+    res = plan(start, root, goal, st, sampler(world, radius, guides, planning.guide_bias), free,
                settings, tree=tree, progress=progress, start_time=start_time,
                exhausted=exhausted)
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)

@@ -69,19 +69,20 @@ class FlyLibrary:
     def _fly(self, directions: int, calibration_time: float) -> dict:
         """Fly the library (see the module doc); returns its state (``_STATE``)."""
         flyer = self.flyer
-        pp = flyer.config.planner
+        planning = flyer.config.planner
         # The converged hover: fly the hover until settled, at the origin.
         status, _, node = flyer.simulate(flyer.hover_node((0.0, 0.0)), (0.0, 0.0),
-                                         pp.converge_time)
+                                         planning.converge_time)
         self.canonical = node
         # Calibration flights: epsilon in a few directions, long.
         self.angles = 2 * math.pi * np.arange(directions) / directions
         flights = []
-        for a in 2 * math.pi * np.arange(pp.calibration_directions) / pp.calibration_directions:
+        count = planning.calibration_directions
+        for a in 2 * math.pi * np.arange(count) / count:
             w = (self.step * math.cos(a), self.step * math.sin(a))
             _, traj, end = flyer.simulate(self.canonical, w, calibration_time)
             flights.append((w, traj, end))
-        self.calibration = self._calibrate(flights, pp)
+        self.calibration = self._calibrate(flights, planning)
         T = self.calibration.horizon
         # Library flights: the calibration flights cut at T; the node state at T
         # is recomputed by a flight of exactly T (ends at the same state).
@@ -98,18 +99,19 @@ class FlyLibrary:
         self._init_hold(flyer)
         return {k: getattr(self, k) for k in self._STATE}
 
-    def _calibrate(self, flights, pp) -> Calibration:
+    def _calibrate(self, flights, planning) -> Calibration:
         resid, settle = 0.0, 0.0
         for w, traj, _ in flights:
             t = traj[:, 0]
             e = np.hypot(traj[:, 1] - w[0], traj[:, 2] - w[1])
             resid = max(resid, float(np.max(e[t >= t[-1] - 2.0])))
-        delta = max(pp.min_delta, pp.delta_residual_factor * resid)
+        delta = max(planning.min_delta, planning.delta_residual_factor * resid)
         for w, traj, _ in flights:
             e = np.hypot(traj[:, 1] - w[0], traj[:, 2] - w[1])
             st = settling_time(traj[:, 0], e, delta)
             settle = max(settle, st if st is not None else traj[-1, 0])
-        return Calibration(delta, settle + pp.settle_margin, resid, settle, pp.speed_bound)
+        return Calibration(delta, settle + planning.settle_margin, resid, settle,
+                           planning.speed_bound)
 
     def _init_hold(self, flyer):
         """The spinning hover as a relative equilibrium: waiting k controller
@@ -182,16 +184,19 @@ class SimulatorSteer:
     """The planner's steering function for one failure case."""
 
     def __init__(self, config: Config, failed=(), altitude=3.0, use_library=True):
-        pp = config.planner
+        planning = config.planner
         self.flyer = ClosedLoopFlyer(config, failed, altitude)
-        self.library = FlyLibrary(self.flyer, pp.rrt.step, pp.directions, pp.calibration_time)
+        self.library = FlyLibrary(self.flyer, planning.rrt.step, planning.directions,
+                                  planning.calibration_time)
         self.use_library = use_library
         cal = self.library.calibration
         self.delta, self.horizon, self.speed_bound = cal.delta, cal.horizon, cal.speed_bound
-        self.reuse_fraction = pp.reuse_step_fraction
+        self.reuse_fraction = planning.reuse_step_fraction
         # "This state is the converged hover, moved" (see PlannerParams.match_*).
-        self.match_tol = {"position": pp.match_position, "velocity": pp.match_velocity,
-                          "rates": pp.match_rates, "rotors": pp.match_rotors, "n": pp.match_n}
+        self.match_tol = {"position": planning.match_position,
+                          "velocity": planning.match_velocity,
+                          "rates": planning.match_rates, "rotors": planning.match_rotors,
+                          "n": planning.match_n}
         self.library_calls = 0
         self.simulated_calls = 0
 

@@ -66,9 +66,10 @@ def write_envelope_figure(path_out, config=None, world=None, seed: int = 0):
     cfg = config or Config()
     world = world or load_world()
     lib = swing_library(cfg)
-    rp = prepare_route(cfg, world, seed)
-    exp = route_exposure(world, rp.t, rp.x, lib, cfg.vehicle.radius, cfg.planner.exposure_margin)
+    prepared = prepare_route(cfg, world, seed)
+    exp = route_exposure(world, prepared.t, prepared.x, lib, cfg.vehicle.radius,
+                         cfg.planner.exposure_margin)
     ts = np.array([s[0] for s in exp["samples"]])
     ex = np.array([s[1] for s in exp["samples"]], bool)
-    xy = np.array([np.interp(ts, rp.t, rp.x[i]) for i in (0, 1)])
+    xy = np.array([np.interp(ts, prepared.t, prepared.x[i]) for i in (0, 1)])
     return plot_envelope(lib, path_out, world, (ts, xy, ex)), exp["exposure"]

@@ -41,8 +41,8 @@ def _riccati(design: CaseDesign, config: Config):
     from scipy.linalg import solve_continuous_lyapunov
 
     pt = design.final
-    cp = config.controller
-    w = _weights(cp, design.case.kind)
+    controller = config.controller
+    w = _weights(controller, design.case.kind)
     A, B = pt.A, pt.B
     n, m = A.shape[0], B.shape[1]
     Q, R = np.diag(w.Q), np.diag(w.R)

@@ -127,11 +127,11 @@ def closed_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> Clo
     """
     from pydrake.symbolic import Expression, MakeVectorVariable, TaylorExpand, sqrt
 
-    vp, cp = config.vehicle, config.controller
+    vp, controller = config.vehicle, config.controller
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
     if case.kind == "two_adjacent":
         raise adjacent_refusal(case, "the certificate (not built yet)")
-    design = design_case(case, vp, cp)
+    design = design_case(case, vp, controller)
     pt = design.final
     names, extra_r, k_int = _coordinates(design)
     n = len(names)

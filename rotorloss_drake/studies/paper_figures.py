@@ -90,11 +90,11 @@ def generate_all(out_dir, config: Config | None = None, seed: int = 0, progress=
     tick(k + 5)
     world = load_world()
     for j, (case, fig) in enumerate((((4,), "fig20"), ((2, 4), "fig21"))):  # Figs. 20, 21
-        cp = plan_case(cfg, world, case, seed=seed)
+        case_plan = plan_case(cfg, world, case, seed=seed)
         path = os.path.join(out_dir, f"{fig}_rrt_{'_'.join(map(str, case))}.png")
-        plot_plan(world, cp.result.tree, cp.result.path, path,
+        plot_plan(world, case_plan.result.tree, case_plan.result.path, path,
                   f"Fig. {fig[3:]}: rotors {','.join(map(str, case))} lost; "
-                  f"{cp.result.tree.n} nodes, δ = {cp.steer.delta:.2f} m")
+                  f"{case_plan.result.tree.n} nodes, δ = {case_plan.steer.delta:.2f} m")
         files.append(path)
         tick(k + 6 + j)
     # plot_flight also writes figures the paper does not have (rotor speeds;

@@ -136,13 +136,13 @@ def plan_request(config, world, req) -> dict:
         t1 = time.perf_counter()
         root = steer.as_library_node(NodeState(np.array(req["x"]), np.array(req["filt"])),
                                      req["center_xy"])
-        cp = plan_case(config, world, req["failed"], start=req["start_xy"], goal=req["goal_xy"],
-                       seed=req["seed"], root=root)
+        case_plan = plan_case(config, world, req["failed"], start=req["start_xy"],
+                              goal=req["goal_xy"], seed=req["seed"], root=root)
         t2 = time.perf_counter()
     except ValueError as e:
         out.update(success=False, message=one_line(e, 300))
         return out
-    r = cp.result
+    r = case_plan.result
     edges = []
     for e in r.tree.edges[:r.tree.n]:
         if e is None or len(e) < 2:
@@ -152,9 +152,9 @@ def plan_request(config, world, req) -> dict:
             pts = pts[np.unique(np.linspace(0, len(pts) - 1, EDGE_POINTS).round().astype(int))]
         edges.append(pts)
     out.update(success=bool(r.success), message=r.message, nodes=int(r.tree.n),
-               targets=waypoint_targets(cp) if r.success else np.zeros((0, 2)),
+               targets=waypoint_targets(case_plan) if r.success else np.zeros((0, 2)),
                waypoints=np.asarray(r.waypoints, dtype=float).reshape(-1, 2),
-               edges=edges, delta=float(cp.steer.delta),
+               edges=edges, delta=float(case_plan.steer.delta),
                calibration_time_s=t1 - t0, planning_time_s=t2 - t1)
     return out
 

@@ -111,24 +111,25 @@ class VehicleDrawer:
                         _color(s.arm_rgba))
             m.SetTransform(arm, RigidTransform(RotationMatrix.MakeZRotation(math.atan2(y, x)),
                                                [0.5 * x, 0.5 * y, 0.0]))
-            rp = self.rotor_path(i)
-            m.SetTransform(rp, RigidTransform([x, y, z_rotor]))
-            m.SetObject(rp + "/motor", Cylinder(k * s.motor_radius, k * s.motor_height),
+            rotor = self.rotor_path(i)
+            m.SetTransform(rotor, RigidTransform([x, y, z_rotor]))
+            m.SetObject(rotor + "/motor", Cylinder(k * s.motor_radius, k * s.motor_height),
                         _color(s.motor_rgba))
-            m.SetTransform(rp + "/motor", RigidTransform([0.0, 0.0, -0.5 * k * s.motor_height]))
+            m.SetTransform(rotor + "/motor", RigidTransform([0.0, 0.0, -0.5 * k * s.motor_height]))
             spin = vp.rotor_spin[i]
             disc_rgba = s.disc_ccw_rgba if spin > 0 else s.disc_cw_rgba
-            m.SetObject(rp + "/disc", Cylinder(prop_r, k * s.disc_thickness), _color(disc_rgba))
-            m.SetObject(rp + "/disc_lost", Cylinder(prop_r, k * s.disc_thickness),
+            m.SetObject(rotor + "/disc", Cylinder(prop_r, k * s.disc_thickness), _color(disc_rgba))
+            m.SetObject(rotor + "/disc_lost", Cylinder(prop_r, k * s.disc_thickness),
                         _color(s.lost_rgba))
-            m.SetProperty(rp + "/disc_lost", "visible", False)
-            m.SetObject(rp + "/blades/bar",
+            m.SetProperty(rotor + "/disc_lost", "visible", False)
+            m.SetObject(rotor + "/blades/bar",
                         Box(2.0 * 0.95 * prop_r, k * s.blade_width, k * s.blade_thickness),
                         _color(s.blade_rgba))
-            m.SetTransform(rp + "/blades",
+            m.SetTransform(rotor + "/blades",
                            RigidTransform([0.0, 0.0, k * (s.disc_thickness + s.blade_thickness)]))
-            m.SetLine(rp + "/spin_arrow", self._spin_arrow(spin, s.arrow_radius_fraction * prop_r,
-                                                           k * (s.disc_thickness + 0.002)),
+            m.SetLine(rotor + "/spin_arrow",
+                      self._spin_arrow(spin, s.arrow_radius_fraction * prop_r,
+                                       k * (s.disc_thickness + 0.002)),
                       2.0, _darker(disc_rgba))
         self.reset()
 
@@ -178,11 +179,11 @@ class VehicleDrawer:
                            s.spin_rate_max)
                 self._theta[i] = (self._theta[i] + self.vehicle.rotor_spin[i] * rate * dt) \
                     % (2.0 * math.pi)
-            rp = self.rotor_path(i)
-            m.SetTransform(rp + "/blades", RigidTransform(
+            rotor = self.rotor_path(i)
+            m.SetTransform(rotor + "/blades", RigidTransform(
                 RotationMatrix.MakeZRotation(self._theta[i]), [0.0, 0.0, z_blades]), tr)
-            m.SetProperty(rp + "/disc", "visible", not lost, tr)
-            m.SetProperty(rp + "/disc_lost", "visible", lost, tr)
+            m.SetProperty(rotor + "/disc", "visible", not lost, tr)
+            m.SetProperty(rotor + "/disc_lost", "visible", lost, tr)
         if not repeat:
             self._append_trail(t, x[dynamics.POS])
 

@@ -9,15 +9,9 @@ import numpy as np
 
 from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
-from ..planning.movers import (
-    approach_clearance,
-    evasion_candidates,
-    evasion_target,
-    predicted_clearance,
-    remembered,
-    sense,
-)
+from ..planning.movers import predicted_clearance, remembered, sense
 from ..planning.planner import plan_case, prune_tree, steer_for
+from .evasion import approach_clearance, evasion_candidates, evasion_target
 from .manoeuvres import check_flight
 
 # The plan sample nearest the vehicle is searched within this much plan time
@@ -157,7 +151,7 @@ class Guard:
         return free
 
     def evasion(self, preds, xy, t, delta, room=None):
-        """(target (2,), score [m]) of :func:`movers.evasion_target`, the
+        """(target (2,), score [m]) of :func:`.evasion.evasion_target`, the
         straight move keeping ``room`` [m] (default delta + clearance_margin)
         beyond the hull from the pillars and walls; with a larger ``room``
         that leaves nothing clear of the movers, the default one."""
@@ -205,7 +199,7 @@ class Guard:
 
     def candidates(self, preds, xy, t, delta, room=None):
         """Hold and evasion points for a vehicle at ``xy``, best first by the
-        straight-move model (:func:`movers.evasion_candidates`); the flown
+        straight-move model (:func:`.evasion.evasion_candidates`); the flown
         check decides among the first ``planner.flown_candidates``.  With
         ``room`` [m] (four rotors), points whose hull keeps that much from
         the pillars and walls (the swing of a loss during the hold) come

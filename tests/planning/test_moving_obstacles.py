@@ -11,11 +11,10 @@ import pytest
 from rotorloss_drake.config import Config
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
+from rotorloss_drake.mission.evasion import approach_clearance, evasion_target
 from rotorloss_drake.planning.movers import (
     Mover,
     Prediction,
-    approach_clearance,
-    evasion_target,
     predicted_clearance,
     remembered,
     sense,

@@ -184,6 +184,10 @@ CRUISE_MODES = ("brake", "steady")
 # while they keep their default, so the recorded campaigns still resume.
 LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
                  "stage_delay": [10.0, 30.0], "health": [0.0]}
+# Configuration fields added after campaigns were recorded, with the YAML of
+# the default that flies as the code before them did: their line is left out
+# of the configuration's hash while it holds that default.
+LATER_CONFIG = {("planner", "mover_reversal"): "false"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 
@@ -217,7 +221,24 @@ class Campaign:
 
     @property
     def config_hash(self) -> str:
-        return hashlib.sha256(self.config_text.encode()).hexdigest()
+        """sha256 of the configuration's YAML, without the lines of
+        :data:`LATER_CONFIG` fields at their defaults."""
+        return hashlib.sha256(hashed_config_text(self.config_text).encode()).hexdigest()
+
+
+def hashed_config_text(text: str) -> str:
+    """``text`` (the YAML of a Config) without the lines of the
+    :data:`LATER_CONFIG` fields that hold their defaults."""
+    out, section = [], None
+    for line in text.splitlines(keepends=True):
+        if line[:1] not in ("", " ", "\n"):
+            section = line.split(":", 1)[0]
+        body = line.rstrip("\n")
+        if any(section == sec and body == f"  {key}: {value}"
+               for (sec, key), value in LATER_CONFIG.items()):
+            continue
+        out.append(line)
+    return "".join(out)
 
 
 def spec_location(path) -> str:

@@ -161,3 +161,28 @@ def test_outcome_rules():
     assert _o(**three, crashed=True) == "crashed"
     assert [mission_outcome(o) for o in ("reached_goal", "landed", "crashed", "no_path")] == \
         ["recovered", "recovered", "crashed", "not_settled"]
+
+
+def test_a_later_config_field_at_its_default_keeps_a_recorded_campaigns_hash():
+    """planner.mover_reversal came after the warehouse campaign of session 9
+    was recorded: at its default (false, the code before it) the hash is the
+    recorded one, so that campaign resumes and its rows compare (--case);
+    turned on, the hash differs."""
+    import dataclasses as dc
+    import json
+    import pathlib
+
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from rotorloss_drake.campaign.spec import Campaign, hashed_config_text
+    from rotorloss_drake.config import Config
+    root = pathlib.Path(__file__).resolve().parents[2]
+    stored = json.loads((root / "docs/studies/warehouse/campaign_s9/campaign.json").read_text())
+    text = yaml_dump_typed(Config())
+    assert "  mover_reversal: false\n" in text
+    assert "mover_reversal" not in hashed_config_text(text)
+    assert Campaign(_spec(), "s.yaml", None, text).config_hash == stored["config_hash"]
+    c = Config()
+    c = dc.replace(c, planner=dc.replace(c.planner, mover_reversal=True))
+    assert Campaign(_spec(), "s.yaml", None, yaml_dump_typed(c)).config_hash != \
+        stored["config_hash"]

@@ -13,6 +13,7 @@ import dataclasses as dc
 import time
 
 from .cases import WorkerMismatch, error_row, execute_case, make_task
+from .executors import SerialExecutor
 
 
 class CampaignStopped(RuntimeError):
@@ -70,7 +71,9 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
     stats = RunStats(workers=backend.workers, backend=backend.label)
     t_start = time.perf_counter()
     todo = iter(ids)
-    window = 2 * backend.workers + 2
+    # Cases queued ahead of the workers; a serial executor runs each at
+    # submit, so it takes one at a time and its rows are written as they end.
+    window = 1 if isinstance(backend.executor, SerialExecutor) else 2 * backend.workers + 2
     in_flight = {}
     buffer = []
     last_write = time.monotonic()

@@ -73,3 +73,20 @@ def test_a_killed_worker_stops_the_run_and_keeps_finished_cases(serial_run, tiny
         stats = run_campaign(camp, store, backend)
         assert stats.ran == 4 - len(saved)
         assert without_timing(store.read_rows()) == without_timing(serial_run[2])
+
+
+def test_a_serial_run_saves_each_case_as_it_ends(tiny_spec, tmp_path):
+    """One worker runs each case at submit: the cases are taken one at a
+    time, so a row is on disk when the next case starts (a long mission
+    campaign stopped on one worker loses at most the case it was flying)."""
+    camp = load_campaign(tiny_spec)
+    seen = []
+    with ResultStore.open(tmp_path / "o", camp) as store, open_backend(workers=1) as backend:
+        def count(done, total):
+            seen.append((done, len(store.read_rows())))
+
+        run_campaign(camp, store, backend, progress=count, flush_s=0.0)
+    # progress is called as each case is collected, before its row is written:
+    # the rows of every earlier case are already there.
+    assert [d for d, _ in seen] == [1, 2, 3, 4]
+    assert [n for _, n in seen] == [0, 1, 2, 3]

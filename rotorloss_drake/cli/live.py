@@ -14,7 +14,6 @@ HELP = ("Fly the closed loop in real time in a Meshcat browser view (its URL is 
         f"unless --host says otherwise.  Limits: --duration <= {MAX_DURATION:g} s.")
 EXAMPLE = "rotorloss live --failed 3 --failure-time 2 --duration 6 --json"
 
-LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "::1")
 MIN_PORT, MAX_PORT = 1024, 65535  # Drake's Meshcat refuses 1-1023
 
 
@@ -69,35 +68,17 @@ def _failures(args):
 
 
 def check(args, config, outputs):
-    import re
-    import sys
-
     from ..planning.world import load_world
-    from ..visualization.server import create_meshcat
+    from .viz import check_host, start_meshcat
     args.world_data = load_world(args.world, config.vehicle.radius)
     args.failures = _failures(args)
-    host = args.host
-    if host is not None and not re.fullmatch(r"\*|[A-Za-z0-9_.:%-]{1,253}", host):
-        raise ValueError(f"--host {host[:80]!r}: give a host name or address (e.g. localhost, "
-                         "0.0.0.0, 192.168.1.5) or '*' for all interfaces")
+    check_host(args.host)
     if args.port is not None and 0 < args.port < MIN_PORT:
         raise ValueError(f"--port {args.port}: must be 0 (any free port) or {MIN_PORT}-"
                          f"{MAX_PORT} (Meshcat does not use privileged ports)")
     if args.html is not None:
         args.html_target = outputs.file("--html", args.html)
-    host = host or "localhost"
-    try:
-        meshcat = create_meshcat(host, args.port)
-    except ValueError as e:
-        option = f"--port {args.port}" if args.port is not None else f"--host {host}"
-        raise ValueError(f"{option}: Meshcat could not listen there ({str(e).split('(', 1)[-1]}")
-    args.live_meshcat = meshcat
-    if host not in LOOPBACK_HOSTS:
-        print(f"rotorloss: warning: Meshcat listens on {host} port {meshcat.port()} with no "
-              "authentication: anyone who can reach it can watch the flight and press its "
-              "buttons", file=sys.stderr)
-    print(f"Meshcat: {meshcat.web_url()} (open it to fly)", file=sys.stderr, flush=True)
-
+    args.live_meshcat = start_meshcat(args.host, args.port, purpose="fly")
 
 def run(args, config, outputs):
     from ..visualization.live import LiveSession

@@ -41,32 +41,46 @@ def wanted(args) -> bool:
     return bool(getattr(args, "meshcat", False) or getattr(args, "html", None))
 
 
+def check_host(host) -> None:
+    """A --host value: a host name or address, or '*' (all interfaces)."""
+    if host is not None and not re.fullmatch(r"\*|[A-Za-z0-9_.:%-]{1,253}", host):
+        raise ValueError(f"--host {host[:80]!r}: give a host name or address "
+                         "(e.g. localhost, 0.0.0.0, 192.168.1.5) or '*' for all interfaces")
+
+
+def start_meshcat(host=None, port=None, purpose: str = "watch"):
+    """The one Meshcat start of every command (simulate, plan, mission --meshcat
+    and live): a server on ``host`` (None: localhost) and ``port`` (None: the
+    first free from 7000; 0: any), a warning on stderr for a non-loopback
+    host (no authentication), and its URL on stderr, "(open it to PURPOSE)".
+    A host or port it cannot listen on is a ValueError naming the option."""
+    check_host(host)
+    host = host or "localhost"
+    try:
+        meshcat = create_meshcat(host, port)
+    except ValueError as e:
+        option = f"--port {port}" if port is not None else f"--host {host}"
+        raise ValueError(f"{option}: Meshcat could not listen there "
+                         f"({str(e).split('(', 1)[-1]}")
+    if host not in LOOPBACK_HOSTS:
+        print(f"rotorloss: warning: Meshcat listens on {host} port {meshcat.port()} with "
+              "no authentication: anyone who can reach it can watch and control the "
+              "flight", file=sys.stderr)
+    print(f"Meshcat: {meshcat.web_url()} (open it to {purpose})", file=sys.stderr, flush=True)
+    return meshcat
+
+
 def check_viz_arguments(args, outputs) -> None:
     """Check --host and --html before any work; with --meshcat, start the
     server now (a bad --host is then an error before any work) and print its
     URL (and the warning for a non-loopback --host) on stderr."""
     host = getattr(args, "host", None)
-    if host is not None:
-        if not args.meshcat:
-            raise ValueError(f"--host {host[:80]}: only used with --meshcat")
-        if not re.fullmatch(r"\*|[A-Za-z0-9_.:%-]{1,253}", host):
-            raise ValueError(f"--host {host[:80]!r}: give a host name or address "
-                             "(e.g. localhost, 0.0.0.0, 192.168.1.5) or '*' for all interfaces")
+    if host is not None and not args.meshcat:
+        raise ValueError(f"--host {host[:80]}: only used with --meshcat")
+    check_host(host)
     if args.html is not None:
         args.html_target = outputs.file("--html", args.html)
-    args.meshcat_server = None
-    if args.meshcat:
-        host = host or "localhost"
-        try:
-            meshcat = create_meshcat(host)
-        except ValueError as e:
-            raise ValueError(f"--{e}")
-        args.meshcat_server = meshcat
-        if host not in LOOPBACK_HOSTS:
-            print(f"rotorloss: warning: Meshcat listens on {host} port {meshcat.port()} with "
-                  "no authentication: anyone who can reach it can watch and control the "
-                  "scene", file=sys.stderr)
-        print(f"Meshcat: {meshcat.web_url()} (open it to watch)", file=sys.stderr)
+    args.meshcat_server = start_meshcat(host) if args.meshcat else None
 
 
 def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,

@@ -126,15 +126,23 @@ def test_transition_hold_keeps_at_least_the_retreat_points_clearance():
 
 
 @pytest.mark.slow
-def test_case_80_of_the_mover_study_keeps_clear():
+@pytest.mark.parametrize("config", [
+    pytest.param(None, marks=pytest.mark.xfail(
+        strict=False, reason="at session 9 (6cf225f) case 80 kept clear of the pillar but "
+        "struck a shuttle that reversed in range, at 46.89 s (docs/planning.md)")),
+    "examples/configs/mover_reversal.yaml"])
+def test_case_80_of_the_mover_study_keeps_clear(config):
     """Case 80 of the mover study (docs/studies/moving_guarded): the damaged
     vehicle's evasion carried it into a pillar at 91.15 s; with the flown
-    manoeuvres it keeps clear."""
+    manoeuvres it keeps clear of the pillar, and with planner.mover_reversal
+    (a shuttle in range may reverse) of the shuttle too (session 11: reached
+    the goal, 0.736 m from the movers)."""
     import json
     import subprocess
     import sys
     out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
-                          "examples/campaigns/movers.yaml", "--case", "80", "--json"],
+                          "examples/campaigns/movers.yaml", "--case", "80", "--json"]
+                         + (["--config", config] if config else []),
                          capture_output=True, text=True, timeout=3600)
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout)

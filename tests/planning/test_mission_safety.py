@@ -172,3 +172,17 @@ def test_the_lever_configurations_turn_off_what_they_name(name):
                       hold_from_walls=base.planner.hold_from_walls,
                       route_candidates=base.planner.route_candidates)
     assert keep == base.planner
+
+
+@pytest.mark.slow  # ~3 min
+def test_case_153_of_the_static_study_is_predicted_or_avoided():
+    """The static study's one unpredicted strike (docs/planning.md, case 153:
+    rotor 3 at 39.46 s, seed 970, the predictor had 0.125 m and the flight
+    came to -0.070 m): it must either keep clear or have its loss reported as
+    exposed.  Session 12: reached the goal, 0.098 m from the pillars and
+    walls, the loss state's predicted clearance 0.311 m, the flown
+    transition 0.248 m."""
+    r = run_mission(Config(), load_world(), [RotorFailure([3], 39.46)], seed=970)
+    predicted = r.info["failure_in_exposure"] or r.info["loss_state_exposed"]
+    assert r.info["strike_with"] is None or predicted, r.info["strike_with"]
+    assert r.outcome == "reached_goal"

@@ -279,17 +279,17 @@ class Guard:
             for c in range(n_cand):
                 s_c = seed if c == 0 else \
                     int(np.random.default_rng([seed, CANDIDATE_STREAM, c]).integers(0, 2 ** 31))
-                rp_c = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
+                candidate = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
                                  goal=self.goal, root=root, guides=guides, predictions=preds,
                                  start_time=float(t), progress=progress, margin=margin,
                                  flight_budget=planner.mover_plan_flights)
-                if not rp_c.result.success:
+                if not candidate.result.success:
                     if c == 0:  # no plan within the budget: hold and retry later
-                        case_plan = rp_c
+                        case_plan = candidate
                         break
                     continue
-                e = self.planned_exposure(rp_c) if n_cand > 1 else 0.0
-                cands.append((e, rp_c.result.path_length_m, c, rp_c))
+                e = self.planned_exposure(candidate) if n_cand > 1 else 0.0
+                cands.append((e, candidate.result.path_length_m, c, candidate))
         except ValueError as e:  # e.g. the vehicle is inside a pillar's clearance
             self.info["obstacle_replans"].append({"time": float(t), "success": False,
                                                   "message": str(e)})

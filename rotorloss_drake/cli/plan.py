@@ -9,6 +9,10 @@ HELP = ("Plan a collision-free path with RRT_FLY: every edge is a closed-loop fl
         f"planner.rrt.max_iterations <= {MAX_PLAN_ITERATIONS} and planner.rrt.max_time <= "
         f"{MAX_PLAN_TIME:g} s (--config).")
 EXAMPLE = "rotorloss plan --failed 4 --seed 1 --plot out/fig20.png"
+# The replayed execution of a plan may last this many times the plan's own
+# flight time, plus this slack [s] (stop-and-go at each waypoint is slower
+# than the tree's edges); it ends earlier at the goal.
+EXECUTE_TIME_FACTOR, EXECUTE_SLACK_S = 2.0, 20.0
 
 
 def add_arguments(p):
@@ -84,7 +88,7 @@ def run(args, config, outputs):
         fl = case_plan.result.flight()
         ex = execute(config, world, failed, case_plan.result.tree.payload[0],
                      waypoint_targets(case_plan), case_plan.steer.delta,
-                     duration=2.0 * fl[-1, 0] + 20.0)
+                     duration=EXECUTE_TIME_FACTOR * fl[-1, 0] + EXECUTE_SLACK_S)
         out["executed"] = {"reached_goal": ex.reached_goal, "collision_free": ex.collision_free,
                            "min_clearance_m": ex.min_clearance_m, "duration_s": float(ex.t[-1])}
         health = [RotorFailure(list(failed), 0.0)] if failed else None

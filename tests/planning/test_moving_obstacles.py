@@ -532,3 +532,29 @@ def test_a_mover_that_may_reverse_is_predicted_on_its_line_behind_as_ahead():
     np.testing.assert_allclose(predicted_clearance([rev], t[:1], xy[:1], 0.2, 1.0), [-0.6])
     np.testing.assert_allclose(swept_clearance([rev], [[-9.0, 1.0]], 0.2), [0.4])
     assert swept_clearance([fwd], [[-9.0, 1.0]], 0.2)[0] > 8.0
+
+
+def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 12": the default code on ids never flown
+    since the guarded study, and planner.mover_reversal on the session-9
+    strikes - the transition tables and counts, from the committed rows."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import compare_outcomes
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    studies = root / "docs" / "studies"
+    guarded = ResultStore.reader(studies / "moving_guarded").read_rows()
+    rows = ResultStore.reader(studies / "moving_s12").read_rows()
+    for line in compare_outcomes(guarded, rows).split("\n"):
+        assert line in doc, line
+    n = {k: sum(r["mission_outcome"] == k for r in rows)
+         for k in ("reached_goal", "crashed", "no_path")}
+    assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
+            f"struck, {n['no_path']} `no_path`**") in doc
+    s9 = ResultStore.reader(studies / "moving_s9_strikes").read_rows() + \
+        ResultStore.reader(studies / "moving_s9_more").read_rows()
+    rev = ResultStore.reader(studies / "moving_s12_reversal").read_rows()
+    for line in compare_outcomes(s9, rev).split("\n"):
+        assert line in doc, line

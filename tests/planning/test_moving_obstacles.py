@@ -553,6 +553,13 @@ def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
          for k in ("reached_goal", "crashed", "no_path")}
     assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
             f"struck, {n['no_path']} `no_path`**") in doc
+    wall = [r["wall_s"] for r in rows]
+    assert (f"median {np.median(wall):.0f} s, 90th percentile {np.percentile(wall, 90):.0f} s"
+            in doc)
+    readme = (root / "README.md").read_text()
+    assert (f"on {len(rows)} ids that are not a random sample: {n['reached_goal']} reach\n"
+            f"  the goal, none strikes, {n['no_path']} end held (`no_path`), at a median "
+            f"{np.median(wall):.0f} s") in readme and n["crashed"] == 0
     s9 = ResultStore.reader(studies / "moving_s9_strikes").read_rows() + \
         ResultStore.reader(studies / "moving_s9_more").read_rows()
     rev = ResultStore.reader(studies / "moving_s12_reversal").read_rows()

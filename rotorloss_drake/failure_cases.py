@@ -30,6 +30,9 @@ KINDS = ("none", "one", "two_opposing", "two_adjacent", "three")
 
 def lost_rotors(health) -> Tuple[int, ...]:
     """The rotor numbers whose health (4 values, a list is fastest) is <= 0."""
+    a, b, c, d = health
+    if a > 0.0 and b > 0.0 and c > 0.0 and d > 0.0:  # the common case, at every sample
+        return ()
     return tuple(i + 1 for i in range(4) if health[i] <= 0.0)
 
 

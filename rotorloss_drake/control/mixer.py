@@ -3,7 +3,8 @@
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..params import VehicleParams
 
@@ -43,6 +44,13 @@ class Mixer(LeafSystem):
         self._Mc = np.hstack([self._M, self._c[:, None]])
         self._cmd = self.DeclareVectorInputPort("reduced_command", self._m + 1)
         self._health = self.DeclareVectorInputPort("detected_health", 4)
+        # Both outputs read the same thrusts: computed once per sample.
+        self._thrusts_cache = self.DeclareCacheEntry(
+            description="full_thrusts",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make([0.0] * 4),
+                                         calc=self._calc_full_thrusts),
+            prerequisites_of_calc={self.input_port_ticket(self._cmd.get_index()),
+                                   self.input_port_ticket(self._health.get_index())})
         self.DeclareVectorOutputPort("rotor_speed_command", 4, self._calc_speeds)
         self.DeclareVectorOutputPort("saturation", 4, self._calc_saturation)
 
@@ -52,12 +60,15 @@ class Mixer(LeafSystem):
 
     def _full_thrusts(self, context) -> list:
         """The thrusts asked for, over each rotor's effectiveness: what a
-        healthy rotor would have to make [N] (list)."""
+        healthy rotor would have to make [N] (list; cached in ``context``)."""
+        return self._thrusts_cache.Eval(context)
+
+    def _calc_full_thrusts(self, context, value):
         f = self.thrusts(context).tolist()
         h = self._health.Eval(context).tolist()
-        if h == [1.0, 1.0, 1.0, 1.0]:
-            return f
-        return [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, h)]
+        if h != [1.0, 1.0, 1.0, 1.0]:
+            f = [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, h)]
+        value.set_value(f)
 
     def _calc_speeds(self, context, output):
         f = self._full_thrusts(context)

@@ -3,7 +3,8 @@
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..failure_cases import lost_rotors
 from ..params import VehicleParams
@@ -97,6 +98,13 @@ class PositionController(LeafSystem):
                       self.input_port_ticket(self._state.get_index()),
                       self.input_port_ticket(self._goal.get_index()),
                       self.input_port_ticket(self._health.get_index())}
+        # The demand is read by the output and by the sample's update: once
+        # per sample (it depends on what the output depends on).
+        self._demand_cache = self.DeclareCacheEntry(
+            description="demand",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(()),
+                                         calc=self._calc_demand),
+            prerequisites_of_calc=prereq)
         self.DeclareVectorOutputPort("force_desired", 3, self._calc,
                                      prerequisites_of_calc=prereq)
 
@@ -160,7 +168,13 @@ class PositionController(LeafSystem):
 
     def _demand(self, context):
         """(acceleration [m/s^2] (3), the integral's rate (3) before the
-        saturation test, the lost rotors detected)."""
+        saturation test, the lost rotors detected); cached in ``context``."""
+        return self._demand_cache.Eval(context)
+
+    def _calc_demand(self, context, value):
+        value.set_value(self._compute_demand(context))
+
+    def _compute_demand(self, context):
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
         failed = lost_rotors(self._health.Eval(context).tolist())
@@ -214,7 +228,7 @@ class PositionController(LeafSystem):
             _, rate, _ = self._demand(context)
         if not any(rate) or max(self._sat.Eval(context).tolist()) > 0.5:
             return np.zeros(3)
-        rate = list(rate)
+        rate = list(rate)  # a copy: the cached demand is not changed
         z = self.integral(context)
         g = self._g
         if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
@@ -233,7 +247,8 @@ class PositionController(LeafSystem):
         if self._int_index is not None:
             z = context.get_discrete_state(self._int_index).get_value()
             goal = self._goal.Eval(context)
-            if np.array_equal(goal, context.get_discrete_state(self._goal_index).get_value()):
+            g, q = goal.tolist(), context.get_discrete_state(self._goal_index).get_value().tolist()
+            if g[0] == q[0] and g[1] == q[1] and g[2] == q[2]:  # (NaN: not the same)
                 z = z + self._period * self._integral_rate(context, rate)
             else:  # a new set-point: its integral starts from zero
                 z = np.zeros(3)

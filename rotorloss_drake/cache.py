@@ -2,10 +2,14 @@
 
 The LQR designs (:func:`rotorloss_drake.control.design.design_case`), the
 FLY calibrations and library flights
-(:class:`rotorloss_drake.planning.steer.FlyLibrary`) and the swing library
+(:class:`rotorloss_drake.planning.steer.FlyLibrary`), the mission's prepared
+healthy route (:func:`rotorloss_drake.mission.route.prepare_route`: its
+planning, and its flight without failures, read only the configuration,
+the world's static field and the seed) and the swing library
 (:func:`rotorloss_drake.envelope.swing_library`) are each the result of
 closed-loop simulations or equilibrium solves that read nothing but the
-configuration.  Each is kept here, between runs, as one ``.npz`` file.
+configuration (and, for a route, its world and seed).  Each is kept here,
+between runs, as one ``.npz`` file.
 
 - **Where**: ``$ROTORLOSS_CACHE_DIR`` if set, else the user cache directory
   (``platformdirs.user_cache_dir("rotorloss_drake")``, e.g.

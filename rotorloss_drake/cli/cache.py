@@ -2,7 +2,8 @@
 
 NAME = "cache"
 HELP = ("Show (info) or empty (clear) the persistent cache of LQR designs, FLY calibrations "
-        "and library flights and swing libraries, kept between runs in the user cache "
+        "and library flights, swing libraries and prepared mission routes, kept between runs "
+        "in the user cache "
         "directory ($ROTORLOSS_CACHE_DIR overrides it).  Entries are keyed on the "
         "configuration and the code's version; a stale or corrupt one is recomputed.")
 EXAMPLE = "rotorloss cache clear"

@@ -6,11 +6,12 @@ import dataclasses as dc
 
 import numpy as np
 
-from .. import dynamics
-from ..config import Config
+from .. import cache, dynamics
+from ..config import Config, dataclass_key
 from ..envelope import planned_exposure, route_exposure, swing_library
 from ..planning.execute import execute
 from ..planning.planner import plan_case, waypoint_targets
+from ..planning.rrt import Tree
 from ..planning.symmetry import NodeState
 from ..planning.world import World
 from .report import MissionReport
@@ -138,13 +139,43 @@ class RoutePlan:
     leg_times: list = dc.field(default_factory=list)
 
 
+# What a prepared route reads of its world (not the movers, the station or
+# the sensing range: the healthy route is planned before any is known).
+_ROUTE_WORLD_FIELDS = ("bounds", "pillars", "boxes", "start", "goal", "altitude", "route",
+                       "inspection")
+# RoutePlan's fields, as kept in the persistent cache (info as a plain dict).
+_ROUTE_STATE = ("route", "tree", "info", "t", "x", "predicted", "leg_ends", "leg_times")
+
+
 def prepare_route(config: Config, world: World, seed=None) -> RoutePlan:
     """Plan the failure-aware healthy route, fly it without failures and
     compute its exposure (step 0 of the module docstring); ``seed`` defaults
-    to ``planner.rrt.seed``."""
+    to ``planner.rrt.seed``.
+
+    The result reads only the configuration, the world's static field and
+    the seed, so it is kept in the persistent cache (:mod:`rotorloss_drake.cache`,
+    kind ``route_plan``): a warm run flies the same route without planning
+    or flying it again.  The route tiers' planning has a wall-time budget
+    (``planner.route_tier_time``), so a cold run on a loaded machine may
+    plan another route; the cache keeps the first one it made."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
+    world.require_valid(config.vehicle.radius)
+    material = (dataclass_key(config), seed,
+                tuple((k, dataclass_key(getattr(world, k))) for k in _ROUTE_WORLD_FIELDS))
+
+    def compute():
+        plan = _prepare_route(config, world, seed)
+        state = {k: getattr(plan, k) for k in _ROUTE_STATE}
+        state["info"] = plan.info.to_dict()
+        return state
+    state = cache.fetch("route_plan", material, compute, types=(Tree, NodeState))
+    state = dict(state)
+    state["info"] = MissionReport(state["info"])
+    return RoutePlan(**state)
+
+
+def _prepare_route(config: Config, world: World, seed: int) -> RoutePlan:
     radius = config.vehicle.radius
-    world.require_valid(radius)
     planner, controller = config.planner, config.controller
     info = MissionReport()
     lib = swing_library(config)

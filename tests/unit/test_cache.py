@@ -301,7 +301,8 @@ def test_a_warm_mission_reads_every_entry_and_flies_the_cold_one(mission_runs):
 
 def _warm_gives_the_cold_missions_json(mission_runs):
     cold, warm = mission_runs["cold"], mission_runs["warm"]
-    assert {"design", "fly_library", "swing_library"} <= set(cold["info"]["kinds"])
+    assert {"design", "fly_library", "swing_library", "route_plan"} <= \
+        set(cold["info"]["kinds"])
     assert cold["stats"]["misses"] > 0 and cold["stats"]["hits"] == 0
     # Every design and library of the warm run was read from disk.
     assert warm["stats"]["misses"] == 0 and warm["stats"]["hits"] >= 4
@@ -318,9 +319,12 @@ def _fly_library_and_calibration_from_disk_equal_the_flown_ones(mission_runs):
     from rotorloss_drake.planning.symmetry import NodeState
     cold, warm = mission_runs["cold"]["steers"], mission_runs["warm"]["steers"]
     # One steer per (configuration, case): the route's tiers may add one
-    # for four rotors (a tier is its own configuration).
-    assert {k[1] for k in cold} == {(), (4,)} and set(cold) == set(warm)
-    for key in cold:
+    # for four rotors (a tier is its own configuration).  The warm run reads
+    # its route from disk (kind route_plan) and so plans only the damaged
+    # case: its steers are the cold run's for rotor 4 lost.
+    assert {k[1] for k in cold} == {(), (4,)}
+    assert {k[1] for k in warm} == {(4,)} and set(warm) <= set(cold)
+    for key in warm:
         a, b = cold[key], warm[key]
         assert b is not a
         assert (b.delta, b.horizon) == (a.delta, a.horizon)

@@ -187,7 +187,8 @@ LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
 # Configuration fields added after campaigns were recorded, with the YAML of
 # the default that flies as the code before them did: their line is left out
 # of the configuration's hash while it holds that default.
-LATER_CONFIG = {("planner", "mover_reversal"): "false"}
+LATER_CONFIG = {("planner", "mover_reversal"): "false",
+                ("planner", "flown_candidates_blocked"): "0"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

@@ -136,7 +136,8 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
                 cands = guard.candidates(preds, xy, t, delta, room)
                 ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
                             guard.check(preds, hold_after), planner.clearance_margin,
-                            room=room, limit=planner.flown_candidates)
+                            room=room, limit=planner.flown_candidates,
+                            extra=planner.flown_candidates_blocked)
                 target, fl = cands[ch.index].copy(), ch.leg
                 if np.hypot(*(target - xy)) > 1e-9:
                     guard.evasions += 1
@@ -164,7 +165,8 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
                     return (here, *here.preview(t + planner.flown_preview_time))
                 return fly_ahead(c[None, :], True, cur, t)
             ch = choose(cands, fly_c, guard.check(preds, hold_after),
-                        planner.clearance_margin, room=room, limit=planner.flown_candidates + 1)
+                        planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
+                        extra=planner.flown_candidates_blocked)
             t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)
             if ch.index > 0:
                 segments.append(("hold (mover)", *fl.trajectory()))

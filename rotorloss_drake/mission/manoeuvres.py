@@ -69,21 +69,34 @@ class Choice:
 
 
 def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: float,
-           room: Optional[float] = None, limit: int = 4) -> Optional[Choice]:
+           room: Optional[float] = None, limit: int = 4, extra: int = 0) -> Optional[Choice]:
     """The first of ``candidates`` (at most ``limit`` flown) whose flight
     ``fly(candidate) -> (leg, t, x)`` passes ``check(t, x) -> FlownCheck``
     with ``static_need`` [m] - and, with ``room`` [m], keeps that much from
     the pillars and walls (four rotors: the swing of a loss there).  Failing
-    the room, the first that passes without it; failing that, the one with
-    the best score (``clear`` False).  None if there are no candidates."""
+    the room, the first that passes without it; failing that, with
+    ``extra`` > 0, up to that many more candidates are flown, the first that
+    passes taken (an emergency: nothing the model ranked first is clear in
+    flight); failing that, the one with the best score (``clear`` False).
+    None if there are no candidates."""
     tried = []
-    for i, c in enumerate(list(candidates)[:max(1, int(limit))]):
+    candidates = list(candidates)
+    limit = max(1, int(limit))
+    for i, c in enumerate(candidates[:limit]):
         leg, t, x = fly(c)
         fc = check(t, x)
         s = fc.score(static_need)
         if s >= 0 and (room is None or fc.static_m >= room):
             return Choice(i, leg, fc, len(tried) + 1, True)
         tried.append((s, i, leg, fc))
+    if extra > 0 and not any(r[0] >= 0 for r in tried):
+        for i, c in enumerate(candidates[limit:limit + int(extra)], start=limit):
+            leg, t, x = fly(c)
+            fc = check(t, x)
+            s = fc.score(static_need)
+            tried.append((s, i, leg, fc))
+            if s >= 0:
+                return Choice(i, leg, fc, len(tried), True)
     if not tried:
         return None
     ok = [r for r in tried if r[0] >= 0]

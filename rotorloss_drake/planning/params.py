@@ -187,6 +187,11 @@ class PlannerParams:
     # The flight is checked mover_hold_time + mover_time_tolerance in all:
     # flown_preview_time flown, then the rest held where the flight ends.
     flown_candidates: int = 4
+    # When none of those passes (a hold or evasion with nothing clear in
+    # flight), up to this many more candidates, next in the model's order,
+    # are flown before the best of them is taken (0: none, as before;
+    # docs/planning.md, "Session 13") [-].
+    flown_candidates_blocked: int = 0
     flown_preview_time: float = 3.0
     # A held vehicle that the straight-move model finds threatened, but whose
     # flown check chose to stay, decides again after this long [s] (after
@@ -273,6 +278,8 @@ class PlannerParams:
         check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")
         check_number("planner.max_blocked_time", self.max_blocked_time, 0.0, 3600.0, unit="s")
         check_number("planner.flown_candidates", self.flown_candidates, 0, 64, integer=True)
+        check_number("planner.flown_candidates_blocked", self.flown_candidates_blocked, 0, 256,
+                     integer=True)
         check_number("planner.flown_budget", self.flown_budget, 0, 100000, integer=True)
         check_number("planner.transition_candidates", self.transition_candidates, 0, 64,
                      integer=True)

@@ -93,6 +93,13 @@ def test_choose_order():
     ch = choose(["a", "d"], fly, check, 0.05)
     assert (ch.index, ch.clear) == (1, False)  # nothing clear: the best score (-0.04 > -0.1)
     assert choose([], fly, check, 0.05) is None
+    # Nothing clear within the limit: with extra, the next ones are flown.
+    ch = choose(["a", "d", "b", "c"], fly, check, 0.05, limit=2, extra=2)
+    assert (ch.index, ch.clear, ch.flown) == (2, True, 3)
+    ch = choose(["a", "d", "a"], fly, check, 0.05, limit=2, extra=5)
+    assert (ch.index, ch.clear, ch.flown) == (1, False, 3)  # still the best score
+    ch = choose(["b", "a", "c"], fly, check, 0.05, limit=1, extra=5)
+    assert (ch.index, ch.flown) == (0, 1)  # the first was clear: no extra flight
 
 
 def test_transition_candidates_leave_out_points_inside_the_field():

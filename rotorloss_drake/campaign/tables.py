@@ -120,6 +120,35 @@ def mission_tables(rows) -> str:
     return "\n".join(parts)
 
 
+SEGMENT_EDGES_S = (0.0, 15.0, 30.0, 45.0, 60.0, float("inf"))  # failure time bins [s]
+
+
+def segment_table(rows, edges=SEGMENT_EDGES_S) -> str:
+    """Missions by where along the route the loss came (its time from the
+    start [s], the route's first stretch apart: a study that samples the
+    loss uniformly along the route dilutes it), per lost rotor set: missions
+    without contact / missions, and the strikes' case ids."""
+    sets = _sets(rows)
+    head = ["| loss at [s] | " + " | ".join(f"lost {s}" for s in sets) +
+            " | all | struck (case ids) |", "|---|" + "---:|" * (len(sets) + 1) + "---|"]
+    body = []
+    for lo, hi in zip(edges[:-1], edges[1:]):
+        sel = [r for r in rows if r.get("failure_time") is not None and lo <= r["failure_time"] < hi]
+        if not sel:
+            continue
+        cells = []
+        for s in sets + [None]:
+            sub = [r for r in sel if s is None or r["failed"] == s]
+            ok = sum(not r["strike"] and r["mission_outcome"] != "crashed" for r in sub)
+            cells.append(f"{ok}/{len(sub)}" if sub else "–")
+        bad = sorted(r["case_id"] for r in sel if r["strike"] or r["mission_outcome"] == "crashed")
+        label = f"{lo:g}–{hi:g}" if hi != float("inf") else f"{lo:g} or later"
+        body.append(f"| {label} | " + " | ".join(cells) + " | "
+                    + (", ".join(map(str, bad)) or "–") + " |")
+    return "\n".join(["**Without contact / missions, by the loss's time along the route:**", ""]
+                     + head + body)
+
+
 def health_table(rows) -> str:
     """Partial losses (``factors.health``): by the effectiveness h the failed
     rotors kept, how many recovered, how many were decided lost (the detector's
@@ -340,6 +369,9 @@ def main(argv=None):
         mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
         print(mission_tables(rows) if mission else inflight_tables(rows))
+        if mission:
+            print()
+            print(segment_table(rows))
         if mission and any(r.get("staged") for r in rows):
             print()
             print(staged_table(rows))

@@ -1,7 +1,8 @@
 """The Markdown breakdowns of docs/reliability.md, on synthetic rows."""
 
 from rotorloss_drake.campaign.results import empty_row
-from rotorloss_drake.campaign.tables import failing_table, inflight_tables, mission_tables
+from rotorloss_drake.campaign.tables import (failing_table, inflight_tables, mission_tables,
+                                             segment_table)
 
 
 def _row(i, failed, outcome, **kw):
@@ -37,6 +38,20 @@ def test_mission_tables_count_strikes_inside_the_exposure():
     assert "| default | all | 2 | 1/2 = 50.0 %" in md
     assert "| inside the route's exposure | 2 | 1 |" in md
     assert "struck a wall" in failing_table(rows, mission=True)
+
+
+def test_segment_table_counts_by_the_loss_time_and_rotor():
+    rows = [_row(0, "1", "recovered", mission_outcome="reached_goal", strike=False,
+                 failure_time=4.0),
+            _row(1, "1", "crashed", mission_outcome="crashed", strike=True, failure_time=12.0),
+            _row(2, "2", "recovered", mission_outcome="no_path", strike=False, failure_time=20.0),
+            _row(3, "2", "crashed", mission_outcome="crashed", strike=True, failure_time=70.0)]
+    md = segment_table(rows)
+    assert "| loss at [s] | lost 1 | lost 2 | all | struck (case ids) |" in md
+    assert "| 0–15 | 1/2 | – | 1/2 | 1 |" in md
+    assert "| 15–30 | – | 1/1 | 1/1 | – |" in md
+    assert "| 60 or later | – | 0/1 | 0/1 | 3 |" in md
+    assert "30–45" not in md  # no loss there: no row
 
 
 def test_the_tables_module_prints_its_usage(capsys):

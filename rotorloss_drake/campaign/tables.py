@@ -133,7 +133,8 @@ def segment_table(rows, edges=SEGMENT_EDGES_S) -> str:
             " | all | struck (case ids) |", "|---|" + "---:|" * (len(sets) + 1) + "---|"]
     body = []
     for lo, hi in zip(edges[:-1], edges[1:]):
-        sel = [r for r in rows if r.get("failure_time") is not None and lo <= r["failure_time"] < hi]
+        sel = [r for r in rows
+               if r.get("failure_time") is not None and lo <= r["failure_time"] < hi]
         if not sel:
             continue
         cells = []

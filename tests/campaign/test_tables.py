@@ -1,8 +1,12 @@
 """The Markdown breakdowns of docs/reliability.md, on synthetic rows."""
 
 from rotorloss_drake.campaign.results import empty_row
-from rotorloss_drake.campaign.tables import (failing_table, inflight_tables, mission_tables,
-                                             segment_table)
+from rotorloss_drake.campaign.tables import (
+    failing_table,
+    inflight_tables,
+    mission_tables,
+    segment_table,
+)
 
 
 def _row(i, failed, outcome, **kw):

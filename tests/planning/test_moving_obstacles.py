@@ -556,12 +556,48 @@ def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
     wall = [r["wall_s"] for r in rows]
     assert (f"median {np.median(wall):.0f} s, 90th percentile {np.percentile(wall, 90):.0f} s"
             in doc)
-    readme = (root / "README.md").read_text()
-    assert (f"on {len(rows)} ids that are not a random sample: {n['reached_goal']} reach\n"
-            f"  the goal, none strikes, {n['no_path']} end held (`no_path`), at a median "
-            f"{np.median(wall):.0f} s") in readme and n["crashed"] == 0
+    assert n["crashed"] == 0
     s9 = ResultStore.reader(studies / "moving_s9_strikes").read_rows() + \
         ResultStore.reader(studies / "moving_s9_more").read_rows()
     rev = ResultStore.reader(studies / "moving_s12_reversal").read_rows()
     for line in compare_outcomes(s9, rev).split("\n"):
         assert line in doc, line
+
+
+def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 13: the mover study, flown on": the default
+    code on the ids of moving_s12 and moving_s13 - outcome transition
+    against the guarded study, counts, mover and segment tables, every
+    mission that did not reach the goal, wall time; and the README's line."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.summary import cause
+    from rotorloss_drake.campaign.tables import compare_outcomes, mover_tables, segment_table
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    studies = root / "docs" / "studies"
+    guarded = ResultStore.reader(studies / "moving_guarded").read_rows()
+    s13 = ResultStore.reader(studies / "moving_s13").read_rows()
+    rows = ResultStore.reader(studies / "moving_s12").read_rows() + s13
+    ids = {r["case_id"] for r in rows}
+    assert len(ids) == len(rows)  # no id flown twice
+    assert compare_outcomes(guarded, rows) in doc
+    assert mover_tables(rows, flown_on_after_cap=False) in doc
+    assert segment_table(rows) in doc
+    assert segment_table([r for r in guarded if r["case_id"] in ids]) in doc
+    n = {k: sum(r["mission_outcome"] == k for r in rows)
+         for k in ("reached_goal", "crashed", "no_path")}
+    assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
+            f"struck, {n['no_path']} `no_path`**") in doc
+    for r in rows:
+        if r["mission_outcome"] != "reached_goal":
+            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
+                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in doc
+    wall = [r["wall_s"] for r in s13]
+    assert (f"{len(s13)} session-13 rows: median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in doc
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"sessions 12-13, the default code on {len(rows)} of the 200 ids: "
+            f"{n['reached_goal']} reach the goal, {n['crashed']} strike, {n['no_path']} end "
+            "held (`no_path`)") in readme

@@ -1,10 +1,12 @@
 """The ``rotorloss`` command line: one module per subcommand.
 
 Each subcommand module defines ``NAME``, ``HELP``, ``EXAMPLE``,
-``add_arguments(parser)``, ``check(args, config, outputs)`` (every argument
-checked and every output path declared, before any work),
-``run(args, config, outputs) -> dict`` (the JSON result; files written into
-the outputs' staging area) and ``format_human(result) -> str``.
+``add_arguments(parser)``, ``check(args, config, outputs) -> Resolved``
+(every argument checked and every output path declared, before any work;
+what it resolves - a world, a failure schedule, output targets - it returns,
+leaving ``args`` as parsed), ``run(args, config, outputs, resolved) -> dict``
+(the JSON result; files written into the outputs' staging area) and
+``format_human(result) -> str``.
 
 The contract (docs/input_contract.md): a bad input is one line on stderr
 and exit status 2, found before any simulation or planning starts; Ctrl-C
@@ -161,6 +163,7 @@ def main(argv=None) -> int:
     from .checks import check_numbers
     from .outputs import Outputs
     caught = []
+    resolved = None
     try:
         with Outputs() as outputs, warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("default")
@@ -171,11 +174,11 @@ def main(argv=None) -> int:
                 apply_noise(args, config)
                 if getattr(args, "detector", None):
                     config.controller.detector = args.detector
-            mod.check(args, config, outputs)  # every input, before any work
+            resolved = mod.check(args, config, outputs)  # every input, before any work
             from .. import cache
             with cache.disabled() if getattr(args, "no_cache", False) else \
                     contextlib.nullcontext():
-                result = mod.run(args, config, outputs)
+                result = mod.run(args, config, outputs, resolved)
             text = to_json(result) if args.json else mod.format_human(result)
             with _sigint_deferred():
                 outputs.commit()
@@ -195,7 +198,7 @@ def main(argv=None) -> int:
     for w in {str(w.message): w for w in caught}.values():  # after success only
         print(f"{prefix}: warning: {one_line(w.message, 300)}", file=sys.stderr)
     from .viz import hold_server
-    hold_server(args)
+    hold_server(resolved)
     return 0
 
 

@@ -15,10 +15,11 @@ def add_arguments(p):
 
 
 def check(args, config, outputs):
-    pass
+    from .checks import Resolved
+    return Resolved()  # nothing to resolve
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from .. import cache
     if args.action == "clear":
         before = cache.clear()

@@ -79,6 +79,8 @@ def check(args, config, outputs):
     from ..campaign.results import MANIFEST, check_compatible, read_manifest, versions
     from ..yamlio import one_line
     del config  # the campaign's configuration: the spec's config file or --config
+    from .checks import Resolved
+    r = Resolved(plot_target=None, campaign=None)
     viz = _viz_given(args)
     if args.report is not None:
         for opt, v in (("SPEC.yaml", args.spec), ("--out", args.out), ("--case", args.case),
@@ -89,11 +91,11 @@ def check(args, config, outputs):
                                  "apply")
         read_manifest(args.report)  # a one-line error if DIR holds no campaign
         if args.plot:
-            args.plot_target = outputs.directory("--plot", os.path.join(args.report, "figures"))
-        return
+            r.plot_target = outputs.directory("--plot", os.path.join(args.report, "figures"))
+        return r
     if args.spec is None:
         raise ValueError("give the campaign spec (SPEC.yaml), or --report DIR")
-    args.campaign = camp = load_campaign(args.spec, args.config)
+    r.campaign = camp = load_campaign(args.spec, args.config)
     if args.noise is not None or args.noise_seed is not None or args.detector:
         # --noise, --noise-seed and --detector change the campaign's own
         # configuration (and so its hash: another results directory).
@@ -118,8 +120,8 @@ def check(args, config, outputs):
         if args.out is not None and os.path.exists(os.path.join(args.out, MANIFEST)):
             check_compatible(args.out, camp)  # its stored row is then comparable
         from .viz import check_viz_arguments
-        check_viz_arguments(args, outputs)
-        return
+        check_viz_arguments(args, outputs, r)
+        return r
     if viz:
         raise ValueError(f"{viz} replays one case: give --case ID")
     if args.out is None:
@@ -132,10 +134,11 @@ def check(args, config, outputs):
         warnings.warn(f"--out {one_line(args.out, 160)} was last run with {m['versions']}, "
                       f"now {versions()}: the rows may mix versions", stacklevel=2)
     if args.plot:
-        args.plot_target = outputs.directory("--plot", os.path.join(args.out, "figures"))
+        r.plot_target = outputs.directory("--plot", os.path.join(args.out, "figures"))
+    return r
 
 
-def _report(args, outputs) -> dict:
+def _report(args, resolved, outputs) -> dict:
     from ..campaign.report import write_report
     from ..campaign.results import ResultStore
     from ..campaign.summary import summarise
@@ -144,22 +147,22 @@ def _report(args, outputs) -> dict:
     rows = store.read_rows()
     s = summarise(rows, spec["cases"], store.out, None, spec["mission"])
     if args.plot:
-        s["files"] = _plot(args, outputs, rows, spec["mission"], write_report)
+        s["files"] = _plot(resolved, outputs, rows, spec["mission"], write_report)
     return s
 
 
-def _plot(args, outputs, rows, mission, write_report) -> list:
-    t = args.plot_target
+def _plot(resolved, outputs, rows, mission, write_report) -> list:
+    t = resolved.plot_target
     files = write_report([r for r in rows], outputs.stage(t), mission)
     return [t.final_of(f) for f in files]
 
 
-def _one_case(args, outputs) -> dict:
+def _one_case(args, resolved, outputs) -> dict:
     import time
 
     from ..campaign.cases import error_row, fly_case, make_task
     from ..campaign.results import COLUMN_NAMES, LATER_COLUMNS, TIMING_COLUMNS, ResultStore
-    task = make_task(args.campaign, args.case)
+    task = make_task(resolved.campaign, args.case)
     t0 = time.perf_counter()
     flight = None
     try:
@@ -181,23 +184,24 @@ def _one_case(args, outputs) -> dict:
     if wanted(args):
         if flight is None:
             raise ValueError(f"case {args.case} raised ({row['error']}): no flight to replay")
-        out.update(show(args, outputs, flight.t, flight.x, flight.failures, flight.vehicle,
+        out.update(show(args, resolved, outputs, flight.t, flight.x, flight.failures,
+                        flight.vehicle,
                         flight.world, flight.path))
     return out
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     if args.report is not None:
-        return _report(args, outputs)
+        return _report(args, resolved, outputs)
     if args.case is not None:
-        return _one_case(args, outputs)
+        return _one_case(args, resolved, outputs)
     from ..campaign.executors import open_backend
     from ..campaign.report import write_report
     from ..campaign.results import ResultStore
     from ..campaign.runner import CampaignStopped, pending_ids, run_campaign
     from ..campaign.summary import summarise
     from .progress import progress_bar
-    camp = args.campaign
+    camp = resolved.campaign
     prefix = f"rotorloss {NAME}"
     # Nothing to fly (a finished campaign rerun): no workers are started.
     idle = os.path.exists(os.path.join(args.out, "campaign.json")) and not pending_ids(
@@ -232,7 +236,8 @@ def run(args, config, outputs):
     s = summarise(rows, camp.spec.cases, args.out, stats.as_dict() if stats else None,
                   camp.spec.mission)
     if args.plot:
-        s["files"] = _plot(args, outputs, [r for r in rows if r["case_id"] < camp.spec.cases],
+        s["files"] = _plot(resolved, outputs,
+                           [r for r in rows if r["case_id"] < camp.spec.cases],
                            camp.spec.mission, write_report)
     return s
 

@@ -4,6 +4,7 @@ they are parsed, so that a bad value is an argparse error naming its option
 
 import argparse
 import math
+import types
 
 from ..failure_cases import FailureCase
 from ..yamlio import range_text, short
@@ -16,6 +17,12 @@ MAX_COORDINATE = 1000.0  # |x|, |y|, z of a --start/--goal of `simulate` [m]
 MAX_SEED = 2**32 - 1
 MAX_RATE = 100.0  # Meshcat playback rate [-]
 MAX_WAIT = 3600.0  # wait for a browser [s]
+
+
+class Resolved(types.SimpleNamespace):
+    """What a subcommand's ``check`` resolved from its arguments - a loaded
+    world, a failure schedule, output targets, a started Meshcat server - for
+    its ``run`` to use.  The parsed arguments stay as the user gave them."""
 
 
 class Number:

@@ -14,12 +14,13 @@ def add_arguments(p):
 
 def check(args, config, outputs):
     from ..diagrams import DIAGRAMS_DIR
-    args.out_target = outputs.directory("--out", args.out or DIAGRAMS_DIR)
+    from .checks import Resolved
+    return Resolved(out_target=outputs.directory("--out", args.out or DIAGRAMS_DIR))
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..diagrams import write_diagrams
-    t = args.out_target
+    t = resolved.out_target
     return {"files": [t.final_of(f) for f in write_diagrams(outputs.stage(t), config)]}
 
 

@@ -25,7 +25,9 @@ def add_arguments(p):
 
 
 def check(args, config, outputs):
-    case = args.case = rotor_case("--failed", args.failed, allow_none=False)
+    from .checks import Resolved
+    r = Resolved(plot_target=None)
+    case = r.case = rotor_case("--failed", args.failed, allow_none=False)
     if args.sweep and not case.needs_lambda:
         raise ValueError(f"--sweep needs one lost rotor or two adjacent lost rotors; "
                          f"rotors {case.label()} lost have no free speed ratio")
@@ -35,10 +37,11 @@ def check(args, config, outputs):
     if args.plot is not None:
         if not args.sweep:
             raise ValueError("--plot needs --sweep (it writes the sweep's Figs. 9-11)")
-        args.plot_target = outputs.directory("--plot", args.plot)
+        r.plot_target = outputs.directory("--plot", args.plot)
+    return r
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..controllability import reduced_linearization
     from ..equilibrium import (
         DEFAULT_LAMBDAS,
@@ -47,7 +50,7 @@ def run(args, config, outputs):
         sweep_lambda,
     )
     vp = config.vehicle
-    case = args.case
+    case = resolved.case
     sweep = None
     if args.sweep:
         from .progress import progress_bar
@@ -71,7 +74,7 @@ def run(args, config, outputs):
         out["lambda_min"] = eq.lam
         if args.plot:
             from ..plotting.equilibrium_figures import plot_lambda_sweep
-            t = args.plot_target
+            t = resolved.plot_target
             files = plot_lambda_sweep(sweep, eq.lam, outputs.stage(t), case.failed)
             out["files"] = [t.final_of(f) for f in files]
     return out

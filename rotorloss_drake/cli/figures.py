@@ -16,16 +16,17 @@ def add_arguments(p):
 
 
 def check(args, config, outputs):
-    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
-    args.out_target = outputs.directory("--out", args.out)
+    from .checks import Resolved
+    return Resolved(seed=config.planner.rrt.seed if args.seed is None else args.seed,
+                    out_target=outputs.directory("--out", args.out))
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..studies.paper_figures import generate_all
     from .progress import progress_bar
-    t = args.out_target
+    t = resolved.out_target
     with progress_bar("figures", 14, args.quiet) as bar:
-        files = generate_all(outputs.stage(t), config, args.seed, progress=bar)
+        files = generate_all(outputs.stage(t), config, resolved.seed, progress=bar)
     return {"files": [t.final_of(f) for f in files]}
 
 

@@ -69,22 +69,26 @@ def _failures(args):
 
 def check(args, config, outputs):
     from ..planning.world import load_world
+    from .checks import Resolved
     from .viz import check_host, start_meshcat
-    args.world_data = load_world(args.world, config.vehicle.radius)
-    args.failures = _failures(args)
+    r = Resolved()
+    r.world = load_world(args.world, config.vehicle.radius)
+    r.failures = _failures(args)
     check_host(args.host)
     if args.port is not None and 0 < args.port < MIN_PORT:
         raise ValueError(f"--port {args.port}: must be 0 (any free port) or {MIN_PORT}-"
                          f"{MAX_PORT} (Meshcat does not use privileged ports)")
-    if args.html is not None:
-        args.html_target = outputs.file("--html", args.html)
-    args.live_meshcat = start_meshcat(args.host, args.port, purpose="fly")
+    r.html_target = outputs.file("--html", args.html) if args.html is not None else None
+    # The live view's own server (closed with the session, not held after it).
+    r.live_meshcat = start_meshcat(args.host, args.port, purpose="fly")
+    return r
 
-def run(args, config, outputs):
+
+def run(args, config, outputs, resolved):
     from ..visualization.live import LiveSession
     from ..visualization.replay import wait_for_connection
-    meshcat = args.live_meshcat
-    session = LiveSession(config, args.world_data, meshcat, failures=args.failures,
+    meshcat = resolved.live_meshcat
+    session = LiveSession(config, resolved.world, meshcat, failures=resolved.failures,
                           record=args.html is not None)
     try:
         session.show()
@@ -95,10 +99,11 @@ def run(args, config, outputs):
         session.close()
     out = res.to_dict()
     out["meshcat_url"] = meshcat.web_url()
-    out["scripted_failures"] = [{"rotors": f.rotors, "time": f.time} for f in args.failures]
+    out["scripted_failures"] = [{"rotors": f.rotors, "time": f.time}
+                                for f in resolved.failures]
     if args.html:
-        session.write_html(outputs.stage(args.html_target))
-        out["html"] = args.html_target.final
+        session.write_html(outputs.stage(resolved.html_target))
+        out["html"] = resolved.html_target.final
     return out
 
 

@@ -80,29 +80,33 @@ def failures_from_args(failed, times):
 
 def check(args, config, outputs):
     from ..planning.world import load_world
-    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
-    args.failures = failures_from_args(args.failed, args.failure_time)
-    world = args.world_data = load_world(args.world, config.vehicle.radius, args.route)
+    from .checks import Resolved
+    r = Resolved()
+    r.seed = config.planner.rrt.seed if args.seed is None else args.seed
+    r.failures = failures_from_args(args.failed, args.failure_time)
+    world = r.world = load_world(args.world, config.vehicle.radius, args.route)
     from ..mission.on_loss import resolve_on_loss
     try:
-        args.on_loss = resolve_on_loss(world, args.on_loss)
+        r.on_loss = resolve_on_loss(world, args.on_loss)
     except ValueError as e:
         raise ValueError(f"--on-loss {args.on_loss}: {e}") from None
-    if args.plot is not None:
-        args.plot_target = outputs.file("--plot", args.plot, image=True)
-        args.plot = args.plot_target.final  # with .png added to a name without suffix
+    # (a --plot name without a suffix gets .png: plot_target.final is the name written)
+    r.plot_target = outputs.file("--plot", args.plot, image=True) if args.plot is not None \
+        else None
     from .viz import check_viz_arguments
-    check_viz_arguments(args, outputs)
+    check_viz_arguments(args, outputs, r)
+    return r
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     import numpy as np
 
     from ..mission import run_mission
-    world, failures = args.world_data, args.failures
+    world, failures = resolved.world, resolved.failures
     from .progress import progress_bar
     with progress_bar("replanning", config.planner.rrt.max_iterations, args.quiet) as bar:
-        r = run_mission(config, world, failures, args.seed, progress=bar, on_loss=args.on_loss)
+        r = run_mission(config, world, failures, resolved.seed, progress=bar,
+                        on_loss=resolved.on_loss)
     flight = r.flight()
     out = {
         "success": r.success,
@@ -122,7 +126,7 @@ def run(args, config, outputs):
                   **({"boxes": world.boxes} if world.boxes else {}),
                   **({"inspection": world.inspection} if world.inspection else {}),
                   **({"station": world.station} if world.station else {})},
-        "seed": args.seed,
+        "seed": resolved.seed,
     }
     out.update({k: v for k, v in r.info.items()})
     if out["min_clearance_m"] is None and not world.pillars and not world.boxes:
@@ -132,9 +136,9 @@ def run(args, config, outputs):
         from ..mission.segments import join_segments
         t, x = join_segments(r.segments)
         path = r.info.get("replan_path")
-        out.update(show(args, outputs, t, x, failures, config.vehicle, world,
+        out.update(show(args, resolved, outputs, t, x, failures, config.vehicle, world,
                         path if path else None, None, r.info.get("delta_m")))
-    if args.plot:
+    if resolved.plot_target is not None:
         from ..plotting.planning_figures import plot_mission
         colours = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:olive"]
         order = list(dict.fromkeys(label for label, _, _ in r.segments))  # one colour a label
@@ -142,11 +146,11 @@ def run(args, config, outputs):
                 for label, t, x in r.segments]
         where = {"station": "the station", "goal": "the goal", "continue": "the route's end",
                  "land": "a landing spot"}[r.info.get("on_loss", "goal")]
-        plot_mission(world, segs, outputs.stage(args.plot_target),
+        plot_mission(world, segs, outputs.stage(resolved.plot_target),
                      f"Mission: rotors {','.join(map(str, r.lost))} lost at "
                      f"{r.failure_time:g} s -> {r.outcome} (on loss: {where})",
                      route=r.info.get("route"))
-        out["files"] = [args.plot]
+        out["files"] = [resolved.plot_target.final]
     return out
 
 

@@ -19,12 +19,13 @@ def add_arguments(p):
 
 
 def check(args, config, outputs):
-    args.out_target = outputs.directory("--out", args.out)
+    from .checks import Resolved
+    return Resolved(out_target=outputs.directory("--out", args.out))
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..openloop import simulate_case, summarize, write_csv
-    t = args.out_target
+    t = resolved.out_target
     out = Path(outputs.stage(t))
     result = simulate_case(args.case, config)
     from ..plotting.openloop_figures import write_case_figures  # matplotlib only when needed

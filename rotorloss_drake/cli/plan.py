@@ -52,32 +52,36 @@ def failed_from_arg(text):
 
 def check(args, config, outputs):
     from ..planning.world import load_world
-    args.seed = config.planner.rrt.seed if args.seed is None else args.seed
-    args.failed_set = failed_from_arg(args.failed)
+    from .checks import Resolved
+    r = Resolved()
+    r.seed = config.planner.rrt.seed if args.seed is None else args.seed
+    r.failed = failed_from_arg(args.failed)
     radius = config.vehicle.radius
-    world = args.world_data = load_world(args.world, radius)
+    world = r.world = load_world(args.world, radius)
     for name in ("start", "goal"):
         if getattr(args, name) is not None:
             world.check_point(getattr(args, name), radius, f"--{name}")
-    if args.plot is not None:
-        args.plot_target = outputs.file("--plot", args.plot, image=True)
-        args.plot = args.plot_target.final  # with .png added to a name without suffix
+    # (a --plot name without a suffix gets .png: plot_target.final is the name written)
+    r.plot_target = outputs.file("--plot", args.plot, image=True) if args.plot is not None \
+        else None
     from .viz import check_viz_arguments
-    check_viz_arguments(args, outputs)
+    check_viz_arguments(args, outputs, r)
+    return r
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..failure import RotorFailure
     from ..planning.planner import plan_case
-    world = args.world_data
-    failed = args.failed_set
+    world = resolved.world
+    failed = resolved.failed
     if args.rrt_star:
         config.planner.rrt.rrt_star = True
     from .progress import progress_bar
     with progress_bar("planning", config.planner.rrt.max_iterations, args.quiet) as bar:
-        case_plan = plan_case(config, world, failed, args.start, args.goal, args.seed, progress=bar)
+        case_plan = plan_case(config, world, failed, args.start, args.goal, resolved.seed,
+                              progress=bar)
     out = case_plan.to_dict(config.vehicle.radius)
-    out["seed"] = args.seed
+    out["seed"] = resolved.seed
     out["rrt_star"] = bool(config.planner.rrt.rrt_star)
     from .viz import show, wanted
     if wanted(args) and case_plan.result.success:
@@ -92,19 +96,19 @@ def run(args, config, outputs):
         out["executed"] = {"reached_goal": ex.reached_goal, "collision_free": ex.collision_free,
                            "min_clearance_m": ex.min_clearance_m, "duration_s": float(ex.t[-1])}
         health = [RotorFailure(list(failed), 0.0)] if failed else None
-        out.update(show(args, outputs, ex.t, ex.x, health, config.vehicle, world,
+        out.update(show(args, resolved, outputs, ex.t, ex.x, health, config.vehicle, world,
                         case_plan.result.waypoints,
                         case_plan.result.tree.edges[:case_plan.result.tree.n],
                         case_plan.steer.delta))
-    if args.plot:
+    if resolved.plot_target is not None:
         from ..plotting.planning_figures import plot_plan
         label = ",".join(map(str, failed)) or "none"
         fig = {(4,): "Fig. 20", (2, 4): "Fig. 21"}.get(failed, "RRT_FLY")
         plot_plan(world, case_plan.result.tree, case_plan.result.path,
-                  outputs.stage(args.plot_target),
+                  outputs.stage(resolved.plot_target),
                   f"{fig}: rotors lost {label}; {case_plan.result.tree.n} nodes, "
                   f"delta = {case_plan.steer.delta:.2f} m")
-        out["files"] = [args.plot]
+        out["files"] = [resolved.plot_target.final]
     return out
 
 

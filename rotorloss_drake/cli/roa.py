@@ -38,33 +38,35 @@ def add_arguments(p):
 def check(args, config, outputs):
     from ..failure_cases import FailureCase
     from ..roa import available_solvers
-    from .checks import rotor_case
+    from .checks import Resolved, rotor_case
+    r = Resolved(plot_target=None)
     text = args.failed.strip()
-    args.case = FailureCase(()) if text.lower() in ("", "none") else rotor_case("--failed", text)
-    if args.case.kind == "two_adjacent":
+    r.case = FailureCase(()) if text.lower() in ("", "none") else rotor_case("--failed", text)
+    if r.case.kind == "two_adjacent":
         from ..failure_cases import adjacent_refusal
         raise ValueError(f"--failed {args.failed}: "
-                         f"{adjacent_refusal(args.case, 'the certificate (not built yet)')}")
+                         f"{adjacent_refusal(r.case, 'the certificate (not built yet)')}")
     if args.solver not in available_solvers():
         raise ValueError(f"--solver {args.solver}: not available in this pydrake (available: "
                          f"{', '.join(available_solvers()) or 'none'})")
     if args.plot is not None:
-        args.plot_target = outputs.directory("--plot", args.plot)
+        r.plot_target = outputs.directory("--plot", args.plot)
+    return r
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     import os
 
     from ..roa import certify, slice_data
     from .progress import progress_bar
     with progress_bar("flights", args.samples, args.quiet) as bar:
-        r = certify(args.case, config, solver=args.solver, order=args.order,
+        r = certify(resolved.case, config, solver=args.solver, order=args.order,
                     samples=args.samples, seed=args.seed, simulated=args.simulated,
                     progress=bar)
     out = r.to_dict()
     if args.plot:
         from ..plotting.roa_figures import plot_roa_slices
-        t = args.plot_target
+        t = resolved.plot_target
         name = "roa_" + ("none" if not r.failed else "_".join(map(str, r.failed))) + ".png"
         path = plot_roa_slices([slice_data(r, config)], os.path.join(outputs.stage(t), name))
         out["files"] = [t.final_of(path)]

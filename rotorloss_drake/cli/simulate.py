@@ -44,7 +44,9 @@ def add_arguments(p):
 def check(args, config, outputs):
     from ..failure import RotorFailure
     from ..failure_cases import FailureCase
-    case = args.case = rotor_case("--failed", args.failed) if args.failed.strip() \
+    from .checks import Resolved
+    r = Resolved()
+    case = r.case = rotor_case("--failed", args.failed) if args.failed.strip() \
         else FailureCase(())
     for name, v in (("--start", args.start), ("--goal", args.goal or args.start)):
         if not v[2] > 0:
@@ -55,35 +57,35 @@ def check(args, config, outputs):
                          "no failure)")
     if args.health > 0 and not case.failed:
         raise ValueError("--health needs --failed (which rotors lose effectiveness)")
-    if args.failure_time is None and args.health > 0:
-        args.failure_time = 0.0  # weak from the start: flown from the four-rotor hover
-    if args.failure_time is not None:
+    failure_time = args.failure_time
+    if failure_time is None and args.health > 0:
+        failure_time = 0.0  # weak from the start: flown from the four-rotor hover
+    if failure_time is not None:
         if not case.failed:
             raise ValueError("--failure-time needs --failed (which rotors fail)")
-        if not 0 <= args.failure_time < args.duration:
-            raise ValueError(f"--failure-time {args.failure_time:g}: must be in [0, duration = "
+        if not 0 <= failure_time < args.duration:
+            raise ValueError(f"--failure-time {failure_time:g}: must be in [0, duration = "
                              f"{args.duration:g}) s")
-        args.failures, args.initial = [RotorFailure(list(case.failed), args.failure_time,
-                                                    args.health)], ()
+        r.failures, r.initial = [RotorFailure(list(case.failed), failure_time, args.health)], ()
     else:
-        args.failures, args.initial = [], case.failed
-    if args.plot is not None:
-        args.plot_target = outputs.directory("--plot", args.plot)
+        r.failures, r.initial = [], case.failed
+    r.plot_target = outputs.directory("--plot", args.plot) if args.plot is not None else None
     from .viz import check_viz_arguments
-    check_viz_arguments(args, outputs)
+    check_viz_arguments(args, outputs, r)
+    return r
 
 
-def run(args, config, outputs):
+def run(args, config, outputs, resolved):
     from ..failure import RotorFailure
     from ..simulate import simulate_flight
-    case, failures, initial = args.case, args.failures, args.initial
+    case, failures, initial = resolved.case, resolved.failures, resolved.initial
     goal = args.goal or args.start
     live = None
     if args.meshcat:
         # Fly with the visualiser in the loop, paced at --rate: the browser
         # shows the simulation as it runs.
         from ..visualization import wait_for_connection
-        live = args.meshcat_server
+        live = resolved.meshcat_server
         wait_for_connection(live, args.wait)
     res = simulate_flight(config, goal=goal, start=args.start, failures=failures,
                           initial_failed=initial, duration=args.duration, meshcat=live,
@@ -102,7 +104,7 @@ def run(args, config, outputs):
         if not flown_live:
             print(f"rotorloss: the simulation ran at x{achieved:.2f} of real time, below the "
                   f"asked x{args.rate:g}: replaying the computed flight", file=sys.stderr)
-    out.update(show(args, outputs, res.t, res.x, health, config.vehicle,
+    out.update(show(args, resolved, outputs, res.t, res.x, health, config.vehicle,
                     flown_live=flown_live))
     if args.plot:
         from ..control.design import design_case
@@ -111,7 +113,7 @@ def run(args, config, outputs):
         # Paper figure names only for the paper's scenarios (a start at the
         # relaxed hover); an in-flight failure gets plain names.
         prefix = ("", "", "") if failures else None
-        t = args.plot_target
+        t = resolved.plot_target
         files = plot_flight(res, outputs.stage(t), n_bar=d.final.n_bar, prefix=prefix)
         out["files"] = [t.final_of(f) for f in files]
     return out

@@ -70,20 +70,20 @@ def start_meshcat(host=None, port=None, purpose: str = "watch"):
     return meshcat
 
 
-def check_viz_arguments(args, outputs) -> None:
+def check_viz_arguments(args, outputs, resolved) -> None:
     """Check --host and --html before any work; with --meshcat, start the
     server now (a bad --host is then an error before any work) and print its
-    URL (and the warning for a non-loopback --host) on stderr."""
+    URL (and the warning for a non-loopback --host) on stderr.  Sets
+    ``resolved.html_target`` and ``resolved.meshcat_server``."""
     host = getattr(args, "host", None)
     if host is not None and not args.meshcat:
         raise ValueError(f"--host {host[:80]}: only used with --meshcat")
     check_host(host)
-    if args.html is not None:
-        args.html_target = outputs.file("--html", args.html)
-    args.meshcat_server = start_meshcat(host) if args.meshcat else None
+    resolved.html_target = outputs.file("--html", args.html) if args.html is not None else None
+    resolved.meshcat_server = start_meshcat(host) if args.meshcat else None
 
 
-def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,
+def show(args, resolved, outputs, t, x, health=None, vehicle=None, world=None, path=None,
          tree_edges=None, delta=None, flown_live: bool = False) -> dict:
     """Replay a computed flight in Meshcat (live) and/or write the HTML replay
     (staged; committed with the command's other outputs).  ``flown_live``:
@@ -97,13 +97,13 @@ def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,
     from ..visualization import draw_tree, replay_flight, wait_for_connection, write_replay
     out = {}
     if args.meshcat:
-        out["meshcat_url"] = args.meshcat_server.web_url()
+        out["meshcat_url"] = resolved.meshcat_server.web_url()
     if flown_live:
         if not args.html:
             return out
         meshcat = create_meshcat("localhost", 0)
     else:
-        meshcat = args.meshcat_server if args.meshcat else create_meshcat("localhost", 0)
+        meshcat = resolved.meshcat_server if args.meshcat else create_meshcat("localhost", 0)
         if args.meshcat:
             # plan and mission fly many trial flights before the one they
             # report; simulate falls back here when it could not keep pace.
@@ -114,16 +114,17 @@ def show(args, outputs, t, x, health=None, vehicle=None, world=None, path=None,
     replay_flight(meshcat, t, x, health, vehicle, world=world, path=path, rate=args.rate,
                   realtime=bool(args.meshcat) and not flown_live, delta=delta)
     if args.html:
-        write_replay(meshcat, outputs.stage(args.html_target))
-        out["html"] = args.html_target.final
+        write_replay(meshcat, outputs.stage(resolved.html_target))
+        out["html"] = resolved.html_target.final
     return out
 
 
-def hold_server(args) -> None:
-    """After the outputs are written: with a live Meshcat and a terminal,
-    keep the server up until Enter (or Ctrl-C).  The prompt goes to stderr,
-    so that --json output on stdout stays one JSON object."""
-    if getattr(args, "meshcat_server", None) is None or not sys.stdin.isatty():
+def hold_server(resolved) -> None:
+    """After the outputs are written: with a live Meshcat (``resolved``, the
+    command's check result) and a terminal, keep the server up until Enter
+    (or Ctrl-C).  The prompt goes to stderr, so that --json output on stdout
+    stays one JSON object."""
+    if getattr(resolved, "meshcat_server", None) is None or not sys.stdin.isatty():
         return
     print("Press Enter to stop the Meshcat server ", end="", file=sys.stderr, flush=True)
     try:

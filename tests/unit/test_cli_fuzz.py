@@ -431,8 +431,10 @@ def test_meshcat_listens_on_loopback_only_by_default(monkeypatch):
 
     class NoOutputs:
         pass
-    viz.check_viz_arguments(args, NoOutputs())
-    assert hosts == ["localhost"]
+    from rotorloss_drake.cli.checks import Resolved
+    r = Resolved()
+    viz.check_viz_arguments(args, NoOutputs(), r)
+    assert hosts == ["localhost"] and r.meshcat_server is meshcat and r.html_target is None
 
 
 def test_host_prints_one_warning(monkeypatch, capsys):
@@ -445,12 +447,13 @@ def test_host_prints_one_warning(monkeypatch, capsys):
         def web_url(self):
             return "http://0.0.0.0:7123"
     monkeypatch.setattr(viz, "create_meshcat", lambda host="localhost", port=None: FakeMeshcat())
+    from rotorloss_drake.cli.checks import Resolved
     args = build_parser().parse_args(["simulate", "--meshcat", "--host", "0.0.0.0"])
-    viz.check_viz_arguments(args, None)
+    viz.check_viz_arguments(args, None, Resolved())
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 2 and "warning" in err[0] and "no authentication" in err[0]
     args = build_parser().parse_args(["simulate", "--meshcat"])
-    viz.check_viz_arguments(args, None)
+    viz.check_viz_arguments(args, None, Resolved())
     assert "warning" not in capsys.readouterr().err
 
 

@@ -594,6 +594,12 @@ def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
         if r["mission_outcome"] != "reached_goal":
             assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
                     f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in doc
+    for r in rows:
+        if r["strike"]:
+            struck = r["strike_with"].replace("moving_obstacle", "mover")
+            assert (f"| {r['case_id']} | {r['failed']} | {struck} | {r['strike_time_s']:.2f} | "
+                    f"{r['failure_time']:.2f} | "
+                    f"{r['strike_time_s'] - r['failure_time']:.2f} | ") in doc
     wall = [r["wall_s"] for r in s13]
     assert (f"{len(s13)} session-13 rows: median {np.median(wall):.0f} s, 90th percentile "
             f"{np.percentile(wall, 90):.0f} s") in doc

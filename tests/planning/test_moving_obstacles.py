@@ -607,3 +607,32 @@ def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
     assert (f"sessions 12-13, the default code on {len(rows)} of the 200 ids: "
             f"{n['reached_goal']} reach the goal, {n['crashed']} strike, {n['no_path']} end "
             "held (`no_path`)") in readme
+
+
+def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 13: fields and mover patterns not used for
+    tuning": counts, tables, every mission that did not reach the goal and
+    the wall time, from the rows under docs/studies/moving_fresh."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.summary import cause
+    from rotorloss_drake.campaign.tables import mover_tables, segment_table
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    store = ResultStore.reader(root / "docs" / "studies" / "moving_fresh")
+    assert store.manifest["spec"]["seed"] == 20261222
+    rows = store.read_rows()
+    n = {k: sum(r["mission_outcome"] == k for r in rows)
+         for k in ("reached_goal", "crashed", "no_path")}
+    assert (f"**{len(rows)} fresh missions: {n['reached_goal']} reached the goal, "
+            f"{n['crashed']} struck, {n['no_path']} `no_path`**") in doc
+    assert mover_tables(rows, flown_on_after_cap=False) in doc
+    assert segment_table(rows) in doc
+    for r in rows:
+        if r["mission_outcome"] != "reached_goal":
+            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
+                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in doc
+    wall = [r["wall_s"] for r in rows]
+    assert (f"median {np.median(wall):.0f} s, 90th percentile {np.percentile(wall, 90):.0f} s "
+            f"per mission ({len(rows)} fresh rows)") in doc

@@ -314,3 +314,28 @@ class ResultStore:
 
 def _now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def union_rows(dirs):
+    """The rows of several results directories of one spec (equal spec
+    hashes; configurations may differ, e.g. a campaign resumed at a later
+    commit into a new directory), as one list; a case id in two of them is
+    an error.  Returns (rows, first store, one line naming the sources)."""
+    stores = [ResultStore.reader(d) for d in dirs]
+    hashes = {s.manifest.get("spec_hash") for s in stores}
+    if len(hashes) != 1:
+        raise ValueError(f"the directories hold different specs ({len(hashes)} "
+                         f"spec hashes); only parts of one campaign can be joined")
+    rows, seen = [], {}
+    for d, store in zip(dirs, stores):
+        for r in store.read_rows():
+            if r["case_id"] in seen:
+                raise ValueError(f"case {r['case_id']} is in both {seen[r['case_id']]} "
+                                 f"and {d}")
+            seen[r["case_id"]] = d
+            rows.append(r)
+    rows.sort(key=lambda r: r["case_id"])
+    configs = sorted({s.manifest.get("config_hash", "?")[:12] for s in stores})
+    line = (f"<!-- rotorloss_drake.campaign.tables --union {' '.join(dirs)}: {len(rows)} rows, "
+            f"configuration hashes {', '.join(configs)} -->")
+    return rows, stores[0], line

@@ -10,7 +10,7 @@ Run ``python -m rotorloss_drake.campaign.tables DIR [DIR ...]``.
 import sys
 
 from ..config import Config
-from .results import ResultStore
+from .results import ResultStore, union_rows
 from .stats import rate_with_interval as _pct
 from .summary import cause
 
@@ -348,8 +348,38 @@ def guarded(store) -> bool:
 
 USAGE = ("usage: python -m rotorloss_drake.campaign.tables DIR [DIR ...]\n"
          "       python -m rotorloss_drake.campaign.tables --compare OLD_DIR NEW_DIR\n"
+         "       python -m rotorloss_drake.campaign.tables --union DIR DIR [DIR ...]\n"
          "Prints the Markdown tables of campaign results directories, or the outcome\n"
-         "transition between two runs on the same case ids.")
+         "transition between two runs on the same case ids, or (--union) the tables\n"
+         "of one campaign flown into several directories, as one.")
+
+
+def _print_tables(rows, store):
+    mission = bool(store.manifest.get("spec", {}).get("mission"))
+    print(mission_tables(rows) if mission else inflight_tables(rows))
+    if mission:
+        print()
+        print(segment_table(rows))
+    if mission and any(r.get("staged") for r in rows):
+        print()
+        print(staged_table(rows))
+    if mission and predictor_line(rows):
+        print()
+        print(predictor_line(rows))
+    if mission and any(r.get("on_loss") for r in rows):
+        print()
+        print(on_loss_table(rows))
+    if mission and any(r.get("movers") for r in rows):
+        print()
+        print(mover_tables(rows, flown_on_after_cap=not guarded(store)))
+    if not mission and any((r.get("health") or 0.0) > 0.0 for r in rows):
+        print()
+        print(health_table(rows))
+    if not mission:
+        print()
+        print(cause_groups(rows))
+    print()
+    print(failing_table(rows, mission))
 
 
 def main(argv=None):
@@ -364,36 +394,22 @@ def main(argv=None):
         print(compare_outcomes(ResultStore.reader(argv[1]).read_rows(),
                                ResultStore.reader(argv[2]).read_rows()))
         return
+    if argv[:1] == ["--union"]:
+        if len(argv) < 3:
+            raise SystemExit("usage: python -m rotorloss_drake.campaign.tables "
+                             "--union DIR DIR [DIR ...]")
+        try:
+            rows, store, line = union_rows(argv[1:])
+        except ValueError as e:
+            raise SystemExit(f"--union: {e}")
+        print(line)
+        _print_tables(rows, store)
+        return
     for d in argv:
         store = ResultStore.reader(d)
         rows = store.read_rows()
-        mission = bool(store.manifest.get("spec", {}).get("mission"))
         print(f"<!-- rotorloss_drake.campaign.tables {d}: {len(rows)} rows -->")
-        print(mission_tables(rows) if mission else inflight_tables(rows))
-        if mission:
-            print()
-            print(segment_table(rows))
-        if mission and any(r.get("staged") for r in rows):
-            print()
-            print(staged_table(rows))
-        if mission and predictor_line(rows):
-            print()
-            print(predictor_line(rows))
-        if mission and any(r.get("on_loss") for r in rows):
-            print()
-            print(on_loss_table(rows))
-        if mission and any(r.get("movers") for r in rows):
-            print()
-            print(mover_tables(rows, flown_on_after_cap=not guarded(store)))
-        if not mission and any((r.get("health") or 0.0) > 0.0 for r in rows):
-            print()
-            print(health_table(rows))
-        if not mission:
-            print()
-            print(cause_groups(rows))
-        print()
-        print(failing_table(rows, mission))
-        print()
+        _print_tables(rows, store)
 
 
 if __name__ == "__main__":

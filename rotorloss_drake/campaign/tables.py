@@ -64,8 +64,14 @@ def inflight_tables(rows) -> str:
                      "failure time")]
     parts += ["", "**... by detection delay [s]:**", "",
               _cross(rows, "detection_delay", [0.05, 0.1, 0.15, 0.2001], rng, "delay")]
+    # The first campaign's 0.9-1.1, widened to 0.85-1.15 when a row lies outside it
+    # (the second campaign): no row may fall out of the table.
+    masses = [r["mass_scale"] for r in rows if r.get("mass_scale") is not None]
+    edges = [0.9, 0.95, 1.0, 1.05, 1.1001]
+    if masses and (min(masses) < 0.9 or max(masses) >= 1.1001):
+        edges = [0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.1501]
     parts += ["", "**... by mass scale (the controllers assume 1):**", "",
-              _cross(rows, "mass_scale", [0.9, 0.95, 1.0, 1.05, 1.1001], rng, "mass scale")]
+              _cross(rows, "mass_scale", edges, rng, "mass scale")]
     return "\n".join(parts)
 
 

@@ -88,22 +88,38 @@ def test_final_gating_rerun_in_the_page_is_the_data():
 
 def test_the_second_campaign_in_the_page_is_the_data():
     """docs/reliability.md, "A second campaign": the counts and the tables
-    are the committed rows of examples/campaigns/inflight_wide.yaml."""
+    are the committed rows of examples/campaigns/inflight_wide.yaml, ids
+    0-574 (session 8) and 575-1999 (session 14) joined as one campaign."""
     import statistics
 
+    from rotorloss_drake.campaign.results import union_rows
     from rotorloss_drake.campaign.tables import inflight_tables
-    rows = ResultStore.reader(ROOT / "docs" / "studies" / "reliability_s8" / "inflight_wide") \
-        .read_rows()
+    studies = ROOT / "docs" / "studies"
+    first = ResultStore.reader(studies / "reliability_s8" / "inflight_wide").read_rows()
+    assert {r["case_id"] for r in first} == set(range(575))
+    rows, _, _ = union_rows([str(studies / "reliability_s8" / "inflight_wide"),
+                             str(studies / "reliability_s14" / "inflight_wide")])
     n = len(rows)
-    assert {r["case_id"] for r in rows} == set(range(n))  # the first n ids
+    assert {r["case_id"] for r in rows} == set(range(n))
     ok = sum(r["outcome"] == "recovered" for r in rows)
     assert f"**{ok:,} of {n:,} recovered**" in DOC
-    assert f"the first **{n} of the 2,000\nids** (ids 0-{n - 1};" in DOC
     assert all(r["cruise"] == "steady" and r["detector"] == "residual" for r in rows)
     iso = sum(bool(r["isolation_correct"]) for r in rows)
     d = statistics.median(r["detection_delay_s"] for r in rows
                           if r["detection_delay_s"] is not None)
-    assert f"isolated the lost set in {iso} of {n} (median delay\n{d * 1000:.0f} ms)" in DOC
+    flat = " ".join(DOC.split())
+    assert f"isolated the lost set in {iso:,} of {n:,} (median delay {d * 1000:.0f} ms)" in flat
     blocks = inflight_tables(rows).split("\n\n")
     for b in blocks[:4]:
         assert b in DOC
+    # Every failing case, and the false alarms named with their ids.
+    from rotorloss_drake.campaign.tables import failing_table
+    assert failing_table(rows, False) in DOC
+    fa = sorted(r["case_id"] for r in rows if (r["false_alarms"] or 0) > 0)
+    assert f"with {sum(r['false_alarms'] or 0 for r in rows)} false alarms (cases " \
+           f"{', '.join(map(str, fa))})" in flat
+    heavy = [r for r in rows if r["mass_scale"] > 1.12 and r["inertia_scale"] < 0.88
+             and "," not in r["failed"]]
+    ok_heavy = sum(r["outcome"] == "recovered" for r in heavy)
+    assert (f"Of the {len(heavy)} single-rotor cases more than 12 % heavier with more than "
+            f"12 % less inertia, {ok_heavy} recovered") in flat

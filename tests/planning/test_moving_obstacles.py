@@ -603,8 +603,49 @@ def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
     wall = [r["wall_s"] for r in s13]
     assert (f"{len(s13)} session-13 rows: median {np.median(wall):.0f} s, 90th percentile "
             f"{np.percentile(wall, 90):.0f} s") in doc
+
+
+def test_the_session_14_mover_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 14: the mover study's remaining ids": the
+    rows of moving_s14 with those of sessions 12 and 13 - counts, outcome
+    transition against the guarded study, mover and segment tables, every
+    session-14 mission that did not reach the goal and its strikes, wall
+    time; and the README's line."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.summary import cause
+    from rotorloss_drake.campaign.tables import compare_outcomes, mover_tables, segment_table
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("### Session 14: the mover study's remaining ids")[1].split("\n### ")[0]
+    studies = root / "docs" / "studies"
+    guarded = ResultStore.reader(studies / "moving_guarded").read_rows()
+    s14 = ResultStore.reader(studies / "moving_s14").read_rows()
+    rows = (ResultStore.reader(studies / "moving_s12").read_rows()
+            + ResultStore.reader(studies / "moving_s13").read_rows() + s14)
+    ids = {r["case_id"] for r in rows}
+    assert len(ids) == len(rows)  # no id flown twice
+    n = {k: sum(r["mission_outcome"] == k for r in rows)
+         for k in ("reached_goal", "crashed", "no_path")}
+    assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
+            f"struck, {n['no_path']} `no_path`**") in section
+    assert compare_outcomes(guarded, rows) in section
+    assert mover_tables(rows, flown_on_after_cap=False) in section
+    assert segment_table(rows) in section
+    for r in s14:
+        if r["mission_outcome"] != "reached_goal":
+            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
+                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in section
+        if r["strike"]:
+            assert f"| {r['case_id']} | {r['failed']} | " \
+                   f"{r['strike_with'].replace('moving_obstacle', 'mover')} | " \
+                   f"{r['strike_time_s']:.2f} | " in section
+    wall = [r["wall_s"] for r in s14]
+    assert (f"{len(s14)} session-14 rows: median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in section
     readme = " ".join((root / "README.md").read_text().split())
-    assert (f"sessions 12-13, the default code on {len(rows)} of the 200 ids: "
+    assert (f"sessions 12-14, the default code on {len(rows)} of the 200 ids: "
             f"{n['reached_goal']} reach the goal, {n['crashed']} strike, {n['no_path']} end "
             "held (`no_path`)") in readme
 

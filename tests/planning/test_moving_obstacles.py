@@ -564,6 +564,16 @@ def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
         assert line in doc, line
 
 
+def _assert_failures_listed(rows, text):
+    """Every mission of ``rows`` that did not reach the goal has its row in
+    ``text`` (the docs' failing-mission table)."""
+    from rotorloss_drake.campaign.summary import cause
+    for r in rows:
+        if r["mission_outcome"] != "reached_goal":
+            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
+                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in text
+
+
 def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
     """docs/planning.md, "Session 13: the mover study, flown on": the default
     code on the ids of moving_s12 and moving_s13 - outcome transition
@@ -572,7 +582,6 @@ def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore
-    from rotorloss_drake.campaign.summary import cause
     from rotorloss_drake.campaign.tables import compare_outcomes, mover_tables, segment_table
     root = pathlib.Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "planning.md").read_text()
@@ -590,10 +599,7 @@ def test_the_session_13_mover_rows_in_the_planning_docs_are_the_data():
          for k in ("reached_goal", "crashed", "no_path")}
     assert (f"**{len(rows)} missions: {n['reached_goal']} reached the goal, {n['crashed']} "
             f"struck, {n['no_path']} `no_path`**") in doc
-    for r in rows:
-        if r["mission_outcome"] != "reached_goal":
-            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
-                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in doc
+    _assert_failures_listed(rows, doc)
     for r in rows:
         if r["strike"]:
             struck = r["strike_with"].replace("moving_obstacle", "mover")
@@ -614,7 +620,6 @@ def test_the_session_14_mover_rows_in_the_planning_docs_are_the_data():
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore
-    from rotorloss_drake.campaign.summary import cause
     from rotorloss_drake.campaign.tables import compare_outcomes, mover_tables, segment_table
     root = pathlib.Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "planning.md").read_text()
@@ -633,10 +638,8 @@ def test_the_session_14_mover_rows_in_the_planning_docs_are_the_data():
     assert compare_outcomes(guarded, rows) in section
     assert mover_tables(rows, flown_on_after_cap=False) in section
     assert segment_table(rows) in section
+    _assert_failures_listed(s14, section)
     for r in s14:
-        if r["mission_outcome"] != "reached_goal":
-            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
-                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in section
         if r["strike"]:
             assert f"| {r['case_id']} | {r['failed']} | " \
                    f"{r['strike_with'].replace('moving_obstacle', 'mover')} | " \
@@ -657,7 +660,6 @@ def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore
-    from rotorloss_drake.campaign.summary import cause
     from rotorloss_drake.campaign.tables import mover_tables, segment_table
     root = pathlib.Path(__file__).resolve().parents[2]
     doc = (root / "docs" / "planning.md").read_text()
@@ -670,10 +672,7 @@ def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():
             f"{n['crashed']} struck, {n['no_path']} `no_path`**") in doc
     assert mover_tables(rows, flown_on_after_cap=False) in doc
     assert segment_table(rows) in doc
-    for r in rows:
-        if r["mission_outcome"] != "reached_goal":
-            assert (f"| {r['case_id']} | {r['failed']} | {r['world']} | "
-                    f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |") in doc
+    _assert_failures_listed(rows, doc)
     wall = [r["wall_s"] for r in rows]
     assert (f"median {np.median(wall):.0f} s, 90th percentile {np.percentile(wall, 90):.0f} s "
             f"per mission ({len(rows)} fresh rows)") in doc

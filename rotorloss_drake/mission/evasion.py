@@ -75,3 +75,30 @@ def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look
     cand, score = evasion_candidates(preds, xy, t, speed, look, radius, time_tolerance,
                                      distance, static_free, headings, step, prefer)
     return cand[0].copy(), float(score[0])
+
+
+def sector_order(candidates, xy, sectors: int) -> np.ndarray:
+    """The order (indices) in which to fly ``candidates`` (K, 2) [m] around a
+    vehicle at ``xy``: the first candidate of each heading sector (``sectors``
+    equal sectors, from -pi / (2 sectors); a candidate at ``xy`` itself is
+    a sector of its own) in
+    the order the sectors first appear, then the second of each, and so on.
+    The first candidate stays first; ``sectors`` <= 1 keeps the order."""
+    cand = np.asarray(candidates, float).reshape(-1, 2)
+    if sectors <= 1 or len(cand) <= 1:
+        return np.arange(len(cand))
+    d = cand - np.asarray(xy, float)[None, :]
+    here = np.hypot(d[:, 0], d[:, 1]) <= 1e-9
+    width = 2.0 * math.pi / sectors
+    # Sector edges a quarter sector off the headings 0, width / 2, width, ...
+    # (the candidates' own rings lie on those headings, none on an edge).
+    a = np.mod(np.arctan2(d[:, 1], d[:, 0]) + 0.25 * width, 2.0 * math.pi)
+    sector = np.where(here, -1, np.floor(a / width).astype(int) % sectors)
+    rank = np.zeros(len(cand), int)
+    seen = {}
+    first = {}
+    for i, s in enumerate(sector):
+        rank[i] = seen.get(s, 0)
+        seen[s] = rank[i] + 1
+        first.setdefault(s, i)
+    return np.lexsort((np.array([first[s] for s in sector]), rank))

@@ -11,7 +11,7 @@ from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
 from ..planning.movers import predicted_clearance, remembered, sense
 from ..planning.planner import plan_case, prune_tree, steer_for
-from .evasion import approach_clearance, evasion_candidates, evasion_target
+from .evasion import approach_clearance, evasion_candidates, evasion_target, sector_order
 from .manoeuvres import check_flight
 
 # The plan sample nearest the vehicle is searched within this much plan time
@@ -204,7 +204,8 @@ class Guard:
         ``room`` [m] (four rotors), points whose hull keeps that much from
         the pillars and walls (the swing of a loss during the hold) come
         first within each of the model's groups (clear beyond the mover
-        margin, clear, not clear)."""
+        margin, clear, not clear).  Then interleaved by heading sector
+        (``planner.flown_candidate_sectors``, :func:`.evasion.sector_order`)."""
         planner = self.planner
         cand, score = evasion_candidates(preds, xy, t, planner.evade_speed, self._look(),
                                          self.radius + delta + planner.mover_margin,
@@ -217,7 +218,7 @@ class Guard:
             short = self.world.clearance(np.hstack([cand, z]), self.radius) < room
             group = np.where(score >= planner.mover_margin, 0, np.where(score >= 0, 1, 2))
             cand = cand[np.lexsort((np.arange(len(cand)), short, group))]
-        return cand
+        return cand[sector_order(cand, xy, planner.flown_candidate_sectors)]
 
     def check(self, preds, hold_after=0.0):
         """The flown check of a candidate's flight (t, x) against the field

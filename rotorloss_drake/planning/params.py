@@ -192,6 +192,13 @@ class PlannerParams:
     # are flown before the best of them is taken (0: none, as before;
     # docs/planning.md, "Session 13") [-].
     flown_candidates_blocked: int = 0
+    # The candidates flown first come from this many heading sectors around
+    # the vehicle in turn (the model's best of each sector, then its second,
+    # ...), so that a straight-move model wrong in one direction (a race
+    # across a mover's lane it cannot win in flight) does not spend every
+    # flown candidate there (case 101 of the mover study, docs/planning.md
+    # "Session 15"); 0 or 1: the model's order alone, as before [-].
+    flown_candidate_sectors: int = 8
     flown_preview_time: float = 3.0
     # A held vehicle that the straight-move model finds threatened, but whose
     # flown check chose to stay, decides again after this long [s] (after
@@ -281,6 +288,8 @@ class PlannerParams:
         check_number("planner.flown_candidates_blocked", self.flown_candidates_blocked, 0, 256,
                      integer=True)
         check_number("planner.flown_budget", self.flown_budget, 0, 100000, integer=True)
+        check_number("planner.flown_candidate_sectors", self.flown_candidate_sectors, 0, 64,
+                     integer=True)
         check_number("planner.transition_candidates", self.transition_candidates, 0, 64,
                      integer=True)
         for name in ("flown_preview_time", "transition_preview_time", "flown_recheck_time"):

@@ -211,3 +211,64 @@ def test_waypoints_left_after_a_resume_skip_none_of_the_plan():
     np.testing.assert_array_equal(waypoints_left(back, 2, prefix=1), plan[1:])
     np.testing.assert_array_equal(waypoints_left(plan, 1), plan[1:])
     np.testing.assert_array_equal(waypoints_left(plan, 7), plan[-1:])
+
+
+def test_sector_order_flies_one_candidate_per_heading_sector_first():
+    """The flown candidates come from the heading sectors in turn: the
+    model's first stays first, then the first of each other sector in the
+    order they appear, then the seconds (case 101 of the mover study: the
+    model's four nearest lay north across a mover's lane)."""
+    from rotorloss_drake.mission.evasion import sector_order
+    xy = np.array([6.0, 6.0])
+    # North, north again, north-east, here, south, north, south again.
+    c = xy + np.array([[0.0, 2.0], [0.0, 1.5], [1.0, 1.0], [0.0, 0.0], [0.0, -1.0],
+                       [0.0, 2.5], [0.0, -2.0]])
+    np.testing.assert_array_equal(sector_order(c, xy, 8), [0, 2, 3, 4, 1, 6, 5])
+    np.testing.assert_array_equal(sector_order(c, xy, 1), np.arange(7))
+    np.testing.assert_array_equal(sector_order(c, xy, 0), np.arange(7))
+    # The 16 headings of the evasion rings: 2 per sector of 8, none on an edge.
+    a = 2 * np.pi * np.arange(16) / 16
+    ring = xy + 0.5 * np.column_stack([np.cos(a), np.sin(a)])
+    first = sector_order(ring, xy, 8)[:8]
+    np.testing.assert_array_equal(first, np.arange(0, 16, 2))
+
+
+def test_the_guard_flies_its_candidates_in_sector_order():
+    """Guard.candidates returns the model's order interleaved by sector,
+    and the model's order alone with planner.flown_candidate_sectors = 1."""
+    import dataclasses as dc
+
+    from rotorloss_drake.mission.evasion import sector_order
+    from rotorloss_drake.mission.guard import Guard
+    config = Config()
+    world = World(pillars=[[6.0, 4.0, 1.0]])
+    pred = Prediction(index=0, t=0.0, p=np.array([3.0, 7.0]), v=np.array([0.7, 0.0]),
+                      radius=0.4, horizon=10.0)
+    xy = np.array([6.0, 6.2])
+    g = Guard(config, world, 0, [], {}, None)
+    got = g.candidates([pred], xy, 0.0, 0.1)
+    one = dc.replace(config, planner=dc.replace(config.planner, flown_candidate_sectors=1))
+    model = Guard(one, world, 0, [], {}, None).candidates([pred], xy, 0.0, 0.1)
+    assert len(got) == len(model) > 8
+    np.testing.assert_array_equal(got, model[sector_order(model, xy, 8)])
+    heads = np.round(np.degrees(np.arctan2(*(got[:4] - xy).T[::-1])))
+    assert len(set(heads)) == 4  # four different headings among the first four
+
+
+@pytest.mark.slow
+def test_case_101_of_the_mover_study_is_not_struck_before_its_loss():
+    """Case 101 (docs/studies/moving_s14): on four rotors, in the gap between
+    two pillars, a shuttle reversed 1.8 m away and came back; the four flown
+    candidates all lay north across its lane and the vehicle was struck at
+    32.02 s.  With the sector order the way back south is flown third, and
+    the mission reaches the goal (session 15)."""
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
+                          "examples/campaigns/movers.yaml", "--case", "101", "--json"],
+                         capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout)
+    row = row.get("row", row)
+    assert not row["strike"], row

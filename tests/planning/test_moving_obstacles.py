@@ -653,6 +653,66 @@ def test_the_session_14_mover_rows_in_the_planning_docs_are_the_data():
             "held (`no_path`)") in readme
 
 
+def test_the_session_15_sector_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 15: flown candidates from heading sectors":
+    the rows of moving_s15 (the sector order, on the 20 strikes of sessions
+    12-14 and 40 other ids drawn by a seeded generator) against the same ids
+    before - counts, outcome transitions, every mission that did not reach
+    the goal, wall time."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import compare_outcomes
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("### Session 15: flown candidates from heading sectors")[1].split(
+        "\n### ")[0]
+    studies = root / "docs" / "studies"
+    before = [r for d in ("moving_s12", "moving_s13", "moving_s14")
+              for r in ResultStore.reader(studies / d).read_rows()]
+    old = {r["case_id"]: r for r in before}
+    rows = ResultStore.reader(studies / "moving_s15").read_rows()
+    strikes = sorted(i for i, r in old.items() if r["mission_outcome"] == "crashed")
+    assert len(strikes) == 20 and set(strikes) <= {r["case_id"] for r in rows}
+    kinds = ("reached_goal", "crashed", "no_path")
+    for name, sub in (("The 20 strikes", [r for r in rows if r["case_id"] in strikes]),
+                      ("The others", [r for r in rows if r["case_id"] not in strikes])):
+        ids = sorted(r["case_id"] for r in sub)
+        o = [sum(old[i]["mission_outcome"] == k for i in ids) for k in kinds]
+        n = [sum(r["mission_outcome"] == k for r in sub) for k in kinds]
+        assert (f"**{name}, {len(ids)} ids ({', '.join(map(str, ids))}):** before "
+                f"{o[0]} / {o[1]} / {o[2]}, after **{n[0]} / {n[1]} / {n[2]}**") in section
+        assert compare_outcomes([old[i] for i in ids], sub) in section
+    _assert_failures_listed(rows, section)
+    # The weighted estimate for the 200 ids (the drawn ids stand for their groups).
+    new = {r["case_id"]: r["mission_outcome"] for r in rows}
+    est = {}
+    for k in ("reached_goal", "crashed"):
+        e = sum(new[i] == k for i in strikes)
+        for group in ("reached_goal", "no_path"):
+            drawn = [i for i in new if i not in strikes and old[i]["mission_outcome"] == group]
+            size = sum(r["mission_outcome"] == group for r in before)
+            e += size * sum(new[i] == k for i in drawn) / len(drawn)
+        est[k] = e
+    text = " ".join(section.split())
+    assert (f"gives about {est['reached_goal']:.0f} reached the goal and {est['crashed']:.0f} "
+            f"struck of the 200") in text
+    assert (f"{est['reached_goal'] / 2:.0f} % and {est['crashed'] / 2:.1f} % against the "
+            "targets") in text
+    after = [r["strike_time_s"] - r["failure_time"] for r in rows
+             if r["strike_with"] in ("pillar", "wall") and r["strike_time_s"] > r["failure_time"]]
+    assert 0.6 <= min(after) and max(after) <= 0.9
+    wall = [r["wall_s"] for r in rows]
+    assert (f"{len(rows)} session-15 rows: median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in section
+    readme = " ".join((root / "README.md").read_text().split())
+    st = [new[i] for i in strikes]
+    others = [new[i] for i in new if i not in strikes]
+    assert (f"on those 20 strikes: {st.count('reached_goal')} reach the goal, "
+            f"{st.count('crashed')} strike, {st.count('no_path')} end held, and on "
+            f"{len(others)} other ids {others.count('crashed')} new strike") in readme
+
+
 def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():
     """docs/planning.md, "Session 13: fields and mover patterns not used for
     tuning": counts, tables, every mission that did not reach the goal and

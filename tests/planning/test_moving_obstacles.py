@@ -705,12 +705,27 @@ def test_the_session_15_sector_rows_in_the_planning_docs_are_the_data():
     wall = [r["wall_s"] for r in rows]
     assert (f"{len(rows)} session-15 rows: median {np.median(wall):.0f} s, 90th percentile "
             f"{np.percentile(wall, 90):.0f} s") in section
+    # The fresh-seed study's ids flown again.
+    fresh_old = ResultStore.reader(studies / "moving_fresh").read_rows()
+    fresh = ResultStore.reader(studies / "moving_fresh_s15").read_rows()
+    assert {r["case_id"] for r in fresh} <= {r["case_id"] for r in fresh_old}
+    o = [sum(r["mission_outcome"] == k for r in fresh_old) for k in kinds]
+    n = [sum(r["mission_outcome"] == k for r in fresh) for k in kinds]
+    assert (f"before {o[0]} / {o[1]} / {o[2]}, after **{n[0]} / {n[1]} / {n[2]}** (reached "
+            "the goal / struck / `no_path`)") in section
+    assert compare_outcomes(fresh_old, fresh) in section
+    _assert_failures_listed(fresh, section)
+    wall = [r["wall_s"] for r in fresh]
+    assert (f"{len(fresh)} fresh rows: median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in section
     readme = " ".join((root / "README.md").read_text().split())
     st = [new[i] for i in strikes]
     others = [new[i] for i in new if i not in strikes]
     assert (f"on those 20 strikes: {st.count('reached_goal')} reach the goal, "
             f"{st.count('crashed')} strike, {st.count('no_path')} end held, and on "
             f"{len(others)} other ids {others.count('crashed')} new strike") in readme
+    assert (f"on the fresh-seed study's {len(fresh)} ids {n[0]} reach the goal, {n[1]} strikes, "
+            f"{n[2]} end held ({o[0]}, {o[1]}, {o[2]} before)") in readme
 
 
 def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():

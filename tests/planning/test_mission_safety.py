@@ -186,3 +186,48 @@ def test_case_153_of_the_static_study_is_predicted_or_avoided():
     predicted = r.info["failure_in_exposure"] or r.info["loss_state_exposed"]
     assert r.info["strike_with"] is None or predicted, r.info["strike_with"]
     assert r.outcome == "reached_goal"
+
+
+def test_the_session_15_static_study_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 15: the static study on the campaign
+    engine": the headline counts, tables, predictor line, failing cases and
+    wall time, recomputed from the rows under docs/studies/static_s15."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.campaign.tables import (
+        failing_table,
+        mission_tables,
+        predictor_line,
+        segment_table,
+    )
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("### Session 15: the static study on the campaign engine")[1].split(
+        "\n### ")[0]
+    store = ResultStore.reader(root / "docs" / "studies" / "static_s15")
+    assert store.manifest["spec"]["cases"] == 300
+    rows = store.read_rows()
+    clean = sum(not r["strike"] for r in rows)
+    early = [r for r in rows if r["failure_time"] < 30.0]
+    reached = sum(r["mission_outcome"] == "reached_goal" for r in rows)
+    assert (f"**{clean} of {len(rows)} missions without contact**, {reached} reached the goal; "
+            f"losses in the first 30 s of the route: {sum(not r['strike'] for r in early)} of "
+            f"{len(early)} without contact.") in section
+    for part in (mission_tables(rows), segment_table(rows), predictor_line(rows),
+                 failing_table(rows, True)):
+        assert part in section
+    wall = [r["wall_s"] for r in rows]
+    assert (f"{len(rows)} rows: median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in section
+    text = " ".join(section.split())
+    ce = sum(not r["strike"] for r in early)
+    assert (f"{100 * clean / len(rows):.1f} % without contact overall and {ce} of "
+            f"{len(early)} for losses in the first 30 s") in text
+    lo = wilson(clean, len(rows))[0]
+    assert f"the intervals reach down to {100 * lo:.1f} %" in text
+    outside = sorted(r["case_id"] for r in rows if r["strike"] and not r["failure_in_exposure"])
+    assert outside == [147] and "struck a pillar after a loss outside the route's" in text
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"the static study on the campaign engine, {len(rows)} of its 300 cases so far: "
+            f"{clean} without contact") in readme

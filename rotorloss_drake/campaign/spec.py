@@ -185,10 +185,13 @@ CRUISE_MODES = ("brake", "steady")
 LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
                  "stage_delay": [10.0, 30.0], "health": [0.0]}
 # Configuration fields added after campaigns were recorded, with the YAML of
-# the default that flies as the code before them did: their line is left out
-# of the configuration's hash while it holds that default.
+# the value that flies as the code before them did: their line is left out
+# of the configuration's hash while it holds that value (the default, or for
+# a lever on by default such as flown_candidate_sectors, its off value: the
+# default then hashes anew, as it flies anew).
 LATER_CONFIG = {("planner", "mover_reversal"): "false",
-                ("planner", "flown_candidates_blocked"): "0"}
+                ("planner", "flown_candidates_blocked"): "0",
+                ("planner", "flown_candidate_sectors"): "1"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

@@ -167,7 +167,9 @@ def test_a_later_config_field_at_its_default_keeps_a_recorded_campaigns_hash():
     """planner.mover_reversal came after the warehouse campaign of session 9
     was recorded: at its default (false, the code before it) the hash is the
     recorded one, so that campaign resumes and its rows compare (--case);
-    turned on, the hash differs."""
+    turned on, the hash differs.  planner.flown_candidate_sectors (session
+    15) is on by default and flies anew: the default hashes anew, and its
+    off value 1 (the code before it) hashes as recorded."""
     import dataclasses as dc
     import json
     import pathlib
@@ -178,11 +180,16 @@ def test_a_later_config_field_at_its_default_keeps_a_recorded_campaigns_hash():
     from rotorloss_drake.config import Config
     root = pathlib.Path(__file__).resolve().parents[2]
     stored = json.loads((root / "docs/studies/warehouse/campaign_s9/campaign.json").read_text())
-    text = yaml_dump_typed(Config())
+    assert Campaign(_spec(), "s.yaml", None, yaml_dump_typed(Config())).config_hash != \
+        stored["config_hash"]
+    before = Config()
+    before = dc.replace(before, planner=dc.replace(before.planner, flown_candidate_sectors=1))
+    text = yaml_dump_typed(before)
     assert "  mover_reversal: false\n" in text
     assert "mover_reversal" not in hashed_config_text(text)
+    assert "flown_candidate_sectors" not in hashed_config_text(text)
     assert Campaign(_spec(), "s.yaml", None, text).config_hash == stored["config_hash"]
-    c = Config()
+    c = before
     c = dc.replace(c, planner=dc.replace(c.planner, mover_reversal=True))
     assert Campaign(_spec(), "s.yaml", None, yaml_dump_typed(c)).config_hash != \
         stored["config_hash"]

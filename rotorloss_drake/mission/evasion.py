@@ -80,10 +80,10 @@ def evasion_target(preds: Sequence[Prediction], xy, t: float, speed: float, look
 def sector_order(candidates, xy, sectors: int) -> np.ndarray:
     """The order (indices) in which to fly ``candidates`` (K, 2) [m] around a
     vehicle at ``xy``: the first candidate of each heading sector (``sectors``
-    equal sectors, from -pi / (2 sectors); a candidate at ``xy`` itself is
-    a sector of its own) in
-    the order the sectors first appear, then the second of each, and so on.
-    The first candidate stays first; ``sectors`` <= 1 keeps the order."""
+    equal sectors, from -pi / (2 sectors); a candidate at ``xy`` itself is a
+    sector of its own) in the order the sectors first appear, then the second
+    of each, and so on.  The first candidate stays first; ``sectors`` <= 1
+    keeps the order."""
     cand = np.asarray(candidates, float).reshape(-1, 2)
     if sectors <= 1 or len(cand) <= 1:
         return np.arange(len(cand))

@@ -43,6 +43,7 @@ class FlightView:
 
     def __init__(self, handles, root_context):
         self.h = handles
+        self.root = root_context
         self._pctx = handles.plant.GetMyContextFromRoot(root_context)
         self._fctx = handles.measurement_filter.GetMyContextFromRoot(root_context)
         self._sctx = handles.setpoint.GetMyContextFromRoot(root_context)

@@ -191,7 +191,9 @@ LATER_FACTORS = {"cruise": ["brake"], "on_loss": [], "staged": [False],
 # default then hashes anew, as it flies anew).
 LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "flown_candidates_blocked"): "0",
-                ("planner", "flown_candidate_sectors"): "1"}
+                ("planner", "flown_candidate_sectors"): "1",
+                ("planner", "delta"): "simulated",
+                ("planner", "certified_calibration_time"): "40.0"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

@@ -7,8 +7,11 @@ HELP = ("Certify a region of attraction of a failure case's reduced-attitude loo
         "relaxed hover (four rotors: the level hover): a polynomial model of the closed loop "
         "(Taylor expansion of the plant), V = x^T S x from the LQR's Riccati solution and the "
         "largest sublevel set V <= rho an SOS program certifies (open-source SDP solver), "
-        "then fly states sampled inside it in the full closed loop.")
-EXAMPLE = "rotorloss roa --failed 4 --plot out/ --json"
+        "then fly states sampled inside it in the full closed loop.  --loop position: the "
+        "position loop with its filter and integral action as well (20-21 coordinates, "
+        "SCS), the set a planner.delta: certified FLY ends in.")
+EXAMPLE = ("rotorloss roa --failed 4 --plot out/ --json\n"
+           "  rotorloss roa --failed 4 --loop position --json")
 
 MAX_SAMPLES = 10_000
 
@@ -23,8 +26,12 @@ def add_arguments(p):
                         f"(default 100, at most {MAX_SAMPLES})")
     p.add_argument("--seed", type=seed_type(), default=0, metavar="N",
                    help="seed of the sampled states (default 0)")
-    p.add_argument("--solver", choices=("Clarabel", "CSDP", "SCS"), default="Clarabel",
-                   help="SDP solver of the SOS program (default Clarabel)")
+    p.add_argument("--loop", choices=("attitude", "position"), default="attitude",
+                   help="the reduced-attitude loop at the hover (default), or the position "
+                        "loop around it (the planner's certified delta; docs/planning.md)")
+    p.add_argument("--solver", choices=("Clarabel", "CSDP", "SCS"), default=None,
+                   help="SDP solver of the SOS program (default Clarabel; SCS for --loop "
+                        "position, where the interior-point solvers run out of memory)")
     p.add_argument("--order", type=number(1, 5, integer=True), default=3, metavar="K",
                    help="Taylor order of the polynomial model, 1-5 (default 3)")
     p.add_argument("--simulated", action="store_true",
@@ -46,6 +53,23 @@ def check(args, config, outputs):
         from ..failure_cases import adjacent_refusal
         raise ValueError(f"--failed {args.failed}: "
                          f"{adjacent_refusal(r.case, 'the certificate (not built yet)')}")
+    if args.solver is None:
+        args.solver = "SCS" if args.loop == "position" else "Clarabel"
+    if args.loop == "position":
+        from ..roa.position import check_position_case
+        for name in ("simulated", "plot"):
+            if getattr(args, name) not in (None, False):
+                raise ValueError(f"--{name}: for --loop attitude only")
+        if args.order != 3:
+            raise ValueError(f"--order {args.order}: --loop position is cubic (3) only")
+        try:
+            check_position_case(r.case, config)
+        except ValueError as e:
+            raise ValueError(f"--failed {args.failed or 'none'} --loop position: {e}") from None
+        if args.solver != "SCS":
+            raise ValueError(f"--solver {args.solver}: --loop position needs SCS (the "
+                             "interior-point solvers need more than 24 GB for its 252 x 252 "
+                             "Gram matrix)")
     if args.solver not in available_solvers():
         raise ValueError(f"--solver {args.solver}: not available in this pydrake (available: "
                          f"{', '.join(available_solvers()) or 'none'})")
@@ -59,11 +83,17 @@ def run(args, config, outputs, resolved):
 
     from ..roa import certify, slice_data
     from .progress import progress_bar
+    if args.loop == "position":
+        from ..roa.position_certify import certify_position
+        with progress_bar("flights", args.samples, args.quiet) as bar:
+            r = certify_position(resolved.case, config, solver=args.solver,
+                                 samples=args.samples, seed=args.seed, progress=bar)
+        return {"loop": "position", **r.to_dict()}
     with progress_bar("flights", args.samples, args.quiet) as bar:
         r = certify(resolved.case, config, solver=args.solver, order=args.order,
                     samples=args.samples, seed=args.seed, simulated=args.simulated,
                     progress=bar)
-    out = r.to_dict()
+    out = {"loop": "attitude", **r.to_dict()}
     if args.plot:
         from ..plotting.roa_figures import plot_roa_slices
         t = resolved.plot_target
@@ -76,6 +106,21 @@ def run(args, config, outputs, resolved):
 def format_human(r):
     g = lambda v: "-" if v is None else f"{v:.4g}"  # noqa: E731
     s = r["sampled"]
+    if r.get("loop") == "position":
+        return "\n".join([
+            f"rotors lost        {','.join(map(str, r['failed'])) or 'none'} (position loop)",
+            f"coordinates        {', '.join(r['coordinates'])} (errors from the fixed point)",
+            f"V = x^T S x        closed-loop Lyapunov solution (Q {r['lyapunov_q']}), "
+            f"decay rate {r['decay_rate']:.3g} 1/s",
+            f"certified level    rho = {g(r['level'])}  (SOS {g(r['level_sos'])}, caps "
+            f"{g(r['level_caps'])} [{r['cap']}], saturation {g(r['level_saturation'])}: "
+            f"limited by {r['limited_by']})",
+            f"certified delta    {r['position_radius_m']:.4f} m from the set-point (the hover's "
+            f"circle {r['circle_radius_m']:.4f} m)",
+            f"solver             {r['solver']}, {r['solve_time_s']:.1f} s",
+            f"sampled flights    {s['converged']} of {s['flown']} converged "
+            f"({s['crashed']} crashed, {s['duration_s']:.1f} s each, full closed loop)",
+        ] + ([f"note               {r['note']}"] if r.get("note") else []))
     lines = [
         f"rotors lost        {','.join(map(str, r['failed'])) or 'none'}",
         f"coordinates        {', '.join(r['coordinates'])} (errors from the hover)",

@@ -123,12 +123,16 @@ class PositionController(LeafSystem):
             return context.get_continuous_state_vector().CopyToVector()
         return np.zeros(3)
 
-    def reset_integral(self, context, value=None) -> None:
-        """Set the integral action in ``context`` to ``value`` (3; default zero)."""
+    def reset_integral(self, context, value=None, setpoint=None) -> None:
+        """Set the integral action in ``context`` to ``value`` (3; default
+        zero).  Sampled: the integral belongs to ``setpoint`` (3) [m] if
+        given (it is kept while that set-point holds), else to none (the
+        next sample starts it from zero)."""
         z = np.zeros(3) if value is None else np.asarray(value, dtype=float)
         if self._int_index is not None:
             context.SetDiscreteState(self._int_index, z)
-            context.SetDiscreteState(self._goal_index, np.full(3, np.nan))
+            context.SetDiscreteState(self._goal_index, np.full(3, np.nan) if setpoint is None
+                                     else np.asarray(setpoint, dtype=float))
         elif self._sat is not None:
             context.SetContinuousState(z)
 

@@ -3,8 +3,6 @@ Drake ``Simulator``, reused across calls (time, state and set-point reset;
 ``Initialize``; :func:`rotorloss_drake.run.advance` with stops on entering
 the delta-ball of the target with a speed bound, or on ground contact)."""
 
-from typing import Optional
-
 import numpy as np
 
 from ..builders import build_closed_loop, set_initial_conditions
@@ -36,12 +34,14 @@ class ClosedLoopFlyer:
         x = start_state(self.config, (xy[0], xy[1], self.altitude), self.failed)
         return NodeState(x, x[0:6].copy())
 
-    def simulate(self, node: NodeState, target_xy, horizon: float, stop: Optional[tuple] = None):
+    def simulate(self, node: NodeState, target_xy, horizon: float, stop=None):
         """Fly from ``node`` toward ``target_xy`` for at most ``horizon`` s.
 
         ``stop = (delta, v_max)`` ends the flight on entering the delta-ball of
-        the target with a filtered speed below v_max.  Returns (status,
-        trajectory (N, 4: t, x, y, z), end NodeState).
+        the target with a filtered speed below v_max; a callable
+        ``stop(handles, target (3))`` gives the stop condition instead (the
+        certified set: :func:`rotorloss_drake.roa.position_certify.certified_stop`).
+        Returns (status, trajectory (N, 4: t, x, y, z), end NodeState).
         """
         ctx = self.ctx
         ctx.SetTime(0.0)
@@ -53,8 +53,11 @@ class ClosedLoopFlyer:
                                          FailureDetector.NEVER)
         self._log.Clear()
         stops = [ground_contact()]
-        if stop is not None:
-            stops.append(arrived((target_xy[0], target_xy[1], self.altitude), stop[0], stop[1]))
+        target = (target_xy[0], target_xy[1], self.altitude)
+        if callable(stop):
+            stops.append(stop(self.h, target))
+        elif stop is not None:
+            stops.append(arrived(target, stop[0], stop[1]))
         fl = advance(self.sim, self.h, horizon, stops, log=self._log)
         traj = np.column_stack([fl.trajectory.t, fl.trajectory.x[0:3].T])
         status = {"ground contact": "crashed", "arrived": "reached"}.get(

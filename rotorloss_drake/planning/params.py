@@ -32,6 +32,8 @@ class PlannerSettings:
 
 
 _RRT_FIELDS = {f.name for f in dc.fields(PlannerSettings)}
+# Sources of the FLY's delta-ball (PlannerParams.delta).
+DELTA_CHOICES = ("simulated", "certified")
 
 
 @dc.dataclass
@@ -107,6 +109,13 @@ class PlannerParams:
     clearance_margin: float = 0.05
     # delta = max(min_delta, this x the calibration flights' residual error) [-].
     delta_residual_factor: float = 4.0
+    # Where delta comes from: "simulated" (the calibration flights, above) or
+    # "certified" (the certified region of attraction of the case's position
+    # loop, rotorloss_drake.roa.position: a FLY ends once the full state is
+    # inside it, delta is its extent in position; docs/planning.md).
+    delta: str = "simulated"
+    # With delta "certified": longest calibration flight into the set [s].
+    certified_calibration_time: float = 40.0
     # A FLY of at least this fraction of the step from a converged hover is
     # a reusable library flight [-].
     reuse_step_fraction: float = 0.9
@@ -260,6 +269,11 @@ class PlannerParams:
         check_number("planner.route_candidates", self.route_candidates, 1, 64, integer=True)
         check_number("planner.delta_residual_factor", self.delta_residual_factor, 0.0, 100.0,
                      lo_open=True)
+        if self.delta not in DELTA_CHOICES:
+            raise ValueError(f"planner.delta = {short(self.delta)}: must be one of "
+                             f"{', '.join(DELTA_CHOICES)}")
+        check_number("planner.certified_calibration_time", self.certified_calibration_time,
+                     0.0, 600.0, lo_open=True, unit="s")
         check_number("planner.reuse_step_fraction", self.reuse_step_fraction, 0.0, 1.0,
                      lo_open=True)
         for name in ("match_position", "match_velocity", "match_rates", "match_rotors",

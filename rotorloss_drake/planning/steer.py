@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import cache, dynamics
 from ..config import Config, dataclass_key
+from ..roa.position_certify import certified_stop, flown_coordinates, position_certificate
 from ..simulate import settling_time
 from .flyer import ClosedLoopFlyer
 from .rrt import SteerResult
@@ -42,6 +43,9 @@ class Calibration:
     residual_error: float  # [m] max |p - w| over the last 2 s of the calibration flights
     settling_time: float  # [s] longest settling into delta
     speed_bound: float  # [m/s]
+    # delta "certified": library flights whose end state is inside the
+    # certified set of their target (of all of them); -1 when simulated.
+    certified_ends: int = -1
 
 
 class FlyLibrary:
@@ -83,21 +87,52 @@ class FlyLibrary:
             _, traj, end = flyer.simulate(self.canonical, w, calibration_time)
             flights.append((w, traj, end))
         self.calibration = self._calibrate(flights, planning)
+        stop = certified_stop_of(flyer)
+        if stop is not None:
+            self.calibration = self._calibrate_certified(flyer, stop, planning)
         T = self.calibration.horizon
         # Library flights: the calibration flights cut at T; the node state at T
         # is recomputed by a flight of exactly T (ends at the same state).
         self.flights = []
         self.end_yaw = []
+        inside = 0
         q0 = self.canonical.x[6:10]
         for a in self.angles:
             w = (self.step * math.cos(a), self.step * math.sin(a))
             _, tr, end = flyer.simulate(self.canonical, w, T)
+            if stop is not None:
+                inside += int(in_certified_set(flyer, (w[0], w[1], flyer.altitude)))
             self.flights.append((np.asarray(w), tr, end))
             # Yaw of the end state relative to the canonical hover: the
             # rotation about the vertical taking q0 to q_end (tilt unchanged).
             self.end_yaw.append(relative_yaw(q0, end.x[6:10]))
+        if stop is not None:
+            self.calibration = dc.replace(self.calibration, certified_ends=inside)
         self._init_hold(flyer)
         return {k: getattr(self, k) for k in self._STATE}
+
+    def _calibrate_certified(self, flyer, stop, planning) -> Calibration:
+        """delta "certified": delta is the certified set's extent in
+        position; T the longest time the calibration steps take to enter
+        the set (each flown until it does, at most
+        ``certified_calibration_time``), plus ``settle_margin``."""
+        cert = position_certificate(flyer.failed, flyer.config)
+        settle = 0.0
+        count = planning.calibration_directions
+        for a in 2 * math.pi * np.arange(count) / count:
+            w = (self.step * math.cos(a), self.step * math.sin(a))
+            status, traj, _ = flyer.simulate(self.canonical, w,
+                                             planning.certified_calibration_time, stop=stop)
+            if status != "reached":
+                raise ValueError(
+                    f"planner.delta = certified: the calibration step to ({w[0]:.2f}, "
+                    f"{w[1]:.2f}) m did not enter the certified set of rotors "
+                    f"{','.join(map(str, flyer.failed)) or 'none'} lost within "
+                    f"planner.certified_calibration_time = "
+                    f"{planning.certified_calibration_time:g} s")
+            settle = max(settle, float(traj[-1, 0]))
+        return dc.replace(self.calibration, delta=cert.position_radius,
+                          horizon=settle + planning.settle_margin, settling_time=settle)
 
     def _calibrate(self, flights, planning) -> Calibration:
         resid, settle = 0.0, 0.0
@@ -191,6 +226,8 @@ class SimulatorSteer:
         self.use_library = use_library
         cal = self.library.calibration
         self.delta, self.horizon, self.speed_bound = cal.delta, cal.horizon, cal.speed_bound
+        # The FLY's stop: the delta-ball with the speed bound, or the certified set.
+        self.stop = certified_stop_of(self.flyer) or (self.delta, self.speed_bound)
         self.reuse_fraction = planning.reuse_step_fraction
         # "This state is the converged hover, moved" (see PlannerParams.match_*).
         self.match_tol = {"position": planning.match_position,
@@ -233,7 +270,24 @@ class SimulatorSteer:
                 self.library_calls += 1
                 return self.library.reuse(node, target_xy)
         self.simulated_calls += 1
-        status, traj, end = self.flyer.simulate(node, target_xy, self.horizon,
-                                                stop=(self.delta, self.speed_bound))
+        status, traj, end = self.flyer.simulate(node, target_xy, self.horizon, stop=self.stop)
         cost = float(np.hypot(*(end.x[0:2] - node.x[0:2])))
         return SteerResult(status == "reached", end.x[0:2].copy(), end, traj, cost, status)
+
+
+def certified_stop_of(flyer: ClosedLoopFlyer):
+    """The certified-set stop of a flyer's case when ``planner.delta`` is
+    "certified", else None."""
+    if flyer.config.planner.delta != "certified":
+        return None
+    cert = position_certificate(flyer.failed, flyer.config)
+    return certified_stop(cert, flyer.failed, flyer.config.controller.yaw_desired)
+
+
+def in_certified_set(flyer: ClosedLoopFlyer, target) -> bool:
+    """Whether the flyer's context (a flight's end) is inside the certified
+    set of ``target`` (3) [m]."""
+    cert = position_certificate(flyer.failed, flyer.config)
+    xt = flown_coordinates(cert, flyer.h, flyer.ctx, flyer.failed, target,
+                           flyer.config.controller.yaw_desired)
+    return float(xt @ cert.S @ xt) <= cert.level

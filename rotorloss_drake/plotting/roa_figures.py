@@ -47,3 +47,47 @@ def plot_roa_slices(slices, path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_position_slice(d, delta_simulated: float, path, label: str = ""):
+    """Two panels of a case's position loop on the (x, y) slice of the body
+    frame (other coordinates at the fixed point), positions from the
+    set-point (+): left, the planner's simulated delta-ball (dashed) and a
+    grid of states flown in the full closed loop, converged (dots) or not
+    (crosses); right, zoomed, the certified set (solid) about the fixed
+    point (the spinning hover's place on its circle, dot).  Returns ``path``."""
+    fig, axes = plt.subplots(1, 2, figsize=(9.0, 4.4))
+    XX, YY = np.meshgrid(d["x"], d["y"])
+    ok = np.asarray(d["converged"], bool)
+    cx, cy = d["center"]
+    e = _ellipse(np.asarray(d["S2"]), d["level"])
+    t = np.linspace(0.0, 2 * math.pi, 200)
+    for k, ax in enumerate(axes):
+        if k == 0:
+            ax.plot(XX[ok], YY[ok], ".", color="tab:green", ms=4,
+                    label="converged (full closed loop)")
+            ax.plot(XX[~ok], YY[~ok], "x", color="tab:red", ms=4, label="not converged")
+        ax.plot(delta_simulated * np.cos(t), delta_simulated * np.sin(t), "b--", lw=1.2,
+                label=f"simulated delta, {delta_simulated:.2f} m")
+        ax.plot(cx + e[0], cy + e[1], "k-", lw=1.6, label="certified V ≤ ρ (slice)")
+        ax.plot([0.0], [0.0], "+", color="k", ms=9, label="set-point")
+        ax.plot([cx], [cy], "o", color="tab:orange", ms=4,
+                label=f"fixed point ({math.hypot(cx, cy) * 100:.1f} cm off)")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x in B from the set-point [m]")
+        ax.set_ylabel("y in B [m]")
+        ax.grid(True, alpha=0.3)
+        if k == 1:
+            r = 1.4 * max(math.hypot(cx, cy) + float(np.max(np.abs(e))), 1e-3)
+            ax.set_xlim(-r, r)
+            ax.set_ylim(-r, r)
+            ax.set_title("zoomed: the certified set")
+        else:
+            ax.set_title(f"rotors lost: {label}")
+    h0, l0 = axes[0].get_legend_handles_labels()
+    fig.legend(h0, l0, loc="lower center", ncol=3, fontsize=8)
+    fig.tight_layout(rect=(0, 0.12, 1, 1))
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

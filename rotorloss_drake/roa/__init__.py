@@ -1,9 +1,18 @@
-"""Certified regions of attraction of the reduced-attitude loops (issue 26).
+"""Certified regions of attraction of the reduced-attitude loops and of the
+position loops (issue 26).
 
 The modules: :mod:`.model` (the polynomial closed loop), :mod:`.lyapunov`
 (V and the SOS level), :mod:`.flights` (sampled states flown),
 :mod:`.certify` (one case end to end); the docs' table and figure are
-:mod:`rotorloss_drake.studies.roa`.
+:mod:`rotorloss_drake.studies.roa`.  The position loop (the planner's
+certified delta): :mod:`.position` (its model in body-frame coordinates,
+the caps), :mod:`.series` (truncated Taylor series the plant's equations run
+on), :mod:`.gram` (the SOS level as one sparse Gram program),
+:mod:`.position_certify` (the certificate, its flights, the FLY's stop);
+the docs' tables and figure are :mod:`rotorloss_drake.studies.roa_position`
+and :mod:`rotorloss_drake.studies.certified_delta`.
+
+The rest of this docstring is the attitude certificate.
 
 For one failure case, about its relaxed hover (or the level hover with four
 rotors), this module builds

@@ -53,7 +53,7 @@ from ..control.design import design_case
 from ..failure_cases import FailureCase, adjacent_refusal
 from .flights import plant_state, sample_in_set
 from .model import DEFAULT_ORDER, ClosedLoopModel, _coordinates
-from .series import Basis, evaluate, to_expression
+from .series import Basis, evaluate, monomials, to_expression
 from .series import sqrt as ssqrt
 
 POSITION_COORDS = ("x", "y", "z", "u", "v", "w")
@@ -83,6 +83,13 @@ class PositionLoopModel(ClosedLoopModel):
     # The closed loop's rates on n scalars of the absolute coordinates (floats
     # or Series): the one evaluation every expansion of the model comes from.
     rates_fn: object = None
+    # The cubic model as coefficients on a series basis (the fast evaluate).
+    basis: object = None
+    coef: np.ndarray = None  # (basis size, n)
+
+    def evaluate(self, X: np.ndarray) -> np.ndarray:
+        """x~_dot of the polynomial model at states X (N, n) -> (N, n)."""
+        return monomials(self.basis, X) @ self.coef
 
     def position_radius(self, S: np.ndarray, level: float) -> float:
         """Largest distance [m] of the centre of mass from the set-point over
@@ -269,7 +276,8 @@ def position_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> P
     xbar = {"n": pt.n_bar.copy(), "w": pt.w_bar.copy(), "rotor_speeds": pt.rotor_speeds.copy()}
     return PositionLoopModel(case, design, tuple(names), xt, f, int(order), A, tb, G,
                              vp.k_thrust * vp.max_rotor_speed ** 2, active, xbar, vp,
-                             x_star=x_star, caps=caps, rates_fn=rates_fn)
+                             x_star=x_star, caps=caps, rates_fn=rates_fn, basis=basis,
+                             coef=np.stack([rates[c].c for c in names], axis=1))
 
 
 def _up(basis, names, x_star, pt):

@@ -184,15 +184,34 @@ def to_expression(s, x):
     return out
 
 
+def monomials(basis: Basis, X: np.ndarray) -> np.ndarray:
+    """The basis' monomials at states X (N, n) -> (N, size), one product
+    per degree (each monomial is a lower one times a variable)."""
+    if getattr(basis, "_parents", None) is None:
+        index = {tuple(e): i for i, e in enumerate(basis.exponents)}
+        steps = []
+        for d in range(1, basis.order + 1):
+            idx, par, var = [], [], []
+            for i in np.flatnonzero(basis.degree == d):
+                e = basis.exponents[i].copy()
+                v = int(np.flatnonzero(e)[0])
+                e[v] -= 1
+                idx.append(i)
+                par.append(index[tuple(e)])
+                var.append(v)
+            steps.append((np.array(idx), np.array(par), np.array(var)))
+        basis._parents = steps
+    X = np.atleast_2d(X)
+    M = np.empty((X.shape[0], basis.size))
+    M[:, 0] = 1.0
+    for idx, par, var in basis._parents:
+        M[:, idx] = M[:, par] * X[:, var]
+    return M
+
+
 def evaluate(series: Sequence[Series], X: np.ndarray) -> np.ndarray:
     """The series' polynomials at states X (N, n) -> (N, k)."""
-    X = np.atleast_2d(X)
     b = series[0].basis
-    # Monomials at X: (N, size), built degree by degree.
-    M = np.ones((X.shape[0], b.size))
-    for i, e in enumerate(b.exponents):
-        for v in np.flatnonzero(e):
-            M[:, i] *= X[:, v] ** e[v]
     C = np.stack([s.c if isinstance(s, Series) else np.eye(1, b.size)[0] * s for s in series],
                  axis=1)
-    return M @ C
+    return monomials(b, X) @ C

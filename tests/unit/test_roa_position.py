@@ -177,3 +177,20 @@ def test_certified_position_region_and_a_plan_with_the_certified_delta(config, c
 def _cli_json(capsys, args):
     assert main(["roa", *args, "--json"]) == 0
     return json.loads(capsys.readouterr().out)
+
+
+def test_the_certified_delta_tables_in_the_planning_docs_are_the_data():
+    # docs/planning.md's two tables are rendered from the saved study rows.
+    import pathlib
+
+    from rotorloss_drake.studies import certified_delta, roa_position
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    plans = json.loads((root / "docs/studies/certified_delta/results.json").read_text())
+    assert certified_delta.table(plans) in doc
+    assert len(plans) == 6 and all(len(r["plans"]) == 20 for r in plans)
+    regions = json.loads((root / "docs/studies/roa/position.json").read_text())
+    assert roa_position.table(regions) in doc
+    assert {tuple(r["failed"]) for r in regions} == set(roa_position.CASES)
+    for r in regions:
+        assert r["sampled"]["flown"] == 100 and r["dense"]["states"] == 1000

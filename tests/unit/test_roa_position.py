@@ -194,3 +194,32 @@ def test_the_certified_delta_tables_in_the_planning_docs_are_the_data():
     assert {tuple(r["failed"]) for r in regions} == set(roa_position.CASES)
     for r in regions:
         assert r["sampled"]["flown"] == 100 and r["dense"]["states"] == 1000
+    # The prose's numbers, recomputed from the rows.
+    r4 = next(r for r in regions if tuple(r["failed"]) == (4,))
+    ratios = [r["level_caps"] / r["level"] for r in regions]
+    assert all(r["limited_by"] == "sos" for r in regions)
+    assert f"1.2x (one rotor) to {max(ratios):.1f}x (two opposing)" in doc
+    assert round(min(ratios), 1) == 1.2
+    assert f"{r4['circle_radius_m'] * 100:.2f} cm of the {r4['position_radius_m'] * 100:.2f} cm" \
+        in doc
+    assert all(r["gap"]["largest_polynomial"] == 1000 for r in regions)
+    med = {(tuple(r["failed"]), r["delta_source"]): (
+        np.median([x["planning_time_s"] for x in r["plans"]]),
+        np.median([x["path_length_m"] for x in r["plans"] if x["success"]]),
+        r["horizon_s"], r["setup_s"]) for r in plans}
+    cases = {c for c, _ in med}
+    growth = [med[(c, "certified")][0] / med[(c, "simulated")][0] for c in cases]
+    assert f"**Plan time grows {min(growth):.0f}-{max(growth):.0f}x**" in doc
+    dl = [abs(med[(c, "certified")][1] / med[(c, "simulated")][1] - 1) for c in cases]
+    assert max(dl) < 0.045 and "within\n  4 %" in doc
+    dT = [med[(c, "certified")][2] - med[(c, "simulated")][2] for c in cases]
+    assert f"{min(dT):.0f}-{max(dT):.0f} s longer" in doc
+    setup = [r["setup_s"] for r in plans if r["delta_source"] == "certified"]
+    assert f"took {min(setup):.0f}-{max(setup):.0f} s" in doc
+    assert all(r["certified_ends"] == r["library_flights"] == 16 for r in plans
+               if r["delta_source"] == "certified")
+    assert all(x["success"] for r in plans for x in r["plans"])
+    readme = (root / "README.md").read_text()
+    deltas = [r["position_radius_m"] for r in regions]
+    assert (f"a certified δ of {min(deltas) * 100:.1f}-{max(deltas) * 100:.1f} cm" in readme
+            and f"at {min(growth):.0f}-{max(growth):.0f}x the plan time" in readme)

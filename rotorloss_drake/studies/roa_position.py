@@ -17,9 +17,10 @@ import numpy as np
 
 from ..config import Config
 from ..failure_cases import FailureCase
+from ..plotting.roa_figures import plot_position_slice
 from ..roa.flights import is_converged, quadratic_form, sample_in_set, simulate_batch
 from ..roa.position import position_loop_model
-from ..roa.position_certify import certify_position
+from ..roa.position_certify import PositionLoopFlights, certify_position
 
 CASES = ((), (4,), (1,), (2,), (3,), (1, 3), (2, 4))
 
@@ -114,7 +115,6 @@ def position_grid(failed, config: Config, S, level: float, extent: float, points
     the set-point flown in the full closed loop (converged: the rule of the
     sampled check).  Returns {"x", "y" (axes [m]), "converged" (points x
     points), "S2", "level", "center" (the fixed point's (x, y) in B [m])}."""
-    from ..roa.position_certify import PositionLoopFlights
     model = position_loop_model(failed, config)
     flights = PositionLoopFlights(model, config)
     i, j = model.coordinates.index("x"), model.coordinates.index("y")
@@ -134,7 +134,6 @@ def position_grid(failed, config: Config, S, level: float, extent: float, points
 def figure(failed, path, config: Config | None = None, extent: float = 1.0,
            points: int = 9, rows=None) -> dict:
     """The docs' figure of a case (``rows``: the saved certificates)."""
-    from ..plotting.roa_figures import plot_position_slice
     config = config or Config()
     d = next(r for r in rows if tuple(r["failed"]) == tuple(failed))
     g = position_grid(failed, config, np.array(d["lyapunov_matrix"]), d["level"], extent,
@@ -153,7 +152,6 @@ def gap(failed, config: Config, S, level: float, duration: float, polynomial_sta
     GAP_FACTORS, states on the boundary V = k rho flown in the polynomial
     model and in the full closed loop; the largest k up to which all of them
     converge, in each ("largest_polynomial", "largest_full"; 0: not even k = 1)."""
-    from ..roa.position_certify import PositionLoopFlights
     model = position_loop_model(failed, config)
     flights = PositionLoopFlights(model, config)
     rng = np.random.default_rng(seed)

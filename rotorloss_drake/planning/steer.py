@@ -87,9 +87,10 @@ class FlyLibrary:
             _, traj, end = flyer.simulate(self.canonical, w, calibration_time)
             flights.append((w, traj, end))
         self.calibration = self._calibrate(flights, planning)
-        stop = certified_stop_of(flyer)
+        cert = certificate_of(flyer)
+        stop = None if cert is None else certified_stop_for(flyer, cert)
         if stop is not None:
-            self.calibration = self._calibrate_certified(flyer, stop, planning)
+            self.calibration = self._calibrate_certified(flyer, cert, stop, planning)
         T = self.calibration.horizon
         # Library flights: the calibration flights cut at T; the node state at T
         # is recomputed by a flight of exactly T (ends at the same state).
@@ -101,7 +102,7 @@ class FlyLibrary:
             w = (self.step * math.cos(a), self.step * math.sin(a))
             _, tr, end = flyer.simulate(self.canonical, w, T)
             if stop is not None:
-                inside += int(in_certified_set(flyer, (w[0], w[1], flyer.altitude)))
+                inside += int(in_certified_set(flyer, cert, (w[0], w[1], flyer.altitude)))
             self.flights.append((np.asarray(w), tr, end))
             # Yaw of the end state relative to the canonical hover: the
             # rotation about the vertical taking q0 to q_end (tilt unchanged).
@@ -111,12 +112,11 @@ class FlyLibrary:
         self._init_hold(flyer)
         return {k: getattr(self, k) for k in self._STATE}
 
-    def _calibrate_certified(self, flyer, stop, planning) -> Calibration:
+    def _calibrate_certified(self, flyer, cert, stop, planning) -> Calibration:
         """delta "certified": delta is the certified set's extent in
         position; T the longest time the calibration steps take to enter
         the set (each flown until it does, at most
         ``certified_calibration_time``), plus ``settle_margin``."""
-        cert = position_certificate(flyer.failed, flyer.config)
         settle = 0.0
         count = planning.calibration_directions
         for a in 2 * math.pi * np.arange(count) / count:
@@ -227,7 +227,9 @@ class SimulatorSteer:
         cal = self.library.calibration
         self.delta, self.horizon, self.speed_bound = cal.delta, cal.horizon, cal.speed_bound
         # The FLY's stop: the delta-ball with the speed bound, or the certified set.
-        self.stop = certified_stop_of(self.flyer) or (self.delta, self.speed_bound)
+        cert = certificate_of(self.flyer)
+        self.stop = ((self.delta, self.speed_bound) if cert is None
+                     else certified_stop_for(self.flyer, cert))
         self.reuse_fraction = planning.reuse_step_fraction
         # "This state is the converged hover, moved" (see PlannerParams.match_*).
         self.match_tol = {"position": planning.match_position,
@@ -275,19 +277,22 @@ class SimulatorSteer:
         return SteerResult(status == "reached", end.x[0:2].copy(), end, traj, cost, status)
 
 
-def certified_stop_of(flyer: ClosedLoopFlyer):
-    """The certified-set stop of a flyer's case when ``planner.delta`` is
-    "certified", else None."""
+def certificate_of(flyer: ClosedLoopFlyer):
+    """The certified set of the flyer's case (persistent cache) when
+    ``planner.delta`` is "certified", else None."""
     if flyer.config.planner.delta != "certified":
         return None
-    cert = position_certificate(flyer.failed, flyer.config)
+    return position_certificate(flyer.failed, flyer.config)
+
+
+def certified_stop_for(flyer: ClosedLoopFlyer, cert):
+    """The FLY's stop on entering ``cert``'s set of its target."""
     return certified_stop(cert, flyer.failed, flyer.config.controller.yaw_desired)
 
 
-def in_certified_set(flyer: ClosedLoopFlyer, target) -> bool:
-    """Whether the flyer's context (a flight's end) is inside the certified
-    set of ``target`` (3) [m]."""
-    cert = position_certificate(flyer.failed, flyer.config)
+def in_certified_set(flyer: ClosedLoopFlyer, cert, target) -> bool:
+    """Whether the flyer's context (a flight's end) is inside ``cert``'s set
+    of ``target`` (3) [m]."""
     xt = flown_coordinates(cert, flyer.h, flyer.ctx, flyer.failed, target,
                            flyer.config.controller.yaw_desired)
     return float(xt @ cert.S @ xt) <= cert.level

@@ -14,13 +14,12 @@ in whitened coordinates y (V = y^T y), m(y) the monomials of degree 1 and 2.
 from __future__ import annotations
 
 import itertools
-import math
 import time
 from typing import Callable, Dict, Tuple
 
 import numpy as np
 
-from .lyapunov import _solver_id, available_solvers
+from .lyapunov import _solver_id, available_solvers, maximise_level
 from .series import Basis, Series
 
 
@@ -39,7 +38,7 @@ def sos_level_gram(g_series, n: int, solver: str = "Clarabel") -> Tuple[float, f
     whitened vector field y_dot = g(y) as n :class:`~.series.Series` of
     order <= 3 in y."""
     import scipy.sparse as sp
-    from pydrake.solvers import MakeSolver, MathematicalProgram
+    from pydrake.solvers import MathematicalProgram
 
     sid, ok = _solver_id(solver)
     if not ok:
@@ -94,13 +93,7 @@ def sos_level_gram(g_series, n: int, solver: str = "Clarabel") -> Tuple[float, f
     extra = sp.csc_matrix(np.column_stack([c2, -d]))
     Aeq = sp.hstack([A.tocsc(), extra]).tocsc()
     prog.AddLinearEqualityConstraint(Aeq, c4.reshape(-1, 1), np.array(upper + [rho, lam]))
-    prog.AddLinearCost(-rho)
-    result = MakeSolver(sid).Solve(prog)
-    elapsed = time.perf_counter() - t0
-    if not result.is_success():
-        return 0.0, elapsed
-    r = float(result.GetSolution(rho))
-    return (r if math.isfinite(r) and r > 0 else 0.0), elapsed
+    return maximise_level(prog, rho, sid, t0)
 
 
 def whitened_series(rates: Callable, S: np.ndarray, x_star: np.ndarray, order: int = 3):

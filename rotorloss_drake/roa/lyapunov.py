@@ -179,7 +179,7 @@ def sos_level(model: ClosedLoopModel, S: np.ndarray, solver: str = "Clarabel",
     V_dot = 0 away from the origin it gives V >= rho, so V_dot < 0 on
     {0 < V < rho}.  0 when the solver finds no certificate.
     """
-    from pydrake.solvers import MakeSolver, MathematicalProgram
+    from pydrake.solvers import MathematicalProgram
     from pydrake.symbolic import Jacobian, Polynomial, Variables
 
     sid, ok = _solver_id(solver)
@@ -197,8 +197,15 @@ def sos_level(model: ClosedLoopModel, S: np.ndarray, solver: str = "Clarabel",
     lam = prog.NewFreePolynomial(Variables(y), multiplier_degree).ToExpression()
     d = (multiplier_degree + deg_vdot - 2 + 1) // 2
     prog.AddSosConstraint(V ** d * (V - rho) + lam * Vdot)
+    return maximise_level(prog, rho, sid, t0)
+
+
+def maximise_level(prog, rho, solver_id, t0: float) -> Tuple[float, float]:
+    """(rho, seconds since ``t0``): solve ``prog`` maximising the level
+    variable ``rho``; 0 when the solver finds no certificate."""
+    from pydrake.solvers import MakeSolver
     prog.AddLinearCost(-rho)
-    result = MakeSolver(sid).Solve(prog)
+    result = MakeSolver(solver_id).Solve(prog)
     elapsed = time.perf_counter() - t0
     if not result.is_success():
         return 0.0, elapsed

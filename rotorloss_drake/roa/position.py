@@ -70,8 +70,7 @@ class Cap:
     limit: float  # [units of g]
     g0: np.ndarray  # g at x~ = 0 (k,)
     G: np.ndarray  # its Jacobian at 0 (k, n)
-    exprs: list  # g's expansion in x~ (k symbolic Expressions)
-    series: list = None  # the same as Series (None: linear, exprs only)
+    series: list = None  # g's cubic expansion as Series (None: linear, g0 + G x~)
 
 
 @dc.dataclass
@@ -263,16 +262,13 @@ def position_loop_model(failed, config: Config, order: int = DEFAULT_ORDER) -> P
         if not math.isfinite(limit):
             continue
         caps.append(Cap(name, float(limit), np.array([c.value for c in comps]),
-                        np.array([c.gradient() for c in comps]),
-                        [to_expression(c, xt) for c in comps], list(comps)))
+                        np.array([c.gradient() for c in comps]), list(comps)))
     if not case.failed and gains.max_jerk_xy > 0:
         # d/dt of the four-rotor loop's horizontal demand, to first order:
         # its gradient times A x~ (the demand is constant at x*, w_bar = 0).
         Ga = np.array([c.gradient() for c in _horizontal(a, _up(basis, names, x_star, pt))])
         J = Ga @ A
-        caps.append(Cap("jerk_xy", float(gains.max_jerk_xy), np.zeros(3), J,
-                        [sum(float(J[i, j]) * xt[j] for j in range(n)) for i in range(3)],
-                        None))
+        caps.append(Cap("jerk_xy", float(gains.max_jerk_xy), np.zeros(3), J))
     xbar = {"n": pt.n_bar.copy(), "w": pt.w_bar.copy(), "rotor_speeds": pt.rotor_speeds.copy()}
     return PositionLoopModel(case, design, tuple(names), xt, f, int(order), A, tb, G,
                              vp.k_thrust * vp.max_rotor_speed ** 2, active, xbar, vp,

@@ -17,7 +17,8 @@ from ..control.detector import FailureDetector
 from ..failure_cases import FailureCase
 from ..planning.flyer import ClosedLoopFlyer
 from ..run import advance, ground_contact
-from .flights import is_converged, quadratic_form, sample_in_set
+from .certify import _log_volume, _vdot_max
+from .flights import is_converged, sample_in_set
 from .gram import sos_level_gram, whitened_series
 from .lyapunov import decay_rate, saturation_level
 from .position import (
@@ -79,19 +80,6 @@ def _candidates(model: PositionLoopModel):
         S = 0.5 * (S + S.T)
         out.append((name, S / float(np.max(np.linalg.eigvalsh(S)))))
     return out
-
-
-def _log_volume(S, level) -> float:
-    if level <= 0:
-        return -math.inf
-    return 0.5 * S.shape[0] * math.log(level) - 0.5 * float(np.linalg.slogdet(S)[1])
-
-
-def _vdot_max(model, S, level, rng, count=2000) -> float:
-    X = sample_in_set(S, level, count, rng)
-    V = quadratic_form(S, X)
-    Vd = 2.0 * np.einsum("ni,ij,nj->n", X, S, model.evaluate(X))
-    return float(np.max(Vd / np.maximum(V, 1e-300)))
 
 
 def certify_position(failed, config: Config, *, solver: str = POSITION_SOLVER,

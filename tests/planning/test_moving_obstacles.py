@@ -790,8 +790,9 @@ def test_the_session_16_mover_rows_in_the_planning_docs_are_the_data():
             "`no_path`")
     assert line in section
     wall = [r["wall_s"] for r in s16]
-    assert (f"{len(s16)} session-16 rows (one worker beside other studies, the last 35 on two): median "
-            f"{np.median(wall):.0f} s, 90th percentile {np.percentile(wall, 90):.0f} s") in section
+    assert (f"{len(s16)} session-16 rows (one worker beside other studies, the last 35 on "
+            f"two): median {np.median(wall):.0f} s, 90th percentile "
+            f"{np.percentile(wall, 90):.0f} s") in section
     readme = " ".join((root / "README.md").read_text().split())
     assert (f"sessions 15-16, {N} of the 200 ids at the sector-order code: {a[0]} reach the "
             f"goal, {a[1]} strike, {a[2]} end held") in readme

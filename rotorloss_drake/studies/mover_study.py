@@ -1,0 +1,117 @@
+"""The mover study's 200 ids at one mission code (issue 21): the rows of
+``docs/studies/moving_s15`` and ``moving_s16`` joined, against the same ids
+flown in sessions 12-14 (``moving_s12``-``moving_s14``), printed as the
+Markdown that docs/planning.md quotes ("Sessions 15-17: the mover study's 200
+ids at the sector-order code").  The doc test compares the two::
+
+    python -m rotorloss_drake.studies.mover_study [--studies docs/studies]
+
+``--compare DIR``: a lever's rows (flown with ``--config``) against the same
+ids at the default code, the outcome transition and its failing missions.
+"""
+
+import argparse
+import pathlib
+
+import numpy as np
+
+from ..campaign.results import ResultStore
+from ..campaign.summary import cause
+from ..campaign.tables import compare_outcomes, mover_tables, segment_table
+
+KINDS = ("reached_goal", "crashed", "no_path")
+BEFORE = ("moving_s12", "moving_s13", "moving_s14")
+AFTER = ("moving_s15", "moving_s16")
+
+
+def rows_of(studies, names):
+    """Rows of the results directories ``names`` under ``studies``, by case id
+    (an id flown in two of them is an error: the union must be one code's)."""
+    out = {}
+    for d in names:
+        for r in ResultStore.reader(pathlib.Path(studies) / d).read_rows():
+            if r["case_id"] in out:
+                raise ValueError(f"case {r['case_id']} is in two of {names}")
+            out[r["case_id"]] = r
+    return out
+
+
+def counts(rows):
+    """(reached the goal, struck, no_path) of ``rows``."""
+    return tuple(sum(r["mission_outcome"] == k for r in rows) for k in KINDS)
+
+
+def failures(rows) -> str:
+    """The missions of ``rows`` that did not reach the goal, one table row each."""
+    out = ["| case | rotors | world | failure at [s] | outcome | cause |",
+           "|---:|---|---|---:|---|---|"]
+    for r in sorted(rows, key=lambda r: r["case_id"]):
+        if r["mission_outcome"] != "reached_goal":
+            out.append(f"| {r['case_id']} | {r['failed']} | {r['world']} | "
+                       f"{r['failure_time']:.2f} | {r['mission_outcome']} | {cause(r)} |")
+    return "\n".join(out)
+
+
+def wall_line(rows, what) -> str:
+    w = [r["wall_s"] for r in rows]
+    return (f"Wall time, {len(rows)} {what}: median {np.median(w):.0f} s, 90th percentile "
+            f"{np.percentile(w, 90):.0f} s per mission.")
+
+
+def union_lines(studies="docs/studies"):
+    """The Markdown lines of the joined study (see the module docstring)."""
+    old = rows_of(studies, BEFORE)
+    new = rows_of(studies, AFTER)
+    ids = sorted(new)
+    rows = [new[i] for i in ids]
+    a = counts(rows)
+    n = len(rows)
+    b = counts([old[i] for i in ids if i in old])
+    return [
+        f"**{n} of the 200 ids at the sector-order code: {a[0]} reached the goal "
+        f"({100 * a[0] / n:.1f} %), {a[1]} struck ({100 * a[1] / n:.1f} %), {a[2]} `no_path`** "
+        f"(the same ids in sessions 12-14: {b[0]} / {b[1]} / {b[2]}).",
+        "",
+        compare_outcomes([old[i] for i in ids if i in old], rows),
+        "",
+        mover_tables(rows, flown_on_after_cap=False),
+        "",
+        segment_table(rows),
+        "",
+        failures(rows),
+        "",
+        wall_line(rows, "rows (sessions 15-17)"),
+    ]
+
+
+def lever_lines(lever_dir, studies="docs/studies"):
+    """A lever's rows against the same ids at the default code."""
+    base = rows_of(studies, AFTER)
+    lever = {r["case_id"]: r for r in ResultStore.reader(pathlib.Path(lever_dir)).read_rows()}
+    ids = sorted(set(lever) & set(base))
+    a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
+    return [
+        f"**{len(ids)} ids ({', '.join(map(str, ids))}):** before {a[0]} / {a[1]} / {a[2]}, "
+        f"after **{b[0]} / {b[1]} / {b[2]}** (reached the goal / struck / `no_path`).",
+        "",
+        compare_outcomes([base[i] for i in ids], [lever[i] for i in ids]),
+        "",
+        failures([lever[i] for i in ids]),
+        "",
+        wall_line([base[i] for i in ids], "rows at the default code"),
+        wall_line([lever[i] for i in ids], "rows with the lever"),
+    ]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
+    ap.add_argument("--compare", metavar="DIR", default=None,
+                    help="a lever's results directory, against the default code's rows")
+    a = ap.parse_args(argv)
+    lines = lever_lines(a.compare, a.studies) if a.compare else union_lines(a.studies)
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -209,7 +209,7 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             continue
         steer = steer_for(guard.config, failed, guard.world.altitude)
         steer.as_library_node(cur, target)
-        if not (steer.last_match["matched"] or t - t_hold >= planner.mover_hold_time):
+        if not (steer.last_match["matched"] or t - t_hold >= planner.replan_unsettled_after):
             continue
         case_plan = guard.replan(failed, cur, target, t, preds, progress)
         if case_plan is None:

@@ -167,6 +167,13 @@ class PlannerParams:
     # vehicle still senses and checks: it holds, evades and resumes its
     # last plan, but does not replan.
     max_obstacle_replans: int = 12
+    # A held vehicle replans once its state is the converged hover (the
+    # library's flights apply from it) or, failing that, after this long
+    # since the hold began [s].  A replan from an unconverged root simulates
+    # every FLY and mostly ends at mover_plan_flights with no path (cases 148
+    # and 159 of the mover study: 11 such replans, none found a path;
+    # docs/planning.md, "Session 17").  Default: mover_hold_time's 3 s.
+    replan_unsettled_after: float = 3.0
     # Evasion: when a predicted mover threatens the hold point (or the
     # vehicle on a blocked route), the vehicle moves to the nearest point,
     # up to evade_distance [m] away on 16 headings, whose straight approach
@@ -282,7 +289,8 @@ class PlannerParams:
         check_number("planner.max_land_time", self.max_land_time, 0.0, 600.0, lo_open=True,
                      unit="s")
         for name, hi in (("sense_interval", 10.0), ("mover_horizon", 600.0),
-                         ("mover_hold_time", 600.0), ("mover_plan_time", MAX_PLAN_TIME)):
+                         ("mover_hold_time", 600.0), ("mover_plan_time", MAX_PLAN_TIME),
+                         ("replan_unsettled_after", 600.0)):
             check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
                          unit="s")
         check_number("planner.mover_time_tolerance", self.mover_time_tolerance, 0.0, 600.0,

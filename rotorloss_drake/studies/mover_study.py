@@ -8,6 +8,8 @@ ids at the sector-order code").  The doc test compares the two::
 
 ``--compare DIR``: a lever's rows (flown with ``--config``) against the same
 ids at the default code, the outcome transition and its failing missions.
+``--capped DIR ...``: a lever that acts only after the replan cap, flown on
+the capped ids, and the study's counts with it.
 """
 
 import argparse
@@ -58,6 +60,25 @@ def wall_line(rows, what) -> str:
             f"{np.percentile(w, 90):.0f} s per mission.")
 
 
+def later_lines(studies="docs/studies"):
+    """The rows of ``moving_s16`` (the ids session 15 did not fly) against
+    the same ids in sessions 12-14."""
+    old = rows_of(studies, BEFORE)
+    rows = sorted(rows_of(studies, AFTER[1:]).values(), key=lambda r: r["case_id"])
+    ids = [r["case_id"] for r in rows]
+    a, b = counts([old[i] for i in ids if i in old]), counts(rows)
+    return [
+        f"**{len(ids)} ids not in session 15's rows:** before {a[0]} / {a[1]} / {a[2]}, after "
+        f"**{b[0]} / {b[1]} / {b[2]}** (reached the goal / struck / `no_path`).",
+        "",
+        compare_outcomes([old[i] for i in ids if i in old], rows),
+        "",
+        failures(rows),
+        "",
+        wall_line(rows, "rows of moving_s16"),
+    ]
+
+
 def union_lines(studies="docs/studies"):
     """The Markdown lines of the joined study (see the module docstring)."""
     old = rows_of(studies, BEFORE)
@@ -77,8 +98,6 @@ def union_lines(studies="docs/studies"):
         mover_tables(rows, flown_on_after_cap=False),
         "",
         segment_table(rows),
-        "",
-        failures(rows),
         "",
         wall_line(rows, "rows (sessions 15-17)"),
     ]
@@ -103,13 +122,58 @@ def lever_lines(lever_dir, studies="docs/studies"):
     ]
 
 
+def capped_lines(lever_dirs, cap=12, studies="docs/studies"):
+    """A lever that acts only once a mission has used ``cap`` obstacle
+    replans (``planner.max_obstacle_replans`` raised): flown on the ids whose
+    default row used all ``cap``, its rows replace those, and every other
+    row stands as flown (a mission with fewer replans flies the same).
+    The study's counts with the lever, and the ids still to fly."""
+    base = rows_of(studies, AFTER)
+    lever = {}
+    for d in lever_dirs:
+        for r in ResultStore.reader(pathlib.Path(d)).read_rows():
+            lever[r["case_id"]] = r
+    capped = sorted(i for i, r in base.items() if (r["obstacle_replans"] or 0) >= cap)
+    flown = [i for i in capped if i in lever]
+    left = [i for i in capped if i not in lever]
+    rows = [lever.get(i, r) if i in flown else r for i, r in sorted(base.items())]
+    a, b = counts([base[i] for i in flown]), counts([lever[i] for i in flown])
+    n = len(rows)
+    c = counts(rows)
+    return [
+        f"**{len(flown)} of the {len(capped)} ids that used all {cap} replans:** before "
+        f"{a[0]} / {a[1]} / {a[2]}, after **{b[0]} / {b[1]} / {b[2]}** (reached the goal / "
+        "struck / `no_path`).",
+        "",
+        compare_outcomes([base[i] for i in flown], [lever[i] for i in flown]),
+        "",
+        failures([lever[i] for i in flown]),
+        "",
+        f"**The study with the lever, {n} ids** (its rows for these {len(flown)}, the default's "
+        f"for the rest): {c[0]} reached the goal ({100 * c[0] / n:.1f} %), {c[1]} struck "
+        f"({100 * c[1] / n:.1f} %), {c[2]} `no_path`"
+        + (f"; {len(left)} capped ids not flown with it yet." if left else "."),
+        "",
+        wall_line([base[i] for i in flown], "rows at the default code"),
+        wall_line([lever[i] for i in flown], "rows with the lever"),
+    ]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
     ap.add_argument("--compare", metavar="DIR", default=None,
                     help="a lever's results directory, against the default code's rows")
+    ap.add_argument("--capped", metavar="DIR", nargs="+", default=None,
+                    help="the results directories of a lever that acts only after the "
+                         "replan cap, flown on the capped ids")
     a = ap.parse_args(argv)
-    lines = lever_lines(a.compare, a.studies) if a.compare else union_lines(a.studies)
+    if a.capped:
+        lines = capped_lines(a.capped, studies=a.studies)
+    elif a.compare:
+        lines = lever_lines(a.compare, a.studies)
+    else:
+        lines = later_lines(a.studies) + [""] + union_lines(a.studies)
     print("\n".join(lines))
 
 

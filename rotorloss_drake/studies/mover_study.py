@@ -79,6 +79,18 @@ def later_lines(studies="docs/studies"):
     ]
 
 
+def cap_line(studies="docs/studies", cap=12) -> str:
+    """How many of the joined study's missions used all ``cap`` obstacle
+    replans, by outcome."""
+    rows = list(rows_of(studies, AFTER).values())
+    parts = []
+    for k, name in zip(KINDS, ("reached the goal", "struck", "ended `no_path`")):
+        sub = [r for r in rows if r["mission_outcome"] == k]
+        parts.append(f"{sum((r['obstacle_replans'] or 0) >= cap for r in sub)} of the "
+                     f"{len(sub)} that {name}")
+    return f"Missions that used all {cap} obstacle replans: " + ", ".join(parts) + "."
+
+
 def union_lines(studies="docs/studies"):
     """The Markdown lines of the joined study (see the module docstring)."""
     old = rows_of(studies, BEFORE)
@@ -98,6 +110,8 @@ def union_lines(studies="docs/studies"):
         mover_tables(rows, flown_on_after_cap=False),
         "",
         segment_table(rows),
+        "",
+        cap_line(studies),
         "",
         wall_line(rows, "rows (sessions 15-17)"),
     ]

@@ -753,46 +753,52 @@ def test_the_fresh_mover_study_in_the_planning_docs_is_the_data():
             f"per mission ({len(rows)} fresh rows)") in doc
 
 
-def test_the_session_16_mover_rows_in_the_planning_docs_are_the_data():
-    """docs/planning.md, "Session 16: the mover study's other ids at the
-    sector-order code": the rows of moving_s16 (ids not in moving_s15, in
-    id order) against the same ids in sessions 12-14, the union with
-    session 15's rows, every mission that did not reach the goal, wall time;
-    and the README's line."""
+def _doc_section(title):
+    import pathlib
+    doc = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "planning.md").read_text()
+    assert f"\n### {title}\n" in doc, title
+    return doc.split(f"\n### {title}\n")[1].split("\n### ")[0]
+
+
+def _assert_lines_in(lines, section):
+    """Every non-empty line of a study module's output is in the section."""
+    for line in lines:
+        if line.strip():
+            assert line in section, line
+
+
+def test_the_session_16_17_mover_rows_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Sessions 16-17: the mover study's other ids at the
+    sector-order code": the rows of moving_s16 against the same ids in
+    sessions 12-14, and the 200 ids joined with session 15's rows
+    (studies/mover_study.py prints both); and the README's line."""
     import pathlib
 
-    from rotorloss_drake.campaign.results import ResultStore
-    from rotorloss_drake.campaign.tables import compare_outcomes
+    from rotorloss_drake.studies.mover_study import AFTER, counts, later_lines, rows_of, union_lines
     root = pathlib.Path(__file__).resolve().parents[2]
-    doc = (root / "docs" / "planning.md").read_text()
-    section = doc.split("### Session 16: the mover study's other ids at the sector-order code")[
-        1].split("\n### ")[0]
     studies = root / "docs" / "studies"
-    old = {r["case_id"]: r for d in ("moving_s12", "moving_s13", "moving_s14")
-           for r in ResultStore.reader(studies / d).read_rows()}
-    s15 = ResultStore.reader(studies / "moving_s15").read_rows()
-    s16 = ResultStore.reader(studies / "moving_s16").read_rows()
-    ids = sorted(r["case_id"] for r in s16)
-    assert not set(ids) & {r["case_id"] for r in s15}
-    kinds = ("reached_goal", "crashed", "no_path")
-    o = [sum(old[i]["mission_outcome"] == k for i in ids) for k in kinds]
-    n = [sum(r["mission_outcome"] == k for r in s16) for k in kinds]
-    assert (f"**{len(ids)} ids not in session 15's rows** (in id order: {ids[0]}-{ids[-1]} of "
-            f"the 140 left): before {o[0]} / {o[1]} / {o[2]}, after **{n[0]} / {n[1]} / "
-            f"{n[2]}**") in section
-    assert compare_outcomes([old[i] for i in ids], s16) in section
-    _assert_failures_listed(s16, section)
-    allr = s15 + s16
-    a = [sum(r["mission_outcome"] == k for r in allr) for k in kinds]
-    N = len(allr)
-    line = (f"{N} of the 200 ids at the sector-order code: {a[0]} reached the goal "
-            f"({100 * a[0] / N:.1f} %), {a[1]} struck ({100 * a[1] / N:.1f} %), {a[2]} "
-            "`no_path`")
-    assert line in section
-    wall = [r["wall_s"] for r in s16]
-    assert (f"{len(s16)} session-16 rows (one worker beside other studies, the last 35 on "
-            f"two): median {np.median(wall):.0f} s, 90th percentile "
-            f"{np.percentile(wall, 90):.0f} s") in section
+    section = _doc_section("Sessions 16-17: the mover study's other ids at the sector-order code")
+    _assert_lines_in(later_lines(studies) + union_lines(studies), section)
+    rows = list(rows_of(studies, AFTER).values())
+    assert sorted(r["case_id"] for r in rows) == list(range(200))
+    a = counts(rows)
     readme = " ".join((root / "README.md").read_text().split())
-    assert (f"sessions 15-16, {N} of the 200 ids at the sector-order code: {a[0]} reach the "
-            f"goal, {a[1]} strike, {a[2]} end held") in readme
+    assert (f"sessions 15-17, all 200 ids at the sector-order code: {a[0]} reach the goal, "
+            f"{a[1]} strike, {a[2]} end held") in readme
+
+
+def test_the_session_17_mover_levers_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 17: levers on the replan cap, the replan's
+    root and the shuttles' reversal": each lever's rows against the default
+    code's (studies/mover_study.py --capped / --compare)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import capped_lines, lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 17: levers on the replan cap, the replan's root and the "
+                           "shuttles' reversal")
+    capped = [studies / d for d in ("moving_s17_replans", "moving_s17_replans_b")
+              if (studies / d / "results").is_dir()]
+    _assert_lines_in(capped_lines(capped, studies=studies), section)
+    for d in ("moving_s17_settled", "moving_s17_reversal"):
+        _assert_lines_in(lever_lines(studies / d, studies), section)

@@ -802,3 +802,28 @@ def test_the_session_17_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(capped_lines(capped, studies=studies), section)
     for d in ("moving_s17_settled", "moving_s17_reversal"):
         _assert_lines_in(lever_lines(studies / d, studies), section)
+
+
+def test_the_mover_case_report_counts_replans_by_their_root():
+    """studies/mover_case.py: the printed report counts the replans that
+    found a path, and those from a root that was not the converged hover."""
+    from rotorloss_drake.studies.mover_case import report_lines
+    row = {"case_id": 7, "failed": "4", "failure_time": 6.73, "world": "default",
+           "mission_outcome": "crashed", "strike": True, "strike_with": "moving_obstacle",
+           "strike_time_s": 142.35}
+    info = {"obstacle_replans": [
+        {"time": 38.8, "success": False, "edges_simulated": 10,
+         "root_matches_converged_hover": False},
+        {"time": 66.4, "success": True, "edges_simulated": 328,
+         "root_matches_converged_hover": True},
+        {"time": 70.0, "success": False, "message": "inside a pillar's clearance"}],
+        "transition_hold": None,
+        "flown_choices": [{"time": 137.2, "kind": "hold", "index": 0, "flown": 4,
+                           "clear": False, "moving_m": -0.168, "static_m": 0.2855,
+                           "to": [8.7, 4.86]}]}
+    out = report_lines(row, info, after=100.0)
+    assert out[0].endswith("crashed, struck a moving_obstacle at 142.35 s")
+    assert out[1] == ("obstacle replans: 3, 1 found a path; 2 from a root that was not the "
+                      "converged hover, 0 of them found a path")
+    assert len(out) == 3 + 3 + 1 + 1
+    assert "-0.168 / 0.2855 [8.7, 4.86]" in out[-1]

@@ -172,7 +172,8 @@ class PlannerParams:
     # since the hold began [s].  A replan from an unconverged root simulates
     # every FLY and mostly ends at mover_plan_flights with no path (cases 148
     # and 159 of the mover study: 11 such replans, none found a path;
-    # docs/planning.md, "Session 17").  Default: mover_hold_time's 3 s.
+    # docs/planning.md, "Session 17").  Default 3 s, the default
+    # mover_hold_time, which set this wait before session 17.
     replan_unsettled_after: float = 3.0
     # Evasion: when a predicted mover threatens the hold point (or the
     # vehicle on a blocked route), the vehicle moves to the nearest point,

@@ -17,7 +17,7 @@ import pathlib
 
 import numpy as np
 
-from ..campaign.results import ResultStore
+from ..campaign.results import ResultStore, union_rows
 from ..campaign.summary import cause
 from ..campaign.tables import compare_outcomes, mover_tables, segment_table
 
@@ -28,14 +28,10 @@ AFTER = ("moving_s15", "moving_s16")
 
 def rows_of(studies, names):
     """Rows of the results directories ``names`` under ``studies``, by case id
-    (an id flown in two of them is an error: the union must be one code's)."""
-    out = {}
-    for d in names:
-        for r in ResultStore.reader(pathlib.Path(studies) / d).read_rows():
-            if r["case_id"] in out:
-                raise ValueError(f"case {r['case_id']} is in two of {names}")
-            out[r["case_id"]] = r
-    return out
+    (:func:`campaign.results.union_rows`: one spec, and an id flown in two of
+    them is an error - the union must be one code's)."""
+    rows, _, _ = union_rows([str(pathlib.Path(studies) / d) for d in names])
+    return {r["case_id"]: r for r in rows}
 
 
 def counts(rows):
@@ -143,14 +139,11 @@ def capped_lines(lever_dirs, cap=12, studies="docs/studies"):
     row stands as flown (a mission with fewer replans flies the same).
     The study's counts with the lever, and the ids still to fly."""
     base = rows_of(studies, AFTER)
-    lever = {}
-    for d in lever_dirs:
-        for r in ResultStore.reader(pathlib.Path(d)).read_rows():
-            lever[r["case_id"]] = r
+    lever = {r["case_id"]: r for r in union_rows([str(d) for d in lever_dirs])[0]}
     capped = sorted(i for i, r in base.items() if (r["obstacle_replans"] or 0) >= cap)
     flown = [i for i in capped if i in lever]
     left = [i for i in capped if i not in lever]
-    rows = [lever.get(i, r) if i in flown else r for i, r in sorted(base.items())]
+    rows = [lever[i] if i in flown else r for i, r in sorted(base.items())]
     a, b = counts([base[i] for i in flown]), counts([lever[i] for i in flown])
     n = len(rows)
     c = counts(rows)

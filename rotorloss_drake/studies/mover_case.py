@@ -23,8 +23,11 @@ def fly(spec, case_id, config=None):
         captured["r"] = r = run(*a, **k)
         return r
     cases.run_mission = keep
+    campaign = load_campaign(spec, config)
+    if not 0 <= case_id < campaign.spec.cases:
+        raise ValueError(f"case {case_id}: the spec has cases 0-{campaign.spec.cases - 1}")
     try:
-        flight = cases.fly_case(cases.make_task(load_campaign(spec, config), case_id))
+        flight = cases.fly_case(cases.make_task(campaign, case_id))
     finally:
         cases.run_mission = run
     return flight.row, captured["r"].info
@@ -69,7 +72,10 @@ def main(argv=None):
     ap.add_argument("--after", type=float, default=0.0,
                     help="print the flown choices from this mission time on [s]")
     a = ap.parse_args(argv)
-    row, info = fly(a.spec, a.case, a.config)
+    try:
+        row, info = fly(a.spec, a.case, a.config)
+    except ValueError as e:  # a bad case id, spec or configuration file
+        ap.error(str(e))
     print("\n".join(report_lines(row, info, a.after)))
 
 

@@ -175,12 +175,15 @@ def main(argv=None):
                     help="the results directories of a lever that acts only after the "
                          "replan cap, flown on the capped ids")
     a = ap.parse_args(argv)
-    if a.capped:
-        lines = capped_lines(a.capped, studies=a.studies)
-    elif a.compare:
-        lines = lever_lines(a.compare, a.studies)
-    else:
-        lines = later_lines(a.studies) + [""] + union_lines(a.studies)
+    try:
+        if a.capped:
+            lines = capped_lines(a.capped, studies=a.studies)
+        elif a.compare:
+            lines = lever_lines(a.compare, a.studies)
+        else:
+            lines = later_lines(a.studies) + [""] + union_lines(a.studies)
+    except ValueError as e:  # ResultsError is one: a directory without results
+        ap.error(str(e))
     print("\n".join(lines))
 
 

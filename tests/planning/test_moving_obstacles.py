@@ -827,3 +827,17 @@ def test_the_mover_case_report_counts_replans_by_their_root():
                       "converged hover, 0 of them found a path")
     assert len(out) == 3 + 3 + 1 + 1
     assert "-0.168 / 0.2855 [8.7, 4.86]" in out[-1]
+
+
+def test_the_mover_study_scripts_refuse_bad_input_in_one_line(capsys):
+    """studies/mover_study.py and mover_case.py: a directory without results,
+    a case id outside the spec - a one-line error and exit 2, nothing flown."""
+    from rotorloss_drake.studies import mover_case, mover_study
+    for main, argv, words in (
+            (mover_study.main, ["--compare", "/nonexistent"], "not a directory with campaign"),
+            (mover_case.main, ["examples/campaigns/movers.yaml", "999"], "cases 0-199"),
+            (mover_case.main, ["examples/campaigns/movers.yaml", "-1"], "cases 0-199")):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2
+        assert words in capsys.readouterr().err

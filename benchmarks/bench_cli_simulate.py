@@ -1,0 +1,136 @@
+"""``rotorloss simulate`` as a user runs it (issue 23): its real-time factor,
+against Drake's C++ quadrotor loop sampled at the same 500 Hz in this run.
+
+Each flight is run as two fresh subprocesses of the CLI (``--json --quiet``,
+loggers, measures and JSON included), ``--duration 1`` and ``--duration
+31``; the difference of their wall clocks is the cost of 30 simulated
+seconds, so interpreter start-up, imports, designs and the first sample
+cancel out.  The flights:
+
+- ``healthy``: four rotors, hover at (0, 0, 3) to the goal (1.5, -1, 3);
+- ``rotor 4 lost``: ``--failed 4``, from the relaxed hover to the same goal;
+- ``rotor 4 in flight``: ``--failed 4 --failure-time 0.5``.
+
+The reference, in this process: Drake's C++ ``QuadrotorPlant`` with its
+``StabilizingLQRController`` behind a C++ ``ZeroOrderHold`` at the project's
+``controller.rate_hz`` (500 Hz) and the project's integrator (RK2 at 2 ms),
+30 s from a perturbed hover: the cost of a 500 Hz loop with no Python in
+it.  Also in this process, the bare closed loop (``build_closed_loop`` with
+no loggers) of each flight: what the CLI adds to the loop itself.
+
+Printed per flight: the CLI's RTF, the bare loop's RTF, their ratio, and
+the CLI's RTF over the C++ reference's.  Ratios are printed, never
+asserted; the machine's other load shows in every time, so compare the
+ratios of one run.  Run:
+    python benchmarks/bench_cli_simulate.py [--rounds 3]
+"""
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+from pydrake.examples import QuadrotorPlant, StabilizingLQRController
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ZeroOrderHold
+
+from rotorloss_drake.builders import build_closed_loop
+from rotorloss_drake.config import Config
+from rotorloss_drake.failure import RotorFailure
+from rotorloss_drake.run import start_simulator
+from rotorloss_drake.simulate import start_state
+
+RUN = "import sys; from rotorloss_drake.cli import main; sys.exit(main(sys.argv[1:]))"
+GOAL = ("1.5", "-1", "3")
+SHORT, LONG = 1.0, 31.0  # [s] simulated; the difference is what is timed
+FLIGHTS = {
+    "healthy": [],
+    "rotor 4 lost": ["--failed", "4"],
+    "rotor 4 in flight": ["--failed", "4", "--failure-time", "0.5"],
+}
+
+
+def cli_wall(extra, duration: float) -> float:
+    argv = ["simulate", "--goal", *GOAL, "--duration", str(duration), "--json", "--quiet",
+            *extra]
+    t0 = time.perf_counter()
+    p = subprocess.run([sys.executable, "-c", RUN, *argv], capture_output=True, text=True,
+                       check=False)
+    wall = time.perf_counter() - t0
+    if p.returncode != 0:
+        raise SystemExit(f"rotorloss {' '.join(argv)} failed ({p.returncode}): {p.stderr}")
+    return wall
+
+
+def cli_rtf(extra) -> float:
+    return (LONG - SHORT) / (cli_wall(extra, LONG) - cli_wall(extra, SHORT))
+
+
+def bare_rtf(cfg, extra) -> float:
+    """The same flight through the closed loop without loggers, in process."""
+    goal = tuple(float(g) for g in GOAL)
+    failed = (4,) if "--failed" in extra else ()
+    inflight = "--failure-time" in extra
+    kw = ({"failures": [RotorFailure((4,), 0.5)]} if inflight
+          else {"initial_failed": failed})
+    d, h = build_closed_loop(cfg, goal=goal, log=False, **kw)
+    x0 = start_state(cfg, (0.0, 0.0, 3.0), () if inflight else failed)
+    sim, _ = start_simulator(cfg, d, h, x0)
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(LONG - SHORT)
+    return (LONG - SHORT) / (time.perf_counter() - t0)
+
+
+def cpp_rtf(cfg) -> float:
+    """Drake's C++ quadrotor and LQR, the command held at the project's rate."""
+    b = DiagramBuilder()
+    plant = b.AddSystem(QuadrotorPlant())
+    ctrl = b.AddSystem(StabilizingLQRController(plant, [0.0, 0.0, 3.0]))
+    hold = b.AddSystem(ZeroOrderHold(cfg.controller.period, 4))
+    b.Connect(plant.get_output_port(0), ctrl.get_input_port())
+    b.Connect(ctrl.get_output_port(), hold.get_input_port())
+    b.Connect(hold.get_output_port(), plant.get_input_port(0))
+    sim = Simulator(b.Build())
+    ApplySimulatorConfig(cfg.simulation.simulator, sim)
+    x0 = np.zeros(12)
+    x0[0:3] = [0.5, -0.4, 2.6]
+    x0[9:12] = [1.0, -1.0, 0.5]
+    plant.GetMyContextFromRoot(sim.get_mutable_context()).SetContinuousState(x0)
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(LONG - SHORT)
+    return (LONG - SHORT) / (time.perf_counter() - t0)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--rounds", type=int, default=3)
+    a = ap.parse_args(argv)
+    if a.rounds < 1:
+        ap.error(f"--rounds must be at least 1, got {a.rounds}")
+    cfg = Config()
+    for extra in FLIGHTS.values():  # designs into the process's caches
+        bare_rtf(cfg, extra)
+    res = {k: {"cli": [], "bare": [], "cpp": []} for k in FLIGHTS}
+    for _ in range(a.rounds):  # interleaved: a slow moment hits every form alike
+        for k, extra in FLIGHTS.items():
+            res[k]["cli"].append(cli_rtf(extra))
+            res[k]["bare"].append(bare_rtf(cfg, extra))
+            res[k]["cpp"].append(cpp_rtf(cfg))
+    print(f"`rotorloss simulate`, {LONG - SHORT:.0f} simulated s "
+          f"(--duration {LONG:g} minus --duration {SHORT:g}), median of {a.rounds} round(s);")
+    print(f"reference: Drake's C++ QuadrotorPlant + LQR behind a {cfg.controller.rate_hz:g} Hz "
+          "ZeroOrderHold, same integrator")
+    for k, r in res.items():
+        cli, bare, cpp = (statistics.median(r[x]) for x in ("cli", "bare", "cpp"))
+        print(f"  {k:<18} CLI RTF {cli:6.1f}   bare loop RTF {bare:6.1f}   CLI / bare "
+              f"{cli / bare:5.2f}   C++ RTF {cpp:7.1f}   CLI / C++ {cli / cpp:.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -87,7 +87,8 @@ class Guard:
         then those remembered from earlier sightings, widened
         (:func:`movers.remembered`)."""
         preds = sense(self.world.movers, xy, t, self.world.sensing_range,
-                      self.planner.mover_horizon, self.planner.mover_reversal)
+                      self.planner.mover_horizon, self.planner.mover_reversal,
+                      self.planner.mover_reversal_horizon)
         now = {p.index for p in preds}
         for i in sorted(now - self.known):
             self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})

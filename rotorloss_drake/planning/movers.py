@@ -25,7 +25,9 @@ With ``planner.mover_reversal`` a mover in range may also **reverse** at
 any instant (a shuttle at the end of its run; the vehicle does not know
 where that is): ``s`` seconds after the sensing it is anywhere on its line
 of travel within ``s x speed`` of where it was seen, ahead or behind
-(:meth:`Prediction.behind`), a set that grows along the line only.
+(:meth:`Prediction.behind`), a set that grows along the line only; behind, it
+grows for at most ``planner.mover_reversal_horizon`` s (a reversal is seen at
+the next check and predicted from there).
 
 A mover that has left the range is **remembered** (:func:`remembered`): its
 last prediction is kept until its horizon ends, widened by what the vehicle
@@ -162,8 +164,10 @@ class Prediction:
     half: Optional[np.ndarray] = None
     axis: Optional[np.ndarray] = None
     # It may reverse at any instant (planner.mover_reversal): s seconds
-    # after ``t`` it is anywhere between p - s v and p + s v.
+    # after ``t`` it is anywhere between p - min(s, reversal_horizon) v and
+    # p + s v.
     reversal: bool = False
+    reversal_horizon: float = math.inf  # [s]
 
     @property
     def seen(self) -> bool:
@@ -187,19 +191,23 @@ class Prediction:
         if not self.reversal:
             return self.at(t)
         t = np.atleast_1d(np.asarray(t, float))
-        return self.p[None, :] - np.maximum(t - self.t, 0.0)[:, None] * self.v[None, :]
+        s = np.clip(t - self.t, 0.0, self.reversal_horizon)
+        return self.p[None, :] - s[:, None] * self.v[None, :]
 
     def sweep(self):
         """The capsule it sweeps over the horizon: (start (2,), end (2,), radius [m])."""
-        start = self.p - self.horizon * self.v if self.reversal else self.p.copy()
+        start = (self.p - min(self.horizon, self.reversal_horizon) * self.v if self.reversal
+                 else self.p.copy())
         return start, self.p + self.horizon * self.v, self.radius
 
 
 def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
-          horizon: float, reversal: bool = False) -> List[Prediction]:
+          horizon: float, reversal: bool = False,
+          reversal_horizon: float = math.inf) -> List[Prediction]:
     """The movers known at time ``t`` [s] to a vehicle at ``xy`` [m]: those whose
     surface is within ``sensing_range`` [m] of it, with their current state
-    (``reversal``: each may reverse, :attr:`Prediction.reversal`)."""
+    (``reversal``: each may reverse, :attr:`Prediction.reversal`, for at most
+    ``reversal_horizon`` s ahead)."""
     out = []
     for i, m in enumerate(movers):
         p = m.position(t)
@@ -209,7 +217,8 @@ def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
                 a = float(m.heading(t)[0])
                 half, axis = 0.5 * m.size, np.array([math.cos(a), math.sin(a)])
             out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon),
-                                  half=half, axis=axis, reversal=bool(reversal)))
+                                  half=half, axis=axis, reversal=bool(reversal),
+                                  reversal_horizon=float(reversal_horizon)))
     return out
 
 

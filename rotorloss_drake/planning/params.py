@@ -151,6 +151,15 @@ class PlannerParams:
     # the one constant-velocity point (docs/planning.md, "Shuttles that
     # reverse").  Off by default: not measured on the mover study yet.
     mover_reversal: bool = False
+    # How far ahead a reversal is predicted [s]: s seconds after the sensing
+    # the mover is anywhere within speed x min(s, mover_reversal_horizon)
+    # behind where it was seen (ahead it stays at speed x s).  The prediction
+    # is refreshed at every sensing check, so a reversal seen later is
+    # predicted from then on; what the cap leaves out is a reversal the
+    # vehicle has not seen yet beyond this time.  The default, mover_horizon's
+    # default, is the lever as session 11 built it (docs/planning.md,
+    # "Session 18").
+    mover_reversal_horizon: float = 10.0
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:
@@ -291,6 +300,7 @@ class PlannerParams:
                      unit="s")
         for name, hi in (("sense_interval", 10.0), ("mover_horizon", 600.0),
                          ("mover_hold_time", 600.0), ("mover_plan_time", MAX_PLAN_TIME),
+                         ("mover_reversal_horizon", 600.0),
                          ("replan_unsettled_after", 600.0)):
             check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
                          unit="s")

@@ -8,6 +8,9 @@ ids at the sector-order code").  The doc test compares the two::
 
 ``--compare DIR``: a lever's rows (flown with ``--config``) against the same
 ids at the default code, the outcome transition and its failing missions.
+``--base NAME ...`` (with ``--compare``): the rows to compare against, results
+directories under ``--studies`` (default ``moving_s15 moving_s16``; e.g.
+``moving_fresh_s15`` for the fresh-seed spec, or another lever's directory).
 ``--capped DIR ...``: a lever that acts only after the replan cap, flown on
 the capped ids, and the study's counts with it.
 """
@@ -113,9 +116,10 @@ def union_lines(studies="docs/studies"):
     ]
 
 
-def lever_lines(lever_dir, studies="docs/studies"):
-    """A lever's rows against the same ids at the default code."""
-    base = rows_of(studies, AFTER)
+def lever_lines(lever_dir, studies="docs/studies", base=AFTER):
+    """A lever's rows against the same ids in ``base`` (results directories
+    under ``studies``; default: the 200 ids at the default code)."""
+    base = rows_of(studies, base)
     lever = {r["case_id"]: r for r in ResultStore.reader(pathlib.Path(lever_dir)).read_rows()}
     ids = sorted(set(lever) & set(base))
     a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
@@ -171,6 +175,9 @@ def main(argv=None):
     ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
     ap.add_argument("--compare", metavar="DIR", default=None,
                     help="a lever's results directory, against the default code's rows")
+    ap.add_argument("--base", metavar="NAME", nargs="+", default=list(AFTER),
+                    help="with --compare: the results directories under --studies to compare "
+                         "against (default: %(default)s)")
     ap.add_argument("--capped", metavar="DIR", nargs="+", default=None,
                     help="the results directories of a lever that acts only after the "
                          "replan cap, flown on the capped ids")
@@ -179,7 +186,7 @@ def main(argv=None):
         if a.capped:
             lines = capped_lines(a.capped, studies=a.studies)
         elif a.compare:
-            lines = lever_lines(a.compare, a.studies)
+            lines = lever_lines(a.compare, a.studies, tuple(a.base))
         else:
             lines = later_lines(a.studies) + [""] + union_lines(a.studies)
     except ValueError as e:  # ResultsError is one: a directory without results

@@ -534,6 +534,31 @@ def test_a_mover_that_may_reverse_is_predicted_on_its_line_behind_as_ahead():
     assert swept_clearance([fwd], [[-9.0, 1.0]], 0.2)[0] > 8.0
 
 
+def test_a_reversal_is_predicted_behind_for_its_horizon_only():
+    """planner.mover_reversal_horizon (session 18): the same 1 m/s mover,
+    reversal predicted for 1.5 s.  By hand, for a 0.2 m hull at t = 2 s: at
+    (-3, 0) it reaches 1.5 m behind, 3 - 1.5 - 0.6 = 0.9 m (0.4 m without the
+    cap); at (1, 0), ahead, nothing changes, -0.6 m; the swept capsule
+    reaches 1.5 m behind, so (-9, 1) is sqrt(7.5^2 + 1) - 0.6 m clear.  The
+    mission's sensing passes the parameter into every prediction."""
+    from rotorloss_drake.planning.movers import (
+        Mover,
+        Prediction,
+        predicted_clearance,
+        sense,
+        swept_clearance,
+    )
+    kw = dict(index=0, t=0.0, p=np.zeros(2), v=np.array([1.0, 0.0]), radius=0.4, horizon=10.0)
+    cap = Prediction(**kw, reversal=True, reversal_horizon=1.5)
+    xy, t = np.array([[-3.0, 0.0], [1.0, 0.0]]), np.array([2.0, 2.0])
+    np.testing.assert_allclose(predicted_clearance([cap], t, xy, 0.2), [0.9, -0.6])
+    np.testing.assert_allclose(swept_clearance([cap], [[-9.0, 1.0]], 0.2),
+                               [(7.5 ** 2 + 1) ** 0.5 - 0.6])
+    shuttle = Mover(0.4, 1.0, [[0.0, 0.0], [5.0, 0.0]])
+    (p,) = sense([shuttle], (0.0, 1.0), 0.0, 3.0, 10.0, True, 1.5)
+    assert p.reversal and p.reversal_horizon == 1.5
+
+
 def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
     """docs/planning.md, "Session 12": the default code on ids never flown
     since the guarded study, and planner.mover_reversal on the session-9

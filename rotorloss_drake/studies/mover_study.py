@@ -20,7 +20,7 @@ import pathlib
 
 import numpy as np
 
-from ..campaign.results import ResultStore, union_rows
+from ..campaign.results import union_rows
 from ..campaign.summary import cause
 from ..campaign.tables import compare_outcomes, mover_tables, segment_table
 
@@ -117,10 +117,12 @@ def union_lines(studies="docs/studies"):
 
 
 def lever_lines(lever_dir, studies="docs/studies", base=AFTER):
-    """A lever's rows against the same ids in ``base`` (results directories
-    under ``studies``; default: the 200 ids at the default code)."""
+    """A lever's rows (one results directory, or several of one spec
+    joined) against the same ids in ``base`` (results directories under
+    ``studies``; default: the 200 ids at the default code)."""
     base = rows_of(studies, base)
-    lever = {r["case_id"]: r for r in ResultStore.reader(pathlib.Path(lever_dir)).read_rows()}
+    dirs = [lever_dir] if isinstance(lever_dir, (str, pathlib.Path)) else list(lever_dir)
+    lever = {r["case_id"]: r for r in union_rows([str(d) for d in dirs])[0]}
     ids = sorted(set(lever) & set(base))
     a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
     return [
@@ -173,8 +175,9 @@ def capped_lines(lever_dirs, cap=12, studies="docs/studies"):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
-    ap.add_argument("--compare", metavar="DIR", default=None,
-                    help="a lever's results directory, against the default code's rows")
+    ap.add_argument("--compare", metavar="DIR", nargs="+", default=None,
+                    help="a lever's results directories (joined), against the default "
+                         "code's rows")
     ap.add_argument("--base", metavar="NAME", nargs="+", default=list(AFTER),
                     help="with --compare: the results directories under --studies to compare "
                          "against (default: %(default)s)")

@@ -829,6 +829,27 @@ def test_the_session_17_mover_levers_in_the_planning_docs_are_the_data():
         _assert_lines_in(lever_lines(studies / d, studies), section)
 
 
+def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 18": the three levers together and the
+    reversal predicted for 4.5 s, each against the default code's rows, the
+    converged-hover lever's and each other's on the same ids, and the three
+    levers on the fresh-seed spec (studies/mover_study.py --compare --base)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 18: the three levers together, and a reversal predicted "
+                           "for the hold's window")
+    combined, short = studies / "moving_s18_combined", studies / "moving_s18_short"
+    _assert_lines_in(lever_lines(combined, studies), section)
+    _assert_lines_in(lever_lines(combined, studies, ("moving_s17_settled",))[:1], section)
+    _assert_lines_in(lever_lines(studies / "moving_fresh_s18_combined", studies,
+                                 ("moving_fresh_s15",)), section)
+    _assert_lines_in(lever_lines(short, studies), section)
+    for base in ("moving_s17_settled", "moving_s18_combined"):
+        _assert_lines_in(lever_lines(short, studies, (base,))[:1], section)
+
+
 def test_the_mover_case_report_counts_replans_by_their_root():
     """studies/mover_case.py: the printed report counts the replans that
     found a path, and those from a root that was not the converged hover."""

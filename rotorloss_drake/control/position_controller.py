@@ -230,17 +230,24 @@ class PositionController(LeafSystem):
         at the clamp (no further wind-up)."""
         if rate is None:
             _, rate, _ = self._demand(context)
+        r = self._gated_rate(context, rate, self.integral(context).tolist())
+        return np.zeros(3) if r is None else np.array(r)
+
+    def _gated_rate(self, context, rate, z):
+        """The integral's rate (list of 3) from the gated errors ``rate`` and
+        the integral ``z`` (list of 3); None when it is zero because nothing
+        is integrated or a rotor saturates.  Plain floats: it runs at every
+        controller sample."""
         if not any(rate) or max(self._sat.Eval(context).tolist()) > 0.5:
-            return np.zeros(3)
+            return None
         rate = list(rate)  # a copy: the cached demand is not changed
-        z = self.integral(context)
         g = self._g
         if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
                 rate[0] * z[0] + rate[1] * z[1] > 0:
             rate[0] = rate[1] = 0.0
         if g.ki_z * abs(z[2]) >= g.max_integral_accel_z and rate[2] * z[2] > 0:
             rate[2] = 0.0
-        return np.array(rate)
+        return rate
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self._sat is not None and self._int_index is None:
@@ -249,15 +256,18 @@ class PositionController(LeafSystem):
     def _update(self, context, discrete_state):
         a, rate, failed = self._demand(context)
         if self._int_index is not None:
-            z = context.get_discrete_state(self._int_index).get_value()
             goal = self._goal.Eval(context)
             g, q = goal.tolist(), context.get_discrete_state(self._goal_index).get_value().tolist()
             if g[0] == q[0] and g[1] == q[1] and g[2] == q[2]:  # (NaN: not the same)
-                z = z + self._period * self._integral_rate(context, rate)
+                z = context.get_discrete_state(self._int_index).get_value().tolist()
+                r = self._gated_rate(context, rate, z)
+                if r is not None:  # else the integral carries over unchanged
+                    p = self._period
+                    discrete_state.set_value(self._int_index, np.array(
+                        [z[0] + p * r[0], z[1] + p * r[1], z[2] + p * r[2]]))
             else:  # a new set-point: its integral starts from zero
-                z = np.zeros(3)
+                discrete_state.set_value(self._int_index, np.zeros(3))
                 discrete_state.set_value(self._goal_index, goal)
-            discrete_state.set_value(self._int_index, z)
         if self._jerk_index is not None:  # the demand sent
             discrete_state.set_value(self._jerk_index,
                                      np.array(self._limited(context, a, failed)[0:2]))

@@ -18,6 +18,7 @@ periodic roll and pitch as in the paper's Fig. 12; nonlinear terms decide).
 ``stable`` is True unless the linearisation is unstable.
 """
 
+import copy
 import dataclasses as dc
 import math
 from typing import List, Optional
@@ -26,6 +27,7 @@ import numpy as np
 from scipy.optimize import least_squares, minimize_scalar
 
 from . import dynamics
+from .config import KeyedCache, dataclass_key
 from .failure_cases import FailureCase
 from .params import VehicleParams
 from .plant import RotorLossQuadrotor
@@ -36,6 +38,7 @@ RESIDUAL_TOL = 1e-9  # acceptance of a root (scaled residual)
 # Lambda grid of the sweep [-]: above ~1.2 the rotors exceed the default
 # Omega_max (1000 rad/s) and n_z tends to 0; such points are marked infeasible.
 DEFAULT_LAMBDAS = np.round(np.linspace(0.30, 1.25, 39), 4)
+_EQUILIBRIA = KeyedCache(512)  # (rotors, vehicle, lambda) -> Equilibrium
 
 
 @dc.dataclass
@@ -131,9 +134,25 @@ def solve_equilibrium(failed, vehicle: VehicleParams | None = None, lam: Optiona
         lost rotors; None picks the lambda of minimum |w| (the paper's choice).
     Raises:
       ValueError for a bad rotor set or lambda; NoEquilibrium if none is found.
+
+    Solved once per process for each (rotors, vehicle, lambda) and returned as
+    a copy: a flight starts at the relaxed hover, and a mission starts
+    hundreds of flights.  (Each solve also linearises a Python system, which
+    pydrake 1.51 never frees, about 5 MB for one lost rotor: a campaign
+    worker that solved again for every flight grew by gigabytes.)  A warm
+    start ``_guess`` (the lambda sweep's) is solved afresh.
     """
     vp = vehicle or VehicleParams()
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)
+    if _guess is not None or not (lam is None or (isinstance(lam, (int, float))
+                                                  and math.isfinite(lam))):
+        return _solve_equilibrium(case, vp, lam, _guess)  # (a bad lambda raises there)
+    key = (case.failed, dataclass_key(vp), None if lam is None else float(lam))
+    return copy.deepcopy(_EQUILIBRIA.get(
+        key, lambda: _solve_equilibrium(case, copy.deepcopy(vp), lam, None)))
+
+
+def _solve_equilibrium(case: FailureCase, vp: VehicleParams, lam, _guess) -> Equilibrium:
     if case.kind == "none":
         raise ValueError("no rotor lost: the four-rotor hover is static (w = 0), "
                          "not a relaxed hover; give --failed with 1-3 rotors")

@@ -105,3 +105,24 @@ def test_bad_rotor_sets_are_rejected(failed, msg):
 def test_bad_lambda_is_rejected(lam):
     with pytest.raises(ValueError, match="lambda"):
         solve_equilibrium([4], lam=lam)
+
+
+def test_a_relaxed_hover_is_solved_once_per_process_and_handed_out_as_copies():
+    """solve_equilibrium caches per (rotors, vehicle, lambda): every flight of
+    a mission starts at the relaxed hover, and each solve of a one-rotor case
+    linearises Python systems that pydrake 1.51 never frees (~5 MB).  A
+    caller that edits its copy does not change the next one; another vehicle
+    or lambda is another entry."""
+    from rotorloss_drake import equilibrium as E
+    from rotorloss_drake.params import VehicleParams
+    E._EQUILIBRIA.clear()
+    a = E.solve_equilibrium((4,))
+    n = len(E._EQUILIBRIA._d)
+    b = E.solve_equilibrium((4,))
+    assert len(E._EQUILIBRIA._d) == n and a is not b
+    np.testing.assert_array_equal(a.rotor_speeds, b.rotor_speeds)
+    a.rotor_speeds[:] = 0.0
+    assert np.all(E.solve_equilibrium((4,)).rotor_speeds == b.rotor_speeds)
+    heavy = E.solve_equilibrium((4,), VehicleParams(mass=0.6))
+    assert heavy.rotor_speeds[0] > b.rotor_speeds[0]
+    assert E.solve_equilibrium((4,), lam=1.0).lam == 1.0

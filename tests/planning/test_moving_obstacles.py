@@ -848,6 +848,10 @@ def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(lever_lines(short, studies), section)
     for base in ("moving_s17_settled", "moving_s18_combined"):
         _assert_lines_in(lever_lines(short, studies, (base,))[:1], section)
+    whole = [short] + [studies / f"moving_s18_short_{d}" for d in ("lo", "hi", "hi2")]
+    lines = lever_lines(whole, studies)
+    assert lines[0].startswith("**200 ids (0, 1, 2,")
+    _assert_lines_in(lines, section)
 
 
 def test_the_mover_case_report_counts_replans_by_their_root():

@@ -136,11 +136,11 @@ def solve_equilibrium(failed, vehicle: VehicleParams | None = None, lam: Optiona
       ValueError for a bad rotor set or lambda; NoEquilibrium if none is found.
 
     Solved once per process for each (rotors, vehicle, lambda) and returned as
-    a copy: a flight starts at the relaxed hover, and a mission starts
-    hundreds of flights.  (Each solve also linearises a Python system, which
-    pydrake 1.51 never frees, about 5 MB for one lost rotor: a campaign
-    worker that solved again for every flight grew by gigabytes.)  A warm
-    start ``_guess`` (the lambda sweep's) is solved afresh.
+    a copy: every FLY root starts at the relaxed hover (a mover mission made
+    192 calls, 1.8 s in all).  Each solve of a one-rotor case also
+    linearises Python systems that pydrake 1.51 never frees, about 5 MB
+    (``benchmarks/bench_memory.py``).  A warm start ``_guess`` (the lambda
+    sweep's) is solved afresh.
     """
     vp = vehicle or VehicleParams()
     case = failed if isinstance(failed, FailureCase) else FailureCase.of(failed)

@@ -108,9 +108,9 @@ def test_bad_lambda_is_rejected(lam):
 
 
 def test_a_relaxed_hover_is_solved_once_per_process_and_handed_out_as_copies():
-    """solve_equilibrium caches per (rotors, vehicle, lambda): every flight of
-    a mission starts at the relaxed hover, and each solve of a one-rotor case
-    linearises Python systems that pydrake 1.51 never frees (~5 MB).  A
+    """solve_equilibrium caches per (rotors, vehicle, lambda): every FLY root
+    of a mission starts at the relaxed hover, and each solve of a one-rotor
+    case linearises Python systems that pydrake 1.51 never frees (~5 MB).  A
     caller that edits its copy does not change the next one; another vehicle
     or lambda is another entry."""
     from rotorloss_drake import equilibrium as E

@@ -857,6 +857,10 @@ def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
     n = counts(union_rows([str(d) for d in whole])[0])
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
     assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held)." in readme
+    fresh = [studies / "moving_fresh_s18_short", studies / "moving_fresh_s18_short_b"]
+    lines = lever_lines(fresh, studies, ("moving_fresh_s15",))
+    assert lines[0].startswith("**49 ids (0, 1, 2,")
+    _assert_lines_in(lines, section)
 
 
 def test_the_mover_case_report_counts_replans_by_their_root():

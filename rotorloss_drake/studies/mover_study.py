@@ -29,12 +29,18 @@ BEFORE = ("moving_s12", "moving_s13", "moving_s14")
 AFTER = ("moving_s15", "moving_s16")
 
 
-def rows_of(studies, names):
-    """Rows of the results directories ``names`` under ``studies``, by case id
-    (:func:`campaign.results.union_rows`: one spec, and an id flown in two of
-    them is an error - the union must be one code's)."""
-    rows, _, _ = union_rows([str(pathlib.Path(studies) / d) for d in names])
+def rows_in(dirs):
+    """Rows of the results directories ``dirs`` (a path, or several), by case
+    id (:func:`campaign.results.union_rows`: one spec, and an id flown in two
+    of them is an error - the union must be one code's)."""
+    dirs = [dirs] if isinstance(dirs, (str, pathlib.Path)) else list(dirs)
+    rows, _, _ = union_rows([str(d) for d in dirs])
     return {r["case_id"]: r for r in rows}
+
+
+def rows_of(studies, names):
+    """:func:`rows_in` of the directories ``names`` under ``studies``."""
+    return rows_in([pathlib.Path(studies) / d for d in names])
 
 
 def counts(rows):
@@ -121,8 +127,7 @@ def lever_lines(lever_dir, studies="docs/studies", base=AFTER):
     joined) against the same ids in ``base`` (results directories under
     ``studies``; default: the 200 ids at the default code)."""
     base = rows_of(studies, base)
-    dirs = [lever_dir] if isinstance(lever_dir, (str, pathlib.Path)) else list(lever_dir)
-    lever = {r["case_id"]: r for r in union_rows([str(d) for d in dirs])[0]}
+    lever = rows_in(lever_dir)
     ids = sorted(set(lever) & set(base))
     a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
     return [
@@ -145,7 +150,7 @@ def capped_lines(lever_dirs, cap=12, studies="docs/studies"):
     row stands as flown (a mission with fewer replans flies the same).
     The study's counts with the lever, and the ids still to fly."""
     base = rows_of(studies, AFTER)
-    lever = {r["case_id"]: r for r in union_rows([str(d) for d in lever_dirs])[0]}
+    lever = rows_in(lever_dirs)
     capped = sorted(i for i, r in base.items() if (r["obstacle_replans"] or 0) >= cap)
     flown = [i for i in capped if i in lever]
     left = [i for i in capped if i not in lever]

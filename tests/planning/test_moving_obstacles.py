@@ -852,9 +852,8 @@ def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
     lines = lever_lines(whole, studies)
     assert lines[0].startswith("**200 ids (0, 1, 2,")
     _assert_lines_in(lines, section)
-    from rotorloss_drake.campaign.results import union_rows
-    from rotorloss_drake.studies.mover_study import counts
-    n = counts(union_rows([str(d) for d in whole])[0])
+    from rotorloss_drake.studies.mover_study import counts, rows_in
+    n = counts(rows_in(whole).values())
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
     assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held)." in readme
     fresh = [studies / "moving_fresh_s18_short", studies / "moving_fresh_s18_short_b"]

@@ -121,6 +121,8 @@ class WaypointOptions:
     hold_clearance: float = 0.0
     # Four-rotor heading = leg heading + this [rad]; None: the fixed heading.
     track_yaw_offset: Optional[float] = None
+    # Leave waypoint i no earlier than release[i] [s] (a planned wait; None: none).
+    release: Optional[object] = None
 
 
 def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
@@ -210,7 +212,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             r.waypoints, r.radius, r.speed, r.hold_on_failure, h0, r.hold_pillars,
             r.hold_clearance, yaw_desired=controller.yaw_desired,
             track_yaw_offset=r.track_yaw_offset,
-            walls=r.hold_walls, period=period, boxes=r.hold_boxes))
+            walls=r.hold_walls, period=period, boxes=r.hold_boxes, release=r.release))
     margin = controller.position.min_thrust_margin
     feasible = {c: d.thrust_margin >= margin for c, d in designs.items()}
     posctl = b.AddNamedSystem("position_controller", PositionController(

@@ -34,6 +34,10 @@ class WaypointFollower(LeafSystem):
     (:mod:`rotorloss_drake.envelope`): a loss then swings the vehicle forward
     or back along its route, not sideways into what it passes.
 
+    ``release`` ((N,) [s], optional): the follower leaves waypoint i for
+    the next one no earlier than ``release[i]`` (a planned wait: the vehicle
+    holds at the waypoint until then; -inf: no wait).
+
     Discrete state: [index, held (0/1), hold x, hold y, hold z, yaw, index
     of the heading's leg], updated every ``period`` seconds (the flight
     controller's rate; 0: every integrator step).
@@ -57,7 +61,7 @@ class WaypointFollower(LeafSystem):
                  hold_on_failure: bool = False, initial_health=(1.0, 1.0, 1.0, 1.0),
                  pillars=None, hold_clearance: float = 0.0, retreat_radius: float = 1.0,
                  yaw_desired: float = 0.0, track_yaw_offset=None, walls=None,
-                 period: float = 0.0, boxes=None):
+                 period: float = 0.0, boxes=None, release=None):
         super().__init__()
         self.track_yaw_offset = None if track_yaw_offset is None else float(track_yaw_offset)
         self._pillars = np.zeros((0, 3)) if pillars is None else \
@@ -72,6 +76,14 @@ class WaypointFollower(LeafSystem):
         self.waypoints = np.asarray(waypoints, dtype=float).reshape(-1, 3)
         if len(self.waypoints) == 0:
             raise ValueError("a waypoint follower needs at least one waypoint")
+        self.release = None
+        if release is not None:
+            self.release = np.asarray(release, dtype=float).reshape(-1)
+            if len(self.release) != len(self.waypoints):
+                raise ValueError(f"release: {len(self.release)} times for "
+                                 f"{len(self.waypoints)} waypoints")
+            if not np.any(np.isfinite(self.release)):
+                self.release = None
         self.radius = float(radius)
         self.speed_bound = float(speed_bound)
         self.hold_on_failure = hold_on_failure
@@ -180,7 +192,8 @@ class WaypointFollower(LeafSystem):
             i = int(s[0])
             if i < len(self.waypoints) - 1:
                 d = pv[0:3] - self.waypoints[i]
-                if d.dot(d) < self.radius ** 2 and pv[3:6].dot(pv[3:6]) < self.speed_bound ** 2:
+                if d.dot(d) < self.radius ** 2 and pv[3:6].dot(pv[3:6]) < self.speed_bound ** 2 \
+                        and (self.release is None or context.get_time() >= self.release[i]):
                     s[0] = i + 1
             if int(s[6]) != int(s[0]):
                 s[5] = self.leg_yaw(pv[0:3], int(s[0]), s[5])

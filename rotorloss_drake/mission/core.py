@@ -42,7 +42,14 @@ from ..failure import RotorFailure
 from ..failure_cases import FailureCase, check_no_adjacent_stage
 from ..geometry import densify
 from ..planning.execute import execute
-from ..planning.planner import plan_case, prune_tree, steer_for, waypoint_targets
+from ..planning.planner import (
+    plan_case,
+    plan_waits,
+    prune_tree,
+    steer_for,
+    waypoint_releases,
+    waypoint_targets,
+)
 from ..planning.symmetry import NodeState
 from ..planning.world import World
 from ..run import resample
@@ -274,7 +281,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             info["root_matches_converged_hover"] = steer.last_match
         leg_seed = seed if j == 0 else \
             int(np.random.default_rng([seed, LOSS_LEG_STREAM, j]).integers(0, 2 ** 31))
-        timed = {} if watch is None else {"predictions": preds, "start_time": t_cur}
+        timed = {} if watch is None else {"predictions": preds, "start_time": t_cur,
+                                          "waits": planner.replan_waits}
         try:
             case_plan = plan_case(config, world, lost.failed, start=node.x[0:2].copy(),
                            goal=np.asarray(target, float), seed=leg_seed, root=root,
@@ -318,7 +326,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
             e_end, t_e, why = fly_guarded(
                 watch, lost.failed, node, t_cur, wps,
                 np.column_stack([fl[:, 0] - fl[0, 0] + t_cur, fl[:, 1:4]]), case_plan.steer.delta,
-                until, segments, "replanned path (rotors lost)", progress=progress)
+                until, segments, "replanned path (rotors lost)", progress=progress,
+                release=waypoint_releases(case_plan), waits=plan_waits(case_plan))
             info["segments_after_loss"] = info.get("segments_after_loss", 0) + len(segments) - n0
             if why == "ground contact":
                 flags["ground"] = float(t_e)

@@ -10,7 +10,7 @@ import numpy as np
 from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
 from ..planning.movers import predicted_clearance, remembered, sense
-from ..planning.planner import plan_case, prune_tree, steer_for
+from ..planning.planner import plan_case, plan_waits, prune_tree, steer_for
 from .evasion import approach_clearance, evasion_candidates, evasion_target, sector_order
 from .manoeuvres import check_flight
 
@@ -284,7 +284,8 @@ class Guard:
                 candidate = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
                                  goal=self.goal, root=root, guides=guides, predictions=preds,
                                  start_time=float(t), progress=progress, margin=margin,
-                                 flight_budget=planner.mover_plan_flights)
+                                 flight_budget=planner.mover_plan_flights,
+                                 waits=planner.replan_waits)
                 if not candidate.result.success:
                     if c == 0:  # no plan within the budget: hold and retry later
                         case_plan = candidate
@@ -307,6 +308,9 @@ class Guard:
             "root_matches_converged_hover": steer.last_match["matched"],
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
             "candidate_exposures": exposures,
+            **({"waits_tried": case_plan.result.waits_tried,
+                "waits_s": [round(float(b - a), 3) for a, b in plan_waits(case_plan)]}
+               if planner.replan_waits else {}),
             "path": case_plan.result.waypoints.tolist() if case_plan.result.success else []})
         if not case_plan.result.success:
             return None

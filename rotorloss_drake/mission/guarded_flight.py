@@ -5,15 +5,27 @@
 import numpy as np
 
 from ..planning.execute import ChunkedFlight
-from ..planning.planner import steer_for, waypoint_targets
+from ..planning.planner import plan_waits, steer_for, waypoint_releases, waypoint_targets
 from .guard import FLIP_FLOP_S, waypoints_left
 from .manoeuvres import choose, transition_hold
 from .on_loss import LOSS_TIME_FACTOR, LOSS_TIME_SLACK_S
 
 
+def on_schedule(plan, k, t, waits):
+    """Plan sample ``k`` (the nearest to the vehicle), or, when it lies in a
+    wait that the vehicle is holding through, the wait's sample at time ``t``
+    [s] (clipped to the wait): the rest of the plan is timed from the
+    wait's planned end, not from a wait begun afresh."""
+    for a, b in waits:
+        if a - 1e-9 <= plan[k, 0] <= b + 1e-9:
+            j = int(np.searchsorted(plan[:, 0], min(max(t, a), b) - 1e-9))
+            return max(k, min(j, len(plan) - 1))
+    return k
+
+
 def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments, label,
                 failures=(), t_fail=np.inf, yaw=None, stop_at_goal=True, progress=None,
-                hold=False):
+                hold=False, release=None, waits=()):
     """Fly ``waypoints`` from ``node`` at ``t0`` to ``until`` [s] (or the goal,
     or the ground), sensing between chunks.  Appends the flown pieces to
     ``segments``.  Returns (end NodeState, time [s], reason: "arrived",
@@ -28,35 +40,42 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
     from its full state (up to ``planner.max_obstacle_replans``).  The
     time spent held lengthens ``until`` (at most by
     ``planner.max_blocked_time`` in all).  ``hold``: start held at the
-    first waypoint (after a failed replan; the plan may be empty)."""
+    first waypoint (after a failed replan; the plan may be empty).
+    ``release`` ((N,) [s]): the plan's waits, the time before which the
+    vehicle may not leave each waypoint (-inf: none); ``waits``: the
+    plan's wait intervals [(start, end)] [s], so that the running check
+    times the rest of the plan from the wait's end."""
     planner = guard.planner
     plan = np.asarray(plan, float).reshape(-1, 4)
     wps = np.asarray(waypoints, float).reshape(-1, 2)
+    rel = np.full(len(wps), -np.inf) if release is None else np.asarray(release, float).copy()
+    waits = list(waits)
 
     fl = None
 
-    def leg(wp, hold, start, tt, schedule=failures):
+    def leg(wp, hold, start, tt, schedule=failures, rl=None):
         # Each new flight goes on from the last one's heading: a hold
         # keeps the track's heading (the transition swing's axis).
         return ChunkedFlight(guard.config, guard.world, failed, start, wp, delta,
                              failures=schedule, t0=tt, hold_on_failure=bool(schedule),
                              stop_at_goal=stop_at_goal and not hold,
                              track_yaw_offset=yaw,
-                             previous_heading=None if fl is None else fl.heading())
-    def fly_ahead(wp, hold, start, tt):
+                             previous_heading=None if fl is None else fl.heading(),
+                             release=None if hold else rl)
+    def fly_ahead(wp, hold, start, tt, rl=None):
         """A new leg and its flight ahead (t, x) over flown_preview_time:
         before the loss without the failure schedule (the vehicle cannot
         foresee a loss), the same closed loop otherwise."""
-        real = leg(wp, hold, start, tt)
+        real = leg(wp, hold, start, tt, rl=rl)
         probe = real
         if failures and tt < t_fail:
-            probe = leg(wp, hold, start, tt, schedule=())
+            probe = leg(wp, hold, start, tt, schedule=(), rl=rl)
         return (real, *probe.preview(tt + planner.flown_preview_time))
     def flown_on():
         """Flown checks on, and within the mission's budget?"""
         return planner.flown_candidates > 0 and guard.flown_count < planner.flown_budget
     hold_after = max(0.0, guard._look() - planner.flown_preview_time)
-    fl = leg(wps[:1] if hold else wps, hold, node, t0)
+    fl = leg(wps[:1] if hold else wps, hold, node, t0, rl=rel)
     k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
     t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
     t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
@@ -117,7 +136,7 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             continue
         preds = guard.sense(xy, t)
         if mode == "plan":
-            k = guard.remaining(plan, xy, k)
+            k = on_schedule(plan, guard.remaining(plan, xy, k), t, waits)
             # Blocked: the plan as timed, or - whatever the plan's timing,
             # which the stop-and-go flight may lag - the vehicle where it
             # is now over the next sense_interval + mover_time_tolerance.
@@ -130,6 +149,7 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             if t - t_resumed < FLIP_FLOP_S:
                 t_resume = t + planner.mover_time_tolerance
             wps = waypoints_left(fl.waypoints[:, 0:2], fl.view.waypoint_index(), prefix)
+            rel = fl.release[len(fl.release) - len(wps):]
             segments.append((label, *fl.trajectory()))
             target, mode, t_hold, t_block = xy, "hold", t, t
             if flown_on():
@@ -188,19 +208,20 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             p0 = plan[k, 1:3]
             near = np.hypot(*(p0 - xy)) <= delta
             back = wps if near else np.vstack([p0[None, :], wps])
+            rl = rel if near else np.concatenate([[-np.inf], rel])
             new = None
             # The way back, flown ahead and checked (also past the budget:
             # the way back from an evasion is where the straight model
             # failed, case 1 of the mover study).
             if planner.flown_candidates > 0:
-                new, tt, xx = fly_ahead(back, False, cur, t)
+                new, tt, xx = fly_ahead(back, False, cur, t, rl=rl)
                 fc = guard.check(preds, hold_after)(tt, xx)
                 if fc.score(planner.clearance_margin) < 0:
                     t_resume = t + planner.mover_time_tolerance
                     continue
             segments.append(("hold (mover)", *fl.trajectory()))
             until = lengthen(until, t)
-            fl, mode = (new if new is not None else leg(back, False, cur, t)), "plan"
+            fl, mode = (new if new is not None else leg(back, False, cur, t, rl=rl)), "plan"
             prefix = 0 if near else 1
             guard.info["obstacle_resumes"].append(round(float(t), 3))
             t_resumed = t
@@ -217,9 +238,10 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             continue
         segments.append(("hold (mover)", *fl.trajectory()))
         label = "replanned path (mover, rotors lost)" if failed else "replanned path (mover)"
-        wps = waypoint_targets(case_plan)
+        wps, rel = waypoint_targets(case_plan), waypoint_releases(case_plan)
+        waits = plan_waits(case_plan)
         if len(wps) == 0:
-            wps = np.asarray(case_plan.goal, float)[None, :]
+            wps, rel = np.asarray(case_plan.goal, float)[None, :], np.array([-np.inf])
         f = case_plan.result.flight()
         plan = np.column_stack([f[:, 0] - f[0, 0] + t, f[:, 1:4]]) if len(f) else \
             np.zeros((0, 4))
@@ -227,4 +249,4 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
         until = lengthen(until, t)
         if not failures and len(f):  # after the loss: time for the new plan
             until = max(until, t + LOSS_TIME_FACTOR * (f[-1, 0] - f[0, 0]) + LOSS_TIME_SLACK_S)
-        fl = leg(wps, False, cur, t)
+        fl = leg(wps, False, cur, t, rl=rel)

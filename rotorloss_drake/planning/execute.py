@@ -80,22 +80,27 @@ class ChunkedFlight:
                  waypoints_xy, delta: float, speed_bound: Optional[float] = None,
                  failures=(), t0: float = 0.0, hold_on_failure: bool = False,
                  stop_at_goal: bool = True, track_yaw_offset: Optional[float] = None,
-                 previous_heading: Optional[float] = None):
+                 previous_heading: Optional[float] = None, release=None):
         """``previous_heading`` [rad]: the heading set-point of the flight this
-        one goes on from (with ``track_yaw_offset``; see WaypointFollower)."""
+        one goes on from (with ``track_yaw_offset``; see WaypointFollower);
+        ``release`` ((N,) [s]): leave waypoint i no earlier than release[i]
+        (the plan's waits; None: none)."""
         from pydrake.systems.framework import EventStatus
 
         sb = config.planner.speed_bound if speed_bound is None else speed_bound
         wps = np.column_stack([np.asarray(waypoints_xy, float).reshape(-1, 2),
                                np.full(len(waypoints_xy), world.altitude)])
         self.waypoints = wps
+        self.release = np.full(len(wps), -np.inf) if release is None else \
+            np.asarray(release, float).reshape(-1).copy()
         route = WaypointOptions(
             wps, delta, sb, hold_on_failure,
             hold_pillars=world.pillars if hold_on_failure else None,
             hold_boxes=world.boxes if hold_on_failure else None,
             hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls
             else None,
-            hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset)
+            hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset,
+            release=self.release if np.any(np.isfinite(self.release)) else None)
         self.d, self.h = build_closed_loop(config, failures=failures, initial_failed=failed,
                                            log="state", route=route, name="execute_plan")
         self.sim, self.ctx = start_simulator(config, self.d, self.h, start.x, start.filt, t0)

@@ -1,6 +1,7 @@
 """Planner parameters (dataclass with units), loadable from YAML."""
 
 import dataclasses as dc
+from typing import List
 
 from ..yamlio import check_number, short
 
@@ -204,6 +205,14 @@ class PlannerParams:
     # of least planned exposure flown (1: the first plan found) [-].
     replan_candidates: int = 3
     mover_plan_time: float = 20.0
+    # Waiting as an action in the time-aware replans among movers: an
+    # extension blocked only by a predicted mover is tried again after a wait
+    # at its parent of each of these [s] in turn (the wait and the flight
+    # after it checked at their own times; :mod:`.rrt`).  The plan's waits
+    # are flown: the vehicle holds at the wait's waypoint until the planned
+    # time.  Empty (the default): no waits, as before (docs/planning.md,
+    # "Session 19").
+    replan_waits: List[float] = dc.field(default_factory=list)
     # Flown candidates (docs/planning.md, "Flown manoeuvres"): every hold,
     # evasion and resume among movers is chosen among up to this many
     # candidates, each flown ahead by the closed loop from the current full
@@ -313,6 +322,11 @@ class PlannerParams:
         check_number("planner.mover_plan_flights", self.mover_plan_flights, 1,
                      MAX_PLAN_ITERATIONS, integer=True)
         check_number("planner.replan_candidates", self.replan_candidates, 1, 64, integer=True)
+        if not isinstance(self.replan_waits, (list, tuple)) or len(self.replan_waits) > 16:
+            raise ValueError(f"planner.replan_waits = {short(self.replan_waits)}: must be a "
+                             "list of at most 16 waits in seconds")
+        for i, w in enumerate(self.replan_waits):
+            check_number(f"planner.replan_waits[{i}]", w, 0.0, 600.0, lo_open=True, unit="s")
         check_number("planner.evade_speed", self.evade_speed, 0.0, 100.0, lo_open=True,
                      unit="m/s")
         check_number("planner.evade_distance", self.evade_distance, 0.0, 100.0, unit="m")

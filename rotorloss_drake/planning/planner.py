@@ -125,6 +125,7 @@ def moving_edge_checker(static_free, predictions, radius: float, clearance: floa
         # that close) may leave: it keeps at least half the clearance it starts with.
         d0 = float(d[0])
         return bool(np.all(d >= (clearance if d0 >= clearance else 0.5 * d0) - 1e-9))
+    edge_free.static = static_free  # the space-only part (the planner's waits skip its misses)
     return edge_free
 
 
@@ -134,6 +135,25 @@ def waypoint_targets(case_plan: "CasePlan") -> np.ndarray:
     t = case_plan.result.tree
     return np.array([t.payload[i].frame[0] if t.payload[i].frame is not None else t.xy[i]
                      for i in case_plan.result.path[1:]], dtype=float).reshape(-1, 2)
+
+
+def waypoint_releases(case_plan: "CasePlan") -> np.ndarray:
+    """For each of :func:`waypoint_targets`: the time [s] before which the
+    vehicle may not leave it - the end of a planned wait (the tree's times:
+    the mission's clock in a time-aware plan) - or -inf."""
+    t = case_plan.result.tree
+    waits = t.wait if len(t.wait) == t.n else [False] * t.n
+    return np.array([t.time[i] if waits[i] else -np.inf for i in case_plan.result.path[1:]],
+                    dtype=float)
+
+
+def plan_waits(case_plan: "CasePlan"):
+    """The plan's waits as [(start, end)] [s] on the tree's clock (the
+    mission's, for a time-aware plan)."""
+    tree, path = case_plan.result.tree, case_plan.result.path
+    if len(tree.wait) != tree.n:
+        return []
+    return [(tree.time[tree.parent[i]], tree.time[i]) for i in path[1:] if tree.wait[i]]
 
 
 def prune_tree(tree, world, radius, keep_clearance, interval, sweeps=()):
@@ -160,7 +180,7 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
               root=None, tree=None, progress=None, guides=None,
               margin: float | None = None, predictions=None,
               start_time: float | None = None,
-              flight_budget: int | None = None) -> CasePlan:
+              flight_budget: int | None = None, waits=None) -> CasePlan:
     """RRT_FLY for ``failed`` from ``start`` (converged hover there) or the
     NodeState ``root``, to ``goal``; edges keep ``margin`` [m] (default
     ``planner.clearance_margin``) beyond the hull; ``seed`` (default
@@ -170,8 +190,9 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
     ``planner.mover_margin`` beyond the hull, ``planner.mover_time_tolerance``
     s either side).  ``flight_budget``: at most this many FLYs simulated
     afresh (reused library flights are not counted), a budget that does
-    not depend on the machine's load.  Raises WorldError for a bad
-    start/goal."""
+    not depend on the machine's load.  ``waits`` [s]: waiting as an action
+    (time-aware plans; :mod:`.rrt`; the plan's waits are
+    :func:`waypoint_releases`).  Raises WorldError for a bad start/goal."""
     seed = config.planner.rrt.seed if seed is None else int(seed)
     radius = config.vehicle.radius
     world.require_valid(radius)
@@ -198,8 +219,11 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
             return st.simulated_calls - first >= flight_budget
     res = plan(start, root, goal, st, sampler(world, radius, guides, planning.guide_bias), free,
                settings, tree=tree, progress=progress, start_time=start_time,
-               exhausted=exhausted)
+               exhausted=exhausted,
+               **({"wait": st.wait, "waits": list(waits)}
+                  if waits and start_time is not None else {}))
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)
 
 
-__all__ = ["plan_case", "prune_tree", "steer_for", "CasePlan", "WorldError"]
+__all__ = ["plan_case", "plan_waits", "prune_tree", "steer_for", "waypoint_releases", "CasePlan",
+           "WorldError"]

@@ -12,6 +12,15 @@ The planner knows nothing of physics: it is given
   obstacles) ``edge_free(result, t0) -> bool``, where ``t0`` [s] is the
   time the flight leaves its parent node: the root is at ``start_time``
   and each node's time is its parent's plus its edge's duration.
+- ``wait(node_payload, duration) -> SteerResult`` (time-aware plans only,
+  optional): waiting as an action.  An extension that is flown and reached
+  but fails the time-aware check is tried again after a wait at its parent
+  of each of ``waits`` s in turn: the wait (the vehicle holding there) and
+  the extension flown from the state the wait ends in are both checked at
+  their own times, and the first pair that passes enters the tree as a
+  wait node (same place, later time) and its child.  An extension that
+  fails ``edge_free.static(result)`` (the space-only part of the check,
+  where the checker has one) is not tried again: no wait clears a pillar.
 
 Seeded (``numpy.random.Generator``), budgeted (iterations and wall time):
 it never hangs and reports "no path within budget" with its statistics.
@@ -52,6 +61,8 @@ class Tree:
     valid: List[bool]
     # Arrival time of each node [s] (the root's start time + the edge durations).
     time: List[float] = dc.field(default_factory=list)
+    # Is node i a wait (its edge a hold at its parent's place)?
+    wait: List[bool] = dc.field(default_factory=list)
 
     @staticmethod
     def rooted(xy, payload, capacity=1024, t0: float = 0.0) -> "Tree":
@@ -59,7 +70,7 @@ class Tree:
         t.add(np.asarray(xy, float), payload, -1, 0.0, None, t0)
         return t
 
-    def add(self, xy, payload, parent, cost, edge, t=None) -> int:
+    def add(self, xy, payload, parent, cost, edge, t=None, wait: bool = False) -> int:
         if self.n == len(self.xy):
             self.xy = np.vstack([self.xy, np.zeros_like(self.xy)])
         self.xy[self.n] = xy
@@ -72,6 +83,7 @@ class Tree:
             t = (self.time[parent] + float(edge[-1, 0] - edge[0, 0])
                  if parent >= 0 and edge is not None and len(edge) else 0.0)
         self.time.append(float(t))
+        self.wait.append(bool(wait))
         self.n += 1
         return self.n - 1
 
@@ -118,6 +130,7 @@ class PlanResult:
     edges_simulated: int
     edges_rejected: int
     planning_time_s: float
+    waits_tried: int = 0  # extensions tried again after a wait [-]
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -151,7 +164,8 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
          edge_free: Callable, settings: PlannerSettings, tree: Optional[Tree] = None,
          progress: Optional[Callable] = None,
          start_time: Optional[float] = None,
-         exhausted: Optional[Callable[[], bool]] = None) -> PlanResult:
+         exhausted: Optional[Callable[[], bool]] = None,
+         wait: Optional[Callable] = None, waits=()) -> PlanResult:
     """RRT_FLY from ``start`` to ``goal``; RRT* when ``settings.rrt_star``.
 
     ``tree``: continue from an existing (repaired) tree whose root is the
@@ -161,9 +175,15 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
     subtree's times without re-checking it: use plain RRT_FLY there.
     ``exhausted()``: True ends the search (a budget of the steering
     function's own work, e.g. its simulated flights: the same result on an
-    idle or a loaded machine, unlike ``settings.max_time``).
+    idle or a loaded machine, unlike ``settings.max_time``).  ``wait`` and
+    ``waits`` [s]: waiting as an action (module doc; time-aware plain
+    RRT_FLY only).
     """
     s = settings
+    waits = sorted(float(w) for w in waits) if wait is not None else []
+    if waits and (start_time is None or s.rrt_star):
+        raise ValueError("waiting as an action needs a time-aware plan (start_time) and plain "
+                         "RRT_FLY (planner.rrt.rrt_star false)")
     rng = np.random.default_rng(s.seed)
     goal = np.asarray(goal_xy, float)
     tree = tree or Tree.rooted(start_xy, start_payload,
@@ -175,7 +195,7 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
         def free(res, j):
             return edge_free(res, tree.time[j])
     t_start = time.perf_counter()
-    simulated = rejected = 0
+    simulated = rejected = waited = 0
     best_goal = None
     extra_left = s.star_extra_iterations
 
@@ -207,7 +227,29 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
         simulated += 1
         if not (res.reached and free(res, v)):
             rejected += 1
-            continue
+            static = getattr(edge_free, "static", None)
+            if not (res.reached and waits) or (static is not None and not static(res)):
+                continue
+            # Waiting as an action: the same extension after a wait at v.
+            found = None
+            for dt in waits:
+                if exhausted is not None and exhausted():
+                    break
+                waited += 1
+                hold = wait(tree.payload[v], dt)
+                simulated += 1
+                if not (hold.reached and free(hold, v)):
+                    break  # a longer wait holds through the same conflict
+                t_go = tree.time[v] + float(hold.trajectory[-1, 0] - hold.trajectory[0, 0])
+                r2 = steer(hold.payload, w)
+                simulated += 1
+                if r2.reached and edge_free(r2, t_go):
+                    found = (hold, r2, t_go)
+                    break
+            if found is None:
+                continue
+            hold, res, t_go = found
+            v = tree.add(hold.xy, hold.payload, v, tree.cost[v], hold.trajectory, t_go, wait=True)
         parent, cost, edge, payload, xy = v, tree.cost[v] + res.cost, res.trajectory, \
             res.payload, res.xy
         if s.rrt_star:
@@ -254,6 +296,6 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
                "iteration budget")
         return PlanResult(False, f"no path within budget ({why}: {it} iterations, "
                                  f"{elapsed:.1f} s, {tree.n} nodes)", [], tree, it, simulated,
-                          rejected, elapsed)
+                          rejected, elapsed, waited)
     return PlanResult(True, "reached goal", tree.path_to(best_goal), tree, it, simulated,
-                      rejected, elapsed)
+                      rejected, elapsed, waited)

@@ -277,6 +277,46 @@ class SimulatorSteer:
         return SteerResult(status == "reached", end.x[0:2].copy(), end, traj, cost, status)
 
 
+    def wait(self, node: NodeState, duration: float) -> SteerResult:
+        """Hold at the node's set-point (its hover centre, else where it is)
+        for ``duration`` [s]: the planner's wait.  From the converged hover
+        (a library frame) the wait is the relative equilibrium itself, as in
+        :meth:`FlyLibrary.reuse`'s hold - whole controller periods, the
+        hover turned about the vertical by ``yaw_rate`` x the time, its place
+        unchanged (checked against a simulated wait in tests/planning);
+        from any other state it is simulated.  The end state keeps (or, once
+        converged, gets) its library frame."""
+        duration = float(duration)
+        lib = self.library
+        if self.use_library and node.frame is not None and lib.period > 0:
+            center, psi = node.frame
+            k = max(1, int(round(duration / lib.period)))
+            t_hold = k * lib.period
+            rot = psi + lib.yaw_rate * t_hold if lib.rotations else psi
+            x2, f2 = transform_state(lib.canonical.x, lib.canonical.filt, center,
+                                     rot if lib.rotations else 0.0)
+            # The hover turns about the vertical through its centre (a residual
+            # offset from the centre circles it).
+            ts = np.append(np.arange(0.0, t_hold, 0.05), t_hold)
+            a = psi + lib.yaw_rate * ts if lib.rotations else np.zeros_like(ts)
+            p0 = lib.canonical.x[0:3]
+            tr = np.column_stack([ts, center[0] + np.cos(a) * p0[0] - np.sin(a) * p0[1],
+                                  center[1] + np.sin(a) * p0[0] + np.cos(a) * p0[1],
+                                  np.full_like(ts, p0[2])])
+            self.library_calls += 1
+            return SteerResult(True, x2[0:2].copy(), NodeState(x2, f2, (center, rot)), tr, 0.0,
+                               "reached")
+        center = node.frame[0] if node.frame is not None else node.x[0:2]
+        self.simulated_calls += 1
+        status, traj, end = self.flyer.simulate(node, center, duration)
+        kept = getattr(self, "last_match", None)  # the caller's record of its root
+        end = self.as_library_node(end, center)
+        if kept is not None:
+            self.last_match = kept
+        return SteerResult(status != "crashed", end.x[0:2].copy(), end, traj, 0.0,
+                           "reached" if status != "crashed" else status)
+
+
 def certificate_of(flyer: ClosedLoopFlyer):
     """The certified set of the flyer's case (persistent cache) when
     ``planner.delta`` is "certified", else None."""

@@ -45,11 +45,14 @@ def report_lines(row, info, after=0.0):
            f"obstacle replans: {len(reps)}, {sum(bool(r.get('success')) for r in reps)} found a "
            f"path; {len(unsettled)} from a root that was not the converged hover, "
            f"{sum(bool(r.get('success')) for r in unsettled)} of them found a path",
-           "  time [s]  path  FLYs simulated  root = converged hover"]
+           "  time [s]  path  FLYs simulated  root = converged hover  waits tried, "
+           "planned [s]"]
     for r in reps:
         settled = bool(r.get("root_matches_converged_hover"))
+        waits = "" if "waits_tried" not in r else \
+            f"  {r['waits_tried']:3d} {r.get('waits_s') or ''}"
         out.append(f"  {r['time']:8.2f}  {'yes' if r.get('success') else 'no ':>4}  "
-                   f"{r.get('edges_simulated', 0):14d}  {settled}")
+                   f"{r.get('edges_simulated', 0):14d}  {str(settled):22s}{waits}".rstrip())
     th = info.get("transition_hold")
     if th:
         out.append(f"transition hold point: {th['from']} -> {th['to']}, {th['flown']} flown, "

@@ -272,3 +272,26 @@ def test_case_101_of_the_mover_study_is_not_struck_before_its_loss():
     row = json.loads(out.stdout)
     row = row.get("row", row)
     assert not row["strike"], row
+
+
+def test_a_planned_wait_is_flown_the_vehicle_leaves_the_waypoint_at_its_release_time():
+    """A plan's wait (waypoint_releases) holds the vehicle at its waypoint
+    until the planned time, then it flies on; without the release the same
+    waypoints pass at once."""
+    config = Config()
+    world = _world()
+    wps = [[2.0, 2.0], [2.0, 2.0], [4.0, 2.0]]
+
+    def fly(release):
+        fl = ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), wps, 0.1,
+                           release=release)
+        fl.advance_to(6.0)
+        return fl.trajectory()
+    t, x = fly([-np.inf, 3.0, -np.inf])
+    moved = t[np.flatnonzero(np.hypot(x[0] - 2.0, x[1] - 2.0) > 0.05)[0]]
+    assert 3.0 <= moved < 3.6  # 0.46 s to move 5 cm (measured), as without a wait
+    t, x = fly(None)
+    assert t[np.flatnonzero(np.hypot(x[0] - 2.0, x[1] - 2.0) > 0.05)[0]] < 1.0
+    with pytest.raises(ValueError, match="2 times for 3 waypoints"):
+        ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), wps, 0.1,
+                      release=[0.0, 1.0])

@@ -13,7 +13,7 @@ from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.mission import run_mission
 from rotorloss_drake.planning.execute import execute
 from rotorloss_drake.planning.planner import plan_case, steer_for, waypoint_targets
-from rotorloss_drake.planning.symmetry import NodeState, transform_state
+from rotorloss_drake.planning.symmetry import NodeState, relative_yaw, transform_state
 from rotorloss_drake.planning.world import load_world
 
 
@@ -50,6 +50,34 @@ def test_reused_flight_equals_a_fresh_simulation(failed):
     assert np.linalg.norm(end.x[0:3] - reused.payload.x[0:3]) < 1e-3
     assert reused.trajectory[-1, 0] == pytest.approx(k * h + st.horizon, abs=1e-6)
     assert abs(reused.payload.frame[1] - rot - lib.end_yaw[j]) < 1e-12
+
+
+@pytest.mark.parametrize("failed", [(4,), ()])
+def test_a_wait_from_the_converged_hover_equals_a_simulated_wait(failed):
+    """The planner's wait (waiting as an action among movers) from the
+    converged hover is the relative equilibrium, turned: simulated afresh
+    for the same time it ends in the same state and flies the same track,
+    to the centimetre (rotor 4 lost: 0.3-1.0 cm measured over 0.5-4 s, the
+    spinning hover's own orbit, ~1.4 cm across; four rotors: exact)."""
+    cfg = Config()
+    st = steer_for(cfg, failed, 3.0)
+    lib = st.library
+    center, psi = (4.0, 7.0), (0.7 if lib.rotations else 0.0)
+    x, f = transform_state(lib.canonical.x, lib.canonical.filt, center, psi)
+    waited = st.wait(NodeState(x, f, (center, psi)), 4.0)
+    assert waited.reached and waited.payload.frame is not None
+    _, traj, end = st.flyer.simulate(NodeState(x, f), center, waited.trajectory[-1, 0])
+    tol = 0.015 if lib.rotations else 1e-6
+    assert np.linalg.norm(end.x[0:3] - waited.payload.x[0:3]) < tol
+    assert abs(relative_yaw(waited.payload.x[6:10], end.x[6:10])) < (0.01 if failed else 1e-6)
+    track = np.column_stack([np.interp(waited.trajectory[:, 0], traj[:, 0], traj[:, i])
+                             for i in (1, 2, 3)])
+    assert np.max(np.hypot(*(track - waited.trajectory[:, 1:4])[:, 0:2].T)) < tol
+    # From a state that is not the converged hover the wait is simulated.
+    calls = st.simulated_calls
+    moving = NodeState(x + np.r_[np.zeros(3), 0.3, 0.0, 0.0, np.zeros(11)], f)
+    w2 = st.wait(moving, 2.0)
+    assert st.simulated_calls == calls + 1 and w2.trajectory[-1, 0] == pytest.approx(2.0)
 
 
 def test_four_rotor_reuse_is_translation_only_and_exact_directions_is_opt_in():

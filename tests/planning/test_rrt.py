@@ -151,3 +151,65 @@ def test_a_world_is_validated_once_where_it_is_loaded_and_again_only_if_changed(
     w.start = [p[0], p[1]]  # edited after the load: checked again, and refused
     with pytest.raises(WorldError, match="world start"):
         w.require_valid(0.3)
+
+
+def fake_wait(payload, duration):
+    """Holds where it is for ``duration`` s."""
+    p = np.asarray(payload, float)
+    ts = np.linspace(0.0, duration, 11)
+    traj = np.column_stack([ts, np.repeat(p[None, :], len(ts), axis=0), np.full(len(ts), 3.0)])
+    return SteerResult(True, p.copy(), p.copy(), traj, 0.0, "reached")
+
+
+def test_waiting_as_an_action_lets_a_time_aware_plan_through_a_gate_that_opens_later():
+    """A wall across the field with a gate at x = 5 that a mover blocks
+    until t = 12 s: the time-aware plan without waits finds no way through in
+    its budget of 40 samples (each edge takes 1 s, the gate is 4 edges away); with waits
+    it waits before the gate, at the time the check says, and every edge
+    of its path - the wait too - passes the check at its own times."""
+    w = World(bounds=[0.0, 10.0, 0.0, 10.0], start=[5.0, 1.0], goal=[5.0, 9.0])
+
+    def static(res):
+        p = res.trajectory[:, 1:3]
+        return bool(np.all((np.abs(p[:, 1] - 5.0) > 0.3) | (np.abs(p[:, 0] - 5.0) < 0.5)))
+
+    def edge_free(res, t0):
+        if not static(res):
+            return False
+        t = t0 + res.trajectory[:, 0] - res.trajectory[0, 0]
+        near = np.hypot(res.trajectory[:, 1] - 5.0, res.trajectory[:, 2] - 5.0) < 1.5
+        return bool(not np.any(near & (t < 12.0)))
+    edge_free.static = static
+
+    def sample(rng):
+        return rng.uniform([4.5, 0.5], [5.5, 9.5])  # a narrow corridor
+
+    def run(waits):
+        return plan(np.array(w.start), np.array(w.start), np.array(w.goal), fake_steer, sample,
+                    edge_free, PlannerSettings(seed=2, max_iterations=40, step=1.0,
+                                               goal_bias=0.3),
+                    start_time=0.0, wait=fake_wait, waits=waits)
+
+    plain, waited = run(()), run([4.0, 8.0, 16.0])
+    assert not plain.success and plain.waits_tried == 0
+    assert waited.success and waited.waits_tried > 0
+    tr = waited.tree
+    kinds = [tr.wait[i] for i in waited.path]
+    assert any(kinds)
+    for i in waited.path[1:]:
+        assert edge_free(SteerResult(True, None, None, tr.edges[i], 0.0), tr.time[tr.parent[i]])
+        if tr.wait[i]:
+            assert np.allclose(tr.xy[i], tr.xy[tr.parent[i]])
+    # The path's clock: each node's time is its parent's plus its edge's duration.
+    for i in waited.path[1:]:
+        e = tr.edges[i]
+        assert math.isclose(tr.time[i], tr.time[tr.parent[i]] + e[-1, 0] - e[0, 0])
+
+
+def test_waits_need_a_time_aware_plain_rrt():
+    w = World(start=[1.0, 1.0], goal=[8.0, 8.0])
+    import pytest
+    with pytest.raises(ValueError, match="time-aware"):
+        plan(np.array(w.start), np.array(w.start), np.array(w.goal), fake_steer,
+             lambda rng: rng.uniform(0, 10, 2), lambda r: True, PlannerSettings(),
+             wait=fake_wait, waits=[1.0])

@@ -9,7 +9,14 @@ import numpy as np
 
 from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
-from ..planning.movers import predicted_clearance, remembered, sense
+from ..planning.movers import (
+    TURN_MERGE,
+    line_ends,
+    predicted_clearance,
+    remembered,
+    sense,
+    turn_point,
+)
 from ..planning.planner import plan_case, plan_waits, prune_tree, steer_for
 from .evasion import approach_clearance, evasion_candidates, evasion_target, sector_order
 from .manoeuvres import check_flight
@@ -74,9 +81,13 @@ class Guard:
         self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
         self.known = set()
         self.memory = {}  # mover index -> its last in-range Prediction
+        self.last_seen = {}  # mover index -> its Prediction at the latest check in range
+        self.turns = {}  # mover index -> turning points seen (K, 2) [m] (planner.mover_turns)
         info["sensed"] = []  # [{time, mover}] each time a mover comes into range
         info["obstacle_replans"] = []
         info["obstacle_resumes"] = []  # times a held vehicle went on with its plan [s]
+        if self.planner.mover_turns:
+            info["turns_seen"] = []
         info["transition_evasions"] = []  # [{time, to}] hold-point moves in the transition
         info["flown_choices"] = []  # [{time, kind, index, flown, clear, static_m, moving_m}]
         info["transition_hold"] = None  # the flown choice of the transition's hold point
@@ -93,10 +104,35 @@ class Guard:
         for i in sorted(now - self.known):
             self.info["sensed"].append({"time": round(float(t), 3), "mover": int(i)})
         self.known = now
+        if self.planner.mover_turns and not self.planner.mover_reversal:
+            preds = self.with_turns(preds, t)
         if not self.planner.remember_movers:
             return preds
         return preds + remembered(self.memory, preds, xy, t, self.world.sensing_range,
                                   self.planner.mover_unseen_growth)
+
+    def with_turns(self, preds, t):
+        """``preds`` with the turning points seen so far (planner.mover_turns):
+        a mover seen one check ago with the opposite velocity turned back in
+        between (:func:`movers.turn_point`), recorded in the report's
+        ``turns_seen``."""
+        gap = 2.0 * self.planner.sense_interval + 1e-9
+        out = []
+        for p in preds:
+            prev = self.last_seen.get(p.index)
+            if prev is not None and 0.0 < p.t - prev.t <= gap:
+                q = turn_point(prev, p)
+                pts = self.turns.get(p.index, np.zeros((0, 2)))
+                if q is not None and not np.any(np.hypot(*(pts - q).T) < TURN_MERGE):
+                    self.turns[p.index] = np.vstack([pts, q[None, :]])
+                    self.info["turns_seen"].append(
+                        {"time": round(float(t), 3), "mover": int(p.index),
+                         "at": [round(float(v), 3) for v in q]})
+            if prev is None or p.t > prev.t:
+                self.last_seen[p.index] = p
+            ends = line_ends(p.p, p.v, self.turns[p.index]) if p.index in self.turns else None
+            out.append(dc.replace(p, ends=ends) if ends is not None else p)
+        return out
 
     def remaining(self, plan, xy, k_prev):
         """Index of the plan sample nearest to ``xy`` at or after ``k_prev``

@@ -11,16 +11,26 @@ from .manoeuvres import choose, transition_hold
 from .on_loss import LOSS_TIME_FACTOR, LOSS_TIME_SLACK_S
 
 
-def on_schedule(plan, k, t, waits):
-    """Plan sample ``k`` (the nearest to the vehicle), or, when it lies in a
-    wait that the vehicle is holding through, the wait's sample at time ``t``
-    [s] (clipped to the wait): the rest of the plan is timed from the
-    wait's planned end, not from a wait begun afresh."""
-    for a, b in waits:
-        if a - 1e-9 <= plan[k, 0] <= b + 1e-9:
-            j = int(np.searchsorted(plan[:, 0], min(max(t, a), b) - 1e-9))
-            return max(k, min(j, len(plan) - 1))
-    return k
+def on_schedule(plan, k, t, waits, release, index):
+    """Plan sample ``k`` (the nearest to the vehicle) kept on the plan's
+    waits: ``release`` is the flying leg's (its waypoints' release times
+    [s]) and ``index`` the waypoint it heads for.  At a wait not yet over
+    (the leg at its waypoint before the release time), the wait's sample at
+    time ``t`` [s]: the rest of the plan is timed from the wait's planned
+    end.  Short of a wait still ahead, no sample beyond the wait's start:
+    the samples after it lie where the wait is, and would time the rest as
+    if the wait were flown already."""
+    ahead = [i for i in range(int(index), len(release)) if release[i] > t]
+    if not ahead or not waits:
+        return k
+    i = ahead[0]
+    a, b = min(waits, key=lambda w: abs(w[1] - release[i]))
+    if abs(b - release[i]) > 1e-6:
+        return k
+    if i == int(index):
+        j = int(np.searchsorted(plan[:, 0], min(max(t, a), b) - 1e-9))
+        return min(j, len(plan) - 1)
+    return min(k, int(np.searchsorted(plan[:, 0], a - 1e-9)))
 
 
 def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments, label,
@@ -136,7 +146,8 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
             continue
         preds = guard.sense(xy, t)
         if mode == "plan":
-            k = on_schedule(plan, guard.remaining(plan, xy, k), t, waits)
+            k = on_schedule(plan, guard.remaining(plan, xy, k), t, waits, fl.release,
+                            fl.view.waypoint_index())
             # Blocked: the plan as timed, or - whatever the plan's timing,
             # which the stop-and-go flight may lag - the vehicle where it
             # is now over the next sense_interval + mover_time_tolerance.

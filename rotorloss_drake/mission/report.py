@@ -42,6 +42,8 @@ FIELDS = {
     "obstacle_replans": "the obstacle replans: time [s], success, nodes, planning_time_s [s], "
                         "path, candidate_exposures, ...",
     "obstacle_resumes": "times a held vehicle went on with its plan [s]",
+    "turns_seen": "[{time [s], mover, at [x, y] [m]}] where a mover was seen to turn back "
+                  "(planner.mover_turns)",
     "transition_evasions": "[{time [s], to [x, y] [m]}] hold-point moves in the transition",
     "flown_choices": "[{time, kind, index, flown, clear, static_m, moving_m, to}] the flown "
                      "checks' choices",

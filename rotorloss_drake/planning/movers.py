@@ -29,6 +29,15 @@ of travel within ``s x speed`` of where it was seen, ahead or behind
 grows for at most ``planner.mover_reversal_horizon`` s (a reversal is seen at
 the next check and predicted from there).
 
+With ``planner.mover_turns`` the vehicle also **remembers where it has
+seen a mover turn back**: two sightings one check apart with opposite
+velocities place the turning point on the mover's line (:func:`turn_point`).
+A mover in range heading for a turning point seen on its line (within
+:data:`TURN_LATERAL` of it) is predicted to turn there and come back, and
+to turn again at a turning point seen behind it (a shuttle bouncing between
+the ends it was seen at; :attr:`Prediction.ends`).  Ends not yet seen are
+not predicted: there the prediction is constant velocity, as without.
+
 A mover that has left the range is **remembered** (:func:`remembered`): its
 last prediction is kept until its horizon ends, widened by what the vehicle
 cannot know - the mover may have turned.  Its radius grows by ``growth``
@@ -140,6 +149,60 @@ def movers_of(defs: Sequence[dict]) -> List[Mover]:
             for d in defs]
 
 
+# A turning point seen counts for a mover's line when it lies within this
+# distance of the line [m], and two turning points closer than this are one [m].
+TURN_LATERAL = 0.5
+TURN_MERGE = 0.5
+
+
+def turn_point(prev: "Prediction", now: "Prediction") -> Optional[np.ndarray]:
+    """Where a mover turned back between two sightings ``prev`` and ``now``
+    (of one mover, in range both times) [m], or None if its velocity did not
+    reverse (cosine below -0.9) or it is still.  At its constant speed it
+    went on along ``prev``'s heading, turned, and came back to where ``now``
+    saw it."""
+    sp, sn = float(np.hypot(*prev.v)), float(np.hypot(*now.v))
+    if sp <= 1e-9 or sn <= 1e-9 or float(prev.v @ now.v) > -0.9 * sp * sn:
+        return None
+    d = prev.v / sp
+    travel = sp * max(now.t - prev.t, 0.0)
+    u = float((now.p - prev.p) @ d)
+    return prev.p + d * max(0.5 * (travel + u), 0.0)
+
+
+def _bounce(s, lo, hi):
+    """Arc length (M,) along the line at travel ``s`` (M,) [m] of a point
+    starting at 0 heading +, turning back at ``hi`` > 0 and at ``lo`` < 0
+    (either may be infinite: no turn there)."""
+    s = np.asarray(s, float)
+    if not math.isfinite(hi):
+        return s.copy()
+    if not math.isfinite(lo):
+        return np.where(s <= hi, s, 2.0 * hi - s)
+    L = hi - lo
+    x = np.mod(s - lo, 2.0 * L)
+    return lo + np.where(x <= L, x, 2.0 * L - x)
+
+
+def _bounce_span(s0, s1, lo, hi):
+    """The least and greatest arc length (M,) each over travels [s0, s1]
+    (M,) [m] of :func:`_bounce`."""
+    u0, u1 = _bounce(s0, lo, hi), _bounce(s1, lo, hi)
+    a, b = np.minimum(u0, u1), np.maximum(u0, u1)
+    if not math.isfinite(hi):
+        return a, b
+    if not math.isfinite(lo):
+        peak = (s0 <= hi) & (s1 >= hi)
+        return a, np.where(peak, hi, b)
+    L = hi - lo
+    # Turns at hi at travels hi + 2kL, at lo at hi + (2k + 1)L (k >= 0).
+    k = np.maximum(np.ceil((s0 - hi) / (2.0 * L)), 0.0)
+    peak = hi + 2.0 * k * L <= s1
+    k = np.maximum(np.ceil((s0 - hi - L) / (2.0 * L)), 0.0)
+    trough = hi + (2.0 * k + 1.0) * L <= s1
+    return np.where(trough, lo, a), np.where(peak, hi, b)
+
+
 @dc.dataclass
 class Prediction:
     """A sensed mover: position ``p`` [m] and velocity ``v`` [m/s] at the
@@ -168,16 +231,45 @@ class Prediction:
     # p + s v.
     reversal: bool = False
     reversal_horizon: float = math.inf  # [s]
+    # Turning points seen (planner.mover_turns): arc lengths [m] along its
+    # heading from p at which it turns back, behind (< 0) and ahead (> 0);
+    # None, or an infinite one: no turn known there.
+    ends: Optional[tuple] = None
 
     @property
     def seen(self) -> bool:
         """Is the mover in range at the check that made this prediction?"""
         return self.unseen_xy is None
 
+    def _line(self):
+        """(unit heading (2,), speed [m/s])."""
+        sp = float(np.hypot(*self.v))
+        return (self.v / sp if sp > 0 else np.array([1.0, 0.0])), sp
+
     def at(self, t) -> np.ndarray:
-        """Predicted axis position(s) (M, 2) at times ``t`` (M,) [s]."""
+        """Predicted axis position(s) (M, 2) at times ``t`` (M,) [s] (turned
+        back at the :attr:`ends` seen)."""
         t = np.atleast_1d(np.asarray(t, float))
+        if self.ends is not None:
+            d, sp = self._line()
+            u = _bounce(sp * (t - self.t), *self.ends)
+            return self.p[None, :] + u[:, None] * d[None, :]
         return self.p[None, :] + (t - self.t)[:, None] * self.v[None, :]
+
+    def span(self, lo, hi):
+        """Where it may be between times ``lo`` and ``hi`` (M,) [s]: the
+        ends (M, 2) each of the stretch of its line it covers (constant
+        velocity; with ``reversal``, as far behind as :meth:`behind`; with
+        :attr:`ends`, turned back there)."""
+        if self.reversal:
+            return self.behind(hi), self.at(hi)
+        if self.ends is not None:
+            d, sp = self._line()
+            a, b = _bounce_span(sp * (np.asarray(lo, float) - self.t),
+                                sp * (np.asarray(hi, float) - self.t), *self.ends)
+            return self.p[None, :] + a[:, None] * d[None, :], \
+                self.p[None, :] + b[:, None] * d[None, :]
+        return self.at(lo), self.at(hi)
 
     def radius_at(self, t) -> np.ndarray:
         """Predicted radius [m] at times ``t`` (M,) [s] (grown if remembered)."""
@@ -196,18 +288,42 @@ class Prediction:
 
     def sweep(self):
         """The capsule it sweeps over the horizon: (start (2,), end (2,), radius [m])."""
+        if self.ends is not None and not self.reversal:
+            a, b = self.span(np.array([self.t]), np.array([self.t + self.horizon]))
+            return a[0], b[0], self.radius
         start = (self.p - min(self.horizon, self.reversal_horizon) * self.v if self.reversal
                  else self.p.copy())
         return start, self.p + self.horizon * self.v, self.radius
 
 
+def line_ends(p, v, points) -> Optional[tuple]:
+    """(behind, ahead) arc lengths [m] along the heading of ``v`` from ``p``
+    of the nearest turning points among ``points`` (K, 2) [m] that lie
+    within :data:`TURN_LATERAL` of the line (-inf / inf: none there), or
+    None if there is none or the mover is still."""
+    sp = float(np.hypot(*v))
+    pts = np.asarray(points, float).reshape(-1, 2)
+    if sp <= 1e-9 or len(pts) == 0:
+        return None
+    d = np.asarray(v, float) / sp
+    r = pts - np.asarray(p, float)[None, :]
+    u, w = r @ d, np.abs(r @ np.array([-d[1], d[0]]))
+    on = w <= TURN_LATERAL
+    ahead = u[on & (u > 1e-6)]
+    behind = u[on & (u < -1e-6)]
+    ends = (float(np.max(behind)) if len(behind) else -math.inf,
+            float(np.min(ahead)) if len(ahead) else math.inf)
+    return None if ends == (-math.inf, math.inf) else ends
+
+
 def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
           horizon: float, reversal: bool = False,
-          reversal_horizon: float = math.inf) -> List[Prediction]:
+          reversal_horizon: float = math.inf, turns=None) -> List[Prediction]:
     """The movers known at time ``t`` [s] to a vehicle at ``xy`` [m]: those whose
     surface is within ``sensing_range`` [m] of it, with their current state
     (``reversal``: each may reverse, :attr:`Prediction.reversal`, for at most
-    ``reversal_horizon`` s ahead)."""
+    ``reversal_horizon`` s ahead; ``turns``: mover index -> the turning points
+    seen (K, 2) [m], :attr:`Prediction.ends`)."""
     out = []
     for i, m in enumerate(movers):
         p = m.position(t)
@@ -216,9 +332,11 @@ def sense(movers: Sequence[Mover], xy, t: float, sensing_range: float,
             if m.size is not None:
                 a = float(m.heading(t)[0])
                 half, axis = 0.5 * m.size, np.array([math.cos(a), math.sin(a)])
-            out.append(Prediction(i, float(t), p, m.velocity(t), m.radius, float(horizon),
+            v = m.velocity(t)
+            ends = line_ends(p, v, turns[i]) if turns and i in turns else None
+            out.append(Prediction(i, float(t), p, v, m.radius, float(horizon),
                                   half=half, axis=axis, reversal=bool(reversal),
-                                  reversal_horizon=float(reversal_horizon)))
+                                  reversal_horizon=float(reversal_horizon), ends=ends))
     return out
 
 
@@ -288,11 +406,11 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
         # Where it may be in the window: from its constant-velocity point at
         # lo to the one at hi; with reversal, anywhere on its line of travel
         # within speed x (hi - t_sensed) behind or ahead.
-        a = p.behind(hi[ok]) if p.reversal else p.at(lo[ok])
+        a, b = p.span(lo[ok], hi[ok])
         if p.half is not None and p.seen:  # a moving box in range: the box itself
-            d = _swept_box_distance(xy[ok], a, p.at(hi[ok]), p.half, p.axis)
+            d = _swept_box_distance(xy[ok], a, b, p.half, p.axis)
         else:
-            d = _point_segment_distance(xy[ok], a, p.at(hi[ok])) - p.radius_at(hi[ok])
+            d = _point_segment_distance(xy[ok], a, b) - p.radius_at(hi[ok])
         if not p.seen:
             reach = float(np.hypot(*p.v)) * np.maximum(hi[ok] - p.unseen_t, 0.0)
             d = np.maximum(d, p.unseen_range - reach

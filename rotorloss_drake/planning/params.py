@@ -161,6 +161,13 @@ class PlannerParams:
     # default, is the lever as session 11 built it (docs/planning.md,
     # "Session 18").
     mover_reversal_horizon: float = 10.0
+    # Remember where a mover was seen to turn back (two sightings one check
+    # apart with opposite velocities), and predict a mover in range heading
+    # for such a point on its line to turn there and come back (a shuttle
+    # between the ends it was seen at; rotorloss_drake.planning.movers).
+    # Not combined with mover_reversal, which wins.  Off by default
+    # (docs/planning.md, "Session 19").
+    mover_turns: bool = False
     # Planned edges keep delta + mover_margin [m] beyond the hull from where a
     # predicted mover is within mover_time_tolerance [s] of the edge's time;
     # the running check of the remaining route uses half of each (hysteresis:
@@ -345,7 +352,7 @@ class PlannerParams:
         for name in ("transition_shift", "transition_search_clearance"):
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
-                     "hold_from_walls", "remember_movers", "mover_reversal"):
+                     "hold_from_walls", "remember_movers", "mover_reversal", "mover_turns"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

@@ -559,6 +559,55 @@ def test_a_reversal_is_predicted_behind_for_its_horizon_only():
     assert p.reversal and p.reversal_horizon == 1.5
 
 
+def test_a_turn_seen_is_remembered_and_predicted_as_the_shuttle_flies():
+    """planner.mover_turns: a shuttle between (0, 0) and (6, 0) at 1 m/s,
+    seen just before and just after each end, is predicted from then on
+    as it really moves - turning back at both ends (hand-computed); one end
+    seen, it turns there only; a turn not seen is not predicted."""
+    from rotorloss_drake.mission.guard import Guard
+    m = Mover(0.3, 1.0, [[0.0, 0.0], [6.0, 0.0]])
+    g = Guard(dc.replace(Config(), planner=dc.replace(Config().planner, mover_turns=True)),
+              World(moving_obstacles=[{"radius": 0.3, "speed": 1.0,
+                                       "waypoints": [[0.0, 0.0], [6.0, 0.0]]}],
+                    sensing_range=100.0), 0, [], {}, None)
+    p = g.sense([3.0, 3.0], 5.9)[0]
+    assert p.ends is None
+    p = g.sense([3.0, 3.0], 6.1)[0]  # turned at (6, 0) in between
+    np.testing.assert_allclose(g.turns[0], [[6.0, 0.0]], atol=1e-12)
+    assert g.info["turns_seen"] == [{"time": 6.1, "mover": 0, "at": [6.0, 0.0]}]
+    assert p.ends == (pytest.approx(-0.1), math.inf)  # behind it; the other end unseen
+    t = np.linspace(6.1, 12.0, 60)  # until the unseen end at (0, 0): as it flies
+    np.testing.assert_allclose(p.at(t), m.position(t), atol=1e-9)
+    assert p.at(14.0)[0, 0] == pytest.approx(-2.0)  # beyond it: straight on
+    q = g.sense([3.0, 3.0], 13.0)[0]  # heading +x from (1, 0): the (6, 0) end ahead
+    assert q.ends == (-math.inf, pytest.approx(5.0))
+    t = np.linspace(13.0, 23.0, 201)
+    np.testing.assert_allclose(q.at(t), m.position(t), atol=1e-9)  # turns at 6, not at 0
+    far = np.linspace(19.0, 23.0, 5)
+    assert np.all(q.at(far)[:, 0] < 6.0)
+    g.sense([3.0, 3.0], 17.9)
+    g.sense([3.0, 3.0], 18.1)  # at (6, 0) again: the same turn
+    assert len(g.turns[0]) == 1
+    g.sense([3.0, 3.0], 23.9)
+    g.sense([3.0, 3.0], 24.1)  # turned at (0, 0)
+    np.testing.assert_allclose(g.turns[0], [[6.0, 0.0], [0.0, 0.0]], atol=1e-12)
+    r = g.sense([3.0, 3.0], 25.0)[0]
+    assert r.ends == (pytest.approx(-1.0), pytest.approx(5.0))
+    t = np.linspace(25.0, 35.0, 201)
+    np.testing.assert_allclose(r.at(t), m.position(t), atol=1e-9)  # both ends
+    # The window check covers the true place: the stretch turned back in
+    # the window (a point just inside the end, 1 s either side of the turn).
+    c = predicted_clearance([r], np.array([30.0]), np.array([[5.9, 0.0]]), 0.0,
+                            time_tolerance=1.0)
+    assert c[0] == pytest.approx(-0.3)  # the mover's centre passes it in the window
+    a, b = r.span(np.array([29.0]), np.array([31.0]))
+    np.testing.assert_allclose([a[0], b[0]], [[5.0, 0.0], [6.0, 0.0]], atol=1e-9)
+    # Off by default: no turn is kept.
+    g0 = Guard(Config(), g.world, 0, [], {}, None)
+    g0.sense([3.0, 3.0], 5.9)
+    assert g0.sense([3.0, 3.0], 6.1)[0].ends is None and not g0.turns
+
+
 def test_the_session_12_mover_rows_in_the_planning_docs_are_the_data():
     """docs/planning.md, "Session 12": the default code on ids never flown
     since the guarded study, and planner.mover_reversal on the session-9

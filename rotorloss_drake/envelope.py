@@ -36,7 +36,7 @@ from . import cache, dynamics
 from .builders import WaypointOptions, build_closed_loop
 from .config import Config, KeyedCache, dataclass_key
 from .failure import RotorFailure
-from .run import advance, start_simulator
+from .run import advance, release, start_simulator
 
 DURATION = 3.0  # [s] of swing measured after the failure (the "first 3 s")
 T_FAIL = 0.05  # [s] failure time within a swing flight (after the start state settles)
@@ -89,6 +89,7 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     # The first leg's heading is the track's (also at rest, where the leg is too short).
     h.setpoint.set_heading(h.setpoint.GetMyContextFromRoot(ctx), yaw_in_track)
     tr = advance(sim, h, T_FAIL + duration).trajectory
+    release(diagram)
     t, x = tr.t, tr.x
     i0 = int(np.searchsorted(t, T_FAIL))
     p0 = x[0:3, i0]

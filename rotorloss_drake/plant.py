@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
@@ -10,7 +12,7 @@ from . import dynamics
 from .params import VehicleParams
 
 
-@TemplateSystem.define("RotorLossQuadrotor_")
+@TemplateSystem.define("RotorLossQuadrotor_", scope=sys.modules[__name__])  # no stack walk
 def RotorLossQuadrotor_(T):
     """Newton-Euler quadrotor with gyroscopic rotor term, yaw and translational
     drag, first-order motors with speed limits, and per-rotor health.

@@ -7,6 +7,8 @@ Drake's ``Linearize`` differentiates it with AutoDiffXd about a relaxed-hover
 equilibrium, where it is at rest (n stationary in B, w constant).
 """
 
+import sys
+
 import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
@@ -15,7 +17,7 @@ from . import dynamics
 from .params import VehicleParams
 
 
-@TemplateSystem.define("ReducedAttitudeModel_")
+@TemplateSystem.define("ReducedAttitudeModel_", scope=sys.modules[__name__])  # no stack walk
 def ReducedAttitudeModel_(T):
     """State (6): n in B (unitless), w_B [rad/s].  Input ``rotor_speeds`` (4)
     [rad/s], the actual rotor speeds (the motor lag is left out of this design

@@ -137,6 +137,22 @@ def start_simulator(config, diagram, handles, state, filt=None, t0: float = 0.0,
     return sim, ctx
 
 
+def release(diagram) -> None:
+    """Let a diagram that is done with be freed: clears the attributes of
+    its systems.  pydrake 1.51 never frees a Python ``LeafSystem`` that
+    keeps its own port objects as attributes (drake#22515; every system
+    here does), so each closed loop built would stay in memory, about
+    0.9 MB (docs/campaigns.md, "Worker memory").  The diagram's systems
+    cannot be used afterwards: call it only when nothing refers to them."""
+    if diagram is None:
+        return
+    for system in diagram.GetSystems():
+        try:
+            vars(system).clear()
+        except TypeError:  # a C++ system without Python attributes
+            pass
+
+
 def advance(sim, handles, until: float, stops: Sequence[StopCondition] = (),
             log=None, initialize: bool = True) -> Flight:
     """Advance ``sim`` to time ``until`` [s] or the first stop condition.
@@ -157,9 +173,15 @@ def advance(sim, handles, until: float, stops: Sequence[StopCondition] = (),
         return EventStatus.DidNothing()
 
     sim.set_monitor(monitor)
-    if initialize:
-        sim.Initialize()
-    sim.AdvanceTo(until)
+    try:
+        if initialize:
+            sim.Initialize()
+        sim.AdvanceTo(until)
+    finally:
+        # The monitor closes over this context: held by the C++ Simulator, a
+        # cycle the garbage collector cannot see, which would keep the
+        # simulator, its context and logs alive (docs/campaigns.md, "Worker memory").
+        sim.clear_monitor()
     log = handles.state_log.FindLog(ctx) if log is None else log
     t, x = log.sample_times(), log.data()
     x_end = view.x

@@ -12,7 +12,7 @@ from .config import Config
 from .control.fdi import h_star
 from .equilibrium import equilibrium_state, solve_equilibrium
 from .failure import RotorFailure
-from .run import advance, ground_contact, resample, start_simulator
+from .run import advance, ground_contact, release, resample, start_simulator
 
 ERROR_BAND_M = 0.3  # [m] the paper's steady-state error band (Fig. 18: 0.25-0.3 m)
 
@@ -233,4 +233,6 @@ def simulate_flight(config: Config, goal=(0.0, 0.0, 3.0), start=None, x0=None,
     if meshcat is not None:
         metrics["realtime_factor_achieved"] = float(t[-1] / wall) if wall > 0 else None
     red_err = metrics["reduced_attitude_error"]
+    if meshcat is None:  # drawn flights keep theirs (the replay's recording)
+        release(diagram)
     return FlightResult(t, x, sat, goal, list(failures), crashed[0], red_err, metrics)

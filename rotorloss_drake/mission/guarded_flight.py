@@ -55,6 +55,19 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
     vehicle may not leave each waypoint (-inf: none); ``waits``: the
     plan's wait intervals [(start, end)] [s], so that the running check
     times the rest of the plan from the wait's end."""
+    made = []  # every flight built, closed on the way out (memory)
+    try:
+        return _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments,
+                            label, failures, t_fail, yaw, stop_at_goal, progress, hold,
+                            release, waits, made)
+    finally:
+        for f in made:  # what the mission keeps of them are copies
+            f.close()
+
+
+def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments, label,
+                 failures, t_fail, yaw, stop_at_goal, progress, hold, release, waits, made):
+    """:func:`fly_guarded`'s loop; every flight it builds goes into ``made``."""
     planner = guard.planner
     plan = np.asarray(plan, float).reshape(-1, 4)
     wps = np.asarray(waypoints, float).reshape(-1, 2)
@@ -66,12 +79,13 @@ def fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segments
     def leg(wp, hold, start, tt, schedule=failures, rl=None):
         # Each new flight goes on from the last one's heading: a hold
         # keeps the track's heading (the transition swing's axis).
-        return ChunkedFlight(guard.config, guard.world, failed, start, wp, delta,
+        made.append(ChunkedFlight(guard.config, guard.world, failed, start, wp, delta,
                              failures=schedule, t0=tt, hold_on_failure=bool(schedule),
                              stop_at_goal=stop_at_goal and not hold,
                              track_yaw_offset=yaw,
                              previous_heading=None if fl is None else fl.heading(),
-                             release=None if hold else rl)
+                             release=None if hold else rl))
+        return made[-1]
     def fly_ahead(wp, hold, start, tt, rl=None):
         """A new leg and its flight ahead (t, x) over flown_preview_time:
         before the loss without the failure schedule (the vehicle cannot

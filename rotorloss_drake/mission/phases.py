@@ -10,7 +10,7 @@ from ..failure_cases import FailureCase
 from ..planning.execute import ChunkedFlight
 from ..planning.symmetry import NodeState
 from ..planning.world import World
-from ..run import advance, ground_contact, start_simulator
+from ..run import advance, ground_contact, release, start_simulator
 from .manoeuvres import transition_hold
 
 
@@ -38,7 +38,9 @@ def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offs
         reason = fl.advance_to(duration)
     t, x = fl.trajectory()
     flags = {"crashed": reason == "ground contact", "done": reason == "arrived"}
-    return t, x, fl.node(), flags, float(t[-1]), rec
+    end = fl.node()
+    fl.close()
+    return t, x, end, flags, float(t[-1]), rec
 
 
 def landing_spot(world: World, xy, radius: float, clearance: float, search: float):
@@ -76,6 +78,7 @@ def land_phase(config, world, lost, start: NodeState, t0, spot):
     sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
     fl = advance(sim, h, t0 + config.planner.max_land_time, [ground_contact()])
     v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None
+    release(d)
     return fl.trajectory.t, fl.trajectory.x, v
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
 from ..geometry import densify
-from ..run import FlightView, advance, arrived, ground_contact, resample, start_simulator
+from ..run import FlightView, advance, arrived, ground_contact, release, resample, start_simulator
 from .symmetry import NodeState
 from .world import World
 
@@ -66,6 +66,7 @@ def execute(config: Config, world: World, failed: Sequence[int], start: NodeStat
     clear = world.clearance(pts, radius)
     pillar = world.pillar_clearance(pts, radius)
     end = NodeState(fl.x_end, fl.filt_end)
+    release(d)
     return Execution(t, x, end, fl.reason == "arrived", fl.reason == "ground contact",
                      bool(np.all(clear >= 0)),
                      float(np.min(pillar)), float(np.linalg.norm(x[0:3, -1] - wps[last])))
@@ -176,7 +177,24 @@ class ChunkedFlight:
         if ctx.get_time() > ts[-1] + 1e-12:
             ts.append(ctx.get_time())
             xs.append(view.x.copy())
+        # The monitor (a Python closure over this context) held by the C++
+        # Simulator is a cycle the garbage collector cannot see: clear it, or
+        # the copy and its log stay in memory (docs/campaigns.md, "Worker memory").
+        sim.clear_monitor()
         return np.array(ts), np.column_stack(xs)
+
+    def close(self) -> None:
+        """Let this flight's diagram, Simulator, context and log be freed:
+        clears the monitor (a Python closure held by the C++ Simulator, a
+        cycle the garbage collector cannot see) and the diagram's systems
+        (:func:`rotorloss_drake.run.release`; docs/campaigns.md, "Worker
+        memory").  The flight cannot advance afterwards; what it returned
+        (trajectories, nodes) are copies."""
+        if getattr(self, "sim", None) is not None:
+            self.sim.clear_monitor()
+            release(self.d)
+        self.sim = self.ctx = self.view = None
+        self.d = self.h = None
 
     def heading(self) -> float:
         """The four-rotor heading set-point now [rad]."""

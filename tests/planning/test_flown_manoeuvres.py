@@ -295,3 +295,24 @@ def test_a_planned_wait_is_flown_the_vehicle_leaves_the_waypoint_at_its_release_
     with pytest.raises(ValueError, match="2 times for 3 waypoints"):
         ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), wps, 0.1,
                       release=[0.0, 1.0])
+
+
+def test_a_closed_flight_frees_its_simulator_and_an_open_one_does_not():
+    """Memory (docs/campaigns.md, "Worker memory"): the monitor, a Python
+    closure held by the C++ Simulator, keeps an unclosed flight's simulator,
+    context and log alive through a cycle the garbage collector cannot
+    see; ChunkedFlight.close (which the guarded flight calls on every leg
+    it built) lets them go."""
+    import gc
+    import weakref
+    config = Config()
+    for close in (False, True):
+        fl = ChunkedFlight(config, _world(), (), _hover(config, (2.0, 2.0)), [[4.0, 2.0]], 0.1)
+        fl.advance_to(0.5)
+        fl.preview(1.0)
+        sim = weakref.ref(fl.sim)
+        if close:
+            fl.close()
+        del fl
+        gc.collect()
+        assert (sim() is None) == close

@@ -10,7 +10,9 @@ after a warm-up, with Python's garbage collector run each time:
   before session 18 solved it at every call);
 - one closed-loop diagram built, started and flown 0.2 s, then dropped
   (pydrake 1.51 never frees a Python LeafSystem that holds its own port
-  objects, drake#22515, and every system here does);
+  objects, drake#22515, and every system here does); and the same flown
+  by ``run.advance`` (which clears its monitor) and let go by
+  ``run.release``, as the flights do since session 19;
 - with ``--cases ID ...``: each campaign case of ``--spec`` flown in turn in
   this process, as a serial campaign worker does (the first also fills the
   process's caches of designs, calibrations and libraries).
@@ -30,7 +32,7 @@ import time
 from rotorloss_drake import equilibrium
 from rotorloss_drake.builders import build_closed_loop
 from rotorloss_drake.config import Config
-from rotorloss_drake.run import start_simulator
+from rotorloss_drake.run import advance, release, start_simulator
 from rotorloss_drake.simulate import start_state
 
 
@@ -70,6 +72,12 @@ def main(argv=None) -> int:
         sim.Initialize()
         sim.AdvanceTo(0.2)
 
+    def diagram_released():  # as the flights do since session 19
+        d, h = build_closed_loop(cfg, initial_failed=(4,), goal=(1.5, -1.0, 3.0), log="state")
+        sim, _ = start_simulator(cfg, d, h, start_state(cfg, (0.0, 0.0, 3.0), (4,)))
+        advance(sim, h, 0.2)
+        release(d)
+
     def hover_uncached():  # as every start_state was before session 18's cache
         equilibrium._EQUILIBRIA.clear()
         hover()
@@ -78,6 +86,8 @@ def main(argv=None) -> int:
     print(f"... the equilibrium cache emptied each: {per_repeat(hover_uncached, a.repeats):7.3f} "
           "MB each")
     print(f"closed-loop diagram, built and flown:   {per_repeat(diagram, a.repeats):7.3f} MB each")
+    print(f"... flown by run.advance, run.release:  {per_repeat(diagram_released, a.repeats):7.3f} "
+          "MB each")
     if a.cases:
         from rotorloss_drake.cli import main as cli
         if a.uncached_equilibria:

@@ -53,6 +53,10 @@ def report_lines(row, info, after=0.0):
             f"  {r['waits_tried']:3d} {r.get('waits_s') or ''}"
         out.append(f"  {r['time']:8.2f}  {'yes' if r.get('success') else 'no ':>4}  "
                    f"{r.get('edges_simulated', 0):14d}  {str(settled):22s}{waits}".rstrip())
+    if info.get("turns_seen") is not None:
+        out.append(f"turning points seen (planner.mover_turns): {len(info['turns_seen'])}"
+                   + "".join(f"; mover {r['mover']} at {r['at']} ({r['time']:.2f} s)"
+                             for r in info["turns_seen"]))
     th = info.get("transition_hold")
     if th:
         out.append(f"transition hold point: {th['from']} -> {th['to']}, {th['flown']} flown, "

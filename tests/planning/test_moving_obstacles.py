@@ -911,6 +911,33 @@ def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(lines, section)
 
 
+def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 19": waiting as an action, and with the
+    turning points seen, on the 30 random ids against the default code and
+    each other; the waits on all 200 ids and on the fresh-seed spec
+    (studies/mover_study.py --compare --base); and the README's line."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 19: waiting as an action in the replans, and the turning "
+                           "points seen")
+    waits, turns = studies / "moving_s19_waits", studies / "moving_s19_turns_waits"
+    _assert_lines_in(lever_lines(waits, studies), section)
+    _assert_lines_in(lever_lines(turns, studies), section)
+    _assert_lines_in(lever_lines(turns, studies, ("moving_s19_waits",)), section)
+    whole = [waits] + [studies / f"moving_s19_waits_{d}" for d in ("lo", "hi")]
+    lines = lever_lines(whole, studies)
+    assert lines[0].startswith("**200 ids (0, 1, 2,")
+    _assert_lines_in(lines, section)
+    n = counts(rows_in(whole).values())
+    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
+    assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held" in readme
+    fresh = lever_lines(studies / "moving_fresh_s19_waits", studies, ("moving_fresh_s15",))
+    assert fresh[0].startswith("**49 ids (0, 1, 2,")
+    _assert_lines_in(fresh, section)
+
+
 def test_the_mover_case_report_counts_replans_by_their_root():
     """studies/mover_case.py: the printed report counts the replans that
     found a path, and those from a root that was not the converged hover."""

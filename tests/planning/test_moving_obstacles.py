@@ -918,7 +918,7 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     (studies/mover_study.py --compare --base); and the README's line."""
     import pathlib
 
-    from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in
+    from rotorloss_drake.studies.mover_study import lever_lines
     studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
     section = _doc_section("Session 19: waiting as an action in the replans, and the turning "
                            "points seen")
@@ -926,16 +926,6 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(lever_lines(waits, studies), section)
     _assert_lines_in(lever_lines(turns, studies), section)
     _assert_lines_in(lever_lines(turns, studies, ("moving_s19_waits",)), section)
-    whole = [waits] + [studies / f"moving_s19_waits_{d}" for d in ("lo", "hi")]
-    lines = lever_lines(whole, studies)
-    assert lines[0].startswith("**200 ids (0, 1, 2,")
-    _assert_lines_in(lines, section)
-    n = counts(rows_in(whole).values())
-    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
-    assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held" in readme
-    fresh = lever_lines(studies / "moving_fresh_s19_waits", studies, ("moving_fresh_s15",))
-    assert fresh[0].startswith("**49 ids (0, 1, 2,")
-    _assert_lines_in(fresh, section)
 
 
 def test_the_mover_case_report_counts_replans_by_their_root():

@@ -904,7 +904,7 @@ def test_the_session_18_mover_levers_in_the_planning_docs_are_the_data():
     from rotorloss_drake.studies.mover_study import counts, rows_in
     n = counts(rows_in(whole).values())
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
-    assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held)." in readme
+    assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held;" in readme
     fresh = [studies / "moving_fresh_s18_short", studies / "moving_fresh_s18_short_b"]
     lines = lever_lines(fresh, studies, ("moving_fresh_s15",))
     assert lines[0].startswith("**49 ids (0, 1, 2,")
@@ -918,7 +918,7 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     (studies/mover_study.py --compare --base); and the README's line."""
     import pathlib
 
-    from rotorloss_drake.studies.mover_study import lever_lines
+    from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in
     studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
     section = _doc_section("Session 19: waiting as an action in the replans, and the turning "
                            "points seen")
@@ -926,6 +926,14 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(lever_lines(waits, studies), section)
     _assert_lines_in(lever_lines(turns, studies), section)
     _assert_lines_in(lever_lines(turns, studies, ("moving_s19_waits",)), section)
+    rest = [studies / f"moving_s19_waits_{d}" for d in ("lo", "hi")]
+    _assert_lines_in(lever_lines(rest, studies), section)
+    lines = lever_lines([waits] + rest, studies)
+    assert lines[0].startswith("**69 ids (0, 1, 2,")
+    _assert_lines_in(lines[:1], section)
+    n = counts(rows_in([waits] + rest).values())
+    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
+    assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held" in readme
 
 
 def test_the_mover_case_report_counts_replans_by_their_root():

@@ -228,6 +228,56 @@ def test_the_session_15_static_study_in_the_planning_docs_is_the_data():
     assert f"the intervals reach down to {100 * lo:.1f} %" in text
     outside = sorted(r["case_id"] for r in rows if r["strike"] and not r["failure_in_exposure"])
     assert outside == [147] and "struck a pillar after a loss outside the route's" in text
+
+
+def test_the_session_19_static_study_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 19: the static study completed": the 300
+    rows of sessions 15 and 19 joined (campaign.tables --union), the
+    per-rotor counts of the first 30 s, the wall time of session 19's
+    rows, the re-flown check (identical rows), and the README's line."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore, union_rows
+    from rotorloss_drake.campaign.tables import (
+        failing_table,
+        mission_tables,
+        predictor_line,
+        segment_table,
+    )
+    root = pathlib.Path(__file__).resolve().parents[2]
+    studies = root / "docs" / "studies"
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("### Session 19: the static study completed")[1].split("\n### ")[0]
+    section = section.split("\n## ")[0]
+    rows, _, _ = union_rows([str(studies / d) for d in ("static_s15", "static_s19",
+                                                         "static_s19_b")])
+    assert len(rows) == 300 and [r["case_id"] for r in rows] == list(range(300))
+    clean = sum(not r["strike"] for r in rows)
+    early = [r for r in rows if r["failure_time"] < 30.0]
+    reached = sum(r["mission_outcome"] == "reached_goal" for r in rows)
+    assert (f"**{clean} of {len(rows)} missions without contact**, {reached} reached the goal; "
+            f"losses in the first 30 s of the route: {sum(not r['strike'] for r in early)} of "
+            f"{len(early)} without contact.") in section
+    for part in (mission_tables(rows), segment_table(rows), predictor_line(rows),
+                 failing_table(rows, True)):
+        assert part in section
+    per = ", ".join(f"rotor {k} {sum(not r['strike'] for r in early if r['failed'] == k)}/"
+                    f"{sum(r['failed'] == k for r in early)}" for k in "1234")
+    assert f"each rotor on its own: {per}." in section
+    new = [r["wall_s"] for r in rows if r["case_id"] >= 163]
+    assert (f"the 137 rows at session 19's code: median {np.median(new):.0f} s, 90th "
+            f"percentile {np.percentile(new, 90):.0f} s") in section
+    outside = sorted(r["case_id"] for r in rows if r["strike"] and not r["failure_in_exposure"])
+    assert outside == [147]
+    old = {r["case_id"]: r for r in ResultStore.reader(studies / "static_s15").read_rows()}
+    check = ResultStore.reader(studies / "static_s19_check").read_rows()
+    keys = ("mission_outcome", "strike", "max_excursion_m", "final_error_m",
+            "predicted_clearance_m", "transition_min_clearance_m", "route_time_s")
+    assert len(check) == 12 and all(r[k] == old[r["case_id"]][k] for r in check for k in keys)
+    text = " ".join(section.split())
+    assert (f"from a median {np.median([old[r['case_id']]['wall_s'] for r in check]):.1f} s "
+            f"to {np.median([r['wall_s'] for r in check]):.1f} s") in text
     readme = " ".join((root / "README.md").read_text().split())
-    assert (f"the static study on the campaign engine, {len(rows)} of its 300 cases so far: "
-            f"{clean} without contact") in readme
+    assert (f"the static study on the campaign engine, all 300 cases (sessions 15 and 19): "
+            f"{clean} without contact, one strike after a loss outside the reported exposure "
+            f"(case 147)") in readme

@@ -934,6 +934,9 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     n = counts(rows_in([waits] + rest).values())
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
     assert f"{n[0]} reach the goal, {n[1]} strike, {n[2]} end held" in readme
+    short = studies / "moving_s19_short_waits"
+    _assert_lines_in(lever_lines(short, studies), section)
+    _assert_lines_in(lever_lines(short, studies, ("moving_s18_short",)), section)
     fresh = lever_lines(studies / "moving_fresh_s19_waits", studies, ("moving_fresh_s15",))
     assert fresh[0].startswith("**49 ids (0, 1, 2,")
     _assert_lines_in(fresh, section)

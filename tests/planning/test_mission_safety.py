@@ -188,26 +188,16 @@ def test_case_153_of_the_static_study_is_predicted_or_avoided():
     assert r.outcome == "reached_goal"
 
 
-def test_the_session_15_static_study_in_the_planning_docs_is_the_data():
-    """docs/planning.md, "Session 15: the static study on the campaign
-    engine": the headline counts, tables, predictor line, failing cases and
-    wall time, recomputed from the rows under docs/studies/static_s15."""
-    import pathlib
-
-    from rotorloss_drake.campaign.results import ResultStore
+def _assert_static_tables(rows, section):
+    """The static study's headline, tables, predictor line and failing cases
+    (campaign.tables) of ``rows`` are in the docs ``section``; returns (the
+    missions without contact, the rows of losses in the first 30 s)."""
     from rotorloss_drake.campaign.tables import (
         failing_table,
         mission_tables,
         predictor_line,
         segment_table,
     )
-    root = pathlib.Path(__file__).resolve().parents[2]
-    doc = (root / "docs" / "planning.md").read_text()
-    section = doc.split("### Session 15: the static study on the campaign engine")[1].split(
-        "\n### ")[0]
-    store = ResultStore.reader(root / "docs" / "studies" / "static_s15")
-    assert store.manifest["spec"]["cases"] == 300
-    rows = store.read_rows()
     clean = sum(not r["strike"] for r in rows)
     early = [r for r in rows if r["failure_time"] < 30.0]
     reached = sum(r["mission_outcome"] == "reached_goal" for r in rows)
@@ -217,6 +207,24 @@ def test_the_session_15_static_study_in_the_planning_docs_is_the_data():
     for part in (mission_tables(rows), segment_table(rows), predictor_line(rows),
                  failing_table(rows, True)):
         assert part in section
+    return clean, early
+
+
+def test_the_session_15_static_study_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 15: the static study on the campaign
+    engine": the headline counts, tables, predictor line, failing cases and
+    wall time, recomputed from the rows under docs/studies/static_s15."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("### Session 15: the static study on the campaign engine")[1].split(
+        "\n### ")[0]
+    store = ResultStore.reader(root / "docs" / "studies" / "static_s15")
+    assert store.manifest["spec"]["cases"] == 300
+    rows = store.read_rows()
+    clean, early = _assert_static_tables(rows, section)
     wall = [r["wall_s"] for r in rows]
     assert (f"{len(rows)} rows: median {np.median(wall):.0f} s, 90th percentile "
             f"{np.percentile(wall, 90):.0f} s") in section
@@ -238,12 +246,6 @@ def test_the_session_19_static_study_in_the_planning_docs_is_the_data():
     import pathlib
 
     from rotorloss_drake.campaign.results import ResultStore, union_rows
-    from rotorloss_drake.campaign.tables import (
-        failing_table,
-        mission_tables,
-        predictor_line,
-        segment_table,
-    )
     root = pathlib.Path(__file__).resolve().parents[2]
     studies = root / "docs" / "studies"
     doc = (root / "docs" / "planning.md").read_text()
@@ -252,15 +254,7 @@ def test_the_session_19_static_study_in_the_planning_docs_is_the_data():
     rows, _, _ = union_rows([str(studies / d) for d in ("static_s15", "static_s19",
                                                          "static_s19_b")])
     assert len(rows) == 300 and [r["case_id"] for r in rows] == list(range(300))
-    clean = sum(not r["strike"] for r in rows)
-    early = [r for r in rows if r["failure_time"] < 30.0]
-    reached = sum(r["mission_outcome"] == "reached_goal" for r in rows)
-    assert (f"**{clean} of {len(rows)} missions without contact**, {reached} reached the goal; "
-            f"losses in the first 30 s of the route: {sum(not r['strike'] for r in early)} of "
-            f"{len(early)} without contact.") in section
-    for part in (mission_tables(rows), segment_table(rows), predictor_line(rows),
-                 failing_table(rows, True)):
-        assert part in section
+    clean, early = _assert_static_tables(rows, section)
     per = ", ".join(f"rotor {k} {sum(not r['strike'] for r in early if r['failed'] == k)}/"
                     f"{sum(r['failed'] == k for r in early)}" for k in "1234")
     assert f"each rotor on its own: {per}." in section

@@ -123,3 +123,19 @@ def test_the_second_campaign_in_the_page_is_the_data():
     ok_heavy = sum(r["outcome"] == "recovered" for r in heavy)
     assert (f"Of the {len(heavy)} single-rotor cases more than 12 % heavier with more than "
             f"12 % less inertia, {ok_heavy} recovered") in flat
+
+
+def test_missions_flown_again_are_the_same_rows_in_less_time():
+    """docs/campaigns.md, "Mission wall time, the same missions flown again":
+    the table is studies/reflown.py's, and every re-flown row is identical
+    to its first flight in the fields compared."""
+    from rotorloss_drake.studies.reflown import SETS, table_rows
+    studies = ROOT / "docs" / "studies"
+    doc = (ROOT / "docs" / "campaigns.md").read_text()
+    rows = table_rows(studies)
+    assert len(rows) == len(SETS)
+    for line in rows:
+        assert line in doc, line
+        same = line.split(" | ")[2]
+        n, m = same.split("/")
+        assert n == m, line

@@ -132,3 +132,37 @@ def test_the_warehouse_campaign_rows_in_the_reliability_docs_are_the_data():
     assert sorted(r["case_id"] for r in old if r["mission_outcome"] == "crashed") == [5, 9]
     assert all(r["strike_time_s"] < r["failure_time"] for r in old
                if r["mission_outcome"] == "crashed")
+
+
+def test_the_whole_warehouse_campaign_in_the_reliability_docs_is_the_data():
+    """docs/reliability.md, "The warehouse mission campaign, all 200": the
+    joined rows of sessions 10 and 19 (campaign.tables --union), their
+    tables, counts and strikes."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import union_rows
+    from rotorloss_drake.campaign.tables import failing_table, mission_tables, on_loss_table
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "reliability.md").read_text()
+    section = doc.split("## The warehouse mission campaign, all 200")[1].split("\n## ")[0]
+    wh = root / "docs" / "studies" / "warehouse"
+    rows, _, _ = union_rows([str(wh / d) for d in ("campaign", "campaign_s19", "campaign_s19_b")])
+    assert [r["case_id"] for r in rows] == list(range(200))
+    for part in (mission_tables(rows), on_loss_table(rows), failing_table(rows, True)):
+        assert part in section
+    ok = sum(r["mission_outcome"] in ("reached_goal", "landed") for r in rows)
+    struck = sorted(r["case_id"] for r in rows if r["strike"])
+    no_path = sum(r["mission_outcome"] == "no_path" for r in rows)
+    assert (f"{ok} of 200 missions reached their target or landed; {len(struck)} struck, "
+            f"{no_path} ended `no_path`") in " ".join(section.split())
+    assert struck == [36, 75, 85, 148, 166, 182, 192]
+    assert not any(r["strike_with"] == "moving_obstacle" for r in rows)
+    outside = [r["case_id"] for r in rows if r["strike"] and not r["failure_in_exposure"]]
+    assert outside == [36, 75, 85, 148, 166, 192]
+    assert [r["case_id"] for r in rows if r["strike"] and r["loss_state_exposed"]] == \
+        [75, 148, 166]
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"Its 200-mission campaign (`examples/campaigns/warehouse.yaml`; docs/reliability.md): "
+            f"{ok} reach their target or land, {len(struck)} strike a rack, pillar or wall "
+            f"({len(outside)} in the failure transition, after a loss outside the route's "
+            f"exposure), {no_path} ends held.") in readme

@@ -146,9 +146,25 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 guard.info["transition_hold"] = rec
                 if rec is not None:
                     guard.flown_count += rec["flown"]
+                if planner.transition_flown_evasion:
+                    t_evade = t + planner.flown_recheck_time
             if fl.held():
                 preds, hp = guard.sense(xy, t), fl.hold_point()
                 score = guard.threat(preds, xy, hp, t, delta)
+                if score < 0 and planner.transition_flown_evasion:
+                    # The hold point threatened by the straight-move model:
+                    # decided again by the transition's flown search, from
+                    # now, at most every flown_recheck_time.
+                    if t >= t_evade:
+                        t_evade = t + planner.flown_recheck_time
+                        rec = transition_hold(fl, guard.world, preds, guard.config)
+                        if rec is not None:
+                            guard.flown_count += rec["flown"]
+                            if rec["to"] != rec["from"]:
+                                guard.evasions += 1
+                                guard.info["transition_evasions"].append(
+                                    {"time": round(float(t), 3), "to": rec["to"], "flown": True})
+                    continue
                 new = None if score >= 0 else \
                     guard.re_evade(preds, xy, t, delta, hp, score, room=planner.hold_clearance)
                 if new is not None:

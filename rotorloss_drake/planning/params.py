@@ -260,6 +260,13 @@ class PlannerParams:
     transition_shift: float = 0.6
     transition_preview_time: float = 4.0
     transition_search_clearance: float = 0.3
+    # Among movers, once the transition holds, a hold point that the
+    # straight-move model finds threatened by a predicted mover is moved by
+    # that model (False, as before), or decided again by the transition's
+    # flown search from the current state, at most every flown_recheck_time
+    # (True).  Off by default: measured on the warehouse campaign's strikes
+    # only (docs/reliability.md, "The warehouse mission campaign, all 200").
+    transition_flown_evasion: bool = False
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -352,7 +359,8 @@ class PlannerParams:
         for name in ("transition_shift", "transition_search_clearance"):
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
-                     "hold_from_walls", "remember_movers", "mover_reversal", "mover_turns"):
+                     "hold_from_walls", "remember_movers", "mover_reversal", "mover_turns",
+                     "transition_flown_evasion"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

@@ -161,6 +161,19 @@ def test_the_whole_warehouse_campaign_in_the_reliability_docs_is_the_data():
     assert outside == [36, 75, 85, 148, 166, 192]
     assert [r["case_id"] for r in rows if r["strike"] and r["loss_state_exposed"]] == \
         [75, 148, 166]
+    # The flown transition lever on the struck ids and on a sample.
+    from rotorloss_drake.campaign.results import ResultStore
+    lever = {r["case_id"]: r for r in ResultStore.reader(wh / "s19_flown_transition").read_rows()}
+    assert sorted(lever) == struck
+    assert sorted(i for i, r in lever.items() if r["strike"]) == [75, 166]
+    assert sum(r["mission_outcome"] == "reached_goal" for r in lever.values()) == 4
+    sample = ResultStore.reader(wh / "s19_flown_transition_sample").read_rows()
+    by_id = {r["case_id"]: r for r in rows}
+    assert len(sample) == 24 and all(
+        r["mission_outcome"] == by_id[r["case_id"]]["mission_outcome"] for r in sample)
+    text = " ".join(section.split())
+    assert ("4 reach the goal, 1 lands, and 75 and 166 still strike a wall" in text
+            and "all 24 keep their outcome (18 reach the goal, 6 land)" in text)
     readme = " ".join((root / "README.md").read_text().split())
     assert (f"Its 200-mission campaign (`examples/campaigns/warehouse.yaml`; docs/reliability.md): "
             f"{ok} reach their target or land, {len(struck)} strike a rack, pillar or wall "

@@ -101,7 +101,7 @@ class ChunkedFlight:
             hold_walls=world.bounds if hold_on_failure and config.planner.hold_from_walls
             else None,
             hold_clearance=config.planner.hold_clearance, track_yaw_offset=track_yaw_offset,
-            release=self.release if np.any(np.isfinite(self.release)) else None)
+            release=self.release)
         self.d, self.h = build_closed_loop(config, failures=failures, initial_failed=failed,
                                            log="state", route=route, name="execute_plan")
         self.sim, self.ctx = start_simulator(config, self.d, self.h, start.x, start.filt, t0)

@@ -403,9 +403,10 @@ def predicted_clearance(preds: Sequence[Prediction], t, xy, radius: float,
         ok = hi >= lo
         if not np.any(ok):
             continue
-        # Where it may be in the window: from its constant-velocity point at
-        # lo to the one at hi; with reversal, anywhere on its line of travel
-        # within speed x (hi - t_sensed) behind or ahead.
+        # Where it may be in the window (Prediction.span): from its
+        # constant-velocity point at lo to the one at hi; with reversal,
+        # anywhere on its line within speed x (hi - t_sensed) behind or ahead;
+        # with the turning points seen, turned back there.
         a, b = p.span(lo[ok], hi[ok])
         if p.half is not None and p.seen:  # a moving box in range: the box itself
             d = _swept_box_distance(xy[ok], a, b, p.half, p.axis)

@@ -142,8 +142,7 @@ def waypoint_releases(case_plan: "CasePlan") -> np.ndarray:
     vehicle may not leave it - the end of a planned wait (the tree's times:
     the mission's clock in a time-aware plan) - or -inf."""
     t = case_plan.result.tree
-    waits = t.wait if len(t.wait) == t.n else [False] * t.n
-    return np.array([t.time[i] if waits[i] else -np.inf for i in case_plan.result.path[1:]],
+    return np.array([t.time[i] if t.wait[i] else -np.inf for i in case_plan.result.path[1:]],
                     dtype=float)
 
 
@@ -151,8 +150,6 @@ def plan_waits(case_plan: "CasePlan"):
     """The plan's waits as [(start, end)] [s] on the tree's clock (the
     mission's, for a time-aware plan)."""
     tree, path = case_plan.result.tree, case_plan.result.path
-    if len(tree.wait) != tree.n:
-        return []
     return [(tree.time[tree.parent[i]], tree.time[i]) for i in path[1:] if tree.wait[i]]
 
 

@@ -194,6 +194,7 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
     else:
         def free(res, j):
             return edge_free(res, tree.time[j])
+    static = getattr(edge_free, "static", None)  # the check's space-only part, if any
     t_start = time.perf_counter()
     simulated = rejected = waited = 0
     best_goal = None
@@ -227,7 +228,6 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
         simulated += 1
         if not (res.reached and free(res, v)):
             rejected += 1
-            static = getattr(edge_free, "static", None)
             if not (res.reached and waits) or (static is not None and not static(res)):
                 continue
             # Waiting as an action: the same extension after a wait at v.

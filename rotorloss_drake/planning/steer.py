@@ -276,7 +276,6 @@ class SimulatorSteer:
         cost = float(np.hypot(*(end.x[0:2] - node.x[0:2])))
         return SteerResult(status == "reached", end.x[0:2].copy(), end, traj, cost, status)
 
-
     def wait(self, node: NodeState, duration: float) -> SteerResult:
         """Hold at the node's set-point (its hover centre, else where it is)
         for ``duration`` [s]: the planner's wait.  From the converged hover
@@ -292,9 +291,9 @@ class SimulatorSteer:
             center, psi = node.frame
             k = max(1, int(round(duration / lib.period)))
             t_hold = k * lib.period
-            rot = psi + lib.yaw_rate * t_hold if lib.rotations else psi
-            x2, f2 = transform_state(lib.canonical.x, lib.canonical.filt, center,
-                                     rot if lib.rotations else 0.0)
+            # Four rotors: translations only, the frame's heading stays 0.
+            rot = psi + lib.yaw_rate * t_hold if lib.rotations else 0.0
+            x2, f2 = transform_state(lib.canonical.x, lib.canonical.filt, center, rot)
             # The hover turns about the vertical through its centre (a residual
             # offset from the centre circles it).
             ts = np.append(np.arange(0.0, t_hold, 0.05), t_hold)

@@ -11,6 +11,7 @@ from ..envelope import planned_exposure, swing_library
 from ..geometry import densify
 from ..planning.movers import (
     TURN_MERGE,
+    lane_clearance,
     line_ends,
     predicted_clearance,
     remembered,
@@ -242,7 +243,11 @@ class Guard:
         the pillars and walls (the swing of a loss during the hold) come
         first within each of the model's groups (clear beyond the mover
         margin, clear, not clear).  Then interleaved by heading sector
-        (``planner.flown_candidate_sectors``, :func:`.evasion.sector_order`)."""
+        (``planner.flown_candidate_sectors``, :func:`.evasion.sector_order`).
+        With ``planner.hold_out_of_lanes``, the points that the model finds
+        clear and that keep clear of every mover's lane
+        (:func:`.movers.lane_clearance`) are then moved to the front, in
+        that order."""
         planner = self.planner
         cand, score = evasion_candidates(preds, xy, t, planner.evade_speed, self._look(),
                                          self.radius + delta + planner.mover_margin,
@@ -254,8 +259,16 @@ class Guard:
             z = np.full((len(cand), 1), self.world.altitude)
             short = self.world.clearance(np.hstack([cand, z]), self.radius) < room
             group = np.where(score >= planner.mover_margin, 0, np.where(score >= 0, 1, 2))
-            cand = cand[np.lexsort((np.arange(len(cand)), short, group))]
-        return cand[sector_order(cand, xy, planner.flown_candidate_sectors)]
+            order = np.lexsort((np.arange(len(cand)), short, group))
+            cand, score = cand[order], score[order]
+        order = sector_order(cand, xy, planner.flown_candidate_sectors)
+        cand, score = cand[order], score[order]
+        if planner.hold_out_of_lanes and preds and len(cand):
+            # The clear points out of every lane first, in that order.
+            out = (lane_clearance(preds, cand, self.radius + delta + planner.mover_margin)
+                   >= 0) & (score >= 0)
+            cand = cand[np.argsort(~out, kind="stable")]
+        return cand
 
     def check(self, preds, hold_after=0.0):
         """The flown check of a candidate's flight (t, x) against the field

@@ -448,6 +448,28 @@ def swept_clearance(preds: Sequence[Prediction], xy, radius: float) -> np.ndarra
     return out
 
 
+def lane_clearance(preds: Sequence[Prediction], xy, radius: float) -> np.ndarray:
+    """Clearance [m] of a hull of ``radius`` at ``xy`` (N, 2) from the
+    *lanes* of the predictions, regardless of time: the whole line through
+    where each mover was seen, along its velocity (a shuttle comes back
+    along it, from ends the vehicle does not know), less the mover's
+    half-width across it (its radius; a box's half side across).  A mover
+    standing still is its disc.  ``inf`` without predictions."""
+    xy = np.atleast_2d(np.asarray(xy, float))
+    out = np.full(len(xy), np.inf)
+    for p in preds:
+        d = xy - p.p[None, :]
+        sp = float(np.hypot(*p.v))
+        across = float(p.half[1]) if p.half is not None else p.radius
+        if sp > 1e-9:
+            u = p.v / sp
+            dist = np.abs(d[:, 0] * u[1] - d[:, 1] * u[0])
+        else:
+            dist = np.hypot(d[:, 0], d[:, 1])
+        out = np.minimum(out, dist - across - radius)
+    return out
+
+
 def random_movers(world, n: int, speed_range, rng: np.random.Generator, radius: float = 0.4,
                   keep_clear: float = 1.0, half_length=(2.0, 4.0)) -> List[dict]:
     """``n`` shuttles crossing the world's start-goal line: each runs between

@@ -267,6 +267,14 @@ class PlannerParams:
     # (True).  Off by default: measured on the warehouse campaign's strikes
     # only (docs/reliability.md, "The warehouse mission campaign, all 200").
     transition_flown_evasion: bool = False
+    # Holds and evasions among movers out of the movers' lanes: among the
+    # candidate hold points of each straight-move group that the model
+    # finds clear, those whose hull keeps delta + mover_margin from the
+    # whole line each mover was seen moving along (a shuttle comes back
+    # along it; :func:`.movers.lane_clearance`) come first, the flown check
+    # still deciding among them.  Off by default (docs/planning.md,
+    # "Session 20").
+    hold_out_of_lanes: bool = False
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -360,7 +368,7 @@ class PlannerParams:
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls", "remember_movers", "mover_reversal", "mover_turns",
-                     "transition_flown_evasion"):
+                     "transition_flown_evasion", "hold_out_of_lanes"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

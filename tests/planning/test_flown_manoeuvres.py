@@ -316,3 +316,52 @@ def test_a_closed_flight_frees_its_simulator_and_an_open_one_does_not():
         del fl
         gc.collect()
         assert (sim() is None) == close
+
+
+def test_lane_clearance_by_hand():
+    """The lane is the whole line a mover was seen moving along, less its
+    half-width across (radius, or a box's half side); a still mover is its
+    disc."""
+    from rotorloss_drake.planning.movers import lane_clearance
+    moving = Prediction(index=0, t=0.0, p=np.array([0.0, 0.0]), v=np.array([0.5, 0.0]),
+                        radius=0.4, horizon=10.0)
+    # Behind it (x < 0) as well as ahead: a shuttle comes back along its line.
+    xy = np.array([[5.0, 1.0], [-7.0, -1.5], [100.0, 0.3]])
+    np.testing.assert_allclose(lane_clearance([moving], xy, 0.2), [0.4, 0.9, -0.3])
+    still = Prediction(index=1, t=0.0, p=np.array([0.0, 0.0]), v=np.zeros(2), radius=0.4,
+                       horizon=10.0)
+    np.testing.assert_allclose(lane_clearance([still], [[3.0, 4.0]], 0.2), [4.4])
+    box = Prediction(index=2, t=0.0, p=np.array([0.0, 0.0]), v=np.array([0.0, 1.0]),
+                     radius=1.2, horizon=10.0, half=np.array([1.0, 0.5]),
+                     axis=np.array([0.0, 1.0]))
+    np.testing.assert_allclose(lane_clearance([box], [[2.0, -9.0]], 0.2), [1.3])
+    assert np.isinf(lane_clearance([], [[0.0, 0.0]], 0.2)).all()
+
+
+def test_the_guard_holds_out_of_a_movers_lane_with_the_lever():
+    """A vehicle in a shuttle's lane, the shuttle 5 m off and heading away:
+    the straight-move model finds staying clear (the first candidate).  With
+    planner.hold_out_of_lanes the clear points out of the lane come first,
+    and the in-lane ones after them, before those the model finds
+    threatened, each part in the sector order."""
+    import dataclasses as dc
+
+    from rotorloss_drake.mission.guard import Guard
+    from rotorloss_drake.planning.movers import lane_clearance
+    config = Config()
+    world = World(pillars=[[10.0, 10.0, 0.3]])
+    pred = Prediction(index=0, t=0.0, p=np.array([1.0, 6.0]), v=np.array([-0.5, 0.0]),
+                      radius=0.4, horizon=10.0)
+    xy = np.array([6.0, 6.1])
+    plain = Guard(config, world, 0, [], {}, None).candidates([pred], xy, 0.0, 0.1)
+    np.testing.assert_allclose(plain[0], xy)
+    on = dc.replace(config, planner=dc.replace(config.planner, hold_out_of_lanes=True))
+    got = Guard(on, world, 0, [], {}, None).candidates([pred], xy, 0.0, 0.1)
+    assert sorted(map(tuple, got)) == sorted(map(tuple, plain))  # the same points
+    need = config.vehicle.radius + 0.1 + config.planner.mover_margin
+    lane = lane_clearance([pred], got, need)
+    assert lane[0] >= 0 and not np.allclose(got[0], xy)
+    first_in = int(np.argmax(lane < 0))
+    assert np.all(lane[:first_in] >= 0) and first_in > 8  # every out-of-lane clear point first
+    keep = [tuple(c) for c in plain if lane_clearance([pred], c[None, :], need)[0] >= 0]
+    assert [tuple(c) for c in got[:first_in]] == keep[:first_in]  # in the sector order

@@ -287,17 +287,10 @@ def exposure(world, t, p, v, track_heading, library: SwingLibrary, radius: float
     flight time), ``samples`` (t, exposed, worst predicted clearance [m]) and
     ``intervals`` [[t0, t1], ...] of exposed time.
     """
-    ts = np.arange(t[0], t[-1] + 1e-9, dt)
     rows = []
-    for tk in ts:
-        j = min(int(np.searchsorted(t, tk)), len(t) - 1)
-        h = float(track_heading[j])
-        along = v[j][0] * math.cos(h) + v[j][1] * math.sin(h)
-        across = -v[j][0] * math.sin(h) + v[j][1] * math.cos(h)
-        if along < 0.0:
-            h, along, across = h + math.pi, -along, -across
+    for tk, j, paths in _swings(t, p, v, track_heading, library, dt):
         worst = np.inf
-        for path in library.predict(p[j][0:2], h, along, lateral_speed=across):
+        for path in paths:
             pts = np.column_stack([path, np.full(len(path), p[j][2])])
             worst = min(worst, float(np.min(world.clearance(pts, radius))))
         rows.append((float(tk), worst < margin, worst))
@@ -310,6 +303,52 @@ def exposure(world, t, p, v, track_heading, library: SwingLibrary, radius: float
             intervals[-1][1] = rows[k][0] + dt
     return {"exposure": float(np.mean(exposed)) if len(exposed) else 0.0,
             "samples": rows, "intervals": intervals}
+
+
+def _swings(t, p, v, track_heading, library: SwingLibrary, dt: float, swing_dt: float = 0.05):
+    """Every ``dt`` s of a flight (see :func:`exposure`): (time [s], index
+    of the flight sample, the four rotors' predicted swings (N, 2) [m],
+    every ``swing_dt`` s from that time)."""
+    for tk in np.arange(t[0], t[-1] + 1e-9, dt):
+        j = min(int(np.searchsorted(t, tk)), len(t) - 1)
+        h = float(track_heading[j])
+        along = v[j][0] * math.cos(h) + v[j][1] * math.sin(h)
+        across = -v[j][0] * math.sin(h) + v[j][1] * math.cos(h)
+        if along < 0.0:
+            h, along, across = h + math.pi, -along, -across
+        yield tk, j, library.predict(p[j][0:2], h, along, swing_dt, lateral_speed=across)
+
+
+def swing_clearance(world, t, x, library: SwingLibrary, radius: float, preds=(),
+                    dt: float = 0.1) -> float:
+    """Least predicted clearance [m] of a loss anywhere along a four-rotor
+    flight (t (N,) [s], plant state (17, N)): each rotor's swing from every
+    ``dt`` s of it (the library, as :func:`route_exposure` predicts it),
+    checked against the pillars and walls and against the movers'
+    predictions ``preds`` at the times the swing passes (hull ``radius``
+    [m]; no margin, no time tolerance).  inf for an empty flight."""
+    from .planning.movers import predicted_clearance  # pure numpy
+    t = np.asarray(t, float)
+    if len(t) == 0:
+        return np.inf
+    off = library.track_yaw_offset
+    q = x[6:10]
+    track = np.arctan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2)) - off
+    worst = np.inf
+    for tk, j, paths in _swings(t, x[0:3].T, x[3:5].T, track, library, dt):
+        pts = np.vstack(paths)
+        worst = min(worst, float(np.min(world.clearance(
+            np.column_stack([pts, np.full(len(pts), x[2, j])]), radius))))
+        if preds:
+            tau = tk + _swing_times(paths)
+            worst = min(worst, float(np.min(predicted_clearance(preds, tau, pts, radius, 0.0))))
+    return worst
+
+
+def _swing_times(paths, swing_dt: float = 0.05) -> np.ndarray:
+    """Times [s] after the loss of the stacked samples of ``paths`` (each
+    every ``swing_dt`` s from 0)."""
+    return np.concatenate([swing_dt * np.arange(len(p)) for p in paths])
 
 
 def in_intervals(t: float, intervals, slack: float = 0.0) -> bool:

@@ -199,7 +199,8 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "replan_waits"): "[]",
                 ("planner", "mover_turns"): "false",
                 ("planner", "transition_flown_evasion"): "false",
-                ("planner", "hold_out_of_lanes"): "false"}
+                ("planner", "hold_out_of_lanes"): "false",
+                ("planner", "flown_exposure"): "false"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from ..envelope import planned_exposure, swing_library
+from ..envelope import planned_exposure, swing_clearance, swing_library
 from ..geometry import densify
 from ..planning.movers import (
     TURN_MERGE,
@@ -270,16 +270,26 @@ class Guard:
             cand = cand[np.argsort(~out, kind="stable")]
         return cand
 
-    def check(self, preds, hold_after=0.0):
+    def check(self, preds, hold_after=0.0, swing=False):
         """The flown check of a candidate's flight (t, x) against the field
-        and ``preds`` (:func:`manoeuvres.check_flight`)."""
+        and ``preds`` (:func:`manoeuvres.check_flight`).  ``swing`` (a
+        four-rotor flight) with ``planner.flown_exposure``: also the swing
+        of a loss anywhere along it, against the field and ``preds``
+        (:func:`envelope.swing_clearance`, beyond ``planner.exposure_margin``)."""
         planner = self.planner
+        sw = None
+        if swing and planner.flown_exposure:
+            lib = swing_library(self.config)
+
+            def sw(t, x):
+                return swing_clearance(self.world, t, x, lib, self.radius, preds) - \
+                    planner.exposure_margin
 
         def f(t, x):
             self.flown_count += 1
             return check_flight(self.world, preds, t, x, self.radius, planner.mover_margin,
                                 planner.mover_time_tolerance, planner.check_interval,
-                                hold_after=hold_after)
+                                hold_after=hold_after, swing=sw)
         return f
 
     def record(self, t, kind, choice):

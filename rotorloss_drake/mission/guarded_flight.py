@@ -196,8 +196,8 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             if flown_on():
                 cands = guard.candidates(preds, xy, t, delta, room)
                 ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
-                            guard.check(preds, hold_after), planner.clearance_margin,
-                            room=room, limit=planner.flown_candidates,
+                            guard.check(preds, hold_after, swing=room is not None),
+                            planner.clearance_margin, room=room, limit=planner.flown_candidates,
                             extra=planner.flown_candidates_blocked)
                 target, fl = cands[ch.index].copy(), ch.leg
                 if np.hypot(*(target - xy)) > 1e-9:
@@ -225,7 +225,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 if c is None:
                     return (here, *here.preview(t + planner.flown_preview_time))
                 return fly_ahead(c[None, :], True, cur, t)
-            ch = choose(cands, fly_c, guard.check(preds, hold_after),
+            ch = choose(cands, fly_c, guard.check(preds, hold_after, swing=room is not None),
                         planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
                         extra=planner.flown_candidates_blocked)
             t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)

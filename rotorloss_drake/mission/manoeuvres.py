@@ -28,6 +28,20 @@ class FlownCheck:
     static_m: float  # least hull clearance to the pillars and walls [m]
     moving_m: float  # least hull clearance to the predictions, beyond the margin [m] (inf: none)
     end_xy: np.ndarray  # where the flight is at the end of the preview [m]
+    # Four rotors, with planner.flown_exposure: the least predicted clearance
+    # of a loss along the flight beyond planner.exposure_margin [m]
+    # (envelope.swing_clearance; None: not computed).
+    swing_m: Optional[float] = None
+
+    def roomy(self, room: Optional[float]) -> bool:
+        """Room for the swing of a loss: the predicted swings clear (when
+        computed), else ``room`` [m] from the pillars and walls (None: no
+        room asked)."""
+        if room is None:
+            return True
+        if self.swing_m is not None:
+            return self.swing_m >= 0
+        return self.static_m >= room
 
     def score(self, static_need: float) -> float:
         """The smaller of the static clearance beyond ``static_need`` [m] and
@@ -37,11 +51,12 @@ class FlownCheck:
 
 def check_flight(world: World, preds: Sequence[Prediction], t, x, radius: float,
                  margin: float, tolerance: float, interval: float,
-                 hold_after: float = 0.0) -> FlownCheck:
+                 hold_after: float = 0.0, swing=None) -> FlownCheck:
     """Check a flight (t (N,) [s], x (17, N)) of a hull of ``radius`` [m]
     against the static field (densified to ``interval`` [m]) and the
     predictions (radius + ``margin``, times widened by ``tolerance`` [s]),
-    the vehicle then staying at its last position ``hold_after`` s more."""
+    the vehicle then staying at its last position ``hold_after`` s more.
+    ``swing(t, x) -> float``: the flight's :attr:`FlownCheck.swing_m`."""
     p = np.asarray(x[0:3], float).T
     pts = densify(p, interval) if len(p) > 1 else p
     static = float(np.min(world.clearance(pts, radius)))
@@ -53,7 +68,8 @@ def check_flight(world: World, preds: Sequence[Prediction], t, x, radius: float,
             tt = np.concatenate([tt, extra])
             xy = np.vstack([xy, np.repeat(xy[-1:], len(extra), axis=0)])
         moving = float(np.min(predicted_clearance(preds, tt, xy, radius + margin, tolerance)))
-    return FlownCheck(static, moving, p[-1, 0:2].copy())
+    return FlownCheck(static, moving, p[-1, 0:2].copy(),
+                      None if swing is None else float(swing(t, x)))
 
 
 @dc.dataclass
@@ -72,8 +88,8 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
            room: Optional[float] = None, limit: int = 4, extra: int = 0) -> Optional[Choice]:
     """The first of ``candidates`` (at most ``limit`` flown) whose flight
     ``fly(candidate) -> (leg, t, x)`` passes ``check(t, x) -> FlownCheck``
-    with ``static_need`` [m] - and, with ``room`` [m], keeps that much from
-    the pillars and walls (four rotors: the swing of a loss there).  Failing
+    with ``static_need`` [m] - and, with ``room`` [m], has room for the
+    swing of a loss (four rotors: :meth:`FlownCheck.roomy`).  Failing
     the room, the first that passes without it; failing that, with
     ``extra`` > 0, up to that many more candidates are flown, the first that
     passes taken (an emergency: nothing the model ranked first is clear in
@@ -86,7 +102,7 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
         leg, t, x = fly(c)
         fc = check(t, x)
         s = fc.score(static_need)
-        if s >= 0 and (room is None or fc.static_m >= room):
+        if s >= 0 and fc.roomy(room):
             return Choice(i, leg, fc, len(tried) + 1, True)
         tried.append((s, i, leg, fc))
     if extra > 0 and not any(r[0] >= 0 for r in tried):

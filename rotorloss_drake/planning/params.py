@@ -275,6 +275,14 @@ class PlannerParams:
     # still deciding among them.  Off by default (docs/planning.md,
     # "Session 20").
     hold_out_of_lanes: bool = False
+    # Four rotors among movers: a flown hold or evasion has room for the
+    # swing of a loss when the swing predicted from every 0.1 s of its
+    # flight (the swing library, as the route's exposure) keeps
+    # exposure_margin from the pillars, the walls and the movers'
+    # predictions (True), or when its hull keeps the library's hover
+    # excursion + clearance_margin from the pillars and walls (False, as
+    # before).  Off by default (docs/planning.md, "Session 20").
+    flown_exposure: bool = False
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""
@@ -368,7 +376,7 @@ class PlannerParams:
             check_number(f"planner.{name}", getattr(self, name), 0.0, 10.0, unit="m")
         for name in ("rrt_star", "use_library", "track_yaw", "failure_aware_route",
                      "hold_from_walls", "remember_movers", "mover_reversal", "mover_turns",
-                     "transition_flown_evasion", "hold_out_of_lanes"):
+                     "transition_flown_evasion", "hold_out_of_lanes", "flown_exposure"):
             label, value = self._field(name)
             if not isinstance(value, bool):
                 raise ValueError(f"{label} = {short(value)}: must be true or false")

@@ -365,3 +365,14 @@ def test_the_guard_holds_out_of_a_movers_lane_with_the_lever():
     assert np.all(lane[:first_in] >= 0) and first_in > 8  # every out-of-lane clear point first
     keep = [tuple(c) for c in plain if lane_clearance([pred], c[None, :], need)[0] >= 0]
     assert [tuple(c) for c in got[:first_in]] == keep[:first_in]  # in the sector order
+
+
+def test_room_is_the_predicted_swing_when_it_is_computed():
+    """FlownCheck.roomy: the static room alone, unless the swing was
+    computed (planner.flown_exposure), which then decides alone."""
+    end = np.zeros(2)
+    assert FlownCheck(0.2, np.inf, end).roomy(None)
+    assert FlownCheck(0.2, np.inf, end).roomy(0.2) and not FlownCheck(0.19, np.inf, end).roomy(0.2)
+    assert not FlownCheck(0.9, np.inf, end, swing_m=-0.01).roomy(0.2)
+    assert FlownCheck(0.05, np.inf, end, swing_m=0.0).roomy(0.2)
+    assert FlownCheck(0.05, np.inf, end, swing_m=-1.0).roomy(None)

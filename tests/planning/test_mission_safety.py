@@ -275,3 +275,25 @@ def test_the_session_19_static_study_in_the_planning_docs_is_the_data():
     assert (f"the static study on the campaign engine, all 300 cases (sessions 15 and 19): "
             f"{clean} without contact, one strike after a loss outside the reported exposure "
             f"(case 147)") in readme
+
+
+def test_swing_clearance_of_a_hover_by_hand():
+    """envelope.swing_clearance (planner.flown_exposure): a hover at (5, 5)
+    whose losses swing 0.5 m to either side (y); a pillar of radius 1 at
+    (5, 7) leaves the swung hull (0.25 m) 1.5 - 1 - 0.25 = 0.25 m, and a still
+    mover of radius 0.4 predicted at (5, 4) leaves it 0.5 - 0.4 - 0.25 = -0.15 m."""
+    from rotorloss_drake.envelope import swing_clearance
+    from rotorloss_drake.planning.movers import Prediction
+    world = World(bounds=[0, 12, 0, 10, 0, 6], pillars=[[5.0, 7.0, 1.0]],
+                  start=[1.0, 1.0], goal=[11.0, 9.0])
+    t = np.linspace(0.0, 1.0, 11)
+    x = np.zeros((17, len(t)))
+    x[0], x[1], x[2], x[6] = 5.0, 5.0, 3.0, 1.0
+    lib = _pure_lateral_library(0.5)
+    assert swing_clearance(world, t, x, lib, 0.25) == pytest.approx(0.25)
+    still = Prediction(index=0, t=0.0, p=np.array([5.0, 4.0]), v=np.zeros(2), radius=0.4,
+                       horizon=10.0)
+    assert swing_clearance(world, t, x, lib, 0.25, [still]) == pytest.approx(-0.15)
+    # The same mover seen 3 s later is not predicted at the swing's times.
+    late = dc.replace(still, t=3.0)
+    assert swing_clearance(world, t, x, lib, 0.25, [late]) == pytest.approx(0.25)

@@ -36,6 +36,7 @@ from . import cache, dynamics
 from .builders import WaypointOptions, build_closed_loop
 from .config import Config, KeyedCache, dataclass_key
 from .failure import RotorFailure
+from .planning.movers import predicted_clearance
 from .run import advance, release, start_simulator
 
 DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
@@ -327,7 +328,6 @@ def swing_clearance(world, t, x, library: SwingLibrary, radius: float, preds=(),
     checked against the pillars and walls and against the movers'
     predictions ``preds`` at the times the swing passes (hull ``radius``
     [m]; no margin, no time tolerance).  inf for an empty flight."""
-    from .planning.movers import predicted_clearance  # pure numpy
     t = np.asarray(t, float)
     if len(t) == 0:
         return np.inf

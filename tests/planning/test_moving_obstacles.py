@@ -942,6 +942,21 @@ def test_the_session_19_mover_levers_in_the_planning_docs_are_the_data():
     _assert_lines_in(fresh, section)
 
 
+def test_the_session_20_mover_levers_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 20": the transition's flown re-evasion,
+    holds out of the movers' lanes and the swing-checked holds, each on the
+    study's 20 struck ids and a sample of the rest, against the default code
+    (studies/mover_study.py --compare)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 20: three levers on the mover study's 20 strikes")
+    for dirs in ([studies / "moving_s20_tfe_a", studies / "moving_s20_tfe_b"],
+                 studies / "moving_s20_lanes", studies / "moving_s20_exposure"):
+        _assert_lines_in(lever_lines(dirs, studies), section)
+
+
 def test_the_mover_case_report_counts_replans_by_their_root():
     """studies/mover_case.py: the printed report counts the replans that
     found a path, and those from a root that was not the converged hover."""

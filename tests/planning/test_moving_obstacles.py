@@ -953,7 +953,8 @@ def test_the_session_20_mover_levers_in_the_planning_docs_are_the_data():
     studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
     section = _doc_section("Session 20: three levers on the mover study's 20 strikes")
     for dirs in ([studies / "moving_s20_tfe_a", studies / "moving_s20_tfe_b"],
-                 studies / "moving_s20_lanes", studies / "moving_s20_exposure"):
+                 studies / "moving_s20_lanes", studies / "moving_s20_exposure",
+                 [studies / "moving_s20_all_a", studies / "moving_s20_all_b"]):
         _assert_lines_in(lever_lines(dirs, studies), section)
 
 

@@ -956,6 +956,10 @@ def test_the_session_20_mover_levers_in_the_planning_docs_are_the_data():
                  studies / "moving_s20_lanes", studies / "moving_s20_exposure",
                  [studies / "moving_s20_all_a", studies / "moving_s20_all_b"]):
         _assert_lines_in(lever_lines(dirs, studies), section)
+    fresh = [studies / "moving_fresh_s20_all_a", studies / "moving_fresh_s20_all_b"]
+    lines = lever_lines(fresh, studies, ("moving_fresh_s15",))
+    assert lines[0].startswith("**49 ids (0, 1, 2,")
+    _assert_lines_in(lines, section)
 
 
 def test_the_mover_case_report_counts_replans_by_their_root():

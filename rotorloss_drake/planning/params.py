@@ -264,25 +264,27 @@ class PlannerParams:
     # straight-move model finds threatened by a predicted mover is moved by
     # that model (False, as before), or decided again by the transition's
     # flown search from the current state, at most every flown_recheck_time
-    # (True).  Off by default: measured on the warehouse campaign's strikes
-    # only (docs/reliability.md, "The warehouse mission campaign, all 200").
-    transition_flown_evasion: bool = False
+    # (True, the default since session 20, with the two levers below:
+    # docs/planning.md "Session 20", docs/reliability.md "The warehouse
+    # mission campaign, all 200").
+    transition_flown_evasion: bool = True
     # Holds and evasions among movers out of the movers' lanes: among the
     # candidate hold points of each straight-move group that the model
     # finds clear, those whose hull keeps delta + mover_margin from the
     # whole line each mover was seen moving along (a shuttle comes back
     # along it; :func:`.movers.lane_clearance`) come first, the flown check
-    # still deciding among them.  Off by default (docs/planning.md,
-    # "Session 20").
-    hold_out_of_lanes: bool = False
+    # still deciding among them.  On by default since session 20 (False:
+    # the model's order alone, as before; docs/planning.md, "Session 20").
+    hold_out_of_lanes: bool = True
     # Four rotors among movers: a flown hold or evasion has room for the
     # swing of a loss when the swing predicted from every 0.1 s of its
     # flight (the swing library, as the route's exposure) keeps
     # exposure_margin from the pillars, the walls and the movers'
     # predictions (True), or when its hull keeps the library's hover
     # excursion + clearance_margin from the pillars and walls (False, as
-    # before).  Off by default (docs/planning.md, "Session 20").
-    flown_exposure: bool = False
+    # before).  On by default since session 20 (docs/planning.md,
+    # "Session 20").
+    flown_exposure: bool = True
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""

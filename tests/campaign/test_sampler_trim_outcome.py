@@ -183,7 +183,10 @@ def test_a_later_config_field_at_its_default_keeps_a_recorded_campaigns_hash():
     assert Campaign(_spec(), "s.yaml", None, yaml_dump_typed(Config())).config_hash != \
         stored["config_hash"]
     before = Config()
-    before = dc.replace(before, planner=dc.replace(before.planner, flown_candidate_sectors=1))
+    # (and the session-20 mover levers, on by default since, off)
+    before = dc.replace(before, planner=dc.replace(
+        before.planner, flown_candidate_sectors=1, transition_flown_evasion=False,
+        hold_out_of_lanes=False, flown_exposure=False))
     text = yaml_dump_typed(before)
     assert "  mover_reversal: false\n" in text
     assert "mover_reversal" not in hashed_config_text(text)

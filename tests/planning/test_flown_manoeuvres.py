@@ -235,12 +235,14 @@ def test_sector_order_flies_one_candidate_per_heading_sector_first():
 
 def test_the_guard_flies_its_candidates_in_sector_order():
     """Guard.candidates returns the model's order interleaved by sector,
-    and the model's order alone with planner.flown_candidate_sectors = 1."""
+    and the model's order alone with planner.flown_candidate_sectors = 1
+    (the lanes' order, planner.hold_out_of_lanes, off)."""
     import dataclasses as dc
 
     from rotorloss_drake.mission.evasion import sector_order
     from rotorloss_drake.mission.guard import Guard
     config = Config()
+    config = dc.replace(config, planner=dc.replace(config.planner, hold_out_of_lanes=False))
     world = World(pillars=[[6.0, 4.0, 1.0]])
     pred = Prediction(index=0, t=0.0, p=np.array([3.0, 7.0]), v=np.array([0.7, 0.0]),
                       radius=0.4, horizon=10.0)
@@ -349,6 +351,8 @@ def test_the_guard_holds_out_of_a_movers_lane_with_the_lever():
     from rotorloss_drake.mission.guard import Guard
     from rotorloss_drake.planning.movers import lane_clearance
     config = Config()
+    assert config.planner.hold_out_of_lanes  # on by default since session 20
+    config = dc.replace(config, planner=dc.replace(config.planner, hold_out_of_lanes=False))
     world = World(pillars=[[10.0, 10.0, 0.3]])
     pred = Prediction(index=0, t=0.0, p=np.array([1.0, 6.0]), v=np.array([-0.5, 0.0]),
                       radius=0.4, horizon=10.0)

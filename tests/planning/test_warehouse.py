@@ -171,6 +171,16 @@ def test_the_whole_warehouse_campaign_in_the_reliability_docs_is_the_data():
     by_id = {r["case_id"]: r for r in rows}
     assert len(sample) == 24 and all(
         r["mission_outcome"] == by_id[r["case_id"]]["mission_outcome"] for r in sample)
+    # Session 20: the three mover levers together on the same 31 ids.
+    s20 = {r["case_id"]: r for d in ("s20_levers_a", "s20_levers_b")
+           for r in ResultStore.reader(wh / d).read_rows()}
+    assert sorted(s20) == sorted(struck + [r["case_id"] for r in sample])
+    assert not any(r["strike"] for r in s20.values())
+    assert sorted(i for i in struck if s20[i]["mission_outcome"] == "reached_goal") == \
+        [36, 148, 166, 182, 192]
+    assert sorted(i for i in struck if s20[i]["mission_outcome"] == "landed") == [75, 85]
+    assert all(s20[r["case_id"]]["mission_outcome"] == by_id[r["case_id"]]["mission_outcome"]
+               for r in sample)
     text = " ".join(section.split())
     assert ("4 reach the goal, 1 lands, and 75 and 166 still strike a wall" in text
             and "all 24 keep their outcome (18 reach the goal, 6 land)" in text)

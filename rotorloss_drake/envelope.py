@@ -41,6 +41,7 @@ from .run import advance, release, start_simulator
 
 DURATION = 3.0  # [s] of swing measured after the failure (the issue's "first 3 s")
 T_FAIL = 0.05  # [s] failure time within a swing flight (after the start state settles)
+SWING_DT = 0.05  # [s] between the samples of a predicted swing (exposure, swing_clearance)
 
 
 @dc.dataclass
@@ -249,9 +250,15 @@ def route_exposure(world, t, x, library: SwingLibrary, radius: float, margin: fl
     the track heading is the body heading less the offset (the swing turns
     with the body, whatever the velocity).  See :func:`exposure`."""
     off = library.track_yaw_offset if track_yaw_offset is None else track_yaw_offset
-    track = np.array([math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
-                      for q in x[6:10].T]) - off
-    return exposure(world, t, x[0:3].T, x[3:5].T, track, library, radius, margin, dt)
+    return exposure(world, t, x[0:3].T, x[3:5].T, _track_heading(x, off), library, radius,
+                    margin, dt)
+
+
+def _track_heading(x, offset: float) -> np.ndarray:
+    """Track heading [rad] (N,) of plant states ``x`` (17, N): the body
+    heading less ``offset`` (the swing turns with the body)."""
+    return np.array([math.atan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2))
+                     for q in x[6:10].T]) - offset
 
 
 def planned_exposure(world, flight, library: SwingLibrary, radius: float, margin: float = 0.0,
@@ -306,7 +313,8 @@ def exposure(world, t, p, v, track_heading, library: SwingLibrary, radius: float
             "samples": rows, "intervals": intervals}
 
 
-def _swings(t, p, v, track_heading, library: SwingLibrary, dt: float, swing_dt: float = 0.05):
+def _swings(t, p, v, track_heading, library: SwingLibrary, dt: float,
+            swing_dt: float = SWING_DT):
     """Every ``dt`` s of a flight (see :func:`exposure`): (time [s], index
     of the flight sample, the four rotors' predicted swings (N, 2) [m],
     every ``swing_dt`` s from that time)."""
@@ -331,9 +339,7 @@ def swing_clearance(world, t, x, library: SwingLibrary, radius: float, preds=(),
     t = np.asarray(t, float)
     if len(t) == 0:
         return np.inf
-    off = library.track_yaw_offset
-    q = x[6:10]
-    track = np.arctan2(2 * (q[0] * q[3] + q[1] * q[2]), 1 - 2 * (q[2] ** 2 + q[3] ** 2)) - off
+    track = _track_heading(x, library.track_yaw_offset)
     worst = np.inf
     for tk, j, paths in _swings(t, x[0:3].T, x[3:5].T, track, library, dt):
         pts = np.vstack(paths)
@@ -345,7 +351,7 @@ def swing_clearance(world, t, x, library: SwingLibrary, radius: float, preds=(),
     return worst
 
 
-def _swing_times(paths, swing_dt: float = 0.05) -> np.ndarray:
+def _swing_times(paths, swing_dt: float = SWING_DT) -> np.ndarray:
     """Times [s] after the loss of the stacked samples of ``paths`` (each
     every ``swing_dt`` s from 0)."""
     return np.concatenate([swing_dt * np.arange(len(p)) for p in paths])

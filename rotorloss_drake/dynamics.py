@@ -3,7 +3,8 @@
 Every function here is scalar-generic: it works on Python lists of ``float``,
 ``AutoDiffXd`` or ``symbolic.Expression``, so the plant, the reduced-attitude
 model, the equilibrium solver and every linearisation share one set of
-equations.  Conventions (VEHICLE.md): rotor i sits at azimuth ``a_i`` on the
+equations; and on lists of numpy arrays (N,), one entry per vehicle of a
+batch (:mod:`rotorloss_drake.batch`).  Conventions (VEHICLE.md): rotor i sits at azimuth ``a_i`` on the
 arm, spins with sign ``s_i`` about +z_B, produces thrust ``h_i k O_i^2`` along
 +z_B and reaction torque ``-s_i h_i d O_i^2`` about z_B, where ``h_i`` is its
 health in [0, 1] (0 = propeller lost).
@@ -15,6 +16,8 @@ q_WB (4, w x y z, unnormalised allowed), w_B (3) [rad/s], Omega (4) [rad/s]``.
 from __future__ import annotations
 
 import math
+
+import numpy as np
 
 from .params import VehicleParams
 
@@ -32,17 +35,21 @@ def _is_float(x) -> bool:
 
 
 def smax(a, b):
-    """max() for float, AutoDiffXd and Expression."""
+    """max() for float, AutoDiffXd, Expression and arrays of a batch."""
     if _is_float(a) and _is_float(b):
         return a if a > b else b
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.maximum(a, b)
     import pydrake.math as pm
     return pm.max(a, b)
 
 
 def smin(a, b):
-    """min() for float, AutoDiffXd and Expression."""
+    """min() for float, AutoDiffXd, Expression and arrays of a batch."""
     if _is_float(a) and _is_float(b):
         return a if a < b else b
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.minimum(a, b)
     import pydrake.math as pm
     return pm.min(a, b)
 
@@ -54,6 +61,8 @@ def is_spinning(health) -> float:
     derivative with respect to health is zero (the indicator is piecewise
     constant), which is what linearisation about a fixed failure case needs.
     """
+    if isinstance(health, np.ndarray):
+        return (health > 0.0).astype(float)
     if hasattr(health, "value") and not _is_float(health):
         return 1.0 if health.value() > 0.0 else 0.0
     if _is_float(health) or isinstance(health, int):

@@ -1,12 +1,11 @@
 """Reduced-attitude LQR (paper section VI.C) for one failure case, or the
 nominal four-rotor attitude controller."""
 
-import math
-
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from .. import dynamics
+from . import columns as C
 from ..failure_cases import lost_rotors
 from .design import CaseDesign
 from .params import TransitionParams
@@ -109,59 +108,105 @@ class ReducedAttitudeController(LeafSystem):
 
     def lam_at(self, t_since_switch: float):
         """The scheduled lambda at a time since the switch [s] (None if unscheduled)."""
-        d = self.design
-        if not d.scheduled:
-            return None
-        tp = self._tp
-        lo, hi = d.points[0].lam, d.points[-1].lam
-        t0 = tp.hold_time if d.spinup is not None else 0.0
-        s = (t_since_switch - t0) / max(tp.ramp_time, 1e-9)
-        return lo + (hi - lo) * min(1.0, max(0.0, s))
+        return scheduled_lambda(self.design, self._tp, t_since_switch)
 
     def phase(self, context):
         """(design, point) in force now: the spin-up design or the schedule."""
         t = context.get_time() - self._switch.Eval(context)[0]
-        d = self.design
-        if d.spinup is not None and t < self._tp.hold_time:
-            d = d.spinup
-        if d.rate_points:
-            r = self._state.Eval(context)[12]
-            if d.mirror is not None and r * d.final.w_bar[2] < 0:
-                d = d.mirror  # two adjacent: the member spinning the way the body does
-            return d, d.at_rate(r)
-        return d, d.at(self.lam_at(t))
+        d = design_in_force(self.design, self._tp, t)
+        r = self._state.Eval(context)[12] if d.rate_points else None
+        return point_in_force(self.design, d, self._tp, t, r)
 
     def _calc(self, context, output):
         d, pt = self.phase(context)
         u, T = self._law(context, d, pt)
         if d is self.design.spinup:  # spin-up: map into this case's inputs
-            u = self.design.spinup_L @ u + self.design.spinup_l * T
+            u = spinup_inputs(self.design, u, T)
         v = output.get_mutable_value()
         v[:-1] = u
         v[-1] = T
 
     def _law(self, context, d, pt):
         err, T = self._error(context, d, pt)
-        u = pt.u_rel * T - pt.K @ err
+        z = None
         if self._k_int and pt.K_i.shape[1] == self._k_int:
-            u = u - pt.K_i @ self.integral(context)
-        return u, T
+            z = self.integral(context)
+        return reduced_inputs(pt, err, T, z), T
 
     def _error(self, context, d, pt):
         """(reduced-state error x - x_bar, T_des [N]).  Plain floats: it runs
         at every controller sample."""
-        x = self._state.Eval(context).tolist()
-        f0, f1, f2 = self._force.Eval(context).tolist()
-        Fn = math.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
-        r0, r1, r2 = dynamics.rotation_matrix(x[6:10])
-        nb = pt.n_bar.tolist()
-        wb = pt.w_bar.tolist()
-        full = [(r0[0] * f0 + r1[0] * f1 + r2[0] * f2) / Fn - nb[0],
-                (r0[1] * f0 + r1[1] * f1 + r2[1] * f2) / Fn - nb[1],
-                (r0[2] * f0 + r1[2] * f1 + r2[2] * f2) / Fn - nb[2],
-                x[10] - wb[0], x[11] - wb[1], x[12] - wb[2], 0.0]
-        if self._yaw_in is not None and 6 in d.state_idx:
-            yaw = math.atan2(r1[0], r0[0]) - self._yaw_in.Eval(context)[0]
-            full[6] = math.atan2(math.sin(yaw), math.cos(yaw))
-        err = np.array([full[i] for i in d.state_idx])
-        return err, Fn / pt.n_z
+        yaw = (self._yaw_in.Eval(context)[0]
+               if self._yaw_in is not None and 6 in d.state_idx else None)
+        err, T = reduced_error(self._state.Eval(context).tolist(),
+                               self._force.Eval(context).tolist(), pt.n_bar.tolist(),
+                               pt.w_bar.tolist(), pt.n_z, d.state_idx, yaw)
+        return np.array(err), T
+
+
+def scheduled_lambda(design, transition: TransitionParams, t_since_switch: float):
+    """The scheduled lambda of ``design`` at a time since the switch [s]
+    (None if unscheduled): lambda_start for ``hold_time`` after the switch
+    (with a spin-up design), then a linear ramp over ``ramp_time``."""
+    if not design.scheduled:
+        return None
+    lo, hi = design.points[0].lam, design.points[-1].lam
+    t0 = transition.hold_time if design.spinup is not None else 0.0
+    s = (t_since_switch - t0) / max(transition.ramp_time, 1e-9)
+    return lo + (hi - lo) * min(1.0, max(0.0, s))
+
+
+def design_in_force(design, transition: TransitionParams, t_since_switch: float):
+    """The spin-up design for ``hold_time`` after the switch, else ``design``."""
+    if design.spinup is not None and t_since_switch < transition.hold_time:
+        return design.spinup
+    return design
+
+
+def point_in_force(design, d, transition: TransitionParams, t_since_switch: float, r=None):
+    """(design, point) in force, ``d`` being :func:`design_in_force` of
+    ``design``: by the measured yaw rate ``r`` [rad/s] for a design with
+    rate points (two adjacent: the mirrored member spinning the way the
+    body does), else at ``design``'s scheduled lambda."""
+    if d.rate_points:
+        if d.mirror is not None and r * d.final.w_bar[2] < 0:
+            d = d.mirror
+        return d, d.at_rate(r)
+    return d, d.at(scheduled_lambda(design, transition, t_since_switch))
+
+
+# The law, written once on columns (control/columns.py): floats for this
+# system, arrays of N vehicles for the batched one (batch/attitude.py).
+
+def reduced_error(x, f, n_bar, w_bar, n_z, state_idx, yaw_desired=None):
+    """The reduced-state error x - x_bar (list, in ``state_idx`` order) and
+    T_des = |F_des| / n_z [N] of the state ``x`` (17) and the desired force
+    ``f`` (3) [N] in W, about a point of thrust direction ``n_bar`` and
+    rates ``w_bar`` (3 each, in B); the yaw error [rad] wrapped to (-pi, pi]
+    when the point has a heading (index 6) and ``yaw_desired`` is given."""
+    f0, f1, f2 = f
+    Fn = C.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    r0, r1, r2 = dynamics.rotation_matrix(x[6:10])
+    full = [(r0[0] * f0 + r1[0] * f1 + r2[0] * f2) / Fn - n_bar[0],
+            (r0[1] * f0 + r1[1] * f1 + r2[1] * f2) / Fn - n_bar[1],
+            (r0[2] * f0 + r1[2] * f1 + r2[2] * f2) / Fn - n_bar[2],
+            x[10] - w_bar[0], x[11] - w_bar[1], x[12] - w_bar[2], 0.0]
+    if yaw_desired is not None and 6 in state_idx:
+        yaw = C.atan2(r1[0], r0[0]) - yaw_desired
+        full[6] = C.atan2(C.sin(yaw), C.cos(yaw))
+    return [full[i] for i in state_idx], Fn / n_z
+
+
+def reduced_inputs(pt, err, T, z=None):
+    """u = u_bar T_des - K (x - x_bar) [- K_i z] [N]: ``err`` (k) or (k, N),
+    ``T`` a column, ``z`` the integral action (or None)."""
+    u = C.scale(pt.u_rel, T) - pt.K @ err
+    if z is not None:
+        u = u - pt.K_i @ z
+    return u
+
+
+def spinup_inputs(design, u, T):
+    """The spin-up design's inputs ``u`` mapped into ``design``'s:
+    L u + l T_des."""
+    return design.spinup_L @ u + C.scale(design.spinup_l, T)

@@ -1,12 +1,11 @@
 """Mixers (17)-(18), (21)-(22), (25): reduced inputs and thrust to rotor speeds."""
 
-import math
-
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..params import VehicleParams
+from . import columns as C
 
 
 class Mixer(LeafSystem):
@@ -64,22 +63,38 @@ class Mixer(LeafSystem):
         return self._thrusts_cache.Eval(context)
 
     def _calc_full_thrusts(self, context, value):
-        f = self.thrusts(context).tolist()
-        h = self._health.Eval(context).tolist()
-        if h != [1.0, 1.0, 1.0, 1.0]:
-            f = [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, h)]
-        value.set_value(f)
+        value.set_value(full_thrusts(self.thrusts(context).tolist(),
+                                     self._health.Eval(context).tolist()))
 
     def _calc_speeds(self, context, output):
-        f = self._full_thrusts(context)
-        k, fmax = self._k, self._fmax
-        out = [math.sqrt(min(max(fi, 0.0), fmax) / k) if a else 0.0
-               for fi, a in zip(f, self._active)]
-        output.SetFromVector(np.array(out))
+        output.SetFromVector(np.array(rotor_speeds(self._full_thrusts(context), self._active,
+                                                   self._k, self._fmax)))
 
     def _calc_saturation(self, context, output):
-        f = self._full_thrusts(context)
-        tol = 1e-9 * self._fmax
-        sat = [(1.0 if (fi < -tol or fi > self._fmax + tol) else 0.0) if a else 0.0
-               for fi, a in zip(f, self._active)]
-        output.SetFromVector(np.array(sat))
+        output.SetFromVector(np.array(saturation(self._full_thrusts(context), self._active,
+                                                 self._fmax)))
+
+
+# The mixer, written once on columns (control/columns.py): floats for this
+# system, arrays of N vehicles for the batched one (batch/mixer.py).
+
+def full_thrusts(f, health):
+    """The thrusts asked for ``f`` (4) [N] over each rotor's detected
+    effectiveness ``health`` (4 floats): what a healthy rotor would make."""
+    if health != [1.0, 1.0, 1.0, 1.0]:
+        f = [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, health)]
+    return f
+
+
+def rotor_speeds(f, active, k: float, fmax: float):
+    """Omega = sqrt(f / k) [rad/s], f clipped to [0, fmax] [N]; 0 for a
+    rotor the mixer does not use (``active`` False)."""
+    return [C.sqrt(C.clamp(fi, 0.0, fmax) / k) if a else C.zero(fi) for fi, a in zip(f, active)]
+
+
+def saturation(f, active, fmax: float):
+    """1.0 where the thrust asked for is outside [0, fmax] by more than
+    1e-9 of the range, else 0.0 (and 0.0 for an unused rotor)."""
+    tol = 1e-9 * fmax
+    return [C.select(C.negate(C.neither(fi < -tol, fi > fmax + tol)), 1.0, 0.0) if a
+            else C.zero(fi) for fi, a in zip(f, active)]

@@ -8,6 +8,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from ..failure_cases import lost_rotors
 from ..params import VehicleParams
+from . import columns as C
 from .params import PositionGains
 
 
@@ -136,40 +137,6 @@ class PositionController(LeafSystem):
         elif self._sat is not None:
             context.SetContinuousState(z)
 
-    def _horizontal(self, goal, x, accel_limit: float, speed_limit: float):
-        """The horizontal PD (35) on the carrot-clipped error, in velocity
-        form with the commanded speed limited when ``speed_limit`` is finite,
-        its acceleration clipped to ``accel_limit`` [m/s^2]."""
-        ax, ay, _ = self._horizontal_raw(goal, x, speed_limit)
-        return _clip2(ax, ay, accel_limit)[0:2]
-
-    def _horizontal_raw(self, goal, x, speed_limit: float):
-        """The unclipped horizontal demand, and the error's length [m].  The
-        carrot is max_position_error long, or with a finite ``speed_limit``
-        at least long enough to command that speed (speed_limit kd/kp: a
-        cruise limit above kp/kd max_position_error, 1.02 m/s by default, is
-        reached; the default 0.4 m/s is not affected)."""
-        g = self._g
-        ex, ey = goal[0] - x[0], goal[1] - x[1]
-        e = math.hypot(ex, ey)
-        carrot = g.max_position_error
-        if math.isfinite(speed_limit):
-            carrot = max(carrot, speed_limit * g.kd_xy / g.kp_xy)
-        if e > carrot:
-            ex, ey = ex * carrot / e, ey * carrot / e
-        if math.isfinite(speed_limit):
-            # Velocity form of the same PD, the commanded speed limited:
-            # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= speed_limit.
-            vx, vy = g.kp_xy / g.kd_xy * ex, g.kp_xy / g.kd_xy * ey
-            vd = math.hypot(vx, vy)
-            if vd > speed_limit:
-                vx, vy = vx * speed_limit / vd, vy * speed_limit / vd
-            ax, ay = g.kd_xy * (vx - x[3]), g.kd_xy * (vy - x[4])
-        else:
-            ax = g.kp_xy * ex - g.kd_xy * x[3]
-            ay = g.kp_xy * ey - g.kd_xy * x[4]
-        return ax, ay, e
-
     def _demand(self, context):
         """(acceleration [m/s^2] (3), the integral's rate (3) before the
         saturation test, the lost rotors detected); cached in ``context``."""
@@ -182,47 +149,9 @@ class PositionController(LeafSystem):
         x = self._state.Eval(context).tolist()
         goal = self._goal.Eval(context).tolist()
         failed = lost_rotors(self._health.Eval(context).tolist())
-        g = self._g
-        ez = goal[2] - x[2]
-        rate = [0.0, 0.0, 0.0]
-        if self._feasible.get(failed, False):
-            bx = by = bz = 0.0
-            if self._sat is not None:
-                z = self.integral(context)
-                bx, by, _ = _clip2(g.ki_xy * z[0], g.ki_xy * z[1], g.max_integral_accel_xy)
-                bz = max(-g.max_integral_accel_z, min(g.max_integral_accel_z, g.ki_z * z[2]))
-            # The PD's demand is clipped; the integral (an estimate of the
-            # standing force the design model lacks) is added after the clip.
-            ax, ay, e = self._horizontal_raw(goal, x, g.cruise_speed if not failed else math.inf)
-            ax, ay, clipped_xy = _clip2(ax, ay, g.max_accel_xy)
-            ezc = max(-g.max_position_error, min(g.max_position_error, ez))
-            az = g.kp_z * ezc - g.kd_z * x[5]
-            az = max(-g.max_accel_z, min(g.max_accel_z, az)) + bz
-            ax, ay = ax + bx, ay + by
-            if self._sat is not None:
-                # Not while the error closes at integral_speed or faster
-                # (a transient the PD is already taking out).
-                vg = g.integral_speed
-                exy, eyy = goal[0] - x[0], goal[1] - x[1]
-                if g.ki_xy > 0 and e < g.integral_radius_xy and not clipped_xy and not (
-                        exy * x[3] + eyy * x[4] > 0 and x[3] * x[3] + x[4] * x[4] >= vg * vg):
-                    rate[0], rate[1] = exy, eyy
-                # The altitude integral ignores the PD's clip, which it
-                # bypasses: a heavy vehicle's sag clips the PD, and only the
-                # integral can take it out (the rotors' saturation still
-                # stops it).
-                if g.ki_z > 0 and abs(ez) < g.integral_radius_z and not (
-                        ez * x[5] > 0 and abs(x[5]) >= vg):
-                    rate[2] = ez
-        else:
-            # Hover and land: a speed-limited approach to the desired altitude,
-            # and a gentle pull toward the desired landing spot.
-            ax = ay = 0.0
-            if g.land_accel_xy > 0:
-                ax, ay = self._horizontal(goal, x, g.land_accel_xy, math.inf)
-            vz_des = max(-g.land_speed, min(g.land_speed, g.kp_z / g.kd_z * ez))
-            az = max(-g.max_accel_z, min(g.max_accel_z, g.kd_z * (vz_des - x[5])))
-        return (ax, ay, az), rate, failed
+        z = self.integral(context).tolist() if self._sat is not None else None
+        a, rate = demand(self._g, x, goal, z, self._feasible.get(failed, False), failed)
+        return a, rate, failed
 
     def _integral_rate(self, context, rate=None) -> np.ndarray:
         """d/dt of the integral: the gated errors (``rate``, default from
@@ -240,14 +169,7 @@ class PositionController(LeafSystem):
         controller sample."""
         if not any(rate) or max(self._sat.Eval(context).tolist()) > 0.5:
             return None
-        rate = list(rate)  # a copy: the cached demand is not changed
-        g = self._g
-        if g.ki_xy * math.hypot(z[0], z[1]) >= g.max_integral_accel_xy and \
-                rate[0] * z[0] + rate[1] * z[1] > 0:
-            rate[0] = rate[1] = 0.0
-        if g.ki_z * abs(z[2]) >= g.max_integral_accel_z and rate[2] * z[2] > 0:
-            rate[2] = 0.0
-        return rate
+        return clamped_rate(self._g, rate, z)
 
     def DoCalcTimeDerivatives(self, context, derivatives):
         if self._sat is not None and self._int_index is None:
@@ -276,12 +198,10 @@ class PositionController(LeafSystem):
         """The demand ``a`` [m/s^2] (3), its horizontal part slew-limited to
         ``max_jerk_xy`` while all four rotors fly (the loss can be caught
         from any manoeuvre the loop flies; issue 22)."""
-        ax, ay, az = a
         if self._jerk_index is None or failed:
-            return ax, ay, az
-        prev = context.get_discrete_state(self._jerk_index).get_value()
-        dx, dy, _ = _clip2(ax - prev[0], ay - prev[1], self._g.max_jerk_xy * self._period)
-        return prev[0] + dx, prev[1] + dy, az
+            return a
+        prev = context.get_discrete_state(self._jerk_index).get_value().tolist()
+        return jerk_limited(self._g, prev, a, self._period)
 
     def reset_jerk(self, context, value=None) -> None:
         """Set the jerk limiter's last demand (2) [m/s^2] (default zero: a
@@ -297,9 +217,99 @@ class PositionController(LeafSystem):
         output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
 
 
-def _clip2(ax: float, ay: float, limit: float):
-    """(ax, ay) scaled to length ``limit`` if longer; and whether it was."""
-    a = math.hypot(ax, ay)
-    if a > limit:
-        return ax * limit / a, ay * limit / a, True
-    return ax, ay, False
+# The law, written once on columns (control/columns.py): floats for this
+# system, arrays of N vehicles for the batched one (batch/position.py).
+
+def horizontal_raw(g: PositionGains, goal, x, speed_limit: float):
+    """The unclipped horizontal demand [m/s^2], and the error's length [m].
+    The carrot is max_position_error long, or with a finite ``speed_limit``
+    at least long enough to command that speed (speed_limit kd/kp: a cruise
+    limit above kp/kd max_position_error, 1.02 m/s by default, is reached;
+    the default 0.4 m/s is not affected)."""
+    ex, ey = goal[0] - x[0], goal[1] - x[1]
+    e = C.hypot(ex, ey)
+    carrot = g.max_position_error
+    if math.isfinite(speed_limit):
+        carrot = max(carrot, speed_limit * g.kd_xy / g.kp_xy)
+    over = e > carrot
+    d = C.select(over, e, 1.0)
+    ex, ey = C.select(over, ex * carrot / d, ex), C.select(over, ey * carrot / d, ey)
+    if math.isfinite(speed_limit):
+        # Velocity form of the same PD, the commanded speed limited:
+        # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= speed_limit.
+        vx, vy, _ = C.clip2(g.kp_xy / g.kd_xy * ex, g.kp_xy / g.kd_xy * ey, speed_limit)
+        ax, ay = g.kd_xy * (vx - x[3]), g.kd_xy * (vy - x[4])
+    else:
+        ax = g.kp_xy * ex - g.kd_xy * x[3]
+        ay = g.kp_xy * ey - g.kd_xy * x[4]
+    return ax, ay, e
+
+
+def demand(g: PositionGains, x, goal, z, feasible: bool, failed):
+    """The position law (35)-(36) before the jerk limit: (acceleration
+    demand (ax, ay, az) [m/s^2], the integral's rate [ex, ey, ez] before the
+    saturation test) from the filtered position and velocity ``x`` (6), the
+    set-point ``goal`` (3) and the integral ``z`` (3, None: no integral
+    action).  ``feasible``: the active case holds position; ``failed``: its
+    lost rotors (four rotors: () and the cruise-speed limit)."""
+    ez = goal[2] - x[2]
+    rate = [0.0, 0.0, 0.0]
+    if feasible:
+        bx = by = bz = 0.0
+        if z is not None:
+            bx, by, _ = C.clip2(g.ki_xy * z[0], g.ki_xy * z[1], g.max_integral_accel_xy)
+            bz = C.clamp(g.ki_z * z[2], -g.max_integral_accel_z, g.max_integral_accel_z)
+        # The PD's demand is clipped; the integral (an estimate of the
+        # standing force the design model lacks) is added after the clip.
+        ax, ay, e = horizontal_raw(g, goal, x, g.cruise_speed if not failed else math.inf)
+        ax, ay, clipped_xy = C.clip2(ax, ay, g.max_accel_xy)
+        ezc = C.clamp(ez, -g.max_position_error, g.max_position_error)
+        az = g.kp_z * ezc - g.kd_z * x[5]
+        az = C.clamp(az, -g.max_accel_z, g.max_accel_z) + bz
+        ax, ay = ax + bx, ay + by
+        if z is not None:
+            # Not while the error closes at integral_speed or faster
+            # (a transient the PD is already taking out).
+            vg = g.integral_speed
+            exy, eyy = goal[0] - x[0], goal[1] - x[1]
+            if g.ki_xy > 0:
+                closing = C.both(exy * x[3] + eyy * x[4] > 0,
+                                 x[3] * x[3] + x[4] * x[4] >= vg * vg)
+                on = C.both(e < g.integral_radius_xy, C.neither(clipped_xy, closing))
+                rate[0], rate[1] = C.select(on, exy, 0.0), C.select(on, eyy, 0.0)
+            # The altitude integral ignores the PD's clip, which it
+            # bypasses: a heavy vehicle's sag clips the PD, and only the
+            # integral can take it out (the rotors' saturation still
+            # stops it).
+            if g.ki_z > 0:
+                on = C.both(abs(ez) < g.integral_radius_z,
+                            C.negate(C.both(ez * x[5] > 0, abs(x[5]) >= vg)))
+                rate[2] = C.select(on, ez, 0.0)
+    else:
+        # Hover and land: a speed-limited approach to the desired altitude,
+        # and a gentle pull toward the desired landing spot.
+        ax = ay = 0.0
+        if g.land_accel_xy > 0:
+            ax, ay, _ = horizontal_raw(g, goal, x, math.inf)
+            ax, ay, _ = C.clip2(ax, ay, g.land_accel_xy)
+        vz_des = C.clamp(g.kp_z / g.kd_z * ez, -g.land_speed, g.land_speed)
+        az = C.clamp(g.kd_z * (vz_des - x[5]), -g.max_accel_z, g.max_accel_z)
+    return (ax, ay, az), rate
+
+
+def clamped_rate(g: PositionGains, rate, z):
+    """The integral's rate ``rate`` (3) with an axis group at its clamp
+    stopped from winding further (``z``: the integral (3))."""
+    full_xy = C.both(g.ki_xy * C.hypot(z[0], z[1]) >= g.max_integral_accel_xy,
+                     rate[0] * z[0] + rate[1] * z[1] > 0)
+    full_z = C.both(g.ki_z * abs(z[2]) >= g.max_integral_accel_z, rate[2] * z[2] > 0)
+    return [C.select(full_xy, 0.0, rate[0]), C.select(full_xy, 0.0, rate[1]),
+            C.select(full_z, 0.0, rate[2])]
+
+
+def jerk_limited(g: PositionGains, prev, a, period: float):
+    """The demand ``a`` (3) [m/s^2] with its horizontal part moved from the
+    last one sent, ``prev`` (2), by at most ``max_jerk_xy`` ``period``."""
+    ax, ay, az = a
+    dx, dy, _ = C.clip2(ax - prev[0], ay - prev[1], g.max_jerk_xy * period)
+    return prev[0] + dx, prev[1] + dy, az

@@ -3,10 +3,12 @@
 Every function here is scalar-generic: it works on Python lists of ``float``,
 ``AutoDiffXd`` or ``symbolic.Expression``, so the plant, the reduced-attitude
 model, the equilibrium solver and every linearisation share one set of
-equations; and on lists of numpy arrays (N,), one entry per vehicle of a
-batch (:mod:`rotorloss_drake.batch`).  Conventions (VEHICLE.md): rotor i sits at azimuth ``a_i`` on the
-arm, spins with sign ``s_i`` about +z_B, produces thrust ``h_i k O_i^2`` along
-+z_B and reaction torque ``-s_i h_i d O_i^2`` about z_B, where ``h_i`` is its
+equations; and on lists of numpy arrays (N,), one entry per vehicle of
+a batch (:mod:`rotorloss_drake.batch`).
+
+Conventions (VEHICLE.md): rotor i sits at azimuth ``a_i`` on the arm, spins
+with sign ``s_i`` about +z_B, produces thrust ``h_i k O_i^2`` along +z_B and
+reaction torque ``-s_i h_i d O_i^2`` about z_B, where ``h_i`` is its
 health in [0, 1] (0 = propeller lost).
 
 State layout of the full plant (17): ``p_W (3) [m], v_W (3) [m/s],

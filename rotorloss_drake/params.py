@@ -125,6 +125,11 @@ class SimulationParams:
     # step.  A multiple of the controller period keeps the integrator's
     # steps on the controller's sample instants.
     log_period: float = 0.01
+    # Independent flights of one failure case from settled states (the FLY
+    # library's calibration and library flights) are flown up to this many
+    # at once in one diagram (planning/batched_flyer.py; they agree with flights
+    # one by one to round-off, ~1e-13 m); 1: one by one [-].
+    batch_size: int = 16
 
     def validate(self):
         s = self.simulator
@@ -141,6 +146,7 @@ class SimulationParams:
             raise ValueError(f"simulation.simulator.start_time = {short(s.start_time)}: must "
                              "be 0 (each flight sets its own start time)")
         check_number("simulation.log_period", self.log_period, 0.0, 1.0, unit="s")
+        check_number("simulation.batch_size", self.batch_size, 1, 4096, integer=True)
 
 
 @dc.dataclass

@@ -200,7 +200,10 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "mover_turns"): "false",
                 ("planner", "transition_flown_evasion"): "false",
                 ("planner", "hold_out_of_lanes"): "false",
-                ("planner", "flown_exposure"): "false"}
+                ("planner", "flown_exposure"): "false",
+                # Batched FLY-library flights agree with the flights one by
+                # one to round-off: the default flies as the code before did.
+                ("simulation", "batch_size"): "16"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

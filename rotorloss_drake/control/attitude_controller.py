@@ -5,8 +5,8 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from .. import dynamics
-from . import columns as C
 from ..failure_cases import lost_rotors
+from . import columns as C
 from .design import CaseDesign
 from .params import TransitionParams
 

@@ -31,6 +31,7 @@ from .. import cache, dynamics
 from ..config import Config, dataclass_key
 from ..roa.position_certify import certified_stop, flown_coordinates, position_certificate
 from ..simulate import settling_time
+from .batched_flyer import BatchedFlyer
 from .flyer import ClosedLoopFlyer
 from .rrt import SteerResult
 from .symmetry import NodeState, relative_yaw, transform_state, transform_trajectory
@@ -80,12 +81,11 @@ class FlyLibrary:
         self.canonical = node
         # Calibration flights: epsilon in a few directions, long.
         self.angles = 2 * math.pi * np.arange(directions) / directions
-        flights = []
         count = planning.calibration_directions
-        for a in 2 * math.pi * np.arange(count) / count:
-            w = (self.step * math.cos(a), self.step * math.sin(a))
-            _, traj, end = flyer.simulate(self.canonical, w, calibration_time)
-            flights.append((w, traj, end))
+        steps = [(self.step * math.cos(a), self.step * math.sin(a))
+                 for a in 2 * math.pi * np.arange(count) / count]
+        flights = [(w, traj, end) for w, (_, traj, end) in
+                   zip(steps, self._fly_many(steps, calibration_time))]
         self.calibration = self._calibrate(flights, planning)
         cert = certificate_of(flyer)
         stop = None if cert is None else certified_stop_for(flyer, cert)
@@ -98,9 +98,12 @@ class FlyLibrary:
         self.end_yaw = []
         inside = 0
         q0 = self.canonical.x[6:10]
-        for a in self.angles:
-            w = (self.step * math.cos(a), self.step * math.sin(a))
-            _, tr, end = flyer.simulate(self.canonical, w, T)
+        steps = [(self.step * math.cos(a), self.step * math.sin(a)) for a in self.angles]
+        if stop is None:
+            flown = self._fly_many(steps, T)
+        else:  # each end is tested in the flyer's context: fly one, test it, then the next
+            flown = (flyer.simulate(self.canonical, w, T) for w in steps)
+        for w, (_, tr, end) in zip(steps, flown):
             if stop is not None:
                 inside += int(in_certified_set(flyer, cert, (w[0], w[1], flyer.altitude)))
             self.flights.append((np.asarray(w), tr, end))
@@ -111,6 +114,23 @@ class FlyLibrary:
             self.calibration = dc.replace(self.calibration, certified_ends=inside)
         self._init_hold(flyer)
         return {k: getattr(self, k) for k in self._STATE}
+
+    def _fly_many(self, steps, horizon: float):
+        """The flights from the converged hover to each of ``steps`` (xy)
+        for ``horizon`` s, as :meth:`ClosedLoopFlyer.simulate` returns them:
+        in batches of ``simulation.batch_size`` when the configuration can
+        be batched (:class:`~rotorloss_drake.planning.batched_flyer.BatchedFlyer`), else one
+        by one."""
+        flyer = self.flyer
+        size = min(int(flyer.config.simulation.batch_size), len(steps))
+        if size < 2 or not BatchedFlyer.supports(flyer.config):
+            return [flyer.simulate(self.canonical, w, horizon) for w in steps]
+        batch = BatchedFlyer(flyer.config, flyer.failed, flyer.altitude, n=size)
+        out = []
+        for i in range(0, len(steps), size):
+            part = steps[i:i + size]
+            out += batch.simulate([self.canonical] * len(part), part, horizon)
+        return out
 
     def _calibrate_certified(self, flyer, cert, stop, planning) -> Calibration:
         """delta "certified": delta is the certified set's extent in

@@ -19,7 +19,8 @@ LAYERS = (
     ("physics", ("dynamics", "plant", "equilibrium", "reduced_attitude", "controllability",
                  "openloop")),
     # The vehicle's Meshcat visualiser is a LeafSystem that builders may add.
-    ("systems", ("control", "sensors", "visualization.style", "visualization.vehicle")),
+    ("systems", ("control", "sensors", "batch", "visualization.style",
+                 "visualization.vehicle")),
     ("diagrams", ("builders", "run", "simulate", "diagrams")),
     ("planning", ("planning", "envelope", "roa")),
     ("mission", ("mission",)),

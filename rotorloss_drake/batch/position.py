@@ -1,0 +1,115 @@
+"""N cascaded position controllers in one Drake system (same law source)."""
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from ..control import position_controller as law
+from ..control.params import PositionGains
+from ..params import VehicleParams
+
+
+class BatchedPositionController(LeafSystem):
+    """N copies of :class:`~rotorloss_drake.control.position_controller.PositionController`,
+    sampled every ``period`` s, for one detected case ``failed`` (``feasible``:
+    whether that case holds position).  Its integral action restarts with a
+    new set-point, as the ordinary system's.
+
+    .. pydrake_system::
+
+        name: BatchedPositionController
+        input_ports:
+        - position_velocity
+        - position_desired
+        - saturation (with integral action)
+        output_ports:
+        - force_desired
+
+    ``position_velocity`` (6 N), ``position_desired`` (3 N) [m],
+    ``saturation`` (4 N), ``force_desired`` (3 N) [N] in W; component-major.
+    """
+
+    def __init__(self, vehicle: VehicleParams, gains: PositionGains, n: int, failed,
+                 feasible: bool, period: float):
+        super().__init__()
+        if not period > 0:
+            raise ValueError(f"controller period {period!r} s: a batch flies the sampled-data "
+                             "controller only (controller.rate_hz > 0)")
+        self.n = int(n)
+        self._vp, self._g = vehicle, gains
+        self._failed = tuple(failed)
+        self._feasible = bool(feasible)
+        self._period = float(period)
+        n = self.n
+        self._state = self.DeclareVectorInputPort("position_velocity", 6 * n)
+        self._goal = self.DeclareVectorInputPort("position_desired", 3 * n)
+        self._sat = self._int = self._goal_state = self._jerk = None
+        prereq = {self.all_sources_ticket()}
+        if gains.has_integral:
+            self._sat = self.DeclareVectorInputPort("saturation", 4 * n)
+            self._int = self.DeclareDiscreteState(3 * n)
+            self._goal_state = self.DeclareDiscreteState(np.full(3 * n, np.nan))
+            prereq = {self.all_sources_except_input_ports_ticket(),
+                      self.input_port_ticket(self._state.get_index()),
+                      self.input_port_ticket(self._goal.get_index())}
+        if gains.max_jerk_xy > 0 and not self._failed:
+            self._jerk = self.DeclareDiscreteState(2 * n)
+        if self._int is not None or self._jerk is not None:
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        self._demand_cache = self.DeclareCacheEntry(
+            description="demand",
+            value_producer=ValueProducer(allocate=lambda: AbstractValue.Make(()),
+                                         calc=self._calc_demand),
+            prerequisites_of_calc=prereq)
+        self.DeclareVectorOutputPort("force_desired", 3 * n, self._calc,
+                                     prerequisites_of_calc=prereq)
+
+    def reset(self, context) -> None:
+        """Integral zero and belonging to no set-point; jerk limiter steady."""
+        n = self.n
+        if self._int is not None:
+            context.SetDiscreteState(self._int, np.zeros(3 * n))
+            context.SetDiscreteState(self._goal_state, np.full(3 * n, np.nan))
+        if self._jerk is not None:
+            context.SetDiscreteState(self._jerk, np.zeros(2 * n))
+
+    def _rows(self, context, index, k):
+        return list(context.get_discrete_state(index).get_value().reshape(k, self.n))
+
+    def _calc_demand(self, context, value):
+        n = self.n
+        x = list(self._state.Eval(context).reshape(6, n))
+        goal = list(self._goal.Eval(context).reshape(3, n))
+        z = self._rows(context, self._int, 3) if self._int is not None else None
+        a, rate = law.demand(self._g, x, goal, z, self._feasible, self._failed)
+        value.set_value((tuple(np.broadcast_to(v, (n,)) for v in a), rate))
+
+    def _limited(self, context, a):
+        if self._jerk is None:
+            return a
+        return law.jerk_limited(self._g, self._rows(context, self._jerk, 2), a, self._period)
+
+    def _update(self, context, discrete_state):
+        n = self.n
+        a, rate = self._demand_cache.Eval(context)
+        if self._int is not None:
+            goal = self._goal.Eval(context).reshape(3, n)
+            q = context.get_discrete_state(self._goal_state).get_value().reshape(3, n)
+            same = np.all(goal == q, axis=0)  # NaN: not the same
+            z = self._rows(context, self._int, 3)
+            saturated = self._sat.Eval(context).reshape(4, n).max(axis=0) > 0.5
+            rate = [np.where(saturated, 0.0, r) for r in rate]
+            r = law.clamped_rate(self._g, rate, z)
+            p = self._period
+            znew = np.concatenate([np.where(same, z[i] + p * r[i], 0.0) for i in range(3)])
+            discrete_state.set_value(self._int, znew)
+            discrete_state.set_value(self._goal_state, goal.ravel())
+        if self._jerk is not None:
+            ax, ay, _ = self._limited(context, a)
+            discrete_state.set_value(self._jerk, np.concatenate([ax, ay]))
+
+    def _calc(self, context, output):
+        a, _ = self._demand_cache.Eval(context)
+        ax, ay, az = self._limited(context, a)
+        m = self._vp.mass
+        output.SetFromVector(np.concatenate([m * ax, m * ay, m * (az + self._vp.gravity)]))

@@ -1,0 +1,218 @@
+"""FLY by simulation, N flights at once: the batched twin of
+:class:`rotorloss_drake.planning.flyer.ClosedLoopFlyer`."""
+
+import copy
+from typing import Optional, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    FirstOrderLowPassFilter,
+    LogVectorOutput,
+    MatrixGain,
+    ZeroOrderHold,
+)
+
+from ..batch.attitude import BatchedAttitudeController
+from ..batch.mixer import BatchedMixer
+from ..batch.plant import BatchedQuadrotor
+from ..batch.position import BatchedPositionController
+from ..config import Config
+from ..control.design import design_case
+from ..control.detector import FailureDetector
+from ..failure_cases import FailureCase, port_label
+from .symmetry import NodeState
+
+STATUS = {"ground contact": "crashed", "arrived": "reached"}
+
+
+class BatchedFlyer:
+    """One diagram of ``n`` closed loops of lost rotors ``failed`` (already
+    detected), and one Simulator, reused across calls.  Each flight is
+    the flight :meth:`ClosedLoopFlyer.simulate` flies from the same node to
+    the same target (same systems' laws, same integrator steps): the batch
+    agrees with the single flights to round-off (tests/unit/test_batch.py).
+
+    Scope: every vehicle flies the same failure case, already detected (no
+    failure schedule, detector or switch inside); the sampled-data
+    controller and the oracle's configuration, no sensors, a fixed step
+    (:meth:`unsupported` says why a configuration cannot be batched).
+    Each vehicle has its own start state, filter state and set-point, and
+    stops on its own (ground contact, or the delta-ball with a speed bound).
+    """
+
+    def __init__(self, config: Config, failed=(), altitude: float = 3.0, n: int = 1):
+        problem = self.unsupported(config)
+        if problem:
+            raise ValueError(f"a batched flight cannot fly this configuration: {problem}")
+        if int(n) < 1:
+            raise ValueError(f"batch size {n!r}: must be >= 1")
+        self.config = config
+        self.failed = tuple(sorted(failed))
+        self.altitude = float(altitude)
+        self.n = n = int(n)
+        vp, ctl = config.vehicle, config.controller
+        design = design_case(self.failed, vp, ctl)
+        health = FailureCase(self.failed).health
+        period = ctl.period
+        b = DiagramBuilder()
+        self.plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n))
+        hsrc = b.AddNamedSystem("rotor_health",
+                                ConstantVectorSource(np.repeat(np.asarray(health, float), n)))
+        select = np.zeros((6 * n, 17 * n))
+        select[:, :6 * n] = np.eye(6 * n)
+        pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+        self.filter = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
+            ctl.position.velocity_filter_time_constant, 6 * n))
+        self.setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(
+            np.zeros(3 * n)))
+        feasible = design.thrust_margin >= ctl.position.min_thrust_margin
+        self.position = b.AddNamedSystem("position_controller", BatchedPositionController(
+            vp, ctl.position, n, self.failed, feasible, period))
+        self.attitude = b.AddNamedSystem(f"attitude_{port_label(self.failed)}",
+                                         BatchedAttitudeController(
+                                             design, ctl.transition, n, period,
+                                             FailureDetector.NEVER, ctl.yaw_desired))
+        self.mixer = b.AddNamedSystem(f"mixer_{port_label(self.failed)}",
+                                      BatchedMixer(design.M, design.c, vp, n, health))
+        self.hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4 * n))
+        state = self.plant.GetOutputPort("state")
+        b.Connect(hsrc.get_output_port(), self.plant.GetInputPort("rotor_health"))
+        b.Connect(state, pv.get_input_port())
+        b.Connect(pv.get_output_port(), self.filter.get_input_port())
+        b.Connect(self.filter.get_output_port(), self.position.GetInputPort("position_velocity"))
+        b.Connect(self.setpoint.get_output_port(), self.position.GetInputPort("position_desired"))
+        b.Connect(state, self.attitude.GetInputPort("state"))
+        b.Connect(self.position.GetOutputPort("force_desired"),
+                  self.attitude.GetInputPort("force_desired"))
+        b.Connect(self.attitude.GetOutputPort("reduced_command"),
+                  self.mixer.GetInputPort("reduced_command"))
+        if self.position.HasInputPort("saturation"):
+            b.Connect(self.mixer.GetOutputPort("saturation"),
+                      self.position.GetInputPort("saturation"))
+        b.Connect(self.mixer.GetOutputPort("rotor_speed_command"), self.hold.get_input_port())
+        b.Connect(self.hold.get_output_port(), self.plant.GetInputPort("rotor_speed_command"))
+        lp = config.simulation.log_period
+        self.logger = LogVectorOutput(state, b, publish_period=lp) if lp > 0 else \
+            LogVectorOutput(state, b)
+        self.diagram = b.Build()
+        self.diagram.set_name(f"fly_batch_{port_label(self.failed)}_{n}")
+        self.sim = Simulator(self.diagram)
+        ApplySimulatorConfig(copy.copy(config.simulation.simulator), self.sim)
+        self.ctx = self.sim.get_mutable_context()
+        self._radius = float(vp.radius)
+
+    @staticmethod
+    def unsupported(config: Config) -> Optional[str]:
+        """Why ``config`` cannot be flown batched (None: it can)."""
+        ctl = config.controller
+        if not ctl.period > 0:
+            return "controller.rate_hz = 0 (the continuous controller)"
+        if config.sensors.enabled:
+            return "sensors.enabled (noisy measurements)"
+        if ctl.detector != "oracle":
+            return f"controller.detector = {ctl.detector} (a batch flies the oracle's FLY)"
+        if config.simulation.simulator.use_error_control:
+            return ("simulation.simulator.use_error_control (the step would be chosen for "
+                    "the whole batch)")
+        return None
+
+    @classmethod
+    def supports(cls, config: Config) -> bool:
+        return cls.unsupported(config) is None
+
+    def simulate(self, nodes: Sequence[NodeState], targets_xy, horizon: float, stop=None):
+        """Fly each node of ``nodes`` (at most ``n``) toward its target
+        ``targets_xy[j]`` [m] for at most ``horizon`` s; ``stop = (delta,
+        v_max)`` ends a flight on entering the delta-ball of its target
+        with a filtered speed below v_max.  Returns, per node, what
+        :meth:`ClosedLoopFlyer.simulate` returns: (status, trajectory (K, 4:
+        t, x, y, z), end NodeState).  Unused slots of the batch fly a copy
+        of the first node and are not returned."""
+        k = len(nodes)
+        if not 1 <= k <= self.n:
+            raise ValueError(f"{k} flights for a batch of {self.n}: must be 1 to {self.n}")
+        if callable(stop):
+            raise ValueError("a batched flight stops on (delta, v_max) only, not on a callable")
+        n = self.n
+        fill = list(nodes) + [nodes[0]] * (n - k)
+        targets = np.asarray(targets_xy, dtype=float).reshape(-1, 2)
+        if len(targets) != k:
+            raise ValueError(f"{len(targets)} targets for {k} nodes")
+        targets = np.vstack([targets, np.repeat(targets[:1], n - k, axis=0)])
+        goal = np.column_stack([targets, np.full(n, self.altitude)]).T  # (3, n)
+        X = np.column_stack([np.asarray(v.x, float) for v in fill])  # (17, n)
+        F = np.column_stack([np.asarray(v.filt, float) for v in fill])  # (6, n)
+        ctx = self.ctx
+        ctx.SetTime(0.0)
+        self.plant.GetMyContextFromRoot(ctx).SetContinuousState(X.ravel())
+        self.filter.set_initial_output_value(self.filter.GetMyContextFromRoot(ctx), F.ravel())
+        self.setpoint.get_mutable_source_value(
+            self.setpoint.GetMyContextFromRoot(ctx)).set_value(goal.ravel())
+        self.position.reset(self.position.GetMyContextFromRoot(ctx))
+        self.attitude.reset(self.attitude.GetMyContextFromRoot(ctx))
+        mctx = self.mixer.GetMyContextFromRoot(ctx)
+        self.hold.SetVectorState(self.hold.GetMyContextFromRoot(ctx),
+                                 self.mixer.GetOutputPort("rotor_speed_command").Eval(mctx))
+        log = self.logger.FindMutableLog(ctx)
+        log.Clear()
+        pctx = self.plant.GetMyContextFromRoot(ctx)
+        fctx = self.filter.GetMyContextFromRoot(ctx)
+        ends = [None] * n  # (time, reason, x_end, filt_end)
+        for j in range(k, n):
+            ends[j] = "unused"
+        target3 = goal
+        d2 = v2 = None
+        if stop is not None:
+            d2, v2 = float(stop[0]) ** 2, float(stop[1]) ** 2
+        floor = self._radius
+
+        def monitor(_):
+            x = pctx.get_continuous_state_vector().get_value().reshape(17, n)
+            ground = x[2] < floor
+            hit = ground.copy()
+            if d2 is not None:
+                e = x[0:3] - target3
+                inside = np.einsum("ij,ij->j", e, e) < d2
+                if inside.any():
+                    f = self.filter.get_output_port().Eval(fctx).reshape(6, n)
+                    hit |= inside & (np.einsum("ij,ij->j", f[3:6], f[3:6]) < v2)
+            if hit.any():
+                t = ctx.get_time()
+                filt = fctx.get_continuous_state_vector().get_value().reshape(6, n)
+                for j in np.flatnonzero(hit):
+                    if ends[j] is None:
+                        ends[j] = (t, "ground contact" if ground[j] else "arrived",
+                                   x[:, j].copy(), filt[:, j].copy())
+            if all(e is not None for e in ends):
+                return EventStatus.ReachedTermination(self.plant, "all flights stopped")
+            return EventStatus.DidNothing()
+
+        self.sim.set_monitor(monitor)
+        try:
+            self.sim.Initialize()
+            self.sim.AdvanceTo(float(horizon))
+        finally:
+            self.sim.clear_monitor()
+        t_log, x_log = log.sample_times(), log.data()
+        t_now = ctx.get_time()
+        x_now = pctx.get_continuous_state_vector().CopyToVector().reshape(17, n)
+        f_now = fctx.get_continuous_state_vector().CopyToVector().reshape(6, n)
+        out = []
+        for j in range(k):
+            if ends[j] is None:
+                t_end, reason, x_end, f_end = t_now, "time", x_now[:, j].copy(), f_now[:, j].copy()
+            else:
+                t_end, reason, x_end, f_end = ends[j]
+            keep = t_log <= t_end + 1e-12
+            t = t_log[keep]
+            pos = x_log[[j, n + j, 2 * n + j]][:, keep]
+            if len(t) == 0 or t[-1] < t_end - 1e-12:
+                t = np.append(t, t_end)
+                pos = np.column_stack([pos, x_end[0:3]]) if len(t) > 1 else x_end[0:3, None]
+            traj = np.column_stack([t, pos.T])
+            status = STATUS.get(reason, "timeout" if stop is not None else "done")
+            out.append((status, traj, NodeState(x_end, f_end)))
+        return out

@@ -118,17 +118,40 @@ def exact_vs_quantised(seeds: int = 10):
             print(f"    ^ {name}")
 
 
+def batched_rounds(n: int, sizes=(1, 8, 16, 32)):
+    """RRT_FLY with every FLY simulated (default field, rotor 4 lost, n
+    seeds): one extension per iteration against rounds of batched FLYs."""
+    world = load_world()
+    out = {}
+    for k in sizes:
+        cfg = Config()
+        cfg.planner.use_library = False
+        cfg.planner.extensions_per_round = k
+        steer_for(cfg, (4,), 3.0)  # calibration outside the timing
+        res = [plan_case(cfg, world, (4,), seed=s).result for s in range(n)]
+        out[k] = summarize(f"no reuse, {k:2d} per round", res)
+    for k in sizes[1:]:
+        print(f"  {k:2d} per round: median time / one per iteration = "
+              f"{out[k]['median_s'] / out[sizes[0]]['median_s']:.2f} (target: median <= 3 s)")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--no-reuse-only", action="store_true",
                     help="only the no-reuse comparison (the speed issue's target)")
+    ap.add_argument("--batched-only", action="store_true",
+                    help="only every FLY simulated, one extension per iteration against "
+                         "planner.extensions_per_round 8, 16, 32 (batched FLYs)")
     ap.add_argument("--exact-directions-only", action="store_true",
                     help="only the exact-extension-direction check")
     ap.add_argument("--exact-vs-quantised-only", action="store_true",
                     help="only RRT_FLY with exact against quantised directions on the "
                          "default and random fields")
     args = ap.parse_args()
+    if args.batched_only:
+        batched_rounds(min(args.seeds, 10))
+        return
     if args.exact_directions_only:
         exact_directions_check()
         return

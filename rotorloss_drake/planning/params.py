@@ -59,6 +59,11 @@ class PlannerParams:
     converge_time: float = 6.0
     # Reuse flights by symmetry (True) or simulate every FLY (False).
     use_library: bool = True
+    # RRT_FLY draws this many samples per round and flies the extensions
+    # that need a simulation together, in one batched diagram
+    # (planning/batched_flyer.py); 1: one extension per iteration, RRT_FLY
+    # as before.  Plain RRT_FLY without waits only [-].
+    extensions_per_round: int = 1
     # Aim reused FLYs of a spinning case at their sample's bearing: hold the
     # converged hover (a relative equilibrium: it only turns) for whole
     # controller periods, at most one library step, before the library
@@ -325,6 +330,12 @@ class PlannerParams:
         check_number("planner.calibration_directions", self.calibration_directions, 1, 360,
                      integer=True)
         check_number("planner.route_candidates", self.route_candidates, 1, 64, integer=True)
+        check_number("planner.extensions_per_round", self.extensions_per_round, 1, 256,
+                     integer=True)
+        if self.extensions_per_round > 1 and (self.rrt.rrt_star or self.replan_waits):
+            raise ValueError(f"planner.extensions_per_round = {self.extensions_per_round}: "
+                             "more than 1 needs plain RRT_FLY (planner.rrt.rrt_star false) "
+                             "and no planner.replan_waits")
         check_number("planner.delta_residual_factor", self.delta_residual_factor, 0.0, 100.0,
                      lo_open=True)
         if self.delta not in DELTA_CHOICES:

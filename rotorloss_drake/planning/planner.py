@@ -216,7 +216,7 @@ def plan_case(config: Config, world: World, failed=(), start=None, goal=None, se
             return st.simulated_calls - first >= flight_budget
     res = plan(start, root, goal, st, sampler(world, radius, guides, planning.guide_bias), free,
                settings, tree=tree, progress=progress, start_time=start_time,
-               exhausted=exhausted,
+               exhausted=exhausted, per_round=planning.extensions_per_round,
                **({"wait": st.wait, "waits": list(waits)}
                   if waits and start_time is not None else {}))
     return CasePlan(res, st, world, tuple(sorted(failed)), start, goal)

@@ -165,7 +165,7 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
          progress: Optional[Callable] = None,
          start_time: Optional[float] = None,
          exhausted: Optional[Callable[[], bool]] = None,
-         wait: Optional[Callable] = None, waits=()) -> PlanResult:
+         wait: Optional[Callable] = None, waits=(), per_round: int = 1) -> PlanResult:
     """RRT_FLY from ``start`` to ``goal``; RRT* when ``settings.rrt_star``.
 
     ``tree``: continue from an existing (repaired) tree whose root is the
@@ -177,9 +177,17 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
     function's own work, e.g. its simulated flights: the same result on an
     idle or a loaded machine, unlike ``settings.max_time``).  ``wait`` and
     ``waits`` [s]: waiting as an action (module doc; time-aware plain
-    RRT_FLY only).
+    RRT_FLY only).  ``per_round`` > 1 (plain RRT_FLY, no waits, a
+    ``steer.many(nodes, targets)``): each round draws that many samples
+    against the tree as it stands and flies their extensions together
+    (batched FLYs), then adds the ones that pass in the order drawn; every
+    sample counts as an iteration, and a budget is checked between rounds.
     """
     s = settings
+    per_round = int(per_round)
+    if per_round > 1 and (s.rrt_star or waits or not hasattr(steer, "many")):
+        raise ValueError("extensions per round > 1 need plain RRT_FLY (planner.rrt.rrt_star "
+                         "false), no waits, and a steering function that flies batches")
     waits = sorted(float(w) for w in waits) if wait is not None else []
     if waits and (start_time is None or s.rrt_star):
         raise ValueError("waiting as an action needs a time-aware plan (start_time) and plain "
@@ -206,15 +214,9 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
         return min(ok, key=lambda i: tree.cost[i]) if ok else None
 
     best_goal = goal_node()
-    it = 0
-    for it in range(1, s.max_iterations + 1):
-        if progress:
-            progress(it, s.max_iterations)
-        if time.perf_counter() - t_start > s.max_time or (exhausted is not None and exhausted()):
-            it -= 1
-            break
-        if best_goal is not None and (not s.rrt_star or extra_left <= 0):
-            break
+
+    def propose():
+        """(nearest node, extension target), or None for a sample at a node."""
         to_goal = rng.random() < s.goal_bias
         u = goal if to_goal else np.asarray(sample(rng), float)
         v = tree.nearest(u)
@@ -222,8 +224,37 @@ def plan(start_xy, start_payload, goal_xy, steer: Callable, sample: Callable,
         # keeps FLYs reusable); the goal itself is approached exactly.
         w = extend(tree.xy[v], u, s.step) if to_goal else \
             tree.xy[v] + s.step * (u - tree.xy[v]) / max(math.hypot(*(u - tree.xy[v])), 1e-12)
-        if math.hypot(*(w - tree.xy[v])) < 1e-6:
+        return None if math.hypot(*(w - tree.xy[v])) < 1e-6 else (v, w)
+
+    it = 0
+    while it < s.max_iterations:
+        it += 1
+        if progress:
+            progress(it, s.max_iterations)
+        if time.perf_counter() - t_start > s.max_time or (exhausted is not None and exhausted()):
+            it -= 1
+            break
+        if best_goal is not None and (not s.rrt_star or extra_left <= 0):
+            break
+        if per_round > 1:  # a round of extensions flown together
+            props = [propose() for _ in range(min(per_round, s.max_iterations - it + 1))]
+            it += len(props) - 1
+            props = [p for p in props if p is not None]
+            results = steer.many([tree.payload[v] for v, _ in props], [w for _, w in props])
+            simulated += len(props)
+            for (v, _), res in zip(props, results):
+                if not (res.reached and free(res, v)):
+                    rejected += 1
+                    continue
+                k = tree.add(res.xy, res.payload, v, tree.cost[v] + res.cost, res.trajectory)
+                if math.hypot(*(res.xy - goal)) <= s.goal_tolerance and (
+                        best_goal is None or tree.cost[k] < tree.cost[best_goal]):
+                    best_goal = k
             continue
+        p = propose()
+        if p is None:
+            continue
+        v, w = p
         res = steer(tree.payload[v], w)
         simulated += 1
         if not (res.reached and free(res, v)):

@@ -258,6 +258,7 @@ class SimulatorSteer:
                           "n": planning.match_n}
         self.library_calls = 0
         self.simulated_calls = 0
+        self._batches = {}  # batch size -> BatchedFlyer (many())
 
     def root(self, xy) -> NodeState:
         """The converged hover at ``xy`` (a library frame: yaw 0)."""
@@ -284,17 +285,59 @@ class SimulatorSteer:
             return node
         return NodeState(node.x, node.filt, (tuple(center_xy), psi))
 
-    def __call__(self, node: NodeState, target_xy) -> SteerResult:
-        target_xy = np.asarray(target_xy, float)
-        if self.use_library and node.frame is not None:
-            d = math.hypot(target_xy[0] - node.frame[0][0], target_xy[1] - node.frame[0][1])
-            if d >= self.reuse_fraction * self.library.step:  # a full extension step
-                self.library_calls += 1
-                return self.library.reuse(node, target_xy)
-        self.simulated_calls += 1
-        status, traj, end = self.flyer.simulate(node, target_xy, self.horizon, stop=self.stop)
+    def _reusable(self, node: NodeState, target_xy) -> bool:
+        """A library flight applies: the node is a converged hover and the
+        target a full extension step from its centre."""
+        if not (self.use_library and node.frame is not None):
+            return False
+        d = math.hypot(target_xy[0] - node.frame[0][0], target_xy[1] - node.frame[0][1])
+        return d >= self.reuse_fraction * self.library.step
+
+    @staticmethod
+    def _result(node: NodeState, flown) -> SteerResult:
+        status, traj, end = flown
         cost = float(np.hypot(*(end.x[0:2] - node.x[0:2])))
         return SteerResult(status == "reached", end.x[0:2].copy(), end, traj, cost, status)
+
+    def __call__(self, node: NodeState, target_xy) -> SteerResult:
+        target_xy = np.asarray(target_xy, float)
+        if self._reusable(node, target_xy):
+            self.library_calls += 1
+            return self.library.reuse(node, target_xy)
+        self.simulated_calls += 1
+        return self._result(node, self.flyer.simulate(node, target_xy, self.horizon,
+                                                      stop=self.stop))
+
+    def many(self, nodes, targets) -> list:
+        """FLY from each of ``nodes`` to its target: library flights where
+        they apply, the others simulated together in one batch
+        (:class:`BatchedFlyer`; one by one when the configuration, or a
+        certified stop, cannot be batched).  The same results as calling
+        this steering function on each, to round-off."""
+        targets = [np.asarray(w, float) for w in targets]
+        out = [None] * len(nodes)
+        todo = []
+        for i, (node, w) in enumerate(zip(nodes, targets)):
+            if self._reusable(node, w):
+                self.library_calls += 1
+                out[i] = self.library.reuse(node, w)
+            else:
+                todo.append(i)
+        self.simulated_calls += len(todo)
+        if len(todo) > 1 and not callable(self.stop) and BatchedFlyer.supports(self.flyer.config):
+            n = len(todo)
+            fb = self._batches.get(n)
+            if fb is None:
+                fb = self._batches[n] = BatchedFlyer(self.flyer.config, self.flyer.failed,
+                                                     self.flyer.altitude, n=n)
+            flown = fb.simulate([nodes[i] for i in todo], [targets[i] for i in todo],
+                                self.horizon, stop=self.stop)
+        else:
+            flown = [self.flyer.simulate(nodes[i], targets[i], self.horizon, stop=self.stop)
+                     for i in todo]
+        for i, f in zip(todo, flown):
+            out[i] = self._result(nodes[i], f)
+        return out
 
     def wait(self, node: NodeState, duration: float) -> SteerResult:
         """Hold at the node's set-point (its hover centre, else where it is)

@@ -213,3 +213,51 @@ def test_waits_need_a_time_aware_plain_rrt():
         plan(np.array(w.start), np.array(w.start), np.array(w.goal), fake_steer,
              lambda rng: rng.uniform(0, 10, 2), lambda r: True, PlannerSettings(),
              wait=fake_wait, waits=[1.0])
+
+
+class _BatchSteer:
+    """fake_steer, with ``many``: what a batched steering function offers."""
+
+    def __init__(self):
+        self.rounds = []
+
+    def __call__(self, payload, target):
+        return fake_steer(payload, target)
+
+    def many(self, payloads, targets):
+        self.rounds.append(len(payloads))
+        return [fake_steer(p, w) for p, w in zip(payloads, targets)]
+
+
+def test_rounds_of_extensions_find_a_collision_free_path_and_count_every_sample():
+    w = load_world()
+    steer = _BatchSteer()
+    b = w.bounds
+    r = plan(np.array(w.start), np.array(w.start), np.array(w.goal), steer,
+             lambda rng: rng.uniform([b[0], b[2]], [b[1], b[3]]),
+             lambda res: w.segment_free(res.trajectory[:, 1:4], RADIUS),
+             PlannerSettings(seed=2), per_round=8)
+    assert r.success and steer.rounds and max(steer.rounds) <= 8
+    assert r.edges_simulated == sum(steer.rounds)
+    assert r.iterations >= len(steer.rounds)  # every sample an iteration
+    for i in r.path[1:]:
+        assert w.segment_free(r.tree.edges[i][:, 1:4], RADIUS)
+    # The iteration budget counts samples, not rounds.
+    capped = plan(np.array(w.start), np.array(w.start), np.array([11.0, 11.0]), _BatchSteer(),
+                  lambda rng: rng.uniform(0, 1, 2), lambda res: True,
+                  PlannerSettings(seed=0, max_iterations=20, goal_tolerance=0.01), per_round=8)
+    assert not capped.success and capped.iterations == 20
+
+
+def test_rounds_of_extensions_need_plain_rrt_and_a_batched_steer():
+    import pytest
+
+    from rotorloss_drake.planning.params import PlannerParams
+    w = World(start=[1.0, 1.0], goal=[8.0, 8.0])
+    with pytest.raises(ValueError, match="steering function that flies batches"):
+        plan(np.array(w.start), np.array(w.start), np.array(w.goal), fake_steer,
+             lambda rng: rng.uniform(0, 10, 2), lambda r: True, PlannerSettings(), per_round=4)
+    p = PlannerParams(extensions_per_round=4)
+    p.rrt.rrt_star = True
+    with pytest.raises(ValueError, match="planner.extensions_per_round = 4"):
+        p.validate()

@@ -103,3 +103,22 @@ def test_what_a_batch_cannot_fly_is_refused_by_name():
     bad = dc.replace(cfg, simulation=dc.replace(cfg.simulation, batch_size=0))
     with pytest.raises(ValueError, match="simulation.batch_size"):
         bad.validate()
+
+
+def test_the_steering_function_flies_a_round_as_it_flies_each_extension():
+    """SimulatorSteer.many: library flights where they apply, the rest one
+    batch; each result the one its own call gives."""
+    from rotorloss_drake.planning.planner import steer_for
+    st = steer_for(Config(), (4,), 3.0)
+    root = st.root((2.0, 2.0))
+    moving = st(root, np.array([3.0, 2.0]))  # a flight's end: not the converged hover
+    nodes = [root, moving.payload, moving.payload]
+    targets = [np.array([2.0, 3.0]), np.array([3.5, 2.5]), np.array([3.0, 1.2])]
+    before = st.simulated_calls
+    got = st.many(nodes, targets)
+    assert st.simulated_calls - before == 2  # the root's extension reuses the library
+    for node, w, g in zip(nodes, targets, got):
+        want = st(node, w)
+        assert g.reached == want.reached and g.trajectory.shape == want.trajectory.shape
+        assert np.max(np.abs(g.trajectory - want.trajectory)) < TOL_M
+        assert np.max(np.abs(g.payload.x - want.payload.x)) < TOL_M

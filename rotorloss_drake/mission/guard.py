@@ -77,7 +77,8 @@ class Guard:
         self.replans, self.info = replans, info
         self.tree = tree  # the latest RRT_FLY tree (a copy the repair may prune)
         self.goal = None  # where obstacle replans go [x, y] [m] (None: the world's goal)
-        self.n_obstacle = 0
+        self.n_obstacle = 0  # obstacle replans so far (each one's seed stream)
+        self.n_counted = 0  # ... of them counted toward planner.max_obstacle_replans
         self.evasions = 0
         self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
         self.known = set()
@@ -315,8 +316,10 @@ class Guard:
             guides, pruned = prune_tree(tr, self.world, self.radius, planner.clearance_margin,
                                         planner.check_interval, sweeps=preds)
         root = steer.as_library_node(node, hold_xy)
+        settled = steer.last_match["matched"]
         k = self.n_obstacle
         self.n_obstacle += 1
+        self.n_counted += 1
         seed = int(np.random.default_rng([self.seed, REPLAN_STREAM, k]).integers(0, 2 ** 31))
         self.replans.append({"time": round(float(t), 3), "reason": "obstacle"})
         t0 = time.perf_counter()
@@ -364,7 +367,7 @@ class Guard:
             "nodes": case_plan.result.tree.n, "iterations": case_plan.result.iterations,
             "edges_simulated": case_plan.result.edges_simulated, "pruned": pruned,
             "guides": len(guides),
-            "root_matches_converged_hover": steer.last_match["matched"],
+            "root_matches_converged_hover": settled,
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
             "candidate_exposures": exposures,
             **({"waits_tried": case_plan.result.waits_tried,
@@ -372,6 +375,8 @@ class Guard:
                if planner.replan_waits else {}),
             "path": case_plan.result.waypoints.tolist() if case_plan.result.success else []})
         if not case_plan.result.success:
+            if not (planner.count_unsettled_failures or settled):
+                self.n_counted -= 1  # (planner.count_unsettled_failures false)
             return None
         self.tree = case_plan.result.tree
         return case_plan

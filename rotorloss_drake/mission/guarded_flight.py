@@ -267,7 +267,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             guard.info["obstacle_resumes"].append(round(float(t), 3))
             t_resumed = t
             continue
-        if guard.n_obstacle >= planner.max_obstacle_replans or t < t_retry:
+        if guard.n_counted >= planner.max_obstacle_replans or t < t_retry:
             continue
         steer = steer_for(guard.config, failed, guard.world.altitude)
         steer.as_library_node(cur, target)

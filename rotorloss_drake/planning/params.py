@@ -197,6 +197,14 @@ class PlannerParams:
     # docs/planning.md, "Session 17").  Default 3 s, the default
     # mover_hold_time, which set this wait before session 17.
     replan_unsettled_after: float = 3.0
+    # Whether such a replan counts toward max_obstacle_replans when it
+    # finds no path (True: every replan counts, as before).  In the 16
+    # struck missions of the mover study's session-20 rows, 51 replans came
+    # from a root that was not the converged hover and none found a path;
+    # all 43 no_path missions ended at the cap (docs/planning.md, "Session
+    # 21").  False: the cap counts the other replans only; the mission's
+    # time limit (and max_blocked_time) still bound the flight [-].
+    count_unsettled_failures: bool = True
     # Evasion: when a predicted mover threatens the hold point (or the
     # vehicle on a blocked route), the vehicle moves to the nearest point,
     # up to evade_distance [m] away on 16 headings, whose straight approach

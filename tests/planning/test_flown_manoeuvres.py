@@ -380,3 +380,28 @@ def test_room_is_the_predicted_swing_when_it_is_computed():
     assert not FlownCheck(0.9, np.inf, end, swing_m=-0.01).roomy(0.2)
     assert FlownCheck(0.05, np.inf, end, swing_m=0.0).roomy(0.2)
     assert FlownCheck(0.05, np.inf, end, swing_m=-1.0).roomy(None)
+
+
+@pytest.mark.parametrize("count", [True, False])
+def test_a_failed_replan_from_an_unsettled_root_counts_toward_the_cap_only_if_asked(count):
+    """planner.count_unsettled_failures: a replan from a state that is not
+    the converged hover, which finds no path within its FLY budget, counts
+    toward planner.max_obstacle_replans (True, the default) or not; the
+    seed stream of the replans advances either way."""
+    import dataclasses as dc
+
+    from rotorloss_drake.mission.guard import Guard
+    from rotorloss_drake.planning.world import load_world
+    from rotorloss_drake.simulate import start_state
+    config = Config()
+    config = dc.replace(config, planner=dc.replace(config.planner, mover_plan_flights=1,
+                                                   count_unsettled_failures=count))
+    world = load_world(None)
+    x = start_state(config, (world.start[0], world.start[1], world.altitude))
+    x[3] = 0.5  # moving: not the converged hover
+    info = {}
+    g = Guard(config, world, 0, [], info, None)
+    assert g.replan((), NodeState(x, x[0:6].copy()), np.asarray(world.start), 0.0, []) is None
+    rec = info["obstacle_replans"][-1]
+    assert not rec["success"] and not rec["root_matches_converged_hover"]
+    assert g.n_obstacle == 1 and g.n_counted == (1 if count else 0)

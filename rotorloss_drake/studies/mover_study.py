@@ -143,13 +143,14 @@ def lever_lines(lever_dir, studies="docs/studies", base=AFTER):
     ]
 
 
-def capped_lines(lever_dirs, cap=12, studies="docs/studies"):
+def capped_lines(lever_dirs, cap=12, studies="docs/studies", base=AFTER):
     """A lever that acts only once a mission has used ``cap`` obstacle
     replans (``planner.max_obstacle_replans`` raised): flown on the ids whose
     default row used all ``cap``, its rows replace those, and every other
     row stands as flown (a mission with fewer replans flies the same).
-    The study's counts with the lever, and the ids still to fly."""
-    base = rows_of(studies, AFTER)
+    The study's counts with the lever, and the ids still to fly.  ``base``:
+    the default code's directories under ``studies``."""
+    base = rows_of(studies, base)
     lever = rows_in(lever_dirs)
     capped = sorted(i for i, r in base.items() if (r["obstacle_replans"] or 0) >= cap)
     flown = [i for i in capped if i in lever]
@@ -184,15 +185,15 @@ def main(argv=None):
                     help="a lever's results directories (joined), against the default "
                          "code's rows")
     ap.add_argument("--base", metavar="NAME", nargs="+", default=list(AFTER),
-                    help="with --compare: the results directories under --studies to compare "
-                         "against (default: %(default)s)")
+                    help="with --compare or --capped: the results directories under "
+                         "--studies to compare against (default: %(default)s)")
     ap.add_argument("--capped", metavar="DIR", nargs="+", default=None,
                     help="the results directories of a lever that acts only after the "
                          "replan cap, flown on the capped ids")
     a = ap.parse_args(argv)
     try:
         if a.capped:
-            lines = capped_lines(a.capped, studies=a.studies)
+            lines = capped_lines(a.capped, studies=a.studies, base=tuple(a.base))
         elif a.compare:
             lines = lever_lines(a.compare, a.studies, tuple(a.base))
         else:

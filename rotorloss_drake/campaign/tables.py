@@ -307,6 +307,8 @@ def compare_outcomes(old_rows, new_rows) -> str:
     new = {r["case_id"]: r for r in new_rows}
     ids = sorted(set(old) & set(new))
     kinds = ("reached_goal", "crashed", "no_path")
+    if any(r[i]["mission_outcome"] == "landed" for r in (old, new) for i in ids):
+        kinds = ("reached_goal", "landed", "crashed", "no_path")  # (a hover-and-land mission)
 
     def kind(r):
         return r["mission_outcome"] if r["mission_outcome"] in kinds else "error"

@@ -185,7 +185,53 @@ def test_the_whole_warehouse_campaign_in_the_reliability_docs_is_the_data():
     assert ("4 reach the goal, 1 lands, and 75 and 166 still strike a wall" in text
             and "all 24 keep their outcome (18 reach the goal, 6 land)" in text)
     readme = " ".join((root / "README.md").read_text().split())
-    assert (f"Its 200-mission campaign (`examples/campaigns/warehouse.yaml`; docs/reliability.md): "
-            f"{ok} reach their target or land, {len(struck)} strike a rack, pillar or wall "
-            f"({len(outside)} in the failure transition, after a loss outside the route's "
-            f"exposure), {no_path} ends held.") in readme
+    assert (f"At session 19's code, {len(struck)} struck a rack, pillar or wall, "
+            f"{len(outside)} of them in the failure transition.") in readme
+
+
+def test_the_warehouse_campaign_at_the_session_20_defaults_in_the_docs_is_the_data():
+    """docs/reliability.md, "... at session 20's defaults, all 200": the 31
+    ids of session 20 and the 169 of session 21 joined, their tables, the
+    transition from the session-19 rows, and the README's counts."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import union_rows
+    from rotorloss_drake.campaign.tables import (
+        compare_outcomes,
+        failing_table,
+        mission_tables,
+        on_loss_table,
+    )
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "reliability.md").read_text()
+    section = doc.split("## The warehouse mission campaign at session 20's defaults")[1] \
+        .split("\n## ")[0]
+    wh = root / "docs" / "studies" / "warehouse"
+    rows, _, _ = union_rows([str(wh / d) for d in ("s20_levers_a", "s20_levers_b",
+                                                    "s21_defaults_a", "s21_defaults_b")])
+    old, _, _ = union_rows([str(wh / d) for d in ("campaign", "campaign_s19", "campaign_s19_b")])
+    assert [r["case_id"] for r in rows] == list(range(200))
+    import json
+    hashes = {json.loads((wh / d / "campaign.json").read_text())["config_hash"]
+              for d in ("s20_levers_a", "s20_levers_b", "s21_defaults_a", "s21_defaults_b")}
+    assert len(hashes) == 1  # one configuration, the session-20 defaults
+    for part in (mission_tables(rows), on_loss_table(rows), failing_table(rows, True),
+                 compare_outcomes(old, rows)):
+        assert part in section
+    ok = sum(r["mission_outcome"] in ("reached_goal", "landed") for r in rows)
+    struck = [r["case_id"] for r in rows if r["strike"]]
+    no_path = [r["case_id"] for r in rows if r["mission_outcome"] == "no_path"]
+    text = " ".join(section.split())
+    assert (f"{ok} of 200 missions reached their target or landed; {len(struck)} struck, "
+            f"{len(no_path)} ended `no_path`.") in text
+    assert (ok, struck, no_path) == (199, [], [63])
+    before = {r["case_id"]: r["mission_outcome"] for r in old}
+    moved = {r["case_id"]: r["mission_outcome"] for r in rows
+             if r["mission_outcome"] != before[r["case_id"]]}
+    assert moved == {36: "reached_goal", 75: "landed", 85: "landed", 148: "reached_goal",
+                     166: "reached_goal", 182: "reached_goal", 192: "reached_goal"}
+    exposed = sum(bool(r["loss_state_exposed"]) for r in rows)
+    assert f"{exposed} of the 200 missions lost their rotor in a state" in text
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"at the default code since session 20: {ok} reach their target or land, "
+            f"{len(struck)} strike, {len(no_path)} ends held.") in readme

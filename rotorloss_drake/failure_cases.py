@@ -33,7 +33,12 @@ def lost_rotors(health) -> Tuple[int, ...]:
     a, b, c, d = health
     if a > 0.0 and b > 0.0 and c > 0.0 and d > 0.0:  # the common case, at every sample
         return ()
-    return tuple(i + 1 for i in range(4) if health[i] <= 0.0)
+    return _LOST[(a <= 0.0) + 2 * (b <= 0.0) + 4 * (c <= 0.0) + 8 * (d <= 0.0)]
+
+
+# The lost-rotor tuple of each pattern of lost rotors (bit i: rotor i + 1),
+# looked up at every controller sample of a damaged flight.
+_LOST = tuple(tuple(i + 1 for i in range(4) if k >> i & 1) for k in range(16))
 
 
 def port_label(failed) -> str:

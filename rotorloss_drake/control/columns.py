@@ -8,95 +8,136 @@ Python or ``math`` operation the laws used before (same results, bit for
 bit); on arrays it is numpy's elementwise counterpart.  ``select`` takes
 both branches already computed, so a branch may only hold expressions that
 are finite on every column (divisions guard their denominator).
+
+Each primitive tests ``type(x) is ndarray`` once (the cheapest test: the
+float path runs at every controller sample).
 """
 
 import math
 
 import numpy as np
 
+_ARRAY = np.ndarray
+
 
 def is_column(x) -> bool:
     """True for an array of a batch, False for a plain number."""
-    return isinstance(x, np.ndarray)
+    return type(x) is _ARRAY
 
 
 def select(cond, a, b):
     """``a if cond else b``, per column."""
-    if not isinstance(cond, np.ndarray):
-        return a if cond else b
-    return np.where(cond, a, b)
+    if type(cond) is _ARRAY:
+        return np.where(cond, a, b)
+    return a if cond else b
 
 
 def both(a, b):
     """``a and b`` on conditions, per column."""
-    if not (isinstance(a, np.ndarray) or isinstance(b, np.ndarray)):
-        return bool(a and b)
-    return np.logical_and(a, b)
+    if type(a) is _ARRAY or type(b) is _ARRAY:
+        return np.logical_and(a, b)
+    return bool(a and b)
+
+
+def either(a, b):
+    """``a or b`` on conditions, per column."""
+    if type(a) is _ARRAY or type(b) is _ARRAY:
+        return np.logical_or(a, b)
+    return bool(a or b)
 
 
 def neither(a, b):
     """``not (a or b)`` on conditions, per column."""
-    if not (isinstance(a, np.ndarray) or isinstance(b, np.ndarray)):
-        return not (a or b)
-    return np.logical_not(np.logical_or(a, b))
+    if type(a) is _ARRAY or type(b) is _ARRAY:
+        return np.logical_not(np.logical_or(a, b))
+    return not (a or b)
 
 
 def negate(a):
     """``not a`` on a condition, per column."""
-    if not isinstance(a, np.ndarray):
-        return not a
-    return np.logical_not(a)
+    if type(a) is _ARRAY:
+        return np.logical_not(a)
+    return not a
+
+
+def indicator(cond):
+    """1.0 where ``cond`` holds, else 0.0, per column."""
+    if type(cond) is _ARRAY:
+        return cond.astype(float)
+    return 1.0 if cond else 0.0
+
+
+def outside(v, lo: float, hi: float):
+    """1.0 where ``v`` is below ``lo`` or above ``hi``, else 0.0, per column."""
+    if type(v) is _ARRAY:
+        return ((v < lo) | (v > hi)).astype(float)
+    return 1.0 if (v < lo or v > hi) else 0.0
+
+
+def root_clamped(v, lo: float, hi: float, k: float):
+    """sqrt(min(max(v, lo), hi) / k), per column."""
+    if type(v) is _ARRAY:
+        return np.sqrt(np.maximum(lo, np.minimum(hi, v)) / k)
+    return math.sqrt(min(max(v, lo), hi) / k)
 
 
 def zero(like):
     """0.0, or a column of zeros shaped like ``like``."""
-    return np.zeros_like(like) if is_column(like) else 0.0
+    return np.zeros_like(like) if type(like) is _ARRAY else 0.0
 
 
 def hypot(a, b):
-    if is_column(a) or is_column(b):
+    if type(a) is _ARRAY or type(b) is _ARRAY:
         return np.hypot(a, b)
     return math.hypot(a, b)
 
 
 def sqrt(a):
-    if is_column(a):
-        return np.sqrt(a)
-    return math.sqrt(a)
+    return np.sqrt(a) if type(a) is _ARRAY else math.sqrt(a)
 
 
 def atan2(a, b):
-    if is_column(a) or is_column(b):
+    if type(a) is _ARRAY or type(b) is _ARRAY:
         return np.arctan2(a, b)
     return math.atan2(a, b)
 
 
 def sin(a):
-    return np.sin(a) if is_column(a) else math.sin(a)
+    return np.sin(a) if type(a) is _ARRAY else math.sin(a)
 
 
 def cos(a):
-    return np.cos(a) if is_column(a) else math.cos(a)
+    return np.cos(a) if type(a) is _ARRAY else math.cos(a)
 
 
 def clamp(v, lo: float, hi: float):
     """``max(lo, min(hi, v))``, per column."""
-    if is_column(v):
+    if type(v) is _ARRAY:
         return np.maximum(lo, np.minimum(hi, v))
     return max(lo, min(hi, v))
 
 
 def clip2(ax, ay, limit: float):
     """(ax, ay) scaled to length ``limit`` where longer, and whether it was."""
-    a = hypot(ax, ay)
+    if type(ax) is not _ARRAY and type(ay) is not _ARRAY:
+        a = math.hypot(ax, ay)
+        if a > limit:
+            return ax * limit / a, ay * limit / a, True
+        return ax, ay, False
+    return shorten(ax, ay, np.hypot(ax, ay), limit) + (np.hypot(ax, ay) > limit,)
+
+
+def shorten(ax, ay, a, limit: float):
+    """(ax, ay), of length ``a``, scaled to length ``limit`` where longer."""
+    if type(a) is not _ARRAY:
+        return (ax * limit / a, ay * limit / a) if a > limit else (ax, ay)
     over = a > limit
-    d = select(over, a, 1.0)
-    return select(over, ax * limit / d, ax), select(over, ay * limit / d, ay), over
+    d = np.where(over, a, 1.0)
+    return np.where(over, ax * limit / d, ax), np.where(over, ay * limit / d, ay)
 
 
 def scale(vector, s):
     """A constant vector (k,) times a column: (k,) for a float, (k, N) for an array."""
-    v = np.asarray(vector, dtype=float)
-    if is_column(s):
-        return v[:, None] * s
-    return v * s
+    if type(s) is _ARRAY:
+        return np.asarray(vector, dtype=float)[:, None] * s
+    return vector * s

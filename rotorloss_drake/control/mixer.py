@@ -89,12 +89,11 @@ def full_thrusts(f, health):
 def rotor_speeds(f, active, k: float, fmax: float):
     """Omega = sqrt(f / k) [rad/s], f clipped to [0, fmax] [N]; 0 for a
     rotor the mixer does not use (``active`` False)."""
-    return [C.sqrt(C.clamp(fi, 0.0, fmax) / k) if a else C.zero(fi) for fi, a in zip(f, active)]
+    return [C.root_clamped(fi, 0.0, fmax, k) if a else C.zero(fi) for fi, a in zip(f, active)]
 
 
 def saturation(f, active, fmax: float):
     """1.0 where the thrust asked for is outside [0, fmax] by more than
     1e-9 of the range, else 0.0 (and 0.0 for an unused rotor)."""
     tol = 1e-9 * fmax
-    return [C.select(C.negate(C.neither(fi < -tol, fi > fmax + tol)), 1.0, 0.0) if a
-            else C.zero(fi) for fi, a in zip(f, active)]
+    return [C.outside(fi, -tol, fmax + tol) if a else C.zero(fi) for fi, a in zip(f, active)]

@@ -231,9 +231,7 @@ def horizontal_raw(g: PositionGains, goal, x, speed_limit: float):
     carrot = g.max_position_error
     if math.isfinite(speed_limit):
         carrot = max(carrot, speed_limit * g.kd_xy / g.kp_xy)
-    over = e > carrot
-    d = C.select(over, e, 1.0)
-    ex, ey = C.select(over, ex * carrot / d, ex), C.select(over, ey * carrot / d, ey)
+    ex, ey = C.shorten(ex, ey, e, carrot)
     if math.isfinite(speed_limit):
         # Velocity form of the same PD, the commanded speed limited:
         # a = kd (v_des - v), v_des = kp/kd e, |v_des| <= speed_limit.

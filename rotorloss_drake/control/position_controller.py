@@ -139,7 +139,8 @@ class PositionController(LeafSystem):
 
     def _demand(self, context):
         """(acceleration [m/s^2] (3), the integral's rate (3) before the
-        saturation test, the lost rotors detected); cached in ``context``."""
+        saturation test, the lost rotors detected, the acceleration sent
+        (jerk-limited) (3)); cached in ``context``."""
         return self._demand_cache.Eval(context)
 
     def _calc_demand(self, context, value):
@@ -151,14 +152,15 @@ class PositionController(LeafSystem):
         failed = lost_rotors(self._health.Eval(context).tolist())
         z = self.integral(context).tolist() if self._sat is not None else None
         a, rate = demand(self._g, x, goal, z, self._feasible.get(failed, False), failed)
-        return a, rate, failed
+        # The demand sent (jerk-limited): the output and the update read it.
+        return a, rate, failed, self._limited(context, a, failed)
 
     def _integral_rate(self, context, rate=None) -> np.ndarray:
         """d/dt of the integral: the gated errors (``rate``, default from
         the demand), zero while a rotor of the active mixer saturates; held
         at the clamp (no further wind-up)."""
         if rate is None:
-            _, rate, _ = self._demand(context)
+            _, rate, _, _ = self._demand(context)
         r = self._gated_rate(context, rate, self.integral(context).tolist())
         return np.zeros(3) if r is None else np.array(r)
 
@@ -176,7 +178,7 @@ class PositionController(LeafSystem):
             derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
     def _update(self, context, discrete_state):
-        a, rate, failed = self._demand(context)
+        a, rate, failed, sent = self._demand(context)
         if self._int_index is not None:
             goal = self._goal.Eval(context)
             g, q = goal.tolist(), context.get_discrete_state(self._goal_index).get_value().tolist()
@@ -192,7 +194,7 @@ class PositionController(LeafSystem):
                 discrete_state.set_value(self._goal_index, goal)
         if self._jerk_index is not None:  # the demand sent
             discrete_state.set_value(self._jerk_index,
-                                     np.array(self._limited(context, a, failed)[0:2]))
+                                     np.array(sent[0:2]))
 
     def _limited(self, context, a, failed):
         """The demand ``a`` [m/s^2] (3), its horizontal part slew-limited to
@@ -211,8 +213,7 @@ class PositionController(LeafSystem):
                                      np.zeros(2) if value is None else np.asarray(value, float))
 
     def _calc(self, context, output):
-        a, _, failed = self._demand(context)
-        ax, ay, az = self._limited(context, a, failed)
+        ax, ay, az = self._demand(context)[3]
         m = self._vp.mass
         output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
 

@@ -999,3 +999,50 @@ def test_the_mover_study_scripts_refuse_bad_input_in_one_line(capsys):
             main(argv)
         assert e.value.code == 2
         assert words in capsys.readouterr().err
+
+
+def test_where_the_default_code_stands_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Flown manoeuvres": the summary table of the default
+    code on the mover, fresh-seed, warehouse and static studies."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import union_rows
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    text = (studies.parent / "planning.md").read_text()
+    block = text.split("**Where the default code stands**")[1].split("\n## ")[0]
+
+    def rows(*dirs):
+        return union_rows([str(studies / d) for d in dirs])[0]
+
+    def line(rs):
+        n = len(rs)
+        goal = sum(r["mission_outcome"] == "reached_goal" for r in rs)
+        landed = sum(r["mission_outcome"] == "landed" for r in rs)
+        struck = sum(bool(r["strike"]) for r in rs)
+        held = sum(r["mission_outcome"] == "no_path" for r in rs)
+        return f"| {n} | {goal} | {landed} | {struck} | {held} |"
+    movers = rows("moving_s20_all_a", "moving_s20_all_b")
+    tables = {"movers (": movers,
+              "movers, fresh seeds": rows("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"),
+              "warehouse (": rows("warehouse/s20_levers_a", "warehouse/s20_levers_b",
+                                  "warehouse/s21_defaults_a", "warehouse/s21_defaults_b"),
+              "static fields": rows("static_s15", "static_s19", "static_s19_b")}
+    for label, rs in tables.items():
+        row = [ln for ln in block.splitlines() if ln.startswith("| " + label)]
+        assert len(row) == 1 and line(rs) in row[0], label
+    n = len(movers)
+    goal = sum(r["mission_outcome"] == "reached_goal" for r in movers)
+    struck = [r for r in movers if r["strike"]]
+    static = tables["static fields"]
+    clean = sum(not r["strike"] for r in static)
+    flat = " ".join(block.split())
+    assert (f"among movers {100 * goal / n:.1f} % reach the goal (target ≥ 90 %) and "
+            f"{100 * len(struck) / n:.1f} % strike") in flat
+    assert f"on static fields {100 * clean / len(static):.1f} % fly without contact" in flat
+    outside = sum(not r["failure_in_exposure"] for r in struck)
+    assert f"{outside} of the mover study's {len(struck)} strikes" in flat
+    assert [r["case_id"] for r in static if r["strike"] and not r["failure_in_exposure"]] \
+        == [147]
+    held = [r for r in movers if r["mission_outcome"] == "no_path"]
+    assert all(r["obstacle_replans"] >= 12 for r in held)
+    assert f"All {len(held)} held mover missions used the 12 obstacle replans" in flat

@@ -6,6 +6,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
+    ConstantVectorSource,
     FirstOrderLowPassFilter,
     LogVectorOutput,
     MatrixGain,
@@ -13,6 +14,10 @@ from pydrake.systems.primitives import (
 )
 
 from . import dynamics
+from .batch.attitude import BatchedAttitudeController
+from .batch.mixer import BatchedMixer
+from .batch.plant import BatchedQuadrotor
+from .batch.position import BatchedPositionController
 from .config import Config
 from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
@@ -390,3 +395,74 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
             value = handles.switch.GetOutputPort(port).Eval(
                 handles.switch.GetMyContextFromRoot(context))
             hold.SetVectorState(hold.GetMyContextFromRoot(context), value)
+
+
+@dc.dataclass
+class BatchedLoopHandles:
+    """Handles to the parts of a batched closed loop (:func:`build_batched_loop`)."""
+
+    plant: BatchedQuadrotor
+    filter: FirstOrderLowPassFilter  # position/velocity (6 N) low-pass
+    setpoint: ConstantVectorSource  # position set-points (3 N) [m]
+    position: BatchedPositionController
+    attitude: BatchedAttitudeController
+    mixer: BatchedMixer
+    hold: ZeroOrderHold  # the rotor-speed command's sample hold (4 N)
+    state_log: object  # the plant state's logger (17 N)
+
+
+def build_batched_loop(config: Config, failed=(), n: int = 1,
+                       name: Optional[str] = None):
+    """N closed loops of lost rotors ``failed``, already detected, in one
+    diagram: the batched plant, the position-velocity low-pass, the position
+    and attitude controllers and the mixer of the case, and the command's
+    zero-order hold, each one system for all N vehicles (vectors
+    component-major, :mod:`rotorloss_drake.batch`).  The same loop as
+    :func:`build_closed_loop` with ``initial_failed=failed`` and
+    ``log="state"``, less the failure schedule, detector and switch (the case
+    is fixed).  The sampled-data controller only (``controller.rate_hz`` >
+    0).  Returns (diagram, BatchedLoopHandles)."""
+    failed = tuple(sorted(failed))
+    n = int(n)
+    vp, ctl = config.vehicle, config.controller
+    design = design_case(failed, vp, ctl)
+    health = FailureCase(failed).health
+    period = ctl.period
+    label = port_label(failed)
+    b = DiagramBuilder()
+    plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n))
+    hsrc = b.AddNamedSystem("rotor_health",
+                            ConstantVectorSource(np.repeat(np.asarray(health, float), n)))
+    select = np.zeros((6 * n, 17 * n))
+    select[:, :6 * n] = np.eye(6 * n)
+    pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+    filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
+        ctl.position.velocity_filter_time_constant, 6 * n))
+    setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(np.zeros(3 * n)))
+    feasible = design.thrust_margin >= ctl.position.min_thrust_margin
+    position = b.AddNamedSystem("position_controller", BatchedPositionController(
+        vp, ctl.position, n, failed, feasible, period))
+    attitude = b.AddNamedSystem(f"attitude_{label}", BatchedAttitudeController(
+        design, ctl.transition, n, period, FailureDetector.NEVER, ctl.yaw_desired))
+    mixer = b.AddNamedSystem(f"mixer_{label}", BatchedMixer(design.M, design.c, vp, n, health))
+    hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4 * n))
+    state = plant.GetOutputPort("state")
+    b.Connect(hsrc.get_output_port(), plant.GetInputPort("rotor_health"))
+    b.Connect(state, pv.get_input_port())
+    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.Connect(filt.get_output_port(), position.GetInputPort("position_velocity"))
+    b.Connect(setpoint.get_output_port(), position.GetInputPort("position_desired"))
+    b.Connect(state, attitude.GetInputPort("state"))
+    b.Connect(position.GetOutputPort("force_desired"), attitude.GetInputPort("force_desired"))
+    b.Connect(attitude.GetOutputPort("reduced_command"), mixer.GetInputPort("reduced_command"))
+    if position.HasInputPort("saturation"):
+        b.Connect(mixer.GetOutputPort("saturation"), position.GetInputPort("saturation"))
+    b.Connect(mixer.GetOutputPort("rotor_speed_command"), hold.get_input_port())
+    b.Connect(hold.get_output_port(), plant.GetInputPort("rotor_speed_command"))
+    lp = config.simulation.log_period
+    log = LogVectorOutput(state, b, publish_period=lp) if lp > 0 else LogVectorOutput(state, b)
+    log.set_name("state_log")
+    diagram = b.Build()
+    diagram.set_name(name or f"fly_batch_{label}_{n}")
+    return diagram, BatchedLoopHandles(plant, filt, setpoint, position, attitude, mixer, hold,
+                                       log)

@@ -13,7 +13,7 @@ import re
 import shutil
 import subprocess
 
-from .builders import build_closed_loop
+from .builders import build_batched_loop, build_closed_loop
 from .config import Config
 from .failure import RotorFailure
 from .openloop import build_openloop_diagram
@@ -33,6 +33,10 @@ def _closed_loop_rotors24(cfg):
     return build_closed_loop(cfg, failures=[RotorFailure([2, 4], 2.0)], log=False)[0]
 
 
+def _batched_rotor4(cfg):
+    return build_batched_loop(cfg, (4,), n=4, name="fly_batch_rotor4")[0]
+
+
 def _openloop(cfg):
     return build_openloop_diagram("rotor4", cfg.vehicle)[0]
 
@@ -42,6 +46,7 @@ BUILDERS = {
     "closed_loop_rotor4_fails": _closed_loop_rotor4,
     "closed_loop_rotors24_fail": _closed_loop_rotors24,
     "openloop_rotor4": _openloop,
+    "fly_batch_rotor4": _batched_rotor4,
 }
 
 

@@ -6,23 +6,10 @@ from typing import Optional, Sequence
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import DiagramBuilder, EventStatus
-from pydrake.systems.primitives import (
-    ConstantVectorSource,
-    FirstOrderLowPassFilter,
-    LogVectorOutput,
-    MatrixGain,
-    ZeroOrderHold,
-)
+from pydrake.systems.framework import EventStatus
 
-from ..batch.attitude import BatchedAttitudeController
-from ..batch.mixer import BatchedMixer
-from ..batch.plant import BatchedQuadrotor
-from ..batch.position import BatchedPositionController
+from ..builders import build_batched_loop
 from ..config import Config
-from ..control.design import design_case
-from ..control.detector import FailureDetector
-from ..failure_cases import FailureCase, port_label
 from .symmetry import NodeState
 
 STATUS = {"ground contact": "crashed", "arrived": "reached"}
@@ -53,56 +40,14 @@ class BatchedFlyer:
         self.failed = tuple(sorted(failed))
         self.altitude = float(altitude)
         self.n = n = int(n)
-        vp, ctl = config.vehicle, config.controller
-        design = design_case(self.failed, vp, ctl)
-        health = FailureCase(self.failed).health
-        period = ctl.period
-        b = DiagramBuilder()
-        self.plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n))
-        hsrc = b.AddNamedSystem("rotor_health",
-                                ConstantVectorSource(np.repeat(np.asarray(health, float), n)))
-        select = np.zeros((6 * n, 17 * n))
-        select[:, :6 * n] = np.eye(6 * n)
-        pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
-        self.filter = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
-            ctl.position.velocity_filter_time_constant, 6 * n))
-        self.setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(
-            np.zeros(3 * n)))
-        feasible = design.thrust_margin >= ctl.position.min_thrust_margin
-        self.position = b.AddNamedSystem("position_controller", BatchedPositionController(
-            vp, ctl.position, n, self.failed, feasible, period))
-        self.attitude = b.AddNamedSystem(f"attitude_{port_label(self.failed)}",
-                                         BatchedAttitudeController(
-                                             design, ctl.transition, n, period,
-                                             FailureDetector.NEVER, ctl.yaw_desired))
-        self.mixer = b.AddNamedSystem(f"mixer_{port_label(self.failed)}",
-                                      BatchedMixer(design.M, design.c, vp, n, health))
-        self.hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4 * n))
-        state = self.plant.GetOutputPort("state")
-        b.Connect(hsrc.get_output_port(), self.plant.GetInputPort("rotor_health"))
-        b.Connect(state, pv.get_input_port())
-        b.Connect(pv.get_output_port(), self.filter.get_input_port())
-        b.Connect(self.filter.get_output_port(), self.position.GetInputPort("position_velocity"))
-        b.Connect(self.setpoint.get_output_port(), self.position.GetInputPort("position_desired"))
-        b.Connect(state, self.attitude.GetInputPort("state"))
-        b.Connect(self.position.GetOutputPort("force_desired"),
-                  self.attitude.GetInputPort("force_desired"))
-        b.Connect(self.attitude.GetOutputPort("reduced_command"),
-                  self.mixer.GetInputPort("reduced_command"))
-        if self.position.HasInputPort("saturation"):
-            b.Connect(self.mixer.GetOutputPort("saturation"),
-                      self.position.GetInputPort("saturation"))
-        b.Connect(self.mixer.GetOutputPort("rotor_speed_command"), self.hold.get_input_port())
-        b.Connect(self.hold.get_output_port(), self.plant.GetInputPort("rotor_speed_command"))
-        lp = config.simulation.log_period
-        self.logger = LogVectorOutput(state, b, publish_period=lp) if lp > 0 else \
-            LogVectorOutput(state, b)
-        self.diagram = b.Build()
-        self.diagram.set_name(f"fly_batch_{port_label(self.failed)}_{n}")
+        self.diagram, h = build_batched_loop(config, self.failed, n)
+        self.plant, self.filter, self.setpoint = h.plant, h.filter, h.setpoint
+        self.position, self.attitude, self.mixer = h.position, h.attitude, h.mixer
+        self.hold, self.logger = h.hold, h.state_log
         self.sim = Simulator(self.diagram)
         ApplySimulatorConfig(copy.copy(config.simulation.simulator), self.sim)
         self.ctx = self.sim.get_mutable_context()
-        self._radius = float(vp.radius)
+        self._radius = float(config.vehicle.radius)
 
     @staticmethod
     def unsupported(config: Config) -> Optional[str]:

@@ -122,3 +122,16 @@ def test_the_steering_function_flies_a_round_as_it_flies_each_extension():
         assert g.reached == want.reached and g.trajectory.shape == want.trajectory.shape
         assert np.max(np.abs(g.trajectory - want.trajectory)) < TOL_M
         assert np.max(np.abs(g.payload.x - want.payload.x)) < TOL_M
+
+
+def test_a_ground_contact_in_a_batch_ends_that_flight_as_the_single_diagram_does():
+    cfg = Config()
+    single = ClosedLoopFlyer(cfg, (4,), altitude=0.2)  # a set-point below the hull
+    node = single.hover_node((0.0, 0.0))
+    node.x[2] = node.filt[2] = 1.0
+    s1, tr1, end1 = single.simulate(node, (0.5, 0.0), 4.0, stop=(0.1, 0.3))
+    (s2, tr2, end2), _ = BatchedFlyer(cfg, (4,), altitude=0.2, n=2).simulate(
+        [node, node], [(0.5, 0.0), (0.0, 0.5)], 4.0, stop=(0.1, 0.3))
+    assert s1 == s2 == "crashed" and tr1.shape == tr2.shape
+    assert tr2[-1, 3] < cfg.vehicle.radius and tr2[-1, 0] < 4.0
+    assert np.max(np.abs(end1.x - end2.x)) < TOL_M

@@ -1046,3 +1046,24 @@ def test_where_the_default_code_stands_in_the_planning_docs_is_the_data():
     held = [r for r in movers if r["mission_outcome"] == "no_path"]
     assert all(r["obstacle_replans"] >= 12 for r in held)
     assert f"All {len(held)} held mover missions used the 12 obstacle replans" in flat
+
+
+def test_the_session_21_blocks_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 21": planner.count_unsettled_failures on
+    the capped ids, and the residual detector's samples of the mover and
+    static studies (studies/mover_study.py --capped / --compare)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import capped_lines, lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 21: the strikes and new strikes read again, and failed replans "
+                           "from unsettled roots")
+    base = ("moving_s20_all_a", "moving_s20_all_b")
+    lines = capped_lines([studies / "moving_s21_uncounted"], studies=studies, base=base)
+    _assert_lines_in(lines, section)
+    assert "151 reached the goal (75.5 %), 20 struck (10.0 %), 29 `no_path`" in lines[-4]
+    _assert_lines_in(lever_lines(studies / "moving_s21_residual_a", studies, base), section)
+    static = lever_lines(studies / "static_s21_residual", studies,
+                         ("static_s15", "static_s19", "static_s19_b"))
+    _assert_lines_in(static, section)
+    assert "after **7 / 1 / 0**" in static[0]

@@ -20,11 +20,6 @@ import numpy as np
 _ARRAY = np.ndarray
 
 
-def is_column(x) -> bool:
-    """True for an array of a batch, False for a plain number."""
-    return type(x) is _ARRAY
-
-
 def select(cond, a, b):
     """``a if cond else b``, per column."""
     if type(cond) is _ARRAY:
@@ -39,13 +34,6 @@ def both(a, b):
     return bool(a and b)
 
 
-def either(a, b):
-    """``a or b`` on conditions, per column."""
-    if type(a) is _ARRAY or type(b) is _ARRAY:
-        return np.logical_or(a, b)
-    return bool(a or b)
-
-
 def neither(a, b):
     """``not (a or b)`` on conditions, per column."""
     if type(a) is _ARRAY or type(b) is _ARRAY:
@@ -58,13 +46,6 @@ def negate(a):
     if type(a) is _ARRAY:
         return np.logical_not(a)
     return not a
-
-
-def indicator(cond):
-    """1.0 where ``cond`` holds, else 0.0, per column."""
-    if type(cond) is _ARRAY:
-        return cond.astype(float)
-    return 1.0 if cond else 0.0
 
 
 def outside(v, lo: float, hi: float):
@@ -124,7 +105,8 @@ def clip2(ax, ay, limit: float):
         if a > limit:
             return ax * limit / a, ay * limit / a, True
         return ax, ay, False
-    return shorten(ax, ay, np.hypot(ax, ay), limit) + (np.hypot(ax, ay) > limit,)
+    a = np.hypot(ax, ay)
+    return shorten(ax, ay, a, limit) + (a > limit,)
 
 
 def shorten(ax, ay, a, limit: float):

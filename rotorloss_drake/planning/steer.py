@@ -258,7 +258,7 @@ class SimulatorSteer:
                           "n": planning.match_n}
         self.library_calls = 0
         self.simulated_calls = 0
-        self._batches = {}  # batch size -> BatchedFlyer (many())
+        self._batch = None  # the BatchedFlyer of many(), sized to its largest round
 
     def root(self, xy) -> NodeState:
         """The converged hover at ``xy`` (a library frame: yaw 0)."""
@@ -325,11 +325,10 @@ class SimulatorSteer:
                 todo.append(i)
         self.simulated_calls += len(todo)
         if len(todo) > 1 and not callable(self.stop) and BatchedFlyer.supports(self.flyer.config):
-            n = len(todo)
-            fb = self._batches.get(n)
-            if fb is None:
-                fb = self._batches[n] = BatchedFlyer(self.flyer.config, self.flyer.failed,
-                                                     self.flyer.altitude, n=n)
+            fb = self._batch
+            if fb is None or fb.n < len(todo):  # one diagram, grown to the largest round
+                fb = self._batch = BatchedFlyer(self.flyer.config, self.flyer.failed,
+                                                self.flyer.altitude, n=len(todo))
             flown = fb.simulate([nodes[i] for i in todo], [targets[i] for i in todo],
                                 self.horizon, stop=self.stop)
         else:

@@ -80,6 +80,7 @@ class Guard:
         self.n_obstacle = 0  # obstacle replans so far (each one's seed stream)
         self.n_counted = 0  # ... of them counted toward planner.max_obstacle_replans
         self.evasions = 0
+        self.plan_start = None  # when the latest replan's plan starts [s] (see replan)
         self.blocked_s = 0.0  # time held for movers, counted against max_blocked_time [s]
         self.known = set()
         self.memory = {}  # mover index -> its last in-range Prediction
@@ -303,10 +304,14 @@ class Guard:
             "moving_m": None if not np.isfinite(c.moving_m) else round(float(c.moving_m), 4),
             "to": [round(float(v), 3) for v in c.end_xy]})
 
-    def replan(self, failed, node, hold_xy, t, preds, progress=None):
+    def replan(self, failed, node, hold_xy, t, preds, progress=None, hold_flight=None):
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,
         repairing the latest tree by the predicted sweeps.  Returns the
-        CasePlan or None."""
+        CasePlan or None.  With ``hold_flight`` (the hold at ``hold_xy``
+        flying now) and ``planner.settle_prediction_time``, a root that is
+        not the converged hover is replaced by the one the hold is predicted
+        to reach (:meth:`predicted_settle`); ``self.plan_start`` is the time
+        the plan starts [s] (``t``, or then that of the predicted root)."""
         planner = self.planner
         steer = steer_for(self.config, failed, self.world.altitude)
         guides = np.zeros((0, 2))
@@ -317,6 +322,13 @@ class Guard:
                                         planner.check_interval, sweeps=preds)
         root = steer.as_library_node(node, hold_xy)
         settled = steer.last_match["matched"]
+        errors = {k: round(float(v), 4) for k, v in steer.last_match.items() if k != "matched"}
+        self.plan_start = start = float(t)
+        predicted = None
+        if not settled and hold_flight is not None and planner.settle_prediction_time > 0:
+            predicted = self.predicted_settle(steer, hold_flight, hold_xy, t, preds)
+            if predicted is not None:
+                root, start = predicted
         k = self.n_obstacle
         self.n_obstacle += 1
         self.n_counted += 1
@@ -343,9 +355,9 @@ class Guard:
             for c in range(n_cand):
                 s_c = seed if c == 0 else \
                     int(np.random.default_rng([seed, CANDIDATE_STREAM, c]).integers(0, 2 ** 31))
-                candidate = plan_case(cfg, self.world, failed, start=node.x[0:2].copy(), seed=s_c,
+                candidate = plan_case(cfg, self.world, failed, start=root.x[0:2].copy(), seed=s_c,
                                  goal=self.goal, root=root, guides=guides, predictions=preds,
-                                 start_time=float(t), progress=progress, margin=margin,
+                                 start_time=start, progress=progress, margin=margin,
                                  flight_budget=planner.mover_plan_flights,
                                  waits=planner.replan_waits)
                 if not candidate.result.success:
@@ -368,6 +380,9 @@ class Guard:
             "edges_simulated": case_plan.result.edges_simulated, "pruned": pruned,
             "guides": len(guides),
             "root_matches_converged_hover": settled,
+            "root_match_errors": errors,
+            **({"predicted_settle_s": round(start - float(t), 3) if predicted else None}
+               if hold_flight is not None and planner.settle_prediction_time > 0 else {}),
             "movers": [p.index for p in preds], "planning_time_s": time.perf_counter() - t0,
             "candidate_exposures": exposures,
             **({"waits_tried": case_plan.result.waits_tried,
@@ -379,7 +394,33 @@ class Guard:
                 self.n_counted -= 1  # (planner.count_unsettled_failures false)
             return None
         self.tree = case_plan.result.tree
+        self.plan_start = start
         return case_plan
+
+    def predicted_settle(self, steer, flight, hold_xy, t, preds):
+        """(library root, its time [s]) of the converged hover that the hold
+        ``flight`` at ``hold_xy`` is predicted to reach: the flight flown
+        ahead (:meth:`ChunkedFlight.preview`) for
+        ``planner.settle_prediction_time``, the first sense time
+        (``t`` + k ``sense_interval``) whose state :meth:`SimulatorSteer.match`
+        accepts, the hold up to there clear of the field and ``preds`` by
+        the flown check; None if there is no such time."""
+        planner = self.planner
+        si = planner.sense_interval
+        tt, xx = flight.preview(t + planner.settle_prediction_time)
+        n = int(np.floor(planner.settle_prediction_time / si + 1e-9))
+        for g in t + si * np.arange(1, n + 1):
+            i = int(np.searchsorted(tt, g - 1e-6))
+            if i >= len(tt):
+                return None
+            ok, psi, _ = steer.match(xx[:, i], hold_xy)
+            if not ok:
+                continue
+            c = self.check(preds)(tt[:i + 1], xx[:, :i + 1])
+            if c.score(planner.clearance_margin) < 0:
+                return None
+            return steer.predicted_node(xx[:, i], hold_xy, psi), float(tt[i])
+        return None
 
     def planned_exposure(self, case_plan) -> float:
         """The four-rotor exposure of a replanned path, estimated from its

@@ -95,6 +95,15 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
         if failures and tt < t_fail:
             probe = leg(wp, hold, start, tt, schedule=(), rl=rl)
         return (real, *probe.preview(tt + planner.flown_preview_time))
+    def hold_probe(start, tt):
+        """The hold flying now, for guard.replan's predicted converged hover
+        (None: planner.settle_prediction_time off); before the loss a copy
+        without the failure schedule (the vehicle cannot foresee a loss)."""
+        if planner.settle_prediction_time <= 0:
+            return None
+        if failures and tt < t_fail:
+            return leg(target[None, :], True, start, tt, schedule=())
+        return fl
     def flown_on():
         """Flown checks on, and within the mission's budget?"""
         return planner.flown_candidates > 0 and guard.flown_count < planner.flown_budget
@@ -104,6 +113,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
     t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
     t_evade = -np.inf  # a flown re-evasion is decided again from then [s]
     t_resumed = -np.inf  # the last resume [s]
+    pending = None  # (plan, its start [s], t_hold) of a replan from a predicted hover
     prefix = 0  # 1: the plan leg flying now starts with the way back to the plan
     decided = False  # the transition's hold point chosen (flown)
     if hold:
@@ -267,16 +277,32 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             guard.info["obstacle_resumes"].append(round(float(t), 3))
             t_resumed = t
             continue
-        if guard.n_counted >= planner.max_obstacle_replans or t < t_retry:
-            continue
-        steer = steer_for(guard.config, failed, guard.world.altitude)
-        steer.as_library_node(cur, target)
-        if not (steer.last_match["matched"] or t - t_hold >= planner.replan_unsettled_after):
-            continue
-        case_plan = guard.replan(failed, cur, target, t, preds, progress)
+        case_plan = None
+        if pending is not None:
+            # A plan from the predicted converged hover: hold on until its
+            # start, unless the hold point has moved since (an evasion).
+            if pending[2] != t_hold:
+                pending = None
+            elif t < pending[1] - 1e-9:
+                continue
+            else:
+                case_plan, pending = pending[0], None
         if case_plan is None:
-            t_retry = t + planner.mover_hold_time  # hold on; retry later
-            continue
+            if guard.n_counted >= planner.max_obstacle_replans or t < t_retry:
+                continue
+            steer = steer_for(guard.config, failed, guard.world.altitude)
+            steer.as_library_node(cur, target)
+            if not (steer.last_match["matched"] or t - t_hold >= planner.replan_unsettled_after):
+                continue
+            case_plan = guard.replan(failed, cur, target, t, preds, progress,
+                                     hold_flight=hold_probe(cur, t))
+            if case_plan is None:
+                t_retry = t + planner.mover_hold_time  # hold on; retry later
+                continue
+            if guard.plan_start > t + 1e-9:
+                # Planned from the converged hover the hold reaches then.
+                pending = (case_plan, guard.plan_start, t_hold)
+                continue
         segments.append(("hold (mover)", *fl.trajectory()))
         label = "replanned path (mover, rotors lost)" if failed else "replanned path (mover)"
         wps, rel = waypoint_targets(case_plan), waypoint_releases(case_plan)

@@ -205,6 +205,15 @@ class PlannerParams:
     # 21").  False: the cap counts the other replans only; the mission's
     # time limit (and max_blocked_time) still bound the flight [-].
     count_unsettled_failures: bool = True
+    # Such a replan (the held vehicle not yet the converged hover) from the
+    # converged hover its hold is predicted to reach: the hold flown ahead
+    # by the same closed loop for up to this long [s], the plan starting at
+    # the first sense time where the flown state matches the converged
+    # hover (match_*) and that hold keeps clear of the field and the
+    # predictions; the vehicle holds until then, and library flights apply
+    # from the root.  None found: the replan starts where the vehicle is,
+    # as with 0 (off, as before; docs/planning.md, "Session 22").
+    settle_prediction_time: float = 0.0
     # Evasion: when a predicted mover threatens the hold point (or the
     # vehicle on a blocked route), the vehicle moves to the nearest point,
     # up to evade_distance [m] away on 16 headings, whose straight approach
@@ -365,6 +374,8 @@ class PlannerParams:
             check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
                          unit="s")
         check_number("planner.mover_time_tolerance", self.mover_time_tolerance, 0.0, 600.0,
+                     unit="s")
+        check_number("planner.settle_prediction_time", self.settle_prediction_time, 0.0, 60.0,
                      unit="s")
         check_number("planner.mover_margin", self.mover_margin, 0.0, 100.0, unit="m")
         check_number("planner.mover_unseen_growth", self.mover_unseen_growth, 0.0, 10.0)

@@ -265,25 +265,39 @@ class SimulatorSteer:
         x, f = transform_state(self.library.canonical.x, self.library.canonical.filt, xy, 0.0)
         return NodeState(x, f, (tuple(xy), 0.0))
 
+    def match(self, x, center_xy):
+        """(matched, psi [rad], errors): is the plant state ``x`` (17,) the
+        converged hover about ``center_xy`` [m] turned by the yaw ``psi``,
+        within ``planner.match_*``?"""
+        can = self.library.canonical
+        psi = relative_yaw(can.x[6:10], x[6:10]) if self.library.rotations else 0.0
+        x_ref, _ = transform_state(can.x, can.filt, center_xy, psi)
+        n_ref = dynamics.vertical_in_body(list(x_ref[6:10]))
+        n_act = dynamics.vertical_in_body(list(x[6:10]))
+        err = {"position": float(np.linalg.norm(x[0:3] - x_ref[0:3])),
+               "velocity": float(np.linalg.norm(x[3:6] - x_ref[3:6])),
+               "rates": float(np.linalg.norm(x[10:13] - x_ref[10:13])),
+               "rotors": float(np.max(np.abs(x[13:17] - x_ref[13:17]))),
+               "n": float(np.linalg.norm(np.array(n_act) - n_ref))}
+        return all(err[k] <= self.match_tol[k] for k in err), psi, err
+
     def as_library_node(self, node: NodeState, center_xy) -> NodeState:
         """``node`` with a library frame if it is the converged hover about
         ``center_xy`` up to a yaw rotation (then reused flights apply), else
         ``node`` unchanged.  The match is reported in ``self.last_match``."""
-        can = self.library.canonical
-        psi = relative_yaw(can.x[6:10], node.x[6:10]) if self.library.rotations else 0.0
-        x_ref, _ = transform_state(can.x, can.filt, center_xy, psi)
-        n_ref = dynamics.vertical_in_body(list(x_ref[6:10]))
-        n_act = dynamics.vertical_in_body(list(node.x[6:10]))
-        err = {"position": float(np.linalg.norm(node.x[0:3] - x_ref[0:3])),
-               "velocity": float(np.linalg.norm(node.x[3:6] - x_ref[3:6])),
-               "rates": float(np.linalg.norm(node.x[10:13] - x_ref[10:13])),
-               "rotors": float(np.max(np.abs(node.x[13:17] - x_ref[13:17]))),
-               "n": float(np.linalg.norm(np.array(n_act) - n_ref))}
-        ok = all(err[k] <= self.match_tol[k] for k in err)
+        ok, psi, err = self.match(node.x, center_xy)
         self.last_match = {"matched": ok, **err}
         if not ok:
             return node
         return NodeState(node.x, node.filt, (tuple(center_xy), psi))
+
+    def predicted_node(self, x, center_xy, psi) -> NodeState:
+        """A library node for a predicted plant state ``x`` that :meth:`match`
+        accepted (the prediction has no filter state: the converged hover's,
+        turned by ``psi`` and moved to ``center_xy``)."""
+        can = self.library.canonical
+        _, f = transform_state(can.x, can.filt, center_xy, psi)
+        return NodeState(np.array(x, float), f, (tuple(center_xy), psi))
 
     def _reusable(self, node: NodeState, target_xy) -> bool:
         """A library flight applies: the node is a converged hover and the

@@ -405,3 +405,48 @@ def test_a_failed_replan_from_an_unsettled_root_counts_toward_the_cap_only_if_as
     rec = info["obstacle_replans"][-1]
     assert not rec["success"] and not rec["root_matches_converged_hover"]
     assert g.n_obstacle == 1 and g.n_counted == (1 if count else 0)
+
+
+def test_a_replan_from_an_unsettled_hold_starts_at_the_predicted_converged_hover():
+    """planner.settle_prediction_time: a held vehicle not yet the converged
+    hover plans from the converged hover its hold is predicted to reach.
+    The root is the state the hold then flies (to 1e-9 m), it matches the
+    converged hover, the plan starts at a sense time after now, and from
+    that root the planner reuses library flights; off, the same replan
+    starts where the vehicle is."""
+    import dataclasses as dc
+
+    from rotorloss_drake.mission.guard import Guard
+    from rotorloss_drake.planning.execute import ChunkedFlight
+    from rotorloss_drake.planning.planner import steer_for
+    from rotorloss_drake.planning.world import load_world
+    from rotorloss_drake.simulate import start_state
+    config = Config()
+    config = dc.replace(config, planner=dc.replace(config.planner, settle_prediction_time=6.0))
+    world = load_world(None)
+    hold = np.asarray(world.start, float) + [0.5, 0.5]
+    x = start_state(config, (hold[0] - 0.3, hold[1], world.altitude))
+    x[3] = 0.3  # moving towards the hold point: not the converged hover
+    node = NodeState(x, x[0:6].copy())
+    steer = steer_for(config, (), world.altitude)
+    assert not steer.match(x, hold)[0]
+    fl = ChunkedFlight(config, world, (), node, hold[None, :], 0.1, stop_at_goal=False,
+                       hold_on_failure=False)
+    info = {}
+    g = Guard(config, world, 0, [], info, None)
+    plan = g.replan((), node, hold, 0.0, [], hold_flight=fl)
+    rec = info["obstacle_replans"][-1]
+    assert plan is not None and rec["success"] and not rec["root_matches_converged_hover"]
+    si = config.planner.sense_interval
+    assert 0 < g.plan_start <= 6.0 and rec["predicted_settle_s"] == pytest.approx(g.plan_start)
+    assert g.plan_start / si == pytest.approx(round(g.plan_start / si), abs=0.06)
+    root = plan.result.tree.payload[0]
+    assert root.frame is not None and steer.match(root.x, hold)[0]
+    assert plan.result.tree.time[0] == pytest.approx(g.plan_start)
+    fl.advance_to(g.plan_start)  # the hold flies to the predicted root
+    np.testing.assert_allclose(fl.node().x, root.x, atol=1e-9)
+    fl.close()
+    off = dc.replace(config, planner=dc.replace(config.planner, settle_prediction_time=0.0))
+    g0 = Guard(off, world, 0, [], {}, None)
+    g0.replan((), node, hold, 0.0, [], hold_flight=None)
+    assert g0.plan_start == 0.0

@@ -24,9 +24,8 @@ import math
 from typing import List, Optional
 
 import numpy as np
-from scipy.optimize import least_squares, minimize_scalar
 
-from . import dynamics
+from . import cache, dynamics
 from .config import KeyedCache, dataclass_key
 from .failure_cases import FailureCase
 from .params import VehicleParams
@@ -101,6 +100,7 @@ def _solve(case, lam, vp, geo, guesses):
     pattern = case.speed_pattern(lam)
     best = None
     for z0 in guesses:
+        from scipy.optimize import least_squares  # here: the import costs 0.4 s
         sol = least_squares(_residuals, z0, args=(case, pattern, vp, geo),
                             bounds=([-np.inf] * 3 + [1.0], [np.inf] * 4),
                             xtol=1e-15, ftol=1e-15, gtol=1e-15, max_nfev=400)
@@ -148,8 +148,11 @@ def solve_equilibrium(failed, vehicle: VehicleParams | None = None, lam: Optiona
                                                   and math.isfinite(lam))):
         return _solve_equilibrium(case, vp, lam, _guess)  # (a bad lambda raises there)
     key = (case.failed, dataclass_key(vp), None if lam is None else float(lam))
-    return copy.deepcopy(_EQUILIBRIA.get(
-        key, lambda: _solve_equilibrium(case, copy.deepcopy(vp), lam, None)))
+    # Behind the per-process cache, the persistent one (rotorloss_drake.cache):
+    # a one-rotor minimum-rate solve (its lambda sweep) costs ~0.7 s per process.
+    return copy.deepcopy(_EQUILIBRIA.get(key, lambda: cache.fetch(
+        "equilibrium", key, lambda: _solve_equilibrium(case, copy.deepcopy(vp), lam, None),
+        types=(Equilibrium, FailureCase))))
 
 
 def _solve_equilibrium(case: FailureCase, vp: VehicleParams, lam, _guess) -> Equilibrium:
@@ -253,6 +256,7 @@ def minimum_rate_equilibrium(failed, vehicle: VehicleParams | None = None,
             return 1e9
 
     if hi > lo:
+        from scipy.optimize import minimize_scalar
         lam = float(minimize_scalar(f, bounds=(lo, hi), method="bounded",
                                     options={"xatol": 1e-5}).x)
     else:

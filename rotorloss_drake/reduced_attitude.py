@@ -13,7 +13,10 @@ import numpy as np
 from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from . import dynamics
+from . import (
+    drake_compat,  # noqa: F401  (pydrake's template scope without inspect.stack)
+    dynamics,
+)
 from .params import VehicleParams
 
 

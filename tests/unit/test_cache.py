@@ -32,10 +32,10 @@ def cache_dir(tmp_path, monkeypatch):
 
 
 def _forget_in_process():
-    from rotorloss_drake import envelope
+    from rotorloss_drake import envelope, equilibrium
     from rotorloss_drake.control import design
     from rotorloss_drake.planning import planner
-    for c in (design._DESIGNS, planner._STEERS, envelope._LIBRARIES):
+    for c in (design._DESIGNS, planner._STEERS, envelope._LIBRARIES, equilibrium._EQUILIBRIA):
         c.clear()
 
 
@@ -222,6 +222,26 @@ def test_cli_cache_info_and_clear(cache_dir, capsys):
     assert "removed 1 cache entries" in capsys.readouterr().out
     assert main(["cache", "info", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["entries"] == 0
+
+
+def test_an_equilibrium_from_disk_equals_the_one_solved(cache_dir):
+    """The one-rotor minimum-rate equilibrium (a lambda sweep, ~0.7 s) is
+    solved once and written (with the sweep's points), then read in another
+    process's place without a solve: every field equal, complex eigenvalues
+    included."""
+    from rotorloss_drake import equilibrium
+    cache.stats.update(dict.fromkeys(cache.stats, 0))
+    solved = equilibrium.solve_equilibrium([4])
+    n = cache.stats["writes"]  # the minimum-rate point and the sweep's points
+    assert n >= 1 and cache.stats["misses"] == n
+    _forget_in_process()
+    read = equilibrium.solve_equilibrium([4])
+    assert cache.stats["hits"] == 1 and cache.stats["misses"] == n  # one read, no solve
+    assert read.case == solved.case and read.lam == solved.lam
+    assert read.stability == solved.stability and read.residual == solved.residual
+    for f in ("n", "omega_body", "rotor_speeds", "eigenvalues"):
+        np.testing.assert_array_equal(getattr(read, f), getattr(solved, f))
+    assert np.iscomplexobj(read.eigenvalues)
 
 
 def test_a_design_from_disk_equals_the_one_computed(cache_dir):

@@ -15,7 +15,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2] / "rotorloss_drake"
 # prefix of its dotted name (below rotorloss_drake) listed here.
 LAYERS = (
     ("base", ("yamlio", "params", "control.params", "planning.params", "sensors.params",
-              "config", "cache", "failure", "failure_cases", "geometry")),
+              "config", "cache", "failure", "failure_cases", "geometry", "drake_compat")),
     ("physics", ("dynamics", "plant", "equilibrium", "reduced_attitude", "controllability",
                  "openloop")),
     # The vehicle's Meshcat visualiser is a LeafSystem that builders may add.

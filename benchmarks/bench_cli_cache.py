@@ -13,9 +13,11 @@ Per round, in this order:
 Printed: the median wall time of each, the ratios warm / cold,
 warm / no-cache and cold / no-cache, and whether the three runs' JSON
 (less its wall-clock fields) is the same.  Ratios are printed, never
-asserted.  Run (the machine's other load shows in the times: compare the
-ratios of one run):
-    python benchmarks/bench_cli_cache.py [--rounds 1]
+asserted.  With ``--reference DIR`` (a checkout of other code), each round
+runs the reference's three too, right after this checkout's, and the
+ratios this / reference are printed per mode.  Run (the machine's other load
+shows in the times: compare the ratios of one run):
+    python benchmarks/bench_cli_cache.py [--rounds 1] [--reference /tmp/ref]
 """
 
 import argparse
@@ -41,9 +43,11 @@ def _timing_free(d):
     return d
 
 
-def run_once(cache_dir, extra=()):
+def run_once(cache_dir, extra=(), code=None):
     env = dict(os.environ, ROTORLOSS_CACHE_DIR=cache_dir)
     env.pop("ROTORLOSS_NO_CACHE", None)
+    if code is not None:
+        env["PYTHONPATH"] = code
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, "-c", RUN, *ARGV, *extra], env=env,
                        capture_output=True, text=True, check=False)
@@ -56,18 +60,34 @@ def run_once(cache_dir, extra=()):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=1)
+    ap.add_argument("--reference", help="a checkout of other code, run alike in each round")
     a = ap.parse_args()
-    times = {"no-cache": [], "cold": [], "warm": []}
+    here = os.path.abspath(os.path.join(os.path.dirname(__file__), os.pardir))
+    codes = {"this": here}
+    if a.reference:
+        ref = os.path.abspath(a.reference)
+        if not os.path.isdir(os.path.join(ref, "rotorloss_drake")):
+            raise SystemExit(f"--reference {a.reference}: no rotorloss_drake package there")
+        codes["reference"] = ref
+    times = {(c, m): [] for c in codes for m in ("no-cache", "cold", "warm")}
     outcomes = []
     for r in range(a.rounds):
-        with tempfile.TemporaryDirectory(prefix="rotorloss-bench-cache-") as d:
-            for mode, extra in (("no-cache", ["--no-cache"]), ("cold", []), ("warm", [])):
-                wall, out = run_once(d, extra)
-                times[mode].append(wall)
-                outcomes.append(_timing_free(out))
-                print(f"round {r + 1} {mode:8s} {wall:7.2f} s  outcome {out['outcome']}",
-                      flush=True)
-    med = {k: statistics.median(v) for k, v in times.items()}
+        for c, code in codes.items():
+            with tempfile.TemporaryDirectory(prefix="rotorloss-bench-cache-") as d:
+                for mode, extra in (("no-cache", ["--no-cache"]), ("cold", []), ("warm", [])):
+                    wall, out = run_once(d, extra, code)
+                    times[c, mode].append(wall)
+                    if c == "this":
+                        outcomes.append(_timing_free(out))
+                    print(f"round {r + 1} {c:9s} {mode:8s} {wall:7.2f} s  "
+                          f"outcome {out['outcome']}", flush=True)
+    if a.reference:
+        print(f"\nthis checkout / reference ({codes['reference']}), median wall time:")
+        for mode in ("no-cache", "cold", "warm"):
+            m = statistics.median(times["this", mode])
+            f = statistics.median(times["reference", mode])
+            print(f"  {mode:8s} {m:7.2f} s / {f:7.2f} s = {m / f:.2f}")
+    med = {k: statistics.median(times["this", k]) for k in ("no-cache", "cold", "warm")}
     print(f"\n`rotorloss {' '.join(ARGV)}`, {a.rounds} round(s), median wall time:")
     for k in ("no-cache", "cold", "warm"):
         print(f"  {k:8s} {med[k]:7.2f} s")

@@ -20,7 +20,7 @@ from ..planning.movers import (
 )
 from ..planning.planner import plan_case, plan_waits, prune_tree, steer_for
 from .evasion import approach_clearance, evasion_candidates, evasion_target, sector_order
-from .manoeuvres import check_flight
+from .manoeuvres import check_flight, sample_score
 
 # The plan sample nearest the vehicle is searched within this much plan time
 # from the last one [s].
@@ -293,6 +293,17 @@ class Guard:
                                 planner.mover_time_tolerance, planner.check_interval,
                                 hold_after=hold_after, swing=sw)
         return f
+
+    def score_bound(self, preds):
+        """``bound(t, x) -> float``: an upper bound from flight samples on the
+        score that :meth:`check` gives a flight containing them, with the
+        clearance margin as the static need (:func:`manoeuvres.sample_score`)."""
+        planner = self.planner
+
+        def bound(t, x):
+            return sample_score(self.world, preds, t, x, self.radius, planner.mover_margin,
+                                planner.mover_time_tolerance, planner.clearance_margin)
+        return bound
 
     def record(self, t, kind, choice):
         """Note a flown choice in the report."""

@@ -86,15 +86,16 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                              previous_heading=None if fl is None else fl.heading(),
                              release=None if hold else rl))
         return made[-1]
-    def fly_ahead(wp, hold, start, tt, rl=None):
+    def fly_ahead(wp, hold, start, tt, rl=None, stop=None):
         """A new leg and its flight ahead (t, x) over flown_preview_time:
         before the loss without the failure schedule (the vehicle cannot
-        foresee a loss), the same closed loop otherwise."""
+        foresee a loss), the same closed loop otherwise; ``stop``: see
+        ChunkedFlight.preview."""
         real = leg(wp, hold, start, tt, rl=rl)
         probe = real
         if failures and tt < t_fail:
             probe = leg(wp, hold, start, tt, schedule=(), rl=rl)
-        return (real, *probe.preview(tt + planner.flown_preview_time))
+        return (real, *probe.preview(tt + planner.flown_preview_time, stop=stop))
     def hold_probe(start, tt):
         """The hold flying now, for guard.replan's predicted converged hover
         (None: planner.settle_prediction_time off); before the loss a copy
@@ -205,10 +206,12 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             target, mode, t_hold, t_block = xy, "hold", t, t
             if flown_on():
                 cands = guard.candidates(preds, xy, t, delta, room)
-                ch = choose(cands, lambda c, cur=cur, t=t: fly_ahead(c[None, :], True, cur, t),
+                ch = choose(cands, lambda c, stop, cur=cur, t=t:
+                            fly_ahead(c[None, :], True, cur, t, stop=stop),
                             guard.check(preds, hold_after, swing=room is not None),
                             planner.clearance_margin, room=room, limit=planner.flown_candidates,
-                            extra=planner.flown_candidates_blocked)
+                            extra=planner.flown_candidates_blocked,
+                            bound=guard.score_bound(preds))
                 target, fl = cands[ch.index].copy(), ch.leg
                 if np.hypot(*(target - xy)) > 1e-9:
                     guard.evasions += 1
@@ -231,13 +234,14 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             here = fl
             cands = [None] + list(guard.candidates(preds, xy, t, delta, room))
 
-            def fly_c(c, cur=cur, t=t, here=here):
+            def fly_c(c, stop, cur=cur, t=t, here=here):
                 if c is None:
-                    return (here, *here.preview(t + planner.flown_preview_time))
-                return fly_ahead(c[None, :], True, cur, t)
+                    return (here, *here.preview(t + planner.flown_preview_time, stop=stop))
+                return fly_ahead(c[None, :], True, cur, t, stop=stop)
             ch = choose(cands, fly_c, guard.check(preds, hold_after, swing=room is not None),
                         planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
-                        extra=planner.flown_candidates_blocked)
+                        extra=planner.flown_candidates_blocked,
+                        bound=guard.score_bound(preds))
             t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)
             if ch.index > 0:
                 segments.append(("hold (mover)", *fl.trajectory()))
@@ -265,7 +269,10 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             # the way back from an evasion is where the straight model
             # failed, case 1 of the mover study).
             if planner.flown_candidates > 0:
-                new, tt, xx = fly_ahead(back, False, cur, t, rl=rl)
+                # (stopped once it fails: taken only if it passes in full)
+                ub = guard.score_bound(preds)
+                new, tt, xx = fly_ahead(back, False, cur, t, rl=rl,
+                                        stop=lambda t_, x_, ub=ub: ub(t_, x_) < 0)
                 fc = guard.check(preds, hold_after)(tt, xx)
                 if fc.score(planner.clearance_margin) < 0:
                     t_resume = t + planner.mover_time_tolerance

@@ -85,7 +85,8 @@ class Choice:
 
 
 def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: float,
-           room: Optional[float] = None, limit: int = 4, extra: int = 0) -> Optional[Choice]:
+           room: Optional[float] = None, limit: int = 4, extra: int = 0,
+           bound: Optional[Callable] = None) -> Optional[Choice]:
     """The first of ``candidates`` (at most ``limit`` flown) whose flight
     ``fly(candidate) -> (leg, t, x)`` passes ``check(t, x) -> FlownCheck``
     with ``static_need`` [m] - and, with ``room`` [m], has room for the
@@ -94,12 +95,23 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
     ``extra`` > 0, up to that many more candidates are flown, the first that
     passes taken (an emergency: nothing the model ranked first is clear in
     flight); failing that, the one with the best score (``clear`` False).
-    None if there are no candidates."""
+    None if there are no candidates.
+
+    ``bound(t, x) -> float`` (an upper bound on the score from samples,
+    :func:`sample_score`): a candidate's flight stops, ``fly(candidate,
+    stop)``, once it can neither pass nor beat the best score flown so far -
+    the same choice as flying each in full."""
     tried = []
     candidates = list(candidates)
     limit = max(1, int(limit))
+
+    def fly_one(c):
+        if bound is None or not tried:
+            return fly(c) if bound is None else fly(c, None)
+        beat = min(0.0, max(r[0] for r in tried))
+        return fly(c, lambda t, x: bound(t, x) < beat)
     for i, c in enumerate(candidates[:limit]):
-        leg, t, x = fly(c)
+        leg, t, x = fly_one(c)
         fc = check(t, x)
         s = fc.score(static_need)
         if s >= 0 and fc.roomy(room):
@@ -107,7 +119,7 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
         tried.append((s, i, leg, fc))
     if extra > 0 and not any(r[0] >= 0 for r in tried):
         for i, c in enumerate(candidates[limit:limit + int(extra)], start=limit):
-            leg, t, x = fly(c)
+            leg, t, x = fly_one(c)
             fc = check(t, x)
             s = fc.score(static_need)
             tried.append((s, i, leg, fc))
@@ -135,6 +147,20 @@ def transition_candidates(hold_xy, world: World, radius: float, shift: float, n:
     return np.vstack([hold_xy[None, :], pts[order]])
 
 
+def sample_score(world: World, preds, t, x, radius: float, margin: float, tolerance: float,
+                 static_need: float = 0.0) -> float:
+    """An upper bound [m] on :func:`check_flight`'s score (``FlownCheck.score``
+    with ``static_need``) of any flight that contains the samples (t, x): their
+    own least clearance to the field and to ``preds``, without densifying (a
+    densified path, more samples or a hold after only lower it)."""
+    p = np.asarray(x[0:3], float).T
+    c = float(np.min(world.clearance(p, radius))) - static_need
+    if preds:
+        c = min(c, float(np.min(predicted_clearance(preds, t, p[:, 0:2], radius + margin,
+                                                    tolerance))))
+    return c
+
+
 def transition_hold(flight, world: World, preds, config, look: Optional[float] = None):
     """Choose the failure transition's hold point for a ``flight``
     (ChunkedFlight) that has just frozen its set-point: the retreat point
@@ -151,8 +177,15 @@ def transition_hold(flight, world: World, preds, config, look: Optional[float] =
     until = t + (planner.transition_preview_time if look is None else look)
     hp = flight.hold_point()
 
-    def score(xy):
-        tt, xx = flight.preview(until, hold_xy=xy)
+    def score(xy, beat=None):
+        # With ``beat`` [m], the flight stops once its samples come closer than
+        # that (their least clearance bounds the flight's score from above, the
+        # densified path's being no larger): it can no longer win, and its
+        # score, below ``beat``, decides as the whole flight's would.
+        bound = None if beat is None else \
+            (lambda t, x: sample_score(world, preds, t, x, radius, planner.mover_margin,
+                                       planner.mover_time_tolerance) < beat)
+        tt, xx = flight.preview(until, hold_xy=xy, stop=bound)
         fc = check_flight(world, preds or (), tt, xx, radius, planner.mover_margin,
                           planner.mover_time_tolerance, planner.check_interval)
         return min(fc.static_m, fc.moving_m)
@@ -163,7 +196,7 @@ def transition_hold(flight, world: World, preds, config, look: Optional[float] =
     best, best_s, flown = hp, s0, 1
     for c in transition_candidates(hp, world, radius, planner.transition_shift,
                                    planner.transition_candidates)[1:]:
-        s = score(c)
+        s = score(c, beat=best_s)
         flown += 1
         if s > best_s:
             best, best_s = c, s

@@ -135,12 +135,15 @@ class ChunkedFlight:
             self.sim.AdvanceTo(t)
         return self.reason
 
-    def preview(self, until: float, hold_xy=None):
+    def preview(self, until: float, hold_xy=None, stop=None, stop_every: float = 0.25):
         """Fly a copy of this flight (a second Simulator from this one's
         context, this one left as it is) on to ``until`` [s] or ground
         contact, holding at ``hold_xy`` [x, y] [m] from now if given.  The
         copy is the same closed loop from the same full state, so what it
         flies is what this flight will fly (the mission's flown candidates).
+        ``stop(t, x) -> bool``, asked every ``stop_every`` s of flight with
+        the samples recorded since it was last asked: True ends the copy
+        there (a candidate that can no longer win).
         Returns (t (N,), x (17, N)) from now."""
         from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
         from pydrake.systems.framework import EventStatus
@@ -160,7 +163,9 @@ class ChunkedFlight:
         view = FlightView(self.h, ctx)
         period = self.config.simulation.log_period
         ts, xs = [now], [view.x.copy()]
-        stop = ground_contact()
+        ground = ground_contact()
+
+        asked = [0, now + stop_every]  # samples already given to ``stop``; when next asked
 
         # The copy's states are recorded here every log_period.
         def monitor(_):
@@ -168,8 +173,12 @@ class ChunkedFlight:
             if tc >= ts[-1] + period - 1e-9:
                 ts.append(tc)
                 xs.append(view.x.copy())
-            if stop(view) is not None:
+            if ground(view) is not None:
                 return EventStatus.ReachedTermination(self.h.plant, "ground contact")
+            if stop is not None and tc >= asked[1] - 1e-9:
+                i, asked[0], asked[1] = asked[0], len(ts), tc + stop_every
+                if stop(np.array(ts[i:]), np.column_stack(xs[i:])):
+                    return EventStatus.ReachedTermination(self.h.plant, "stopped")
             return EventStatus.DidNothing()
         sim.set_monitor(monitor)
         sim.Initialize()

@@ -102,6 +102,50 @@ def test_choose_order():
     assert (ch.index, ch.flown) == (0, 1)  # the first was clear: no extra flight
 
 
+def test_a_bounded_choose_stops_hopeless_flights_and_chooses_as_in_full():
+    """choose(..., bound=sample_score): a candidate's flight stops once its
+    samples show it can neither pass nor beat the best score flown so far.
+    Over 200 seeded random sets of straight flights past a pillar and a
+    mover, the choice (index, clear, score, number flown) is the one flown
+    in full, with fewer samples flown."""
+    from rotorloss_drake.mission.manoeuvres import sample_score
+    world = _world(pillars=((5.0, 5.0, 0.5),))
+    pred = Prediction(index=0, t=0.0, p=np.array([3.0, 6.5]), v=np.array([0.3, 0.0]),
+                      radius=0.4, horizon=10.0)
+    r, margin, tol, need = 0.25, 0.3, 0.5, 0.05
+    t = np.linspace(0.0, 3.0, 301)
+    rng = np.random.default_rng(2026122401)
+
+    def check(tt, xx):
+        return check_flight(world, [pred], tt, xx, r, margin, tol, 0.05)
+
+    def bound(tt, xx):
+        return sample_score(world, [pred], tt, xx, r, margin, tol, need)
+    flown = {True: 0, False: 0}
+    stopped = 0
+    for _ in range(200):
+        cands = [(rng.uniform(3.0, 7.0, 2), rng.uniform(-1.0, 1.0, 2)) for _ in range(5)]
+
+        def fly(c, stop=None, _b=None):
+            p0, v = c
+            x = np.zeros((17, len(t)))
+            x[0:2] = p0[:, None] + v[:, None] * t[None, :]
+            x[2] = 3.0
+            n = len(t)
+            for k in range(25, len(t), 25):  # asked every 25 samples, as preview asks
+                if stop is not None and stop(t[k - 25:k], x[:, k - 25:k]):
+                    n = k
+                    break
+            flown[_b] += n
+            return c, t[:n], x[:, :n]
+        full = choose(cands, lambda c: fly(c, None, False), check, need)
+        cut = choose(cands, lambda c, stop: fly(c, stop, True), check, need, bound=bound)
+        assert (cut.index, cut.clear, cut.flown) == (full.index, full.clear, full.flown)
+        assert cut.check.score(need) == full.check.score(need)
+        stopped += flown[True] < flown[False]
+    assert flown[True] < flown[False] and stopped > 0
+
+
 def test_transition_candidates_leave_out_points_inside_the_field():
     world = _world(pillars=((3.0, 2.0, 0.5),))
     c = transition_candidates([2.2, 2.0], world, 0.25, 0.6, 16)
@@ -130,6 +174,41 @@ def test_transition_hold_keeps_at_least_the_retreat_points_clearance():
     assert rec["flown"] >= 2
     if rec["to"] != rec["from"]:
         assert not np.allclose(fl.hold_point(), kept)
+
+
+def test_the_transition_search_stops_losers_early_and_chooses_as_the_full_search():
+    """The transition's candidates after the first stop flying once their
+    samples come closer than the best score so far: the same record (the
+    chosen point, its score, the number flown) as flying each one in full,
+    with fewer simulated seconds."""
+    import rotorloss_drake.mission.manoeuvres as man
+    config = Config()
+    world = _world(pillars=((1.2, 2.0, 0.4),))  # the retreat's swing comes within 0.3 m
+    runs = {}
+    for bounded in (True, False):
+        fl = ChunkedFlight(config, world, (), _hover(config, (2.0, 2.0)), [[4.0, 4.0]], 0.1,
+                           failures=[RotorFailure([4], time=0.3)], hold_on_failure=True,
+                           stop_at_goal=False)
+        fl.advance_to(0.3 + config.controller.detection_delay + 0.01)
+        flown = []
+        preview = fl.preview
+
+        def spy(until, hold_xy=None, stop=None, preview=preview, bounded=bounded, flown=flown,
+                **kw):
+            t, x = preview(until, hold_xy=hold_xy, stop=stop if bounded else None, **kw)
+            flown.append(t[-1] - t[0])
+            return t, x
+        fl.preview = spy
+        rec = man.transition_hold(fl, world, (), config, look=2.0)
+        runs[bounded] = (rec, flown, fl.hold_point().copy())
+        fl.close()
+    (rec_b, flown_b, hp_b), (rec_f, flown_f, hp_f) = runs[True], runs[False]
+    assert rec_f is not None and rec_f["flown"] >= 3  # the search ran
+    assert rec_b == rec_f
+    np.testing.assert_array_equal(hp_b, hp_f)
+    assert len(flown_b) == len(flown_f)
+    assert sum(flown_b) < sum(flown_f) - 0.5  # some losers stopped early
+    assert min(flown_b) < 1.0 <= min(flown_f)
 
 
 @pytest.mark.slow

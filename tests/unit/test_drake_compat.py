@@ -25,8 +25,9 @@ def test_the_module_is_found_from_the_same_frame():
 
 
 def test_our_template_systems_keep_their_scalar_conversion():
-    from rotorloss_drake.plant import RotorLossQuadrotor_
     from pydrake.autodiffutils import AutoDiffXd
+
+    from rotorloss_drake.plant import RotorLossQuadrotor_
     plant = RotorLossQuadrotor_[float]()
     assert type(plant.ToAutoDiffXd()) is RotorLossQuadrotor_[AutoDiffXd]
     scope = RotorLossQuadrotor_[float].ToScalarType._scope

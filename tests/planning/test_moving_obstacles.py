@@ -1067,3 +1067,21 @@ def test_the_session_21_blocks_in_the_planning_docs_are_the_data():
                          ("static_s15", "static_s19", "static_s19_b"))
     _assert_lines_in(static, section)
     assert "after **7 / 1 / 0**" in static[0]
+
+
+def test_the_session_22_blocks_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 22": planner.settle_prediction_time on the
+    mover study's 200 ids and the fresh-seed study's 49
+    (studies/mover_study.py --compare)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 22: replans from the predicted converged hover")
+    movers = lever_lines([studies / "moving_s22_settle_a", studies / "moving_s22_settle_b"],
+                         studies, ("moving_s20_all_a", "moving_s20_all_b"))
+    _assert_lines_in(movers, section)
+    fresh = lever_lines(studies / "moving_fresh_s22_settle", studies,
+                        ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"))
+    _assert_lines_in(fresh, section)
+    assert "before 40 / 0 / 9, after **45 / 2 / 2**" in fresh[0]

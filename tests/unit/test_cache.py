@@ -181,33 +181,45 @@ def test_a_value_that_cannot_be_stored_is_refused_at_the_write():
         cache._encode(_Leaf(np.zeros(1), 0.0), {}, {})
 
 
-def _writer(d, rounds):
+def _writer(d, go, stop):
     os.environ[cache.ENV_DIR] = d
-    for _ in range(rounds):
+    go.wait(60)
+    for _ in range(100000):  # until the reader has seen enough (or 60 s)
         v = cache.fetch("race", "k", _sample, types=(_Leaf, _Node))
         _same(v, _sample())
         cache._write(cache.entry_path("race", "k"), cache.key_text("race", "k"), "race",
                      _sample(), {"_Leaf": _Leaf, "_Node": _Node})
+        if stop.is_set():
+            return
 
 
 def test_concurrent_writers_leave_whole_entries(cache_dir):
     """Campaign workers (spawned processes) writing one entry at once: every
-    read, in them and here, is a whole entry."""
+    read, in them and here, is a whole entry.  The writers start together and
+    write until this reader has read the entry 30 times while they write (no
+    timing assumption: on a loaded machine they write for longer)."""
+    import time
     ctx = multiprocessing.get_context("spawn")
-    procs = [ctx.Process(target=_writer, args=(str(cache_dir), 40)) for _ in range(3)]
+    go, stop = ctx.Event(), ctx.Event()
+    procs = [ctx.Process(target=_writer, args=(str(cache_dir), go, stop)) for _ in range(3)]
     for p in procs:
         p.start()
     rejected = cache.stats["rejected"]
     seen = 0
-    while any(p.is_alive() for p in procs):
-        if cache.entry_path("race", "k").exists():
-            _same(cache.fetch("race", "k", lambda: pytest.fail("recomputed"),
-                              types=(_Leaf, _Node)), _sample())
-            seen += 1
+    go.set()
+    deadline = time.monotonic() + 60.0
+    try:
+        while seen < 30 and time.monotonic() < deadline and any(p.is_alive() for p in procs):
+            if cache.entry_path("race", "k").exists():
+                _same(cache.fetch("race", "k", lambda: pytest.fail("recomputed"),
+                                  types=(_Leaf, _Node)), _sample())
+                seen += 1
+    finally:
+        stop.set()
     for p in procs:
         p.join(60)
         assert p.exitcode == 0
-    assert seen > 0 and cache.stats["rejected"] == rejected
+    assert seen == 30 and cache.stats["rejected"] == rejected
     assert [f.name for f in (cache_dir / f"v{cache.FORMAT}" / "race").iterdir()] == \
         [cache.entry_path("race", "k").name]  # no temporary file left
 

@@ -122,13 +122,14 @@ def union_lines(studies="docs/studies"):
     ]
 
 
-def lever_lines(lever_dir, studies="docs/studies", base=AFTER):
+def lever_lines(lever_dir, studies="docs/studies", base=AFTER, only=None):
     """A lever's rows (one results directory, or several of one spec
     joined) against the same ids in ``base`` (results directories under
-    ``studies``; default: the 200 ids at the default code)."""
+    ``studies``; default: the 200 ids at the default code); ``only``: of
+    these ids only (a sample as it stood when a section was written)."""
     base = rows_of(studies, base)
     lever = rows_in(lever_dir)
-    ids = sorted(set(lever) & set(base))
+    ids = sorted(set(lever) & set(base) & (set(base) if only is None else set(only)))
     a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
     return [
         f"**{len(ids)} ids ({', '.join(map(str, ids))}):** before {a[0]} / {a[1]} / {a[2]}, "

@@ -1062,7 +1062,11 @@ def test_the_session_21_blocks_in_the_planning_docs_are_the_data():
     lines = capped_lines([studies / "moving_s21_uncounted"], studies=studies, base=base)
     _assert_lines_in(lines, section)
     assert "151 reached the goal (75.5 %), 20 struck (10.0 %), 29 `no_path`" in lines[-4]
-    _assert_lines_in(lever_lines(studies / "moving_s21_residual_a", studies, base), section)
+    # The residual sample as session 21 left it (session 22 flew more ids into it).
+    first = (0, 1, 6, 7, 10, 17, 19, 23, 29, 31, 37, 43, 48, 57, 61, 67, 68, 70, 92, 99, 105,
+             106, 109, 123, 128, 129, 133, 138, 145, 152, 156, 166, 173, 175, 181, 182, 190, 194)
+    _assert_lines_in(lever_lines(studies / "moving_s21_residual_a", studies, base, only=first),
+                     section)
     static = lever_lines(studies / "static_s21_residual", studies,
                          ("static_s15", "static_s19", "static_s19_b"))
     _assert_lines_in(static, section)

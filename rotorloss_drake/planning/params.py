@@ -207,12 +207,14 @@ class PlannerParams:
     count_unsettled_failures: bool = True
     # Such a replan (the held vehicle not yet the converged hover) from the
     # converged hover its hold is predicted to reach: the hold flown ahead
-    # by the same closed loop for up to this long [s], the plan starting at
-    # the first sense time where the flown state matches the converged
-    # hover (match_*) and that hold keeps clear of the field and the
-    # predictions; the vehicle holds until then, and library flights apply
-    # from the root.  None found: the replan starts where the vehicle is,
-    # as with 0 (off, as before; docs/planning.md, "Session 22").
+    # by the same closed loop for up to this long [s] (before the loss, a new
+    # hold leg without the failure schedule, as the flown candidates), the
+    # plan starting at the first sense time where the flown state matches
+    # the converged hover (match_*) and that hold keeps clear of the field
+    # and the predictions; the vehicle holds until then, and library flights
+    # apply from the root.  None found: the replan starts where the vehicle
+    # is, as with 0 (off, as before).  On the mover study 141/16/43 became
+    # 143/22/35 (goal/struck/no_path): off (docs/planning.md, "Session 22").
     settle_prediction_time: float = 0.0
     # Evasion: when a predicted mover threatens the hold point (or the
     # vehicle on a blocked route), the vehicle moves to the nearest point,

@@ -1089,3 +1089,19 @@ def test_the_session_22_blocks_in_the_planning_docs_are_the_data():
                         ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"))
     _assert_lines_in(fresh, section)
     assert "before 40 / 0 / 9, after **45 / 2 / 2**" in fresh[0]
+
+
+def test_the_readme_quotes_the_session_22_lever_as_the_data():
+    """README.md's mover-study line: session 22's predicted-hover lever on the
+    200 ids and the fresh-seed ids (studies/mover_study.py counts)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, rows_in
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    movers = rows_in([studies / "moving_s22_settle_a", studies / "moving_s22_settle_b"])
+    fresh = rows_in(studies / "moving_fresh_s22_settle")
+    a, b = counts(movers.values()), counts(fresh.values())
+    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
+    assert len(movers) == 200 and len(fresh) == 49
+    assert (f"on all 200 ids {a[0]} reach the goal, {a[1]} strike, {a[2]} end held, on the "
+            f"fresh-seed ids {b[0]}, {b[1]}, {b[2]}") in readme

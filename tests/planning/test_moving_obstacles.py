@@ -1105,3 +1105,20 @@ def test_the_readme_quotes_the_session_22_lever_as_the_data():
     assert len(movers) == 200 and len(fresh) == 49
     assert (f"on all 200 ids {a[0]} reach the goal, {a[1]} strike, {a[2]} end held, on the "
             f"fresh-seed ids {b[0]}, {b[1]}, {b[2]}") in readme
+
+
+def test_the_session_22_residual_block_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 22": the residual detector's mover sample
+    as it stood (the ids of its bold line; the directories may grow)."""
+    import pathlib
+    import re
+
+    from rotorloss_drake.studies.mover_study import lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 22: replans from the predicted converged hover")
+    part = section.split("**The residual detector on noisy sensors, continued.**")[1]
+    ids = [int(i) for i in re.search(r"\*\*\d+ ids \(([0-9, ]+)\):\*\*", part).group(1).split(",")]
+    lines = lever_lines([studies / "moving_s21_residual_a", studies / "moving_s21_residual_b"],
+                        studies, ("moving_s20_all_a", "moving_s20_all_b"), only=ids)
+    _assert_lines_in(lines, part)
+    assert len(ids) > 38

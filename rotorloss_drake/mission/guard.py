@@ -237,7 +237,7 @@ class Guard:
         return self.route_blocked(preds, plan, k, t + back / planner.evade_speed, delta,
                                   strict=True)
 
-    def candidates(self, preds, xy, t, delta, room=None):
+    def candidates(self, preds, xy, t, delta, room=None, speed=None):
         """Hold and evasion points for a vehicle at ``xy``, best first by the
         straight-move model (:func:`.evasion.evasion_candidates`); the flown
         check decides among the first ``planner.flown_candidates``.  With
@@ -249,9 +249,11 @@ class Guard:
         With ``planner.hold_out_of_lanes``, the points that the model finds
         clear and that keep clear of every mover's lane
         (:func:`.movers.lane_clearance`) are then moved to the front, in
-        that order."""
+        that order.  ``speed`` [m/s]: the model's approach speed (None:
+        ``planner.evade_speed``)."""
         planner = self.planner
-        cand, score = evasion_candidates(preds, xy, t, planner.evade_speed, self._look(),
+        speed = planner.evade_speed if speed is None else float(speed)
+        cand, score = evasion_candidates(preds, xy, t, speed, self._look(),
                                          self.radius + delta + planner.mover_margin,
                                          planner.mover_time_tolerance, planner.evade_distance,
                                          self.static_free(delta + planner.clearance_margin,
@@ -294,6 +296,17 @@ class Guard:
                                 hold_after=hold_after, swing=sw)
         return f
 
+    def emergency_config(self):
+        """The configuration of a four-rotor emergency leg: the cruise limit
+        raised to ``planner.emergency_cruise_speed`` (made once)."""
+        if getattr(self, "_emergency_config", None) is None:
+            c = self.config
+            pos = dc.replace(c.controller.position,
+                             cruise_speed=float(self.planner.emergency_cruise_speed))
+            self._emergency_config = dc.replace(
+                c, controller=dc.replace(c.controller, position=pos))
+        return self._emergency_config
+
     def score_bound(self, preds):
         """``bound(t, x) -> float``: an upper bound from flight samples on the
         score that :meth:`check` gives a flight containing them, with the
@@ -308,12 +321,15 @@ class Guard:
     def record(self, t, kind, choice):
         """Note a flown choice in the report."""
         c = choice.check
-        self.info["flown_choices"].append({
+        rec = {
             "time": round(float(t), 3), "kind": kind, "index": int(choice.index),
             "flown": int(choice.flown), "clear": bool(choice.clear),
             "static_m": round(float(c.static_m), 4),
             "moving_m": None if not np.isfinite(c.moving_m) else round(float(c.moving_m), 4),
-            "to": [round(float(v), 3) for v in c.end_xy]})
+            "to": [round(float(v), 3) for v in c.end_xy]}
+        if choice.emergency:  # (only then: the reports of the lever off are unchanged)
+            rec["emergency"] = True
+        self.info["flown_choices"].append(rec)
 
     def replan(self, failed, node, hold_xy, t, preds, progress=None, hold_flight=None):
         """RRT_FLY (time-aware) from the full state ``node`` at time ``t``,

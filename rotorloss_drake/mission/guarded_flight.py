@@ -76,26 +76,41 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
 
     fl = None
 
-    def leg(wp, hold, start, tt, schedule=failures, rl=None):
+    def leg(wp, hold, start, tt, schedule=failures, rl=None, fast=False):
         # Each new flight goes on from the last one's heading: a hold
-        # keeps the track's heading (the transition swing's axis).
-        made.append(ChunkedFlight(guard.config, guard.world, failed, start, wp, delta,
+        # keeps the track's heading (the transition swing's axis).  ``fast``:
+        # a four-rotor emergency leg (planner.emergency_cruise_speed).
+        made.append(ChunkedFlight(guard.emergency_config() if fast else guard.config,
+                                  guard.world, failed, start, wp, delta,
                              failures=schedule, t0=tt, hold_on_failure=bool(schedule),
                              stop_at_goal=stop_at_goal and not hold,
                              track_yaw_offset=yaw,
                              previous_heading=None if fl is None else fl.heading(),
                              release=None if hold else rl))
         return made[-1]
-    def fly_ahead(wp, hold, start, tt, rl=None, stop=None):
+    def fly_ahead(wp, hold, start, tt, rl=None, stop=None, fast=False):
         """A new leg and its flight ahead (t, x) over flown_preview_time:
         before the loss without the failure schedule (the vehicle cannot
         foresee a loss), the same closed loop otherwise; ``stop``: see
         ChunkedFlight.preview."""
-        real = leg(wp, hold, start, tt, rl=rl)
+        real = leg(wp, hold, start, tt, rl=rl, fast=fast)
         probe = real
         if failures and tt < t_fail:
-            probe = leg(wp, hold, start, tt, schedule=(), rl=rl)
+            probe = leg(wp, hold, start, tt, schedule=(), rl=rl, fast=fast)
         return (real, *probe.preview(tt + planner.flown_preview_time, stop=stop))
+    def emergency(preds, xy, cur, t):
+        """choose's emergency (nothing flown is clear): a four-rotor vehicle
+        with planner.emergency_cruise_speed flies candidates ranked at that
+        speed, with its cruise limit raised to it (None: the next candidates
+        at the cruise limit)."""
+        if failed or planner.emergency_cruise_speed <= 0:
+            return None
+        def more():
+            cands = guard.candidates(preds, xy, t, delta, room,
+                                     speed=planner.emergency_cruise_speed)
+            return cands, lambda c, stop: fly_ahead(c[None, :], True, cur, t, stop=stop,
+                                                    fast=True)
+        return more
     def hold_probe(start, tt):
         """The hold flying now, for guard.replan's predicted converged hover
         (None: planner.settle_prediction_time off); before the loss a copy
@@ -211,8 +226,9 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                             guard.check(preds, hold_after, swing=room is not None),
                             planner.clearance_margin, room=room, limit=planner.flown_candidates,
                             extra=planner.flown_candidates_blocked,
-                            bound=guard.score_bound(preds))
-                target, fl = cands[ch.index].copy(), ch.leg
+                            bound=guard.score_bound(preds),
+                            emergency=emergency(preds, xy, cur, t))
+                target, fl = np.asarray(ch.candidate, float).copy(), ch.leg
                 if np.hypot(*(target - xy)) > 1e-9:
                     guard.evasions += 1
                 guard.record(t, "hold", ch)
@@ -241,11 +257,12 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             ch = choose(cands, fly_c, guard.check(preds, hold_after, swing=room is not None),
                         planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
                         extra=planner.flown_candidates_blocked,
-                        bound=guard.score_bound(preds))
+                        bound=guard.score_bound(preds),
+                        emergency=emergency(preds, xy, cur, t))
             t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)
-            if ch.index > 0:
+            if ch.candidate is not None:
                 segments.append(("hold (mover)", *fl.trajectory()))
-                target, t_hold, fl = cands[ch.index].copy(), t, ch.leg
+                target, t_hold, fl = np.asarray(ch.candidate, float).copy(), t, ch.leg
                 guard.evasions += 1
                 guard.record(t, "evade", ch)
             continue

@@ -82,11 +82,14 @@ class Choice:
     check: FlownCheck
     flown: int
     clear: bool  # did it pass (score >= 0)?
+    candidate: object = None  # the candidate taken
+    emergency: bool = False  # one of the emergency candidates (``extra_candidates``)?
 
 
 def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: float,
            room: Optional[float] = None, limit: int = 4, extra: int = 0,
-           bound: Optional[Callable] = None) -> Optional[Choice]:
+           bound: Optional[Callable] = None,
+           emergency: Optional[Callable] = None) -> Optional[Choice]:
     """The first of ``candidates`` (at most ``limit`` flown) whose flight
     ``fly(candidate) -> (leg, t, x)`` passes ``check(t, x) -> FlownCheck``
     with ``static_need`` [m] - and, with ``room`` [m], has room for the
@@ -97,15 +100,20 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
     flight); failing that, the one with the best score (``clear`` False).
     None if there are no candidates.
 
+    ``emergency() -> (candidates, fly)``: the emergency's candidates and
+    how they are flown (None: the next of ``candidates``, flown by ``fly``;
+    a four-rotor vehicle may fly them faster, ``planner.emergency_cruise_speed``).
+    Their :attr:`Choice.index` counts on from ``limit``.
+
     ``bound(t, x) -> float`` (an upper bound on the score from samples,
     :func:`sample_score`): a candidate's flight stops, ``fly(candidate,
     stop)``, once it can neither pass nor beat the best score flown so far -
     the same choice as flying each in full."""
-    tried = []
+    tried = []  # (score, index, leg, check, candidate, emergency)
     candidates = list(candidates)
     limit = max(1, int(limit))
 
-    def fly_one(c):
+    def fly_one(c, fly=fly):
         if bound is None or not tried:
             return fly(c) if bound is None else fly(c, None)
         beat = min(0.0, max(r[0] for r in tried))
@@ -115,21 +123,25 @@ def choose(candidates: Sequence, fly: Callable, check: Callable, static_need: fl
         fc = check(t, x)
         s = fc.score(static_need)
         if s >= 0 and fc.roomy(room):
-            return Choice(i, leg, fc, len(tried) + 1, True)
-        tried.append((s, i, leg, fc))
+            return Choice(i, leg, fc, len(tried) + 1, True, c)
+        tried.append((s, i, leg, fc, c, False))
     if extra > 0 and not any(r[0] >= 0 for r in tried):
-        for i, c in enumerate(candidates[limit:limit + int(extra)], start=limit):
-            leg, t, x = fly_one(c)
+        more, fly_more, urgent = candidates[limit:], fly, False
+        if emergency is not None:
+            more, fly_more = emergency()
+            more, urgent = list(more), True
+        for i, c in enumerate(more[:int(extra)], start=limit):
+            leg, t, x = fly_one(c, fly_more)
             fc = check(t, x)
             s = fc.score(static_need)
-            tried.append((s, i, leg, fc))
+            tried.append((s, i, leg, fc, c, urgent))
             if s >= 0:
-                return Choice(i, leg, fc, len(tried), True)
+                return Choice(i, leg, fc, len(tried), True, c, urgent)
     if not tried:
         return None
     ok = [r for r in tried if r[0] >= 0]
-    s, i, leg, fc = ok[0] if ok else max(tried, key=lambda r: r[0])
-    return Choice(i, leg, fc, len(tried), s >= 0)
+    s, i, leg, fc, c, urgent = ok[0] if ok else max(tried, key=lambda r: r[0])
+    return Choice(i, leg, fc, len(tried), s >= 0, c, urgent)
 
 
 def transition_candidates(hold_xy, world: World, radius: float, shift: float, n: int):

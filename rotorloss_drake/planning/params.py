@@ -258,6 +258,13 @@ class PlannerParams:
     # are flown before the best of them is taken (0: none, as before;
     # docs/planning.md, "Session 13") [-].
     flown_candidates_blocked: int = 0
+    # In that emergency a four-rotor vehicle ranks its extra candidates by
+    # the straight-move model at this speed [m/s] and flies them with its
+    # cruise limit (controller.position.cruise_speed) raised to it, so that
+    # it can outrun a shuttle faster than its cruise; the leg taken flies at
+    # that limit to its hold point.  0: the extra candidates at the cruise
+    # limit, as before (off; docs/planning.md, "Session 23").
+    emergency_cruise_speed: float = 0.0
     # The candidates flown first come from this many heading sectors around
     # the vehicle in turn (the model's best of each sector, then its second,
     # ...), so that a straight-move model wrong in one direction (a race
@@ -398,6 +405,8 @@ class PlannerParams:
         check_number("planner.flown_candidates", self.flown_candidates, 0, 64, integer=True)
         check_number("planner.flown_candidates_blocked", self.flown_candidates_blocked, 0, 256,
                      integer=True)
+        check_number("planner.emergency_cruise_speed", self.emergency_cruise_speed, 0.0, 10.0,
+                     unit="m/s")
         check_number("planner.flown_budget", self.flown_budget, 0, 100000, integer=True)
         check_number("planner.flown_candidate_sectors", self.flown_candidate_sectors, 0, 64,
                      integer=True)

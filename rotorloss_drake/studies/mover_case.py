@@ -67,7 +67,8 @@ def report_lines(row, info, after=0.0):
         if c["time"] >= after:
             out.append(f"  {c['time']:8.2f} {c['kind']:5s} {c['index']:2d} {c['flown']:2d} "
                        f"{str(c['clear']):5s} {c['moving_m'] if c['moving_m'] is not None else '-'}"
-                       f" / {c['static_m']} {c['to']}")
+                       f" / {c['static_m']} {c['to']}"
+                       + (" (emergency)" if c.get("emergency") else ""))
     return out
 
 

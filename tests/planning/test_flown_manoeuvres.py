@@ -102,6 +102,42 @@ def test_choose_order():
     assert (ch.index, ch.flown) == (0, 1)  # the first was clear: no extra flight
 
 
+def test_choose_emergency_flies_its_own_candidates_its_own_way():
+    """choose(..., emergency=): nothing clear within the limit, the extra
+    candidates are the emergency's, flown by its own function; the choice
+    names the candidate, counts its index on from the limit and says it was
+    an emergency.  Without extra, or with a clear first choice, it is not
+    asked for."""
+    checks = {"a": FlownCheck(0.2, -0.1, np.zeros(2)),
+              "b": FlownCheck(0.3, 0.5, np.zeros(2)),
+              "d": FlownCheck(0.01, 0.0, np.zeros(2)),
+              "fast-b": FlownCheck(0.4, 0.2, np.ones(2)),
+              "fast-a": FlownCheck(0.2, -0.05, np.ones(2))}
+    asked = []
+
+    def fly(c):
+        return c, c, None
+
+    def check(t, x):
+        return checks[t]
+
+    def emergency():
+        asked.append(1)
+        return ["a", "b"], lambda c: ("fast-" + c, "fast-" + c, None)
+
+    ch = choose(["a", "d", "b"], fly, check, 0.05, limit=2, extra=2, emergency=emergency)
+    assert (ch.index, ch.candidate, ch.leg, ch.clear, ch.emergency, ch.flown) == \
+        (3, "b", "fast-b", True, True, 4)
+    assert len(asked) == 1
+    # Nothing clear among the emergency's either: the best of all.
+    ch = choose(["a", "d"], fly, check, 0.05, limit=2, extra=1, emergency=emergency)
+    assert (ch.index, ch.candidate, ch.leg, ch.clear, ch.emergency) == \
+        (1, "d", "d", False, False)  # d: -0.04 > fast-a: -0.05
+    ch = choose(["a", "d"], fly, check, 0.05, limit=2, extra=0, emergency=emergency)
+    ch2 = choose(["b", "a"], fly, check, 0.05, limit=2, extra=3, emergency=emergency)
+    assert len(asked) == 2 and (ch.candidate, ch2.candidate, ch2.emergency) == ("d", "b", False)
+
+
 def test_a_bounded_choose_stops_hopeless_flights_and_chooses_as_in_full():
     """choose(..., bound=sample_score): a candidate's flight stops once its
     samples show it can neither pass nor beat the best score flown so far.

@@ -80,7 +80,9 @@ class RotorGeometry:
     def __init__(self, vp: VehicleParams):
         self.xy = vp.rotor_positions()
         self.spin = [float(s) for s in vp.rotor_spin]
-        k, d = float(vp.k_thrust), float(vp.d_drag)
+        # (A batch of vehicles may carry k as an (N,) array: batch/plant.py.)
+        k = vp.k_thrust if isinstance(vp.k_thrust, np.ndarray) else float(vp.k_thrust)
+        d = float(vp.d_drag)
         # Per rotor, per unit h O^2: thrust k, roll moment y k, pitch moment
         # -x k, yaw moment -s d; and the spin sign s of the net rotor speed.
         self.coef = [(k, y * k, -x * k, -s * d, s) for (x, y), s in zip(self.xy, self.spin)]

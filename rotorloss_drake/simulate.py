@@ -150,6 +150,15 @@ def detection_metrics(config: Config, handles, context, failures, initial_failed
     est = det.GetOutputPort("estimated_health").Eval(dctx)
     decided = det.GetOutputPort("detected_health").Eval(dctx).tolist()
     sw = float(det.GetOutputPort("switch_time").Eval(dctx)[0])
+    return decision_metrics(config, rec, est, decided, sw, failures, initial_failed)
+
+
+def decision_metrics(config: Config, rec, est, decided, sw: float, failures,
+                     initial_failed=()) -> dict:
+    """:func:`detection_metrics` from what a detector holds at the end: its
+    ``decision_record`` (6), ``estimated_health`` (4), ``detected_health``
+    (4) and ``switch_time`` [s] (a batched flight's vehicle gives them too)."""
+    decided = [float(v) for v in decided]
     hstar = h_star(config.vehicle, config.controller.fdi.effectiveness_margin)
     faulty, lost = set(initial_failed), set(initial_failed)
     for f in failures:

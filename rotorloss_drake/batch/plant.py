@@ -1,5 +1,8 @@
 """N rotor-loss quadrotor plants in one Drake system (same dynamics source)."""
 
+import copy
+import dataclasses as dc
+
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -27,14 +30,18 @@ class BatchedQuadrotor(LeafSystem):
       component-major.
     """
 
-    def __init__(self, vehicle: VehicleParams, n: int):
+    def __init__(self, vehicle: VehicleParams, n: int, vehicles=None):
+        """``vehicles``: N VehicleParams, one per vehicle, differing from
+        ``vehicle`` only in the fields of :data:`PER_VEHICLE` (the campaign's
+        mass, inertia and thrust-coefficient scales); None: all ``vehicle``."""
         super().__init__()
         if int(n) < 1:
             raise ValueError(f"batch size {n!r}: must be >= 1")
         self.vehicle = vehicle
         self.vehicle.validate()
         self.n = int(n)
-        self._geo = dynamics.RotorGeometry(vehicle)
+        self._vp = vehicle if vehicles is None else stacked_vehicle(vehicle, vehicles, self.n)
+        self._geo = dynamics.RotorGeometry(self._vp)
         self._cmd = self.DeclareVectorInputPort("rotor_speed_command", 4 * self.n)
         self._health = self.DeclareVectorInputPort("rotor_health", 4 * self.n)
         x0 = np.repeat(np.array(dynamics.hover_state(vehicle))[:, None], self.n, axis=1)
@@ -47,5 +54,29 @@ class BatchedQuadrotor(LeafSystem):
         x = context.get_continuous_state_vector().get_value().reshape(dynamics.STATE_SIZE, n)
         cmd = self._cmd.Eval(context).reshape(4, n)
         h = self._health.Eval(context).reshape(4, n)
-        xd = dynamics.plant_derivatives(list(x), list(cmd), list(h), self.vehicle, self._geo)
+        xd = dynamics.plant_derivatives(list(x), list(cmd), list(h), self._vp, self._geo)
         derivatives.SetFromVector(np.concatenate(xd))
+
+
+# The vehicle fields that may differ between the vehicles of one batch.
+PER_VEHICLE = ("mass", "Jxx", "Jyy", "Jzz", "k_thrust")
+
+
+def stacked_vehicle(vehicle: VehicleParams, vehicles, n: int) -> VehicleParams:
+    """A copy of ``vehicle`` whose :data:`PER_VEHICLE` fields are (n,) arrays
+    of those of ``vehicles`` (the dynamics are written on columns, so they
+    read an array where they read a float).  Raises ValueError if a vehicle
+    differs from ``vehicle`` in another field."""
+    vehicles = list(vehicles)
+    if len(vehicles) != n:
+        raise ValueError(f"{len(vehicles)} vehicles for a batch of {n}")
+    other = [f.name for f in dc.fields(VehicleParams) if f.name not in PER_VEHICLE]
+    for j, v in enumerate(vehicles):
+        bad = [k for k in other if getattr(v, k) != getattr(vehicle, k)]
+        if bad:
+            raise ValueError(f"vehicle {j} of the batch differs in {', '.join(bad)}: only "
+                             f"{', '.join(PER_VEHICLE)} may differ between batched vehicles")
+    out = copy.copy(vehicle)
+    for k in PER_VEHICLE:
+        setattr(out, k, np.array([float(getattr(v, k)) for v in vehicles]))
+    return out

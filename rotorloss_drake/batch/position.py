@@ -30,7 +30,10 @@ class BatchedPositionController(LeafSystem):
     """
 
     def __init__(self, vehicle: VehicleParams, gains: PositionGains, n: int, failed,
-                 feasible: bool, period: float):
+                 feasible: bool, period: float, switched: bool = False):
+        """``switched``: each vehicle flies four rotors until the
+        ``detected_health`` input (4 N) says its rotors ``failed`` are lost
+        (the single controller's detected case, per vehicle; :mod:`.flights`)."""
         super().__init__()
         if not period > 0:
             raise ValueError(f"controller period {period!r} s: a batch flies the sampled-data "
@@ -43,7 +46,9 @@ class BatchedPositionController(LeafSystem):
         n = self.n
         self._state = self.DeclareVectorInputPort("position_velocity", 6 * n)
         self._goal = self.DeclareVectorInputPort("position_desired", 3 * n)
-        self._sat = self._int = self._goal_state = self._jerk = None
+        self._sat = self._int = self._goal_state = self._jerk = self._health = None
+        if switched and self._failed:
+            self._health = self.DeclareVectorInputPort("detected_health", 4 * n)
         prereq = {self.all_sources_ticket()}
         if gains.has_integral:
             self._sat = self.DeclareVectorInputPort("saturation", 4 * n)
@@ -52,7 +57,9 @@ class BatchedPositionController(LeafSystem):
             prereq = {self.all_sources_except_input_ports_ticket(),
                       self.input_port_ticket(self._state.get_index()),
                       self.input_port_ticket(self._goal.get_index())}
-        if gains.max_jerk_xy > 0 and not self._failed:
+            if self._health is not None:
+                prereq.add(self.input_port_ticket(self._health.get_index()))
+        if gains.max_jerk_xy > 0 and (not self._failed or self._health is not None):
             self._jerk = self.DeclareDiscreteState(2 * n)
         if self._int is not None or self._jerk is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
@@ -81,17 +88,35 @@ class BatchedPositionController(LeafSystem):
         x = list(self._state.Eval(context).reshape(6, n))
         goal = list(self._goal.Eval(context).reshape(3, n))
         z = self._rows(context, self._int, 3) if self._int is not None else None
-        a, rate = law.demand(self._g, x, goal, z, self._feasible, self._failed)
-        value.set_value((tuple(np.broadcast_to(v, (n,)) for v in a), rate))
+        if self._health is None:
+            a, rate = law.demand(self._g, x, goal, z, self._feasible, self._failed)
+            value.set_value((tuple(np.broadcast_to(v, (n,)) for v in a), rate, None))
+            return
+        four = self._four(context)
+        a4, r4 = law.demand(self._g, x, goal, z, True, ())
+        af, rf = law.demand(self._g, x, goal, z, self._feasible, self._failed)
+        a = tuple(np.where(four, np.broadcast_to(u, (n,)), np.broadcast_to(v, (n,)))
+                  for u, v in zip(a4, af))
+        rate = [np.where(four, u, v) for u, v in zip(r4, rf)]
+        value.set_value((a, rate, four))
 
-    def _limited(self, context, a):
+    def _four(self, context):
+        """(N,) True where the vehicle's rotors ``failed`` are not detected lost."""
+        lost = self._health.Eval(context).reshape(4, self.n) <= 0.0
+        return ~np.any(lost[[r - 1 for r in self._failed]], axis=0)
+
+    def _limited(self, context, a, four=None):
+        """The demand sent: jerk-limited while four rotors fly (per vehicle)."""
         if self._jerk is None:
             return a
-        return law.jerk_limited(self._g, self._rows(context, self._jerk, 2), a, self._period)
+        lim = law.jerk_limited(self._g, self._rows(context, self._jerk, 2), a, self._period)
+        if four is None:
+            return lim
+        return tuple(np.where(four, u, v) for u, v in zip(lim, a))
 
     def _update(self, context, discrete_state):
         n = self.n
-        a, rate = self._demand_cache.Eval(context)
+        a, rate, four = self._demand_cache.Eval(context)
         if self._int is not None:
             goal = self._goal.Eval(context).reshape(3, n)
             q = context.get_discrete_state(self._goal_state).get_value().reshape(3, n)
@@ -105,11 +130,11 @@ class BatchedPositionController(LeafSystem):
             discrete_state.set_value(self._int, znew)
             discrete_state.set_value(self._goal_state, goal.ravel())
         if self._jerk is not None:
-            ax, ay, _ = self._limited(context, a)
+            ax, ay, _ = self._limited(context, a, four)
             discrete_state.set_value(self._jerk, np.concatenate([ax, ay]))
 
     def _calc(self, context, output):
-        a, _ = self._demand_cache.Eval(context)
-        ax, ay, az = self._limited(context, a)
+        a, _, four = self._demand_cache.Eval(context)
+        ax, ay, az = self._limited(context, a, four)
         m = self._vp.mass
         output.SetFromVector(np.concatenate([m * ax, m * ay, m * (az + self._vp.gravity)]))

@@ -180,7 +180,23 @@ def case_failures(p, t_first: float) -> list:
     return out
 
 
-def _fly_single(task, base) -> CaseFlight:
+@dc.dataclass
+class SingleSetup:
+    """How one single-flight case is flown: what :func:`_fly_single` gives
+    :func:`simulate_flight` (and a batch, :mod:`.batched`, its vehicle)."""
+
+    cfg: Config  # the case's configuration (its detection delay, noise seed, cruise limit)
+    vehicle: object  # the simulated vehicle (None: the design vehicle)
+    real: object  # the simulated vehicle (always a VehicleParams)
+    x0: np.ndarray  # the start state (17,)
+    goal: np.ndarray  # the set-point [m] (3,)
+    route: object  # WaypointOptions (cruise: steady) or None
+    failures: list
+    duration: float  # [s]
+
+
+def single_setup(task, base) -> SingleSetup:
+    """The set-up of single-flight case ``task`` (see the module doc)."""
     p = task["params"]
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
@@ -207,12 +223,26 @@ def _fly_single(task, base) -> CaseFlight:
         route = WaypointOptions(np.array([far]), radius=0.3, hold_on_failure=True)
     failures = case_failures(p, tf)
     t_last = failures[-1].time if failures else tf
+    return SingleSetup(cfg, vehicle, real, x0, goal, route, failures,
+                       t_last + task["duration"])
+
+
+def _fly_single(task, base) -> CaseFlight:
+    s = single_setup(task, base)
     t0 = time.perf_counter()
-    res = simulate_flight(cfg, goal=goal, x0=x0, failures=failures,
-                          duration=t_last + task["duration"], plant_vehicle=vehicle, route=route)
+    res = simulate_flight(s.cfg, goal=s.goal, x0=s.x0, failures=s.failures,
+                          duration=s.duration, plant_vehicle=s.vehicle, route=s.route)
     sim_s = time.perf_counter() - t0
-    m = res.metrics
-    t, x = res.t, res.x
+    return single_flight(task, s, res.t, res.x, res.crashed, res.metrics, sim_s)
+
+
+def single_flight(task, s: SingleSetup, t, x, crashed: bool, m: dict, sim_s: float) -> CaseFlight:
+    """The CaseFlight of single-flight case ``task`` flown as ``s`` says:
+    its samples (t (N,), x (17, N)), whether it crashed and the flight's
+    measures ``m`` (:func:`simulate_flight`'s metrics)."""
+    p = task["params"]
+    tf = float(p["failure_time"])
+    failures = s.failures
     i0 = int(np.searchsorted(t, tf))
     failed_in_flight = i0 < len(t)
     feasible = bool(m["position_control_feasible"])
@@ -220,7 +250,7 @@ def _fly_single(task, base) -> CaseFlight:
     alt_lost = m.get("altitude_lost_m")
     row = input_row(task)
     row.update({
-        "crashed": bool(res.crashed),
+        "crashed": bool(crashed),
         "altitude_lost_m": _finite(alt_lost),
         "min_altitude_m": m.get("min_altitude_after_failure_m"),
         "max_excursion_m": _finite(m.get("horizontal_excursion_m")),
@@ -238,16 +268,16 @@ def _fly_single(task, base) -> CaseFlight:
         "stage_time_s": failures[-1].time if len(failures) > 1 else None,
     })
     if not failures:  # healthy: no crash and no rotor declared
-        row["outcome"] = healthy_outcome(crashed=bool(res.crashed),
+        row["outcome"] = healthy_outcome(crashed=bool(crashed),
                                          declared=list(m["detected_faulty"]))
-        return CaseFlight(row, sim_s, t, x, failures, real)
+        return CaseFlight(row, sim_s, t, x, failures, s.real)
     row["outcome"] = flight_outcome(
-        crashed=bool(res.crashed) or not failed_in_flight, position_control=feasible,
+        crashed=bool(crashed) or not failed_in_flight, position_control=feasible,
         settle_time_s=settle, flown_after_failure_s=float(t[-1] - tf),
         altitude_lost_m=alt_lost, final_descent_speed=float(-x[5, -1]),
         settle_window=task["settle_window"], max_altitude_loss=task["max_altitude_loss"],
-        safe_descent_speed=cfg.planner.safe_touchdown_speed)
-    return CaseFlight(row, sim_s, t, x, failures, real)
+        safe_descent_speed=s.cfg.planner.safe_touchdown_speed)
+    return CaseFlight(row, sim_s, t, x, failures, s.real)
 
 
 def _fly_mission(task, base) -> CaseFlight:

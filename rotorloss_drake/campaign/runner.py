@@ -12,8 +12,10 @@ import concurrent.futures as cf
 import dataclasses as dc
 import time
 
+from .batched import execute_batch
 from .cases import WorkerMismatch, error_row, execute_case, make_task
 from .executors import SerialExecutor
+from .sampler import case_parameters
 
 
 class CampaignStopped(RuntimeError):
@@ -58,10 +60,40 @@ def _is_killed_worker(e: BaseException) -> bool:
     return type(e).__name__ == "KilledWorker"  # distributed.scheduler.KilledWorker
 
 
+def chunks(campaign, ids, batch: int):
+    """``ids`` in the units a worker flies: one id each (``batch`` 1), or
+    up to ``batch`` single-flight ids of one lost-rotor set together (a
+    batch, :mod:`.batched`; ids taken in order, a set's unit sent once
+    full, the rest at the end); a mission or a case a batch cannot fly
+    goes alone."""
+    if batch <= 1:
+        for i in ids:
+            yield [i]
+        return
+    spec = campaign.spec
+    open_ = {}
+    for i in ids:
+        p = case_parameters(spec, i)
+        if spec.mission or not p["failed"] or p.get("staged") or p.get("cruise") == "steady" \
+                or p.get("health") not in (None, 0, 0.0):
+            yield [i]
+            continue
+        key = tuple(sorted(p["failed"]))
+        unit = open_.setdefault(key, [])
+        unit.append(i)
+        if len(unit) >= batch:
+            yield open_.pop(key)
+    for unit in open_.values():
+        yield unit
+
+
 def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = False,
-                 progress=None, batch_rows: int = 50, flush_s: float = 10.0) -> RunStats:
+                 progress=None, batch_rows: int = 50, flush_s: float = 10.0,
+                 batch: int = 1) -> RunStats:
     """Fly the cases ``ids`` (default: every unfinished one) on ``backend``
     (a :class:`.executors.Backend`), writing their rows into ``store``.
+    ``batch`` > 1: single flights of one lost-rotor set are flown up to that
+    many in one diagram (:func:`chunks`, :func:`.batched.execute_batch`).
 
     ``progress(i, n)`` is called as cases finish.  Raises KeyboardInterrupt
     (after saving the finished rows) on Ctrl-C and :class:`CampaignStopped`
@@ -70,7 +102,7 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
         ids = pending_ids(campaign, store, retry_errors)
     stats = RunStats(workers=backend.workers, backend=backend.label)
     t_start = time.perf_counter()
-    todo = iter(ids)
+    todo = chunks(campaign, ids, int(batch))
     # Cases queued ahead of the workers; a serial executor runs each at
     # submit, so it takes one at a time and its rows are written as they end.
     window = 1 if isinstance(backend.executor, SerialExecutor) else 2 * backend.workers + 2
@@ -81,10 +113,13 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
 
     def fill():
         while len(in_flight) < window:
-            i = next(todo, None)
-            if i is None:
+            unit = next(todo, None)
+            if unit is None:
                 return
-            in_flight[backend.executor.submit(execute_case, make_task(campaign, i))] = i
+            tasks = [make_task(campaign, i) for i in unit]
+            fut = backend.executor.submit(execute_case, tasks[0]) if batch <= 1 else \
+                backend.executor.submit(execute_batch, tasks)
+            in_flight[fut] = unit
 
     def flush():
         nonlocal buffer, last_write
@@ -100,11 +135,12 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
             done, _ = cf.wait(list(in_flight), timeout=flush_s,
                               return_when=cf.FIRST_COMPLETED)
             for fut in done:
-                i = in_flight.pop(fut)
+                unit = in_flight.pop(fut)
+                i = unit[0] if len(unit) == 1 else unit
                 if fut.cancelled():
                     continue
                 try:
-                    out = fut.result()
+                    outs = _outs(fut.result())
                 except cf.BrokenExecutor as e:
                     raise CampaignStopped(f"a worker process died ({type(e).__name__}) while "
                                           f"case {i} ran")
@@ -114,13 +150,16 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
                     if not _is_killed_worker(e):
                         raise CampaignStopped(f"case {i}: the executor failed: "
                                               f"{type(e).__name__}: {e}")
-                    row = error_row(make_task(campaign, i), e)
-                    row["error"] = ("KilledWorker: the case killed its worker process "
-                                    "repeatedly (out of memory or a crash in native code)")
-                    out = {"row": row, "sim_s": 0.0}
-                buffer.append(out["row"])
-                stats.simulation_s += out["sim_s"]
-                stats.case_wall_s += out["row"]["wall_s"] or 0.0
+                    outs = []
+                    for j in unit:
+                        row = error_row(make_task(campaign, j), e)
+                        row["error"] = ("KilledWorker: the case killed its worker process "
+                                        "repeatedly (out of memory or a crash in native code)")
+                        outs.append({"row": row, "sim_s": 0.0})
+                for out in outs:
+                    buffer.append(out["row"])
+                    stats.simulation_s += out["sim_s"]
+                    stats.case_wall_s += out["row"]["wall_s"] or 0.0
                 if progress is not None:
                     progress(stats.ran + len(buffer), total)
             if len(buffer) >= batch_rows or time.monotonic() - last_write >= flush_s:
@@ -132,10 +171,10 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
     finally:
         for fut in in_flight:  # finished but not yet collected: keep them
             if fut.done() and not fut.cancelled() and fut.exception() is None:
-                out = fut.result()
-                buffer.append(out["row"])
-                stats.simulation_s += out["sim_s"]
-                stats.case_wall_s += out["row"]["wall_s"] or 0.0
+                for out in _outs(fut.result()):
+                    buffer.append(out["row"])
+                    stats.simulation_s += out["sim_s"]
+                    stats.case_wall_s += out["row"]["wall_s"] or 0.0
             else:
                 fut.cancel()
         flush()
@@ -145,3 +184,8 @@ def run_campaign(campaign, store, backend, ids=None, *, retry_errors: bool = Fal
                           "backend": stats.backend, "workers": stats.workers,
                           "interrupted": stats.interrupted})
     return stats
+
+
+def _outs(result) -> list:
+    """A unit's results as a list (one case: its dict; a batch: its list)."""
+    return result if isinstance(result, list) else [result]

@@ -33,6 +33,10 @@ def add_arguments(p):
     where.add_argument("--dask", metavar="ADDRESS", default=None,
                        help="run on a Dask scheduler (tcp://HOST:8786), or local:N for a "
                             "LocalCluster of N single-threaded worker processes")
+    p.add_argument("--batch", type=number(1, 1024, integer=True), default=1, metavar="N",
+                   help="fly up to N single-flight cases of one lost-rotor set in one "
+                        "diagram (batched systems; rows agree with those flown one by one "
+                        "to the integrator's local error; default 1: one by one)")
     p.add_argument("--case", type=number(0, MAX_CASES - 1, integer=True), default=None,
                    metavar="ID", help="rerun case ID alone (in this process) and print its row")
     p.add_argument("--cases", metavar="IDS", default=None,
@@ -219,7 +223,8 @@ def run(args, config, outputs, resolved):
             try:
                 with progress_bar(f"campaign ({backend.workers} workers)", len(ids),
                                   args.quiet) as bar:
-                    stats = run_campaign(camp, store, backend, ids, progress=bar)
+                    stats = run_campaign(camp, store, backend, ids, progress=bar,
+                                         batch=args.batch)
             except KeyboardInterrupt:
                 n = len(store.read_rows())
                 print(f"{prefix}: interrupted (Ctrl-C); {n} finished cases are saved in "

@@ -147,13 +147,14 @@ class ReducedAttitudeController(LeafSystem):
 def scheduled_lambda(design, transition: TransitionParams, t_since_switch: float):
     """The scheduled lambda of ``design`` at a time since the switch [s]
     (None if unscheduled): lambda_start for ``hold_time`` after the switch
-    (with a spin-up design), then a linear ramp over ``ramp_time``."""
+    (with a spin-up design), then a linear ramp over ``ramp_time``; per
+    column for an array of times."""
     if not design.scheduled:
         return None
     lo, hi = design.points[0].lam, design.points[-1].lam
     t0 = transition.hold_time if design.spinup is not None else 0.0
     s = (t_since_switch - t0) / max(transition.ramp_time, 1e-9)
-    return lo + (hi - lo) * min(1.0, max(0.0, s))
+    return lo + (hi - lo) * C.clamp(s, 0.0, 1.0)
 
 
 def design_in_force(design, transition: TransitionParams, t_since_switch: float):
@@ -199,10 +200,11 @@ def reduced_error(x, f, n_bar, w_bar, n_z, state_idx, yaw_desired=None):
 
 def reduced_inputs(pt, err, T, z=None):
     """u = u_bar T_des - K (x - x_bar) [- K_i z] [N]: ``err`` (k) or (k, N),
-    ``T`` a column, ``z`` the integral action (or None)."""
-    u = C.scale(pt.u_rel, T) - pt.K @ err
+    ``T`` a column, ``z`` the integral action (or None); the point's
+    fields may be stacked per column (:meth:`CaseDesign.at_columns`)."""
+    u = C.scale(pt.u_rel, T) - C.matvec(pt.K, err)
     if z is not None:
-        u = u - pt.K_i @ z
+        u = u - C.matvec(pt.K_i, z)
     return u
 
 

@@ -119,7 +119,17 @@ def shorten(ax, ay, a, limit: float):
 
 
 def scale(vector, s):
-    """A constant vector (k,) times a column: (k,) for a float, (k, N) for an array."""
+    """A constant vector (k,) times a column: (k,) for a float, (k, N) for an
+    array; a vector per column (k, N) times the column (k, N)."""
     if type(s) is _ARRAY:
-        return np.asarray(vector, dtype=float)[:, None] * s
+        v = np.asarray(vector, dtype=float)
+        return v * s if v.ndim == 2 else v[:, None] * s
     return vector * s
+
+
+def matvec(M, v):
+    """``M @ v``: a matrix (m, k) times a vector (k,) or columns (k, N); a
+    matrix per column (N, m, k) times the columns (k, N), column by column."""
+    if M.ndim == 3:
+        return np.einsum("jmk,kj->mj", M, v)
+    return M @ v

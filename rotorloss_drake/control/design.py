@@ -90,13 +90,28 @@ class CaseDesign:
         rs = [p.r for p in pts]
         i = max(0, int(np.searchsorted(rs, r)) - 1)
         a, b = pts[i], pts[i + 1]
-        s = (r - a.r) / (b.r - a.r)
-        # b with K interpolated and r set; a shallow copy, not dc.replace
-        # (which re-runs __init__): this runs at every controller sample.
-        p = copy.copy(b)
-        p.K = a.K + s * (b.K - a.K)
-        p.r = r
-        return p
+        return _rate_point(a, b, (r - a.r) / (b.r - a.r), r)
+
+    def at_rate_columns(self, r):
+        """:meth:`at_rate` for the yaw rates ``r`` (N,) of N vehicles:
+        [(vehicle indices, point)], the vehicles of one rate segment sharing a
+        point whose gain K is stacked per vehicle (N_g, m, k); equal, vehicle
+        by vehicle, to :meth:`at_rate`."""
+        pts = self.rate_points
+        r = np.abs(np.asarray(r, float))
+        if not pts:
+            return [(np.arange(len(r)), self.final)]
+        out = []
+        top = r >= pts[-1].r
+        if top.any():
+            out.append((np.flatnonzero(top), self.final))
+        rs = [p.r for p in pts]
+        seg = np.maximum(0, np.searchsorted(rs, r) - 1)
+        for i in np.unique(seg[~top]):
+            js = np.flatnonzero(~top & (seg == i))
+            a, b = pts[i], pts[i + 1]
+            out.append((js, _rate_point(a, b, (r[js] - a.r) / (b.r - a.r), r[js])))
+        return out
 
     def at(self, lam: Optional[float]) -> DesignPoint:
         """The design point at ``lam``, interpolated linearly between samples."""
@@ -108,12 +123,65 @@ class CaseDesign:
         lams = [p.lam for p in pts]
         i = int(np.searchsorted(lams, lam)) - 1
         a, b = pts[i], pts[i + 1]
-        s = (lam - a.lam) / (b.lam - a.lam)
-        mix = lambda x, y: (1 - s) * x + s * y  # noqa: E731
-        n = mix(a.n_bar, b.n_bar)
-        return DesignPoint(lam, n, mix(a.w_bar, b.w_bar), mix(a.u_rel, b.u_rel), float(n[2]),
-                           mix(a.K, b.K), mix(a.K_i, b.K_i), a.A, a.B,
-                           mix(a.rotor_speeds, b.rotor_speeds))
+        return _mixed_point(a, b, (lam - a.lam) / (b.lam - a.lam), lam)
+
+    def at_columns(self, lam):
+        """:meth:`at` for the lambdas ``lam`` (N,) of N vehicles (None: the
+        final point for all): [(vehicle indices, point)], the vehicles at a
+        sample point sharing it, those between two samples sharing a point
+        whose fields are stacked per vehicle (vectors (k, N_g), gains
+        (N_g, m, k)); equal, vehicle by vehicle, to :meth:`at`."""
+        pts = self.points
+        if lam is None or len(pts) == 1:
+            return [(slice(None), pts[-1])]
+        lam = np.asarray(lam, float)
+        out = []
+        top, low = lam >= pts[-1].lam, lam <= pts[0].lam
+        low &= ~top
+        for mask, p in ((top, pts[-1]), (low, pts[0])):
+            if mask.any():
+                out.append((np.flatnonzero(mask), p))
+        inner = ~(top | low)
+        lams = [p.lam for p in pts]
+        seg = np.searchsorted(lams, lam) - 1
+        for i in np.unique(seg[inner]):
+            js = np.flatnonzero(inner & (seg == i))
+            a, b = pts[i], pts[i + 1]
+            out.append((js, _mixed_point(a, b, (lam[js] - a.lam) / (b.lam - a.lam), lam[js])))
+        return out
+
+
+def _mixed_point(a: DesignPoint, b: DesignPoint, s, lam) -> DesignPoint:
+    """The point a fraction ``s`` from ``a`` to ``b`` (every field linear),
+    at ``lam``; ``s`` (N,) an array: one per vehicle, the vectors stacked
+    (k, N) and the gains (N, m, k) (the same products, element by element)."""
+    if isinstance(s, np.ndarray):
+        col = lambda x, y: (1 - s) * x[:, None] + s * y[:, None]  # noqa: E731
+        gain = lambda x, y: ((1 - s)[:, None, None] * x[None]  # noqa: E731
+                             + s[:, None, None] * y[None])
+        n = col(a.n_bar, b.n_bar)
+        n_z = n[2].copy()
+    else:
+        col = gain = lambda x, y: (1 - s) * x + s * y  # noqa: E731
+        n = col(a.n_bar, b.n_bar)
+        n_z = float(n[2])
+    return DesignPoint(lam, n, col(a.w_bar, b.w_bar), col(a.u_rel, b.u_rel), n_z,
+                       gain(a.K, b.K), gain(a.K_i, b.K_i), a.A, a.B,
+                       col(a.rotor_speeds, b.rotor_speeds))
+
+
+def _rate_point(a: DesignPoint, b: DesignPoint, s, r) -> DesignPoint:
+    """``b`` with its gain a fraction ``s`` from ``a``'s and its rate ``r``;
+    ``s`` (N,) an array: the gain stacked per vehicle (N, m, k)."""
+    # A shallow copy, not dc.replace (which re-runs __init__): this runs at
+    # every controller sample.
+    p = copy.copy(b)
+    if isinstance(s, np.ndarray):
+        p.K = a.K[None] + s[:, None, None] * (b.K - a.K)[None]
+    else:
+        p.K = a.K + s * (b.K - a.K)
+    p.r = r
+    return p
 
 
 def zoh_discretize(A, B, period: float):

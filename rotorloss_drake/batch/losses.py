@@ -1,0 +1,283 @@
+"""N flights that each lose rotors in flight, in one diagram: the batched
+twin of :func:`rotorloss_drake.simulate.simulate_flight` for a fixed
+set-point (issue 23, docs/control.md "Batched flights").
+
+Every vehicle of a batch loses the same rotors ``failed``, each at its own
+time, and is told so by the oracle after its own delay; until then it flies
+the four-rotor controller, then the controller of ``failed`` (spin-up,
+lambda schedule, rate points, as the single diagram's).  The vehicles may
+differ in mass, inertia and thrust coefficient (the plant) and in start
+state, set-point and duration.  Each system is one for all N vehicles and
+calls the same law functions as the single diagram's (:mod:`rotorloss_drake.batch`).
+
+Scope (:func:`unsupported` says why a configuration cannot be batched):
+the sampled-data controller, the oracle, no sensors, a fixed integrator
+step, a lost propeller (health 0), one loss per flight.  What differs from
+N single flights is the integrator's step boundaries: every vehicle's
+failure time and end time split the step of all (the single diagram splits
+only at its own), so a batch agrees with the single flights to the
+integrator's local error, not to round-off (tests/unit/test_batch_losses.py).
+"""
+
+import copy
+import dataclasses as dc
+from typing import List, Optional, Sequence
+
+import numpy as np
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
+from pydrake.systems.framework import DiagramBuilder, EventStatus
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    FirstOrderLowPassFilter,
+    LogVectorOutput,
+    MatrixGain,
+    ZeroOrderHold,
+)
+
+from ..config import Config
+from ..control.design import design_case
+from ..control.fdi import h_star
+from ..failure_cases import FailureCase, port_label
+from .attitude import BatchedAttitudeController
+from .detector import BatchedOracleDetector
+from .mixer import BatchedMixer
+from .plant import BatchedQuadrotor
+from .position import BatchedPositionController
+from .schedule import BatchedFailureSchedule
+from .switch import BatchedSwitch
+
+
+@dc.dataclass
+class LossHandles:
+    """Handles to the parts of a batched loss diagram (:func:`build_batched_losses`)."""
+
+    plant: BatchedQuadrotor
+    schedule: BatchedFailureSchedule
+    detector: BatchedOracleDetector
+    filter: FirstOrderLowPassFilter
+    setpoint: ConstantVectorSource
+    position: BatchedPositionController
+    attitude: dict  # "nominal", "failed" -> BatchedAttitudeController
+    mixer: dict  # "nominal", "failed" -> BatchedMixer
+    switch: BatchedSwitch
+    command_hold: ZeroOrderHold
+    saturation_hold: ZeroOrderHold
+    state_log: object
+    saturation_log: object
+    designs: dict  # "nominal", "failed" -> CaseDesign
+
+
+@dc.dataclass
+class LossFlight:
+    """One vehicle's flight of a batch: what :func:`simulate_flight` records."""
+
+    t: np.ndarray  # [s] (K,)
+    x: np.ndarray  # plant state (17, K)
+    saturation: np.ndarray  # the held saturation flags (4, K)
+    crashed: bool
+    detected_health: np.ndarray  # (4,) at the end
+    estimated_health: np.ndarray  # (4,)
+    switch_time: float  # [s] (FailureDetector.NEVER: none)
+    decision_record: np.ndarray  # (6,), as FailureDetector's
+    final_case: tuple  # the lost rotors the switch flies at the end
+
+
+def unsupported(config: Config) -> Optional[str]:
+    """Why flights of ``config`` cannot be batched (None: they can)."""
+    ctl = config.controller
+    if not ctl.period > 0:
+        return "controller.rate_hz = 0 (the continuous controller)"
+    if config.sensors.enabled:
+        return "sensors.enabled (noisy measurements)"
+    if ctl.detector != "oracle":
+        return f"controller.detector = {ctl.detector} (a batch flies the oracle)"
+    if config.simulation.simulator.use_error_control:
+        return ("simulation.simulator.use_error_control (the step would be chosen for the "
+                "whole batch)")
+    return None
+
+
+def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
+                         name: Optional[str] = None):
+    """N closed loops (N = len(times)) that lose rotors ``failed`` at
+    ``times`` [s] (inf: never), the oracle reporting it ``delays`` [s]
+    later, flying the plants ``vehicles`` (N VehicleParams; None: all the
+    design vehicle).  The single diagram of :func:`builders.build_closed_loop`
+    (set-point, ``log=True``), each system batched.  Returns (diagram,
+    LossHandles)."""
+    problem = unsupported(config)
+    if problem:
+        raise ValueError(f"a batched flight cannot fly this configuration: {problem}")
+    failed = FailureCase.of(failed).failed
+    if not failed:
+        raise ValueError("a batched loss flight needs rotors to lose: failed is empty")
+    times = np.asarray(times, float).reshape(-1)
+    n = len(times)
+    vp, ctl = config.vehicle, config.controller
+    designs = {"nominal": design_case((), vp, ctl), "failed": design_case(failed, vp, ctl)}
+    margin = ctl.position.min_thrust_margin
+    if designs["nominal"].thrust_margin < margin:
+        raise ValueError("the four-rotor design cannot hold position: nothing to batch")
+    period = ctl.period
+    b = DiagramBuilder()
+    plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n, vehicles))
+    health = np.repeat(np.asarray(FailureCase(failed).health, float)[:, None], n, axis=1)
+    schedule = b.AddNamedSystem("failure_schedule", BatchedFailureSchedule(times, health))
+    detector = b.AddNamedSystem("failure_detector", BatchedOracleDetector(
+        delays, period, h_star(vp, ctl.fdi.effectiveness_margin)))
+    select = np.zeros((6 * n, 17 * n))
+    select[:, :6 * n] = np.eye(6 * n)
+    pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+    filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
+        ctl.position.velocity_filter_time_constant, 6 * n))
+    setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(np.zeros(3 * n)))
+    position = b.AddNamedSystem("position_controller", BatchedPositionController(
+        vp, ctl.position, n, failed, designs["failed"].thrust_margin >= margin, period,
+        switched=True))
+    switch = b.AddNamedSystem("controller_switch", BatchedSwitch(failed, n))
+    state = plant.GetOutputPort("state")
+    detected = detector.GetOutputPort("detected_health")
+    b.Connect(schedule.get_output_port(), plant.GetInputPort("rotor_health"))
+    b.Connect(schedule.get_output_port(), detector.GetInputPort("rotor_health"))
+    b.Connect(state, pv.get_input_port())
+    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.Connect(filt.get_output_port(), position.GetInputPort("position_velocity"))
+    b.Connect(setpoint.get_output_port(), position.GetInputPort("position_desired"))
+    b.Connect(detected, position.GetInputPort("detected_health"))
+    b.Connect(detected, switch.GetInputPort("detected_health"))
+    att, mix = {}, {}
+    for which, d in designs.items():
+        label = port_label(d.case.failed)
+        a = b.AddNamedSystem(f"attitude_{label}", BatchedAttitudeController(
+            d, ctl.transition, n, period, None, ctl.yaw_desired))
+        m = b.AddNamedSystem(f"mixer_{label}", BatchedMixer(d.M, d.c, vp, n, d.case.health))
+        b.Connect(state, a.GetInputPort("state"))
+        b.Connect(position.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
+        b.Connect(detector.GetOutputPort("switch_time"), a.GetInputPort("switch_time"))
+        if a.has_integral:
+            b.Connect(detected, a.GetInputPort("detected_health"))
+        b.Connect(a.GetOutputPort("reduced_command"), m.GetInputPort("reduced_command"))
+        b.Connect(m.GetOutputPort("rotor_speed_command"),
+                  switch.GetInputPort(f"rotor_speed_command_{which}"))
+        b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{which}"))
+        att[which], mix[which] = a, m
+    if position.HasInputPort("saturation"):
+        b.Connect(switch.GetOutputPort("saturation"), position.GetInputPort("saturation"))
+    hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4 * n))
+    sat_hold = b.AddNamedSystem("saturation_hold", ZeroOrderHold(period, 4 * n))
+    b.Connect(switch.GetOutputPort("rotor_speed_command"), hold.get_input_port())
+    b.Connect(switch.GetOutputPort("saturation"), sat_hold.get_input_port())
+    b.Connect(hold.get_output_port(), plant.GetInputPort("rotor_speed_command"))
+    lp = config.simulation.log_period
+
+    def logger(port, label):
+        log = LogVectorOutput(port, b, publish_period=lp) if lp > 0 else LogVectorOutput(port, b)
+        log.set_name(label)
+        return log
+    slog = logger(state, "state_log")
+    satlog = logger(sat_hold.get_output_port(), "saturation_log")
+    diagram = b.Build()
+    diagram.set_name(name or f"losses_batch_{port_label(failed)}_{n}")
+    return diagram, LossHandles(plant, schedule, detector, filt, setpoint, position, att, mix,
+                                switch, hold, sat_hold, slog, satlog, designs)
+
+
+def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
+               vehicles=None) -> List[LossFlight]:
+    """Fly N vehicles from the plant states ``starts`` (N, 17) to the fixed
+    set-points ``goals`` (N, 3) [m], vehicle j losing ``failed`` at
+    ``times[j]`` [s] (detected ``delays[j]`` s later) and flying for
+    ``durations[j]`` s or until its hull touches the ground (each stops on its
+    own; the others fly on).  Vehicle j's flight is the one
+    :func:`simulate_flight` flies with ``x0=starts[j]``, ``goal=goals[j]``,
+    that failure, ``plant_vehicle=vehicles[j]`` and that duration, to the
+    integrator's local error (see the module doc)."""
+    starts = np.asarray(starts, float).reshape(-1, 17)
+    n = len(starts)
+    goals = np.asarray(goals, float).reshape(n, 3)
+    durations = np.asarray(durations, float).reshape(n)
+    if not np.all(durations > 0) or not np.all(np.isfinite(durations)):
+        raise ValueError(f"durations {durations.tolist()} s: each must be a finite number > 0")
+    diagram, h = build_batched_losses(config, failed, times, delays, vehicles)
+    sim = Simulator(diagram)
+    ApplySimulatorConfig(copy.copy(config.simulation.simulator), sim)
+    ctx = sim.get_mutable_context()
+    ctx.SetTime(0.0)
+    pctx = h.plant.GetMyContextFromRoot(ctx)
+    pctx.SetContinuousState(starts.T.ravel())
+    h.filter.set_initial_output_value(h.filter.GetMyContextFromRoot(ctx),
+                                      starts[:, :6].T.ravel())
+    h.setpoint.get_mutable_source_value(h.setpoint.GetMyContextFromRoot(ctx)).set_value(
+        goals.T.ravel())
+    h.position.reset(h.position.GetMyContextFromRoot(ctx))
+    for a in h.attitude.values():
+        a.reset(a.GetMyContextFromRoot(ctx))
+    sctx = h.switch.GetMyContextFromRoot(ctx)
+    # The holds start with what the controller computes in the initial state.
+    for hold, port in ((h.command_hold, "rotor_speed_command"), (h.saturation_hold, "saturation")):
+        hold.SetVectorState(hold.GetMyContextFromRoot(ctx),
+                            h.switch.GetOutputPort(port).Eval(sctx))
+    hull = np.array([float(v.radius) for v in (vehicles or [config.vehicle] * n)])
+    dctx = h.detector.GetMyContextFromRoot(ctx)
+    shctx = h.saturation_hold.GetMyContextFromRoot(ctx)
+    ends = [None] * n  # (time, crashed, x, saturation held, detector outputs)
+
+    def snapshot(j, t, x, crashed):
+        det = h.detector
+        sat = shctx.get_discrete_state_vector().get_value().reshape(4, n)[:, j].copy()
+        ends[j] = (t, crashed, x[:, j].copy(), sat,
+                   det.GetOutputPort("detected_health").Eval(dctx).reshape(4, n)[:, j].copy(),
+                   dctx.get_discrete_state(det._est).get_value().reshape(4, n)[:, j].copy(),
+                   float(det.GetOutputPort("switch_time").Eval(dctx)[j]),
+                   det.GetOutputPort("decision_record").Eval(dctx).reshape(6, n)[:, j].copy(),
+                   bool(h.switch.switched(sctx)[j]))
+
+    def monitor(_):
+        x = pctx.get_continuous_state_vector().get_value().reshape(17, n)
+        down = (x[2] - hull < 0.0) & np.array([e is None for e in ends])
+        if down.any():
+            t = ctx.get_time()
+            for j in np.flatnonzero(down):
+                snapshot(j, t, x, True)
+        if all(e is not None for e in ends):
+            return EventStatus.ReachedTermination(h.plant, "all flights stopped")
+        return EventStatus.DidNothing()
+
+    sim.set_monitor(monitor)
+    try:
+        sim.Initialize()
+        for t_end in sorted(set(durations.tolist())):
+            if all(e is not None for e in ends):
+                break
+            sim.AdvanceTo(t_end)
+            if ctx.get_time() < t_end - 1e-12:  # every flight stopped
+                break
+            x = pctx.get_continuous_state_vector().get_value().reshape(17, n)
+            for j in np.flatnonzero(durations == t_end):
+                if ends[j] is None:
+                    snapshot(j, ctx.get_time(), x, False)
+    finally:
+        sim.clear_monitor()
+    lt, lx = h.state_log.FindLog(ctx).sample_times(), h.state_log.FindLog(ctx).data()
+    st, sx = h.saturation_log.FindLog(ctx).sample_times(), \
+        h.saturation_log.FindLog(ctx).data()
+    out = []
+    for j in range(n):
+        t_end, crashed, x_end, sat_end, det, est, sw, rec, switched = ends[j]
+        k = int(np.searchsorted(lt, t_end + 1e-12))
+        t, x = lt[:k].copy(), lx[j::n][:, :k].copy()
+        if len(t) == 0 or t[-1] < t_end - 1e-12:  # the final state, between publishes
+            t = np.append(t, t_end)
+            x = np.column_stack([x, x_end]) if x.shape[1] else x_end[:, None]
+        ks = int(np.searchsorted(st, t_end + 1e-12))
+        sat = sx[j::n][:, :ks].copy()
+        if sat.shape[1] < len(t):  # the flags held at the end complete the record
+            sat = np.column_stack([sat] + [sat_end] * (len(t) - sat.shape[1]))
+        out.append(LossFlight(t, x, sat, crashed, det, est, sw, rec,
+                              tuple(failed) if switched else ()))
+    return out
+
+
+def group_key(failed: Sequence[int]) -> tuple:
+    """The lost-rotor set that puts flights into one batch (sorted)."""
+    return FailureCase.of(failed).failed

@@ -10,10 +10,10 @@ import pytest
 from rotorloss_drake import dynamics
 from rotorloss_drake.batch.losses import fly_losses
 from rotorloss_drake.campaign import batched, cases
+from rotorloss_drake.campaign.executors import open_backend
 from rotorloss_drake.campaign.load import load_campaign
 from rotorloss_drake.campaign.results import ResultStore
 from rotorloss_drake.campaign.runner import chunks, run_campaign
-from rotorloss_drake.campaign.executors import open_backend
 from rotorloss_drake.config import Config
 from rotorloss_drake.control.design import design_case
 from rotorloss_drake.failure import RotorFailure

@@ -7,6 +7,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource,
+    Demultiplexer,
     FirstOrderLowPassFilter,
     LogVectorOutput,
     MatrixGain,
@@ -97,7 +98,7 @@ def _measurement_filter(time_constant: float):
     select[:, :6] = np.eye(6)
     pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
     filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(time_constant, 6))
-    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.Connect(pv.get_output_port(0), filt.get_input_port())
     b.ExportInput(pv.get_input_port(), "state")
     b.ExportOutput(filt.get_output_port(), "position_velocity")
     d = b.Build()
@@ -433,9 +434,8 @@ def build_batched_loop(config: Config, failed=(), n: int = 1,
     plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n))
     hsrc = b.AddNamedSystem("rotor_health",
                             ConstantVectorSource(np.repeat(np.asarray(health, float), n)))
-    select = np.zeros((6 * n, 17 * n))
-    select[:, :6 * n] = np.eye(6 * n)
-    pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+    # Component-major: the first 6 N entries are the positions and velocities.
+    pv = b.AddNamedSystem("position_velocity_selector", Demultiplexer([6 * n, 11 * n]))
     filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
         ctl.position.velocity_filter_time_constant, 6 * n))
     setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(np.zeros(3 * n)))
@@ -449,7 +449,7 @@ def build_batched_loop(config: Config, failed=(), n: int = 1,
     state = plant.GetOutputPort("state")
     b.Connect(hsrc.get_output_port(), plant.GetInputPort("rotor_health"))
     b.Connect(state, pv.get_input_port())
-    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.Connect(pv.get_output_port(0), filt.get_input_port())
     b.Connect(filt.get_output_port(), position.GetInputPort("position_velocity"))
     b.Connect(setpoint.get_output_port(), position.GetInputPort("position_desired"))
     b.Connect(state, attitude.GetInputPort("state"))

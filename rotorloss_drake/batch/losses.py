@@ -28,9 +28,9 @@ from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import (
     ConstantVectorSource,
+    Demultiplexer,
     FirstOrderLowPassFilter,
     LogVectorOutput,
-    MatrixGain,
     ZeroOrderHold,
 )
 
@@ -125,9 +125,8 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
     schedule = b.AddNamedSystem("failure_schedule", BatchedFailureSchedule(times, health))
     detector = b.AddNamedSystem("failure_detector", BatchedOracleDetector(
         delays, period, h_star(vp, ctl.fdi.effectiveness_margin)))
-    select = np.zeros((6 * n, 17 * n))
-    select[:, :6 * n] = np.eye(6 * n)
-    pv = b.AddNamedSystem("position_velocity_selector", MatrixGain(select))
+    # Component-major: the first 6 N entries are the positions and velocities.
+    pv = b.AddNamedSystem("position_velocity_selector", Demultiplexer([6 * n, 11 * n]))
     filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
         ctl.position.velocity_filter_time_constant, 6 * n))
     setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(np.zeros(3 * n)))
@@ -140,7 +139,7 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
     b.Connect(schedule.get_output_port(), plant.GetInputPort("rotor_health"))
     b.Connect(schedule.get_output_port(), detector.GetInputPort("rotor_health"))
     b.Connect(state, pv.get_input_port())
-    b.Connect(pv.get_output_port(), filt.get_input_port())
+    b.Connect(pv.get_output_port(0), filt.get_input_port())
     b.Connect(filt.get_output_port(), position.GetInputPort("position_velocity"))
     b.Connect(setpoint.get_output_port(), position.GetInputPort("position_desired"))
     b.Connect(detected, position.GetInputPort("detected_health"))

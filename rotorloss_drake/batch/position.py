@@ -93,11 +93,19 @@ class BatchedPositionController(LeafSystem):
             value.set_value((tuple(np.broadcast_to(v, (n,)) for v in a), rate, None))
             return
         four = self._four(context)
-        a4, r4 = law.demand(self._g, x, goal, z, True, ())
-        af, rf = law.demand(self._g, x, goal, z, self._feasible, self._failed)
-        a = tuple(np.where(four, np.broadcast_to(u, (n,)), np.broadcast_to(v, (n,)))
-                  for u, v in zip(a4, af))
-        rate = [np.where(four, u, v) for u, v in zip(r4, rf)]
+        laws = []  # (vehicles, law): only the cases some vehicle flies
+        if four.any():
+            laws.append((four, law.demand(self._g, x, goal, z, True, ())))
+        if not four.all():
+            laws.append((~four, law.demand(self._g, x, goal, z, self._feasible, self._failed)))
+        if len(laws) == 1:
+            a, rate = laws[0][1]
+            a = tuple(np.broadcast_to(v, (n,)) for v in a)
+        else:
+            (_, (a4, r4)), (_, (af, rf)) = laws
+            a = tuple(np.where(four, np.broadcast_to(u, (n,)), np.broadcast_to(v, (n,)))
+                      for u, v in zip(a4, af))
+            rate = [np.where(four, u, v) for u, v in zip(r4, rf)]
         value.set_value((a, rate, four))
 
     def _four(self, context):

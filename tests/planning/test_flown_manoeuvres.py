@@ -565,3 +565,51 @@ def test_a_replan_from_an_unsettled_hold_starts_at_the_predicted_converged_hover
     g0 = Guard(off, world, 0, [], {}, None)
     g0.replan((), node, hold, 0.0, [], hold_flight=None)
     assert g0.plan_start == 0.0
+
+
+def test_an_emergency_leg_flies_four_rotors_at_the_emergency_cruise_speed():
+    """planner.emergency_cruise_speed (issue 21, session 23): the guard's
+    emergency configuration raises the four-rotor cruise limit and nothing
+    else; a 2.5 m leg flown with it reaches about that speed, the same leg
+    at the default configuration its 0.4 m/s."""
+    from rotorloss_drake.mission.guard import Guard
+    config = Config()
+    config.planner.emergency_cruise_speed = 1.0
+    guard = Guard(config, _world(), 0, [], {}, None)
+    fast = guard.emergency_config()
+    assert fast is guard.emergency_config()  # made once
+    assert fast.controller.position.cruise_speed == 1.0
+    assert config.controller.position.cruise_speed == 0.4
+    assert fast.vehicle == config.vehicle and fast.planner == config.planner
+    speeds = []
+    for c in (config, fast):
+        fl = ChunkedFlight(c, _world(), (), _hover(c, (2.0, 2.0)), [[4.5, 2.0]], 0.1,
+                           stop_at_goal=False)
+        fl.advance_to(5.0)
+        _, x = fl.trajectory()
+        fl.close()
+        speeds.append(float(np.max(np.hypot(x[3], x[4]))))
+    assert speeds[0] == pytest.approx(0.4, abs=0.03)
+    assert 0.9 < speeds[1] < 1.1
+
+
+@pytest.mark.slow
+def test_case_154_of_the_mover_study_is_not_struck_with_the_emergency_lever():
+    """Case 154 (docs/studies/moving_s20_all_b): on four rotors, chased by a
+    shuttle at up to 1 m/s; at 36.20 s none of the 4 holds and at 36.40 s none
+    of the 5 evasions flown at the 0.4 m/s cruise limit was clear, and the
+    vehicle struck the shuttle at 38.40 s, 0.99 s after losing rotor 3.  With
+    examples/configs/emergency_evasion.yaml (12 more candidates, flown at
+    1 m/s) it reaches the goal (docs/planning.md, "Session 23")."""
+    import json
+    import subprocess
+    import sys
+    out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
+                          "examples/campaigns/movers.yaml", "--case", "154", "--json",
+                          "--config", "examples/configs/emergency_evasion.yaml"],
+                         capture_output=True, text=True, timeout=3600)
+    assert out.returncode == 0, out.stderr
+    row = json.loads(out.stdout)
+    row = row.get("row", row)
+    assert not row["strike"], row
+    assert row["mission_outcome"] == "reached_goal", row

@@ -75,24 +75,63 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     if detection_delay is not None:
         cfg = dc.replace(config, controller=dc.replace(config.controller,
                                                        detection_delay=detection_delay))
-    g = cfg.controller.position
-    lead = g.kd_xy * speed / g.kp_xy
-    alt = 3.0
-    wps = np.array([[lead, 0.0, alt], [lead + 10.0, 0.0, alt]])
+    x0, goal = _swing_start(cfg, speed, yaw_in_track)
+    wps = np.array([goal, goal + [10.0, 0.0, 0.0]])
     route = WaypointOptions(wps, 0.0, hold_on_failure=True,
                             track_yaw_offset=(yaw_in_track if track_yaw_offset is None
                                               else track_yaw_offset))
     diagram, h = build_closed_loop(cfg, failures=[RotorFailure([rotor], T_FAIL)], log="state",
                                    route=route, name="swing")
-    x0 = np.array(dynamics.hover_state(cfg.vehicle, (0.0, 0.0, alt)))
-    x0[3] = speed
-    x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]
     sim, ctx = start_simulator(cfg, diagram, h, x0)
     # The first leg's heading is the track's (also at rest, where the leg is too short).
     h.setpoint.set_heading(h.setpoint.GetMyContextFromRoot(ctx), yaw_in_track)
     tr = advance(sim, h, T_FAIL + duration).trajectory
     release(diagram)
-    t, x = tr.t, tr.x
+    return _swing_of(rotor, speed, tr.t, tr.x)
+
+
+def fly_swings(config: Config, specs, duration: float = DURATION) -> List[SwingFlight]:
+    """:func:`fly_swing` of each (rotor, speed, yaw_in_track) of ``specs``,
+    flown in one batched diagram when ``simulation.batch_size`` > 1 and the
+    configuration can be batched (:func:`rotorloss_drake.batch.losses.unsupported`),
+    else one by one.  The flights lose their rotors at the same time and end
+    together, so the batch agrees with the flights one by one to round-off
+    (tests/unit/test_batch_losses.py)."""
+    from .batch import losses
+    specs = [(int(r), float(v), float(y)) for r, v, y in specs]
+    size = int(config.simulation.batch_size)
+    if size <= 1 or len(specs) <= 1 or losses.unsupported(config) is not None:
+        return [fly_swing(config, r, v, y, duration) for r, v, y in specs]
+    out = []
+    for k in range(0, len(specs), size):
+        part = specs[k:k + size]
+        starts, goals = [], []
+        for _, v, y in part:
+            x0, goal = _swing_start(config, v, y)
+            starts.append(x0)
+            goals.append(goal)
+        flights = losses.fly_losses(
+            config, [(r,) for r, _, _ in part], starts, goals, [T_FAIL] * len(part),
+            [config.controller.detection_delay] * len(part), [T_FAIL + duration] * len(part),
+            hold_on_failure=True, yaw=[y for _, _, y in part])
+        out += [_swing_of(r, v, f.t, f.x) for (r, v, _), f in zip(part, flights)]
+    return out
+
+
+def _swing_start(config: Config, speed: float, yaw_in_track: float):
+    """A swing flight's start state (17) and its set-point [m] (3): level
+    cruise along +x at ``speed``, the set-point leading by kd v / kp."""
+    g = config.controller.position
+    lead = g.kd_xy * speed / g.kp_xy
+    alt = 3.0
+    x0 = np.array(dynamics.hover_state(config.vehicle, (0.0, 0.0, alt)))
+    x0[3] = speed
+    x0[6:10] = [math.cos(yaw_in_track / 2), 0.0, 0.0, math.sin(yaw_in_track / 2)]
+    return x0, np.array([lead, 0.0, alt])
+
+
+def _swing_of(rotor: int, speed: float, t, x) -> SwingFlight:
+    """The SwingFlight of a flown swing (samples t (N,), x (17, N))."""
     i0 = int(np.searchsorted(t, T_FAIL))
     p0 = x[0:3, i0]
     d = (x[0:2, i0:] - p0[0:2, None]).T
@@ -141,7 +180,7 @@ class SwingLibrary:
 
     def _fly(self, config: Config, speeds, duration: float) -> dict:
         """Fly the swings (see the class doc); returns the state (``_STATE``)."""
-        hover = [fly_swing(config, r, 0.0, 0.0, duration) for r in (1, 2, 3, 4)]
+        hover = fly_swings(config, [(r, 0.0, 0.0) for r in (1, 2, 3, 4)], duration)
         self.hover_flights_yaw0 = hover
         self.hover_axis = swing_axis(hover)
         self.track_yaw_offset = -self.hover_axis
@@ -152,6 +191,9 @@ class SwingLibrary:
         self.speeds = sorted(float(s) for s in speeds)
         self.flights: Dict[Tuple[int, float], SwingFlight] = {}
         c, s_ = math.cos(self.hover_axis), math.sin(self.hover_axis)
+        cruise = [(r, sp, self.track_yaw_offset) for sp in self.speeds if sp != 0.0
+                  for r in (1, 2, 3, 4)]
+        flown = dict(zip([(r, sp) for r, sp, _ in cruise], fly_swings(config, cruise, duration)))
         for sp in self.speeds:
             for k, r in enumerate((1, 2, 3, 4)):
                 if sp == 0.0:  # the heading-0 hover swing turned into the track frame (exact)
@@ -160,8 +202,7 @@ class SwingLibrary:
                                          -s_ * f.d[:, 0] + c * f.d[:, 1]])
                     self.flights[(r, sp)] = dc.replace(f, d=d)
                 else:
-                    self.flights[(r, sp)] = fly_swing(config, r, sp, self.track_yaw_offset,
-                                                      duration)
+                    self.flights[(r, sp)] = flown[(r, sp)]
         return {k: getattr(self, k) for k in self._STATE}
 
     def excursion_m(self) -> float:

@@ -49,7 +49,9 @@ class BatchedAttitudeController(LeafSystem):
         self.n = int(n)
         self._period = float(period)
         self._switch = None if switch_time is None else float(switch_time)
-        self._yaw = float(yaw_desired)
+        # The four-rotor heading [rad]: one for all, or (N,) one per vehicle.
+        self._yaw = np.asarray(yaw_desired, float).reshape(-1) if np.ndim(yaw_desired) \
+            else float(yaw_desired)
         self._m = design.M.shape[1]
         n = self.n
         self._state = self.DeclareVectorInputPort("state", 17 * n)
@@ -111,7 +113,9 @@ class BatchedAttitudeController(LeafSystem):
     def _errors(self, x, f, d, pt, js):
         xs = [v[js] for v in x]
         fs = [v[js] for v in f]
-        yaw = self._yaw if 6 in d.state_idx else None
+        yaw = None
+        if 6 in d.state_idx:
+            yaw = self._yaw[js] if isinstance(self._yaw, np.ndarray) else self._yaw
         err, T = law.reduced_error(xs, fs, _components(pt.n_bar), _components(pt.w_bar),
                                    pt.n_z, d.state_idx, yaw)
         return np.array(err), T

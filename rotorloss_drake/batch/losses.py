@@ -27,7 +27,6 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import (
-    ConstantVectorSource,
     Demultiplexer,
     FirstOrderLowPassFilter,
     LogVectorOutput,
@@ -44,6 +43,7 @@ from .mixer import BatchedMixer
 from .plant import BatchedQuadrotor
 from .position import BatchedPositionController
 from .schedule import BatchedFailureSchedule
+from .setpoint import BatchedHoldSetpoint
 from .switch import BatchedSwitch
 
 
@@ -55,16 +55,16 @@ class LossHandles:
     schedule: BatchedFailureSchedule
     detector: BatchedOracleDetector
     filter: FirstOrderLowPassFilter
-    setpoint: ConstantVectorSource
+    setpoint: BatchedHoldSetpoint
     position: BatchedPositionController
-    attitude: dict  # "nominal", "failed" -> BatchedAttitudeController
-    mixer: dict  # "nominal", "failed" -> BatchedMixer
+    attitude: dict  # lost rotors (() four) -> BatchedAttitudeController
+    mixer: dict  # lost rotors -> BatchedMixer
     switch: BatchedSwitch
     command_hold: ZeroOrderHold
     saturation_hold: ZeroOrderHold
     state_log: object
     saturation_log: object
-    designs: dict  # "nominal", "failed" -> CaseDesign
+    designs: dict  # lost rotors -> CaseDesign
 
 
 @dc.dataclass
@@ -98,30 +98,35 @@ def unsupported(config: Config) -> Optional[str]:
 
 
 def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
-                         name: Optional[str] = None):
-    """N closed loops (N = len(times)) that lose rotors ``failed`` at
-    ``times`` [s] (inf: never), the oracle reporting it ``delays`` [s]
-    later, flying the plants ``vehicles`` (N VehicleParams; None: all the
-    design vehicle).  The single diagram of :func:`builders.build_closed_loop`
-    (set-point, ``log=True``), each system batched.  Returns (diagram,
-    LossHandles)."""
+                         name: Optional[str] = None, hold_on_failure: bool = False,
+                         yaw=None):
+    """N closed loops (N = len(times)) that lose rotors ``failed`` (one set
+    for all, or N sets, one per vehicle) at ``times`` [s] (inf: never), the
+    oracle reporting it ``delays`` [s] later, flying the plants ``vehicles``
+    (N VehicleParams; None: all the design vehicle).  The single diagram of
+    :func:`builders.build_closed_loop` (``log=True``), each system batched:
+    a fixed set-point, or with ``hold_on_failure`` one frozen where the loss
+    is detected (a waypoint leg the vehicle does not leave); ``yaw`` [rad]:
+    the four-rotor heading, (N,) (default ``controller.yaw_desired``).
+    Returns (diagram, LossHandles)."""
     problem = unsupported(config)
     if problem:
         raise ValueError(f"a batched flight cannot fly this configuration: {problem}")
-    failed = FailureCase.of(failed).failed
-    if not failed:
-        raise ValueError("a batched loss flight needs rotors to lose: failed is empty")
     times = np.asarray(times, float).reshape(-1)
     n = len(times)
+    sets = per_vehicle_sets(failed, n)
+    if any(not c for c in sets):
+        raise ValueError("a batched loss flight needs rotors to lose: a failed set is empty")
+    cases = [()] + sorted(set(sets))
     vp, ctl = config.vehicle, config.controller
-    designs = {"nominal": design_case((), vp, ctl), "failed": design_case(failed, vp, ctl)}
+    designs = {c: design_case(c, vp, ctl) for c in cases}
     margin = ctl.position.min_thrust_margin
-    if designs["nominal"].thrust_margin < margin:
+    if designs[()].thrust_margin < margin:
         raise ValueError("the four-rotor design cannot hold position: nothing to batch")
     period = ctl.period
     b = DiagramBuilder()
     plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n, vehicles))
-    health = np.repeat(np.asarray(FailureCase(failed).health, float)[:, None], n, axis=1)
+    health = np.column_stack([np.asarray(FailureCase(c).health, float) for c in sets])
     schedule = b.AddNamedSystem("failure_schedule", BatchedFailureSchedule(times, health))
     detector = b.AddNamedSystem("failure_detector", BatchedOracleDetector(
         delays, period, h_star(vp, ctl.fdi.effectiveness_margin)))
@@ -129,11 +134,12 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
     pv = b.AddNamedSystem("position_velocity_selector", Demultiplexer([6 * n, 11 * n]))
     filt = b.AddNamedSystem("low_pass", FirstOrderLowPassFilter(
         ctl.position.velocity_filter_time_constant, 6 * n))
-    setpoint = b.AddNamedSystem("position_setpoint", ConstantVectorSource(np.zeros(3 * n)))
+    setpoint = b.AddNamedSystem("position_setpoint",
+                                BatchedHoldSetpoint(n, period, hold_on_failure))
     position = b.AddNamedSystem("position_controller", BatchedPositionController(
-        vp, ctl.position, n, failed, designs["failed"].thrust_margin >= margin, period,
-        switched=True))
-    switch = b.AddNamedSystem("controller_switch", BatchedSwitch(failed, n))
+        vp, ctl.position, n, sets[0], designs[sets[0]].thrust_margin >= margin, period,
+        switched=True, cases={c: designs[c].thrust_margin >= margin for c in cases if c}))
+    switch = b.AddNamedSystem("controller_switch", BatchedSwitch(cases, n))
     state = plant.GetOutputPort("state")
     detected = detector.GetOutputPort("detected_health")
     b.Connect(schedule.get_output_port(), plant.GetInputPort("rotor_health"))
@@ -141,14 +147,17 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
     b.Connect(state, pv.get_input_port())
     b.Connect(pv.get_output_port(0), filt.get_input_port())
     b.Connect(filt.get_output_port(), position.GetInputPort("position_velocity"))
+    b.Connect(filt.get_output_port(), setpoint.GetInputPort("position_velocity"))
+    b.Connect(detected, setpoint.GetInputPort("detected_health"))
     b.Connect(setpoint.get_output_port(), position.GetInputPort("position_desired"))
     b.Connect(detected, position.GetInputPort("detected_health"))
     b.Connect(detected, switch.GetInputPort("detected_health"))
     att, mix = {}, {}
-    for which, d in designs.items():
-        label = port_label(d.case.failed)
+    yaw = ctl.yaw_desired if yaw is None else np.asarray(yaw, float).reshape(n)
+    for c, d in designs.items():
+        label = port_label(c)
         a = b.AddNamedSystem(f"attitude_{label}", BatchedAttitudeController(
-            d, ctl.transition, n, period, None, ctl.yaw_desired))
+            d, ctl.transition, n, period, None, yaw))
         m = b.AddNamedSystem(f"mixer_{label}", BatchedMixer(d.M, d.c, vp, n, d.case.health))
         b.Connect(state, a.GetInputPort("state"))
         b.Connect(position.GetOutputPort("force_desired"), a.GetInputPort("force_desired"))
@@ -157,9 +166,9 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
             b.Connect(detected, a.GetInputPort("detected_health"))
         b.Connect(a.GetOutputPort("reduced_command"), m.GetInputPort("reduced_command"))
         b.Connect(m.GetOutputPort("rotor_speed_command"),
-                  switch.GetInputPort(f"rotor_speed_command_{which}"))
-        b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{which}"))
-        att[which], mix[which] = a, m
+                  switch.GetInputPort(f"rotor_speed_command_{label}"))
+        b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
+        att[c], mix[c] = a, m
     if position.HasInputPort("saturation"):
         b.Connect(switch.GetOutputPort("saturation"), position.GetInputPort("saturation"))
     hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4 * n))
@@ -176,28 +185,40 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
     slog = logger(state, "state_log")
     satlog = logger(sat_hold.get_output_port(), "saturation_log")
     diagram = b.Build()
-    diagram.set_name(name or f"losses_batch_{port_label(failed)}_{n}")
+    diagram.set_name(name or f"losses_batch_{n}")
     return diagram, LossHandles(plant, schedule, detector, filt, setpoint, position, att, mix,
                                 switch, hold, sat_hold, slog, satlog, designs)
 
 
+def per_vehicle_sets(failed, n: int) -> list:
+    """``failed`` as N sorted lost-rotor tuples: one set (ints) for all, or N sets."""
+    failed = list(failed)
+    if failed and all(isinstance(f, (int, np.integer)) for f in failed):
+        return [FailureCase.of(failed).failed] * n
+    if len(failed) != n:
+        raise ValueError(f"{len(failed)} failed sets for {n} vehicles: give one set or {n}")
+    return [FailureCase.of(f).failed for f in failed]
+
+
 def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
-               vehicles=None) -> List[LossFlight]:
-    """Fly N vehicles from the plant states ``starts`` (N, 17) to the fixed
-    set-points ``goals`` (N, 3) [m], vehicle j losing ``failed`` at
-    ``times[j]`` [s] (detected ``delays[j]`` s later) and flying for
-    ``durations[j]`` s or until its hull touches the ground (each stops on its
-    own; the others fly on).  Vehicle j's flight is the one
-    :func:`simulate_flight` flies with ``x0=starts[j]``, ``goal=goals[j]``,
-    that failure, ``plant_vehicle=vehicles[j]`` and that duration, to the
-    integrator's local error (see the module doc)."""
+               vehicles=None, hold_on_failure: bool = False, yaw=None) -> List[LossFlight]:
+    """Fly N vehicles from the plant states ``starts`` (N, 17) to the
+    set-points ``goals`` (N, 3) [m], vehicle j losing ``failed`` (one set,
+    or its own ``failed[j]``) at ``times[j]`` [s] (detected ``delays[j]`` s
+    later) and flying for ``durations[j]`` s or until its hull touches the
+    ground (each stops on its own; the others fly on).  Vehicle j's flight
+    is the one :func:`simulate_flight` flies with ``x0=starts[j]``,
+    ``goal=goals[j]``, that failure, ``plant_vehicle=vehicles[j]`` and that
+    duration, to the integrator's local error (see the module doc);
+    ``hold_on_failure`` and ``yaw``: see :func:`build_batched_losses`."""
     starts = np.asarray(starts, float).reshape(-1, 17)
     n = len(starts)
     goals = np.asarray(goals, float).reshape(n, 3)
     durations = np.asarray(durations, float).reshape(n)
     if not np.all(durations > 0) or not np.all(np.isfinite(durations)):
         raise ValueError(f"durations {durations.tolist()} s: each must be a finite number > 0")
-    diagram, h = build_batched_losses(config, failed, times, delays, vehicles)
+    diagram, h = build_batched_losses(config, failed, times, delays, vehicles,
+                                      hold_on_failure=hold_on_failure, yaw=yaw)
     sim = Simulator(diagram)
     ApplySimulatorConfig(copy.copy(config.simulation.simulator), sim)
     ctx = sim.get_mutable_context()
@@ -206,8 +227,7 @@ def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
     pctx.SetContinuousState(starts.T.ravel())
     h.filter.set_initial_output_value(h.filter.GetMyContextFromRoot(ctx),
                                       starts[:, :6].T.ravel())
-    h.setpoint.get_mutable_source_value(h.setpoint.GetMyContextFromRoot(ctx)).set_value(
-        goals.T.ravel())
+    h.setpoint.set_goals(h.setpoint.GetMyContextFromRoot(ctx), goals.T)
     h.position.reset(h.position.GetMyContextFromRoot(ctx))
     for a in h.attitude.values():
         a.reset(a.GetMyContextFromRoot(ctx))
@@ -229,7 +249,7 @@ def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
                    dctx.get_discrete_state(det._est).get_value().reshape(4, n)[:, j].copy(),
                    float(det.GetOutputPort("switch_time").Eval(dctx)[j]),
                    det.GetOutputPort("decision_record").Eval(dctx).reshape(6, n)[:, j].copy(),
-                   bool(h.switch.switched(sctx)[j]))
+                   h.switch.active_case(sctx, j))
 
     def monitor(_):
         x = pctx.get_continuous_state_vector().get_value().reshape(17, n)
@@ -262,7 +282,7 @@ def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
         h.saturation_log.FindLog(ctx).data()
     out = []
     for j in range(n):
-        t_end, crashed, x_end, sat_end, det, est, sw, rec, switched = ends[j]
+        t_end, crashed, x_end, sat_end, det, est, sw, rec, case = ends[j]
         k = int(np.searchsorted(lt, t_end + 1e-12))
         t, x = lt[:k].copy(), lx[j::n][:, :k].copy()
         if len(t) == 0 or t[-1] < t_end - 1e-12:  # the final state, between publishes
@@ -272,11 +292,10 @@ def fly_losses(config: Config, failed, starts, goals, times, delays, durations,
         sat = sx[j::n][:, :ks].copy()
         if sat.shape[1] < len(t):  # the flags held at the end complete the record
             sat = np.column_stack([sat] + [sat_end] * (len(t) - sat.shape[1]))
-        out.append(LossFlight(t, x, sat, crashed, det, est, sw, rec,
-                              tuple(failed) if switched else ()))
+        out.append(LossFlight(t, x, sat, crashed, det, est, sw, rec, case))
     return out
 
 
 def group_key(failed: Sequence[int]) -> tuple:
-    """The lost-rotor set that puts flights into one batch (sorted)."""
+    """The lost-rotor set that puts campaign flights into one batch (sorted)."""
     return FailureCase.of(failed).failed

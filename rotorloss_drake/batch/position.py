@@ -7,6 +7,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from ..control import position_controller as law
 from ..control.params import PositionGains
 from ..params import VehicleParams
+from .switch import code_of, lost_codes
 
 
 class BatchedPositionController(LeafSystem):
@@ -30,10 +31,11 @@ class BatchedPositionController(LeafSystem):
     """
 
     def __init__(self, vehicle: VehicleParams, gains: PositionGains, n: int, failed,
-                 feasible: bool, period: float, switched: bool = False):
-        """``switched``: each vehicle flies four rotors until the
-        ``detected_health`` input (4 N) says its rotors ``failed`` are lost
-        (the single controller's detected case, per vehicle; :mod:`.flights`)."""
+                 feasible: bool, period: float, switched: bool = False, cases=None):
+        """``switched``: each vehicle flies the case its ``detected_health``
+        input (4 N) says (the single controller's detected case, per
+        vehicle; :mod:`.losses`): four rotors, or a lost-rotor set of
+        ``cases`` ({lost rotors: feasible}; default {``failed``: ``feasible``})."""
         super().__init__()
         if not period > 0:
             raise ValueError(f"controller period {period!r} s: a batch flies the sampled-data "
@@ -47,7 +49,12 @@ class BatchedPositionController(LeafSystem):
         self._state = self.DeclareVectorInputPort("position_velocity", 6 * n)
         self._goal = self.DeclareVectorInputPort("position_desired", 3 * n)
         self._sat = self._int = self._goal_state = self._jerk = self._health = None
-        if switched and self._failed:
+        self._cases = {}
+        if switched:
+            cases = {self._failed: self._feasible} if cases is None else cases
+            self._cases = {code_of(c): (tuple(sorted(c)), bool(f))
+                           for c, f in cases.items() if c}
+            self._cases[0] = ((), True)
             self._health = self.DeclareVectorInputPort("detected_health", 4 * n)
         prereq = {self.all_sources_ticket()}
         if gains.has_integral:
@@ -59,7 +66,7 @@ class BatchedPositionController(LeafSystem):
                       self.input_port_ticket(self._goal.get_index())}
             if self._health is not None:
                 prereq.add(self.input_port_ticket(self._health.get_index()))
-        if gains.max_jerk_xy > 0 and (not self._failed or self._health is not None):
+        if gains.max_jerk_xy > 0 and (not self._failed or switched):
             self._jerk = self.DeclareDiscreteState(2 * n)
         if self._int is not None or self._jerk is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
@@ -92,26 +99,22 @@ class BatchedPositionController(LeafSystem):
             a, rate = law.demand(self._g, x, goal, z, self._feasible, self._failed)
             value.set_value((tuple(np.broadcast_to(v, (n,)) for v in a), rate, None))
             return
-        four = self._four(context)
-        laws = []  # (vehicles, law): only the cases some vehicle flies
-        if four.any():
-            laws.append((four, law.demand(self._g, x, goal, z, True, ())))
-        if not four.all():
-            laws.append((~four, law.demand(self._g, x, goal, z, self._feasible, self._failed)))
-        if len(laws) == 1:
-            a, rate = laws[0][1]
-            a = tuple(np.broadcast_to(v, (n,)) for v in a)
-        else:
-            (_, (a4, r4)), (_, (af, rf)) = laws
-            a = tuple(np.where(four, np.broadcast_to(u, (n,)), np.broadcast_to(v, (n,)))
-                      for u, v in zip(a4, af))
-            rate = [np.where(four, u, v) for u, v in zip(r4, rf)]
+        code = lost_codes(self._health.Eval(context), n)
+        four = code == 0
+        a = rate = None
+        for c in np.unique(code):  # only the cases some vehicle flies, each on all N
+            failed, feasible = self._cases.get(int(c), (None, False))
+            if failed is None:
+                failed = tuple(i + 1 for i in range(4) if int(c) >> i & 1)
+            ac, rc = law.demand(self._g, x, goal, z, feasible, failed)
+            ac = tuple(np.broadcast_to(v, (n,)) for v in ac)
+            if a is None:
+                a, rate = ac, rc
+            else:
+                js = code == c
+                a = tuple(np.where(js, u, v) for u, v in zip(ac, a))
+                rate = [np.where(js, u, v) for u, v in zip(rc, rate)]
         value.set_value((a, rate, four))
-
-    def _four(self, context):
-        """(N,) True where the vehicle's rotors ``failed`` are not detected lost."""
-        lost = self._health.Eval(context).reshape(4, self.n) <= 0.0
-        return ~np.any(lost[[r - 1 for r in self._failed]], axis=0)
 
     def _limited(self, context, a, four=None):
         """The demand sent: jerk-limited while four rotors fly (per vehicle)."""

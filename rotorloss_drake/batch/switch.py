@@ -3,25 +3,35 @@
 import numpy as np
 from pydrake.systems.framework import LeafSystem
 
-from ..failure_cases import FailureCase
+from ..failure_cases import FailureCase, port_label
+
+
+def lost_codes(health, n: int) -> np.ndarray:
+    """(N,) the lost-rotor pattern of each vehicle's ``health`` (4 N,
+    component-major): bit i set when rotor i + 1 is lost (health <= 0)."""
+    lost = np.asarray(health).reshape(4, n) <= 0.0
+    return lost[0] + 2 * lost[1] + 4 * lost[2] + 8 * lost[3]
+
+
+def code_of(failed) -> int:
+    """The :func:`lost_codes` pattern of a lost-rotor set."""
+    return sum(1 << (r - 1) for r in failed)
 
 
 class BatchedSwitch(LeafSystem):
     """N copies of :class:`~rotorloss_drake.control.switch.ControllerSwitch`
-    between two cases, the four-rotor controller and the one of lost rotors
-    ``failed``: each vehicle passes on the command and saturation of the
-    case its ``detected_health`` says (a set that is neither raises, as the
-    single switch does for a case it has no controller for).
+    over the same ``cases`` (lost-rotor tuples, () the four-rotor
+    controller): each vehicle passes on the command and saturation of the
+    case its ``detected_health`` says (a set it has no controller for
+    raises, as the single switch does).
 
     .. pydrake_system::
 
         name: BatchedSwitch
         input_ports:
         - detected_health
-        - rotor_speed_command_nominal
-        - saturation_nominal
-        - rotor_speed_command_failed
-        - saturation_failed
+        - rotor_speed_command_<case> (one per case)
+        - saturation_<case> (one per case)
         output_ports:
         - rotor_speed_command
         - saturation
@@ -29,43 +39,46 @@ class BatchedSwitch(LeafSystem):
     Every port has 4 N entries, component-major.
     """
 
-    def __init__(self, failed, n: int):
+    def __init__(self, cases, n: int):
         super().__init__()
-        self.failed = tuple(sorted(failed))
-        if not self.failed:
-            raise ValueError("a batched switch needs a lost-rotor set to switch to")
+        self.cases = [tuple(sorted(c)) for c in cases]
         self.n = n = int(n)
         self._health = self.DeclareVectorInputPort("detected_health", 4 * n)
         self._in = {}
-        for which in ("nominal", "failed"):
-            self._in[which] = (self.DeclareVectorInputPort(f"rotor_speed_command_{which}", 4 * n),
-                               self.DeclareVectorInputPort(f"saturation_{which}", 4 * n))
-        self._want = np.zeros((4, 1), bool)
-        self._want[[r - 1 for r in self.failed]] = True
+        for c in self.cases:
+            label = port_label(c)
+            self._in[code_of(c)] = (
+                self.DeclareVectorInputPort(f"rotor_speed_command_{label}", 4 * n),
+                self.DeclareVectorInputPort(f"saturation_{label}", 4 * n))
         self.DeclareVectorOutputPort("rotor_speed_command", 4 * n,
                                      lambda c, o: self._select(c, o, 0))
         self.DeclareVectorOutputPort("saturation", 4 * n, lambda c, o: self._select(c, o, 1))
 
-    def switched(self, context) -> np.ndarray:
-        """(N,) True where the vehicle flies the controller of ``failed``."""
-        lost = self._health.Eval(context).reshape(4, self.n) <= 0.0
-        none = ~lost.any(axis=0)
-        case = np.all(lost == self._want, axis=0)
-        bad = ~(none | case)
-        if bad.any():
-            j = int(np.flatnonzero(bad)[0])
-            seen = tuple(int(i) + 1 for i in np.flatnonzero(lost[:, j]))
+    def codes(self, context) -> np.ndarray:
+        """(N,) the :func:`lost_codes` of the case each vehicle flies."""
+        code = lost_codes(self._health.Eval(context), self.n)
+        bad = [int(k) for k in np.unique(code) if int(k) not in self._in]
+        if bad:
+            j = int(np.flatnonzero(code == bad[0])[0])
+            seen = tuple(i + 1 for i in range(4) if bad[0] >> i & 1)
+            known = ", ".join(FailureCase(c).label() for c in self.cases)
             raise RuntimeError(f"no controller for lost rotors {seen} (vehicle {j}) in this "
-                               f"batch (it has: four rotors, {FailureCase(self.failed).label()})")
-        return case
+                               f"batch (it has: {known})")
+        return code
+
+    def active_case(self, context, j: int) -> tuple:
+        """The lost rotors whose controller vehicle ``j`` flies."""
+        k = int(self.codes(context)[j])
+        return tuple(i + 1 for i in range(4) if k >> i & 1)
 
     def _select(self, context, output, k):
-        sw = self.switched(context)
-        if not sw.any():
-            output.SetFromVector(self._in["nominal"][k].Eval(context))
-        elif sw.all():
-            output.SetFromVector(self._in["failed"][k].Eval(context))
-        else:
-            a = self._in["nominal"][k].Eval(context).reshape(4, self.n)
-            b = self._in["failed"][k].Eval(context).reshape(4, self.n)
-            output.SetFromVector(np.where(sw[None, :], b, a).ravel())
+        code = self.codes(context)
+        first = int(code[0])
+        if np.all(code == first):  # one case for all: only its controller is evaluated
+            output.SetFromVector(self._in[first][k].Eval(context))
+            return
+        out = np.empty((4, self.n))
+        for c in np.unique(code):
+            js = code == c
+            out[:, js] = self._in[int(c)][k].Eval(context).reshape(4, self.n)[:, js]
+        output.SetFromVector(out.ravel())

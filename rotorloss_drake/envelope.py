@@ -90,17 +90,21 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
     return _swing_of(rotor, speed, tr.t, tr.x)
 
 
-def fly_swings(config: Config, specs, duration: float = DURATION) -> List[SwingFlight]:
-    """:func:`fly_swing` of each (rotor, speed, yaw_in_track) of ``specs``,
-    flown in one batched diagram when ``simulation.batch_size`` > 1 and the
-    configuration can be batched (:func:`rotorloss_drake.batch.losses.unsupported`),
-    else one by one.  The flights lose their rotors at the same time and end
-    together, so the batch agrees with the flights one by one to round-off
-    (tests/unit/test_batch_losses.py)."""
+def fly_swings(config: Config, specs, duration: float = DURATION,
+               batched: bool = False) -> List[SwingFlight]:
+    """:func:`fly_swing` of each (rotor, speed, yaw_in_track) of ``specs``:
+    one by one, or with ``batched`` in batched diagrams of up to
+    ``simulation.batch_size`` flights when the configuration can be batched
+    (:func:`rotorloss_drake.batch.losses.unsupported`).  The flights lose
+    their rotors at the same time and end together, so the batch agrees
+    with the flights one by one to round-off (tests/unit/test_batch_losses.py).
+    The swing library flies them one by one: with one vehicle per lost-rotor
+    set a batch is slower (benchmarks/bench_swing_library.py, docs/control.md
+    §8 "Session 23")."""
     from .batch import losses
     specs = [(int(r), float(v), float(y)) for r, v, y in specs]
     size = int(config.simulation.batch_size)
-    if size <= 1 or len(specs) <= 1 or losses.unsupported(config) is not None:
+    if not batched or size <= 1 or len(specs) <= 1 or losses.unsupported(config) is not None:
         return [fly_swing(config, r, v, y, duration) for r, v, y in specs]
     out = []
     for k in range(0, len(specs), size):
@@ -178,9 +182,10 @@ class SwingLibrary:
         for k in self._STATE:
             setattr(self, k, state[k])
 
-    def _fly(self, config: Config, speeds, duration: float) -> dict:
-        """Fly the swings (see the class doc); returns the state (``_STATE``)."""
-        hover = fly_swings(config, [(r, 0.0, 0.0) for r in (1, 2, 3, 4)], duration)
+    def _fly(self, config: Config, speeds, duration: float, batched: bool = False) -> dict:
+        """Fly the swings (see the class doc; ``batched``: see
+        :func:`fly_swings`); returns the state (``_STATE``)."""
+        hover = fly_swings(config, [(r, 0.0, 0.0) for r in (1, 2, 3, 4)], duration, batched)
         self.hover_flights_yaw0 = hover
         self.hover_axis = swing_axis(hover)
         self.track_yaw_offset = -self.hover_axis
@@ -193,7 +198,8 @@ class SwingLibrary:
         c, s_ = math.cos(self.hover_axis), math.sin(self.hover_axis)
         cruise = [(r, sp, self.track_yaw_offset) for sp in self.speeds if sp != 0.0
                   for r in (1, 2, 3, 4)]
-        flown = dict(zip([(r, sp) for r, sp, _ in cruise], fly_swings(config, cruise, duration)))
+        flown = dict(zip([(r, sp) for r, sp, _ in cruise],
+                         fly_swings(config, cruise, duration, batched)))
         for sp in self.speeds:
             for k, r in enumerate((1, 2, 3, 4)):
                 if sp == 0.0:  # the heading-0 hover swing turned into the track frame (exact)

@@ -167,16 +167,14 @@ def test_the_swing_library_batched_is_the_library_flown_one_by_one():
     """The transition envelope's swing library (envelope.fly_swings): its
     twelve flights - rotors 1-4 lost from hover and from two cruise speeds,
     the set-point frozen where the loss is detected, the heading turned per
-    flight - flown in batched diagrams of four lost-rotor sets equal the
-    flights one by one (``simulation.batch_size: 1``) to round-off: they
-    lose their rotors at the same time and end together, so the step
-    boundaries are the same."""
+    flown in batched diagrams of four lost-rotor sets equal the
+    flights one by one (the library's way) to round-off: they lose their
+    rotors at the same time and end together, so the step boundaries are
+    the same."""
     from rotorloss_drake import envelope
     cfg = Config()
-    one = copy.deepcopy(cfg)
-    one.simulation.batch_size = 1
-    a = envelope.SwingLibrary.__new__(envelope.SwingLibrary)._fly(one, None, 2.0)
-    b = envelope.SwingLibrary.__new__(envelope.SwingLibrary)._fly(cfg, None, 2.0)
+    a = envelope.SwingLibrary.__new__(envelope.SwingLibrary)._fly(cfg, None, 2.0)
+    b = envelope.SwingLibrary.__new__(envelope.SwingLibrary)._fly(cfg, None, 2.0, batched=True)
     assert a["hover_axis"] == pytest.approx(b["hover_axis"], abs=1e-12)
     assert a["speeds"] == b["speeds"] and sorted(a["flights"]) == sorted(b["flights"])
     assert len(a["flights"]) == 12

@@ -263,7 +263,9 @@ class PlannerParams:
     # cruise limit (controller.position.cruise_speed) raised to it, so that
     # it can outrun a shuttle faster than its cruise; the leg taken flies at
     # that limit to its hold point.  0: the extra candidates at the cruise
-    # limit, as before (off; docs/planning.md, "Session 23").
+    # limit, as before (off).  With flown_candidates_blocked 12 and 1 m/s, the
+    # mover study's 141/16/43 (goal/struck/no_path) became 139/15/46 and the
+    # fresh seeds' 40/0/9 became 39/2/8: off (docs/planning.md, "Session 23").
     emergency_cruise_speed: float = 0.0
     # The candidates flown first come from this many heading sectors around
     # the vehicle in turn (the model's best of each sector, then its second,

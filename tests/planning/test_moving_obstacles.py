@@ -1122,3 +1122,43 @@ def test_the_session_22_residual_block_in_the_planning_docs_is_the_data():
                         studies, ("moving_s20_all_a", "moving_s20_all_b"), only=ids)
     _assert_lines_in(lines, part)
     assert len(ids) > 38
+
+
+def test_the_session_23_blocks_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 23": the emergency evasion (planner.
+    emergency_cruise_speed with flown_candidates_blocked) on the mover
+    study's 200 ids and the fresh-seed study's ids (studies/mover_study.py
+    --compare); the fresh block as it stood (the ids of its bold line)."""
+    import pathlib
+    import re
+
+    from rotorloss_drake.studies.mover_study import lever_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 23: an emergency evasion when nothing is clear in flight")
+    movers = lever_lines([studies / "moving_s23_emergency_a", studies / "moving_s23_emergency_b"],
+                         studies, ("moving_s20_all_a", "moving_s20_all_b"))
+    _assert_lines_in(movers, section)
+    assert "before 141 / 16 / 43, after **139 / 15 / 46**" in movers[0]
+    part = section.split("**The fresh-seed study**")[1]
+    ids = [int(i) for i in re.search(r"\*\*\d+ ids \(([0-9, ]+)\):\*\*", part).group(1).split(",")]
+    fresh = lever_lines([studies / "moving_fresh_s23_emergency_a",
+                         studies / "moving_fresh_s23_emergency_b"], studies,
+                        ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"), only=ids)
+    _assert_lines_in(fresh, part)
+
+
+def test_the_readme_quotes_the_session_23_lever_as_the_data():
+    """README.md's mover-study line: session 23's emergency evasion on the
+    200 ids and the fresh-seed ids (studies/mover_study.py counts)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, rows_in
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    movers = rows_in([studies / "moving_s23_emergency_a", studies / "moving_s23_emergency_b"])
+    fresh = rows_in([studies / "moving_fresh_s23_emergency_a",
+                     studies / "moving_fresh_s23_emergency_b"])
+    a, b = counts(movers.values()), counts(fresh.values())
+    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
+    assert len(movers) == 200 and len(fresh) == 49
+    assert (f"on all 200 ids {a[0]} reach the goal, {a[1]} strike, {a[2]} end held, on the "
+            f"fresh-seed ids {b[0]}, {b[1]}, {b[2]}.") in readme

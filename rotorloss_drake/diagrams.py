@@ -13,6 +13,7 @@ import re
 import shutil
 import subprocess
 
+from .batch.losses import build_batched_losses
 from .builders import build_batched_loop, build_closed_loop
 from .config import Config
 from .failure import RotorFailure
@@ -37,6 +38,11 @@ def _batched_rotor4(cfg):
     return build_batched_loop(cfg, (4,), n=4, name="fly_batch_rotor4")[0]
 
 
+def _losses_rotor4(cfg):
+    return build_batched_losses(cfg, (4,), [1.0, 1.5, 2.0, 2.5], [0.1, 0.05, 0.2, 0.1],
+                                name="losses_batch_rotor4")[0]
+
+
 def _openloop(cfg):
     return build_openloop_diagram("rotor4", cfg.vehicle)[0]
 
@@ -47,6 +53,7 @@ BUILDERS = {
     "closed_loop_rotors24_fail": _closed_loop_rotors24,
     "openloop_rotor4": _openloop,
     "fly_batch_rotor4": _batched_rotor4,
+    "losses_batch_rotor4": _losses_rotor4,
 }
 
 

@@ -33,6 +33,7 @@ from typing import Dict, List, Sequence, Tuple
 import numpy as np
 
 from . import cache, dynamics
+from .batch import losses
 from .builders import WaypointOptions, build_closed_loop
 from .config import Config, KeyedCache, dataclass_key
 from .failure import RotorFailure
@@ -101,7 +102,6 @@ def fly_swings(config: Config, specs, duration: float = DURATION,
     The swing library flies them one by one: with one vehicle per lost-rotor
     set a batch is slower (benchmarks/bench_swing_library.py, docs/control.md
     §8 "Session 23")."""
-    from .batch import losses
     specs = [(int(r), float(v), float(y)) for r, v, y in specs]
     size = int(config.simulation.batch_size)
     if not batched or size <= 1 or len(specs) <= 1 or losses.unsupported(config) is not None:

@@ -21,9 +21,14 @@ from .cases import _config, check_versions, execute_case, single_flight, single_
 
 def batch_problem(task, base) -> Optional[str]:
     """Why case ``task`` cannot be flown in a batch (None: it can)."""
-    if task["mission"]:
+    return case_problem(task["params"], task["mission"]) or losses.unsupported(base)
+
+
+def case_problem(p, mission: bool) -> Optional[str]:
+    """Why a case of parameters ``p`` cannot be flown in a batch, whatever
+    the configuration (None: it can)."""
+    if mission:
         return "a mission"
-    p = task["params"]
     if not p["failed"]:
         return "a healthy flight"
     if p.get("staged"):
@@ -32,7 +37,7 @@ def batch_problem(task, base) -> Optional[str]:
         return "a partial loss (health > 0)"
     if p.get("cruise") == "steady":
         return "a steady cruise (a waypoint follower)"
-    return losses.unsupported(base)
+    return None
 
 
 def fly_batch(tasks) -> list:

@@ -12,7 +12,8 @@ import concurrent.futures as cf
 import dataclasses as dc
 import time
 
-from .batched import execute_batch
+from ..batch import losses
+from .batched import case_problem, execute_batch
 from .cases import WorkerMismatch, error_row, execute_case, make_task
 from .executors import SerialExecutor
 from .sampler import case_parameters
@@ -65,8 +66,8 @@ def chunks(campaign, ids, batch: int):
     up to ``batch`` single-flight ids of one lost-rotor set together (a
     batch, :mod:`.batched`; ids taken in order, a set's unit sent once
     full, the rest at the end); a mission or a case a batch cannot fly
-    goes alone."""
-    if batch <= 1:
+    goes alone, and every case of a configuration no batch flies."""
+    if batch <= 1 or losses.unsupported(campaign.config) is not None:
         for i in ids:
             yield [i]
         return
@@ -74,8 +75,7 @@ def chunks(campaign, ids, batch: int):
     open_ = {}
     for i in ids:
         p = case_parameters(spec, i)
-        if spec.mission or not p["failed"] or p.get("staged") or p.get("cruise") == "steady" \
-                or p.get("health") not in (None, 0, 0.0):
+        if case_problem(p, spec.mission) is not None:
             yield [i]
             continue
         key = tuple(sorted(p["failed"]))

@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
+from ..batch import losses
 from ..builders import build_batched_loop
 from ..config import Config
 from .symmetry import NodeState
@@ -51,18 +52,9 @@ class BatchedFlyer:
 
     @staticmethod
     def unsupported(config: Config) -> Optional[str]:
-        """Why ``config`` cannot be flown batched (None: it can)."""
-        ctl = config.controller
-        if not ctl.period > 0:
-            return "controller.rate_hz = 0 (the continuous controller)"
-        if config.sensors.enabled:
-            return "sensors.enabled (noisy measurements)"
-        if ctl.detector != "oracle":
-            return f"controller.detector = {ctl.detector} (a batch flies the oracle's FLY)"
-        if config.simulation.simulator.use_error_control:
-            return ("simulation.simulator.use_error_control (the step would be chosen for "
-                    "the whole batch)")
-        return None
+        """Why ``config`` cannot be flown batched (None: it can): what no
+        batched diagram flies (:func:`rotorloss_drake.batch.losses.unsupported`)."""
+        return losses.unsupported(config)
 
     @classmethod
     def supports(cls, config: Config) -> bool:

@@ -296,6 +296,14 @@ class Guard:
                                 hold_after=hold_after, swing=sw)
         return f
 
+    def blocked_extra(self, failed) -> int:
+        """How many more candidates a hold or evasion flies when none of the
+        first is clear (``planner.flown_candidates_blocked``); a vehicle with
+        rotors ``failed`` lost only with ``planner.emergency_damaged``."""
+        if tuple(failed) and not self.planner.emergency_damaged:
+            return 0
+        return int(self.planner.flown_candidates_blocked)
+
     def emergency_config(self):
         """The configuration of a four-rotor emergency leg: the cruise limit
         raised to ``planner.emergency_cruise_speed`` (made once)."""

@@ -124,6 +124,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
         """Flown checks on, and within the mission's budget?"""
         return planner.flown_candidates > 0 and guard.flown_count < planner.flown_budget
     hold_after = max(0.0, guard._look() - planner.flown_preview_time)
+    extra = guard.blocked_extra(failed)
     fl = leg(wps[:1] if hold else wps, hold, node, t0, rl=rel)
     k, t, mode, target, t_hold, t_retry, t_block = 0, t0, "plan", None, 0.0, -np.inf, t0
     t_resume = -np.inf  # a resume whose flight failed its check is retried from then [s]
@@ -225,7 +226,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                             fly_ahead(c[None, :], True, cur, t, stop=stop),
                             guard.check(preds, hold_after, swing=room is not None),
                             planner.clearance_margin, room=room, limit=planner.flown_candidates,
-                            extra=planner.flown_candidates_blocked,
+                            extra=extra,
                             bound=guard.score_bound(preds),
                             emergency=emergency(preds, xy, cur, t))
                 target, fl = np.asarray(ch.candidate, float).copy(), ch.leg
@@ -256,7 +257,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 return fly_ahead(c[None, :], True, cur, t, stop=stop)
             ch = choose(cands, fly_c, guard.check(preds, hold_after, swing=room is not None),
                         planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
-                        extra=planner.flown_candidates_blocked,
+                        extra=extra,
                         bound=guard.score_bound(preds),
                         emergency=emergency(preds, xy, cur, t))
             t_evade = t + (planner.flown_recheck_time if ch.clear else planner.mover_hold_time)

@@ -267,6 +267,11 @@ class PlannerParams:
     # mover study's 141/16/43 (goal/struck/no_path) became 139/15/46 and the
     # fresh seeds' 40/0/9 became 39/2/8: off (docs/planning.md, "Session 23").
     emergency_cruise_speed: float = 0.0
+    # The extra candidates of flown_candidates_blocked are flown by a damaged
+    # vehicle too (true, as sessions 13-23 flew them); false: by a four-rotor
+    # vehicle only, so that a damaged vehicle among shuttles chooses as at
+    # the default code (docs/planning.md, "Session 24").
+    emergency_damaged: bool = True
     # The candidates flown first come from this many heading sectors around
     # the vehicle in turn (the model's best of each sector, then its second,
     # ...), so that a straight-move model wrong in one direction (a race

@@ -593,6 +593,21 @@ def test_an_emergency_leg_flies_four_rotors_at_the_emergency_cruise_speed():
     assert 0.9 < speeds[1] < 1.1
 
 
+def test_the_extra_candidates_go_to_a_damaged_vehicle_only_with_emergency_damaged():
+    """planner.emergency_damaged (issue 21, session 24): false keeps the
+    extra candidates of flown_candidates_blocked for four rotors."""
+    from rotorloss_drake.mission.guard import Guard
+    config = Config()
+    config.planner.flown_candidates_blocked = 12
+    guard = Guard(config, _world(), 0, [], {}, None)
+    assert guard.blocked_extra(()) == 12 and guard.blocked_extra((4,)) == 12
+    config.planner.emergency_damaged = False
+    assert guard.blocked_extra(()) == 12
+    assert guard.blocked_extra((4,)) == 0 and guard.blocked_extra((2, 4)) == 0
+    config.planner.flown_candidates_blocked = 0
+    assert guard.blocked_extra(()) == 0
+
+
 @pytest.mark.slow
 def test_case_154_of_the_mover_study_is_not_struck_with_the_emergency_lever():
     """Case 154 (docs/studies/moving_s20_all_b): on four rotors, chased by a

@@ -11,7 +11,11 @@ vehicle's integrator steps at the others' failure and end times, so the
 measures agree to the integrator's local error, not to round-off).  Ratios
 are printed, never asserted.  Run (other load on the machine shows in the
 times; compare the ratio of one run):
-    python benchmarks/bench_campaign_batch.py [--cases 256] [--batch 128]
+    python benchmarks/bench_campaign_batch.py [--cases 256] [--batch 128] [--compiled]
+
+``--compiled`` adds the batched run with ``simulation.compiled_plant: true``
+(the plant's derivative by the kernel generated from dynamics.py,
+rotorloss_drake.codegen), compared with the same two references.
 """
 
 import argparse
@@ -28,9 +32,11 @@ MEASURES = ("altitude_lost_m", "min_altitude_m", "max_excursion_m", "settle_time
             "final_error_m", "speed_at_failure_m_s", "detection_delay_s", "saturation_fraction")
 
 
-def run(out, cases, batch):
+def run(out, cases, batch, config=None):
     argv = ["campaign", SPEC, "--cases", f"0-{cases - 1}", "--workers", "1", "--out", out,
             "--quiet"]
+    if config:
+        argv += ["--config", config]
     if batch > 1:
         argv += ["--batch", str(batch)]
     t0 = time.perf_counter()
@@ -46,22 +52,40 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--cases", type=int, default=256, help="cases 0 .. K-1 of the spec")
     ap.add_argument("--batch", type=int, default=128, help="--batch N of the batched run")
+    ap.add_argument("--compiled", action="store_true",
+                    help="also the batched run with simulation.compiled_plant: true")
     args = ap.parse_args()
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     os.chdir(root)
     from rotorloss_drake.campaign.results import ResultStore
 
     with tempfile.TemporaryDirectory() as tmp:
+        compiled = os.path.join(tmp, "compiled.yaml")
+        with open(compiled, "w") as f:
+            f.write("simulation:\n  compiled_plant: true\n")
         run(os.path.join(tmp, "warm"), 6, 1)  # the designs into the persistent cache
+        run(os.path.join(tmp, "warm_c"), 2, 1, compiled)  # and the compiled plant
+        runs = [("one by one", 1, None), (f"--batch {args.batch}", args.batch, None)]
+        if args.compiled:
+            runs.append((f"--batch {args.batch} compiled", args.batch, compiled))
         walls, rows = {}, {}
-        for label, batch in (("one by one", 1), (f"--batch {args.batch}", args.batch)):
+        for label, batch, config in runs:
             out = os.path.join(tmp, label.replace(" ", "_"))
-            walls[label] = run(out, args.cases, batch)
+            walls[label] = run(out, args.cases, batch, config)
             rows[label] = {r["case_id"]: r for r in ResultStore.reader(out).read_rows()}
-    (a_label, a), (b_label, b) = rows.items()
     for label, w in walls.items():
-        print(f"{label:16s} {w:8.1f} s  {args.cases / w:6.2f} cases/s")
-    print(f"ratio (cases/s, {b_label} / {a_label}): {walls[a_label] / walls[b_label]:.2f}")
+        print(f"{label:26s} {w:8.1f} s  {args.cases / w:6.2f} cases/s")
+    a_label, a = next(iter(rows.items()))
+    for b_label, b in list(rows.items())[1:]:
+        print(f"ratio (cases/s, {b_label} / {a_label}): {walls[a_label] / walls[b_label]:.2f}")
+        compare(a, b)
+    if args.compiled:
+        b_label, c_label = list(rows)[1:]
+        print(f"ratio (cases/s, {c_label} / {b_label}): {walls[b_label] / walls[c_label]:.2f}")
+
+
+def compare(a, b):
+    """Outcomes equal, and the largest difference of each measure."""
     same = sum(a[i]["outcome"] == b[i]["outcome"] for i in a)
     print(f"outcomes equal: {same} of {len(a)}")
     for k in MEASURES:

@@ -22,13 +22,20 @@ Printed per flight: the CLI's RTF, the bare loop's RTF, their ratio, and
 the CLI's RTF over the C++ reference's.  Ratios are printed, never
 asserted; the machine's other load shows in every time, so compare the
 ratios of one run.  Run:
-    python benchmarks/bench_cli_simulate.py [--rounds 3]
+    python benchmarks/bench_cli_simulate.py [--rounds 3] [--compiled]
+
+``--compiled`` also runs the CLI with ``simulation.compiled_plant: true``
+(rotorloss_drake.codegen) and prints its RTF, its ratio to the Python
+plant's, and the wall clock of each ``--duration 1`` run (what a short
+command waits: numba's import and machine code load are in it).
 """
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -65,8 +72,11 @@ def cli_wall(extra, duration: float) -> float:
     return wall
 
 
-def cli_rtf(extra) -> float:
-    return (LONG - SHORT) / (cli_wall(extra, LONG) - cli_wall(extra, SHORT))
+def cli_rtf(extra, walls=None) -> float:
+    short = cli_wall(extra, SHORT)
+    if walls is not None:
+        walls.append(short)
+    return (LONG - SHORT) / (cli_wall(extra, LONG) - short)
 
 
 def bare_rtf(cfg, extra) -> float:
@@ -109,16 +119,28 @@ def cpp_rtf(cfg) -> float:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--compiled", action="store_true",
+                    help="also the CLI with simulation.compiled_plant: true")
     a = ap.parse_args(argv)
     if a.rounds < 1:
         ap.error(f"--rounds must be at least 1, got {a.rounds}")
     cfg = Config()
     for extra in FLIGHTS.values():  # designs into the process's caches
         bare_rtf(cfg, extra)
-    res = {k: {"cli": [], "bare": [], "cpp": []} for k in FLIGHTS}
+    res = {k: {"cli": [], "bare": [], "cpp": [], "comp": [], "short": [], "short_comp": []}
+           for k in FLIGHTS}
+    tmp = tempfile.TemporaryDirectory()
+    compiled = os.path.join(tmp.name, "compiled.yaml")
+    with open(compiled, "w") as f:
+        f.write("simulation:\n  compiled_plant: true\n")
+    if a.compiled:
+        cli_wall(["--config", compiled], SHORT)  # the kernel generated and compiled once
     for _ in range(a.rounds):  # interleaved: a slow moment hits every form alike
         for k, extra in FLIGHTS.items():
-            res[k]["cli"].append(cli_rtf(extra))
+            res[k]["cli"].append(cli_rtf(extra, res[k]["short"]))
+            if a.compiled:
+                res[k]["comp"].append(cli_rtf(extra + ["--config", compiled],
+                                              res[k]["short_comp"]))
             res[k]["bare"].append(bare_rtf(cfg, extra))
             res[k]["cpp"].append(cpp_rtf(cfg))
     print(f"`rotorloss simulate`, {LONG - SHORT:.0f} simulated s "
@@ -129,6 +151,14 @@ def main(argv=None) -> int:
         cli, bare, cpp = (statistics.median(r[x]) for x in ("cli", "bare", "cpp"))
         print(f"  {k:<18} CLI RTF {cli:6.1f}   bare loop RTF {bare:6.1f}   CLI / bare "
               f"{cli / bare:5.2f}   C++ RTF {cpp:7.1f}   CLI / C++ {cli / cpp:.4f}")
+    if a.compiled:
+        print("with simulation.compiled_plant: true (median of the same rounds):")
+        for k, r in res.items():
+            cli, comp = statistics.median(r["cli"]), statistics.median(r["comp"])
+            s0, s1 = statistics.median(r["short"]), statistics.median(r["short_comp"])
+            print(f"  {k:<18} CLI RTF {comp:6.1f}   compiled / Python {comp / cli:5.2f}   "
+                  f"--duration 1 wall: Python {s0:5.2f} s, compiled {s1:5.2f} s")
+    tmp.cleanup()
     return 0
 
 

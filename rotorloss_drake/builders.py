@@ -191,7 +191,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             raise ValueError(f"the flight reaches lost rotors {list(c)}: {e}") from None
 
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", RotorLossQuadrotor(plant_vehicle or vp))
+    plant = b.AddNamedSystem("plant", RotorLossQuadrotor(
+        plant_vehicle or vp, compiled=config.simulation.compiled_plant))
     all_failures = list(failures)
     if initial_failed:
         all_failures.insert(0, RotorFailure(rotors=list(initial_failed), time=0.0))
@@ -431,7 +432,8 @@ def build_batched_loop(config: Config, failed=(), n: int = 1,
     period = ctl.period
     label = port_label(failed)
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n))
+    plant = b.AddNamedSystem("plant", BatchedQuadrotor(
+        vp, n, compiled=config.simulation.compiled_plant))
     hsrc = b.AddNamedSystem("rotor_health",
                             ConstantVectorSource(np.repeat(np.asarray(health, float), n)))
     # Component-major: the first 6 N entries are the positions and velocities.

@@ -59,6 +59,7 @@ ENV_DIR = "ROTORLOSS_CACHE_DIR"
 ENV_OFF = "ROTORLOSS_NO_CACHE"
 _META = "__meta__"
 _SUFFIX = ".npz"
+CODEGEN = "codegen"  # the generated plant modules (rotorloss_drake.codegen)
 
 # Counters of this process (tests and `cache info` read them).
 stats = {"hits": 0, "misses": 0, "rejected": 0, "writes": 0, "write_errors": 0}
@@ -269,12 +270,14 @@ def info() -> dict:
             files = [p for p in d.iterdir() if p.suffix == _SUFFIX and not p.name.startswith(".")]
             kinds[d.name] = {"entries": len(files),
                              "bytes": int(sum(p.stat().st_size for p in files))}
-    others = [p.name for p in root.iterdir() if p.name != entries_dir().name] \
-        if root.is_dir() else []
+    others = [p.name for p in root.iterdir()
+              if p.name not in (entries_dir().name, CODEGEN)] if root.is_dir() else []
+    gen = root / CODEGEN
+    compiled = sorted(p.name for p in gen.glob("plant_*.py")) if gen.is_dir() else []
     return {"directory": str(root), "format": FORMAT, "enabled": enabled(),
             "kinds": kinds, "entries": sum(k["entries"] for k in kinds.values()),
             "bytes": sum(k["bytes"] for k in kinds.values()),
-            "other_formats": sorted(others)}
+            "other_formats": sorted(others), "compiled_plant_modules": compiled}
 
 
 def clear() -> dict:
@@ -283,6 +286,7 @@ def clear() -> dict:
     root = root_dir()
     if root.is_dir():
         for p in root.iterdir():
-            if p.is_dir() and (p.name.startswith("v") and p.name[1:].isdigit()):
+            if p.is_dir() and (p.name == CODEGEN
+                               or (p.name.startswith("v") and p.name[1:].isdigit())):
                 shutil.rmtree(p, ignore_errors=True)
     return before

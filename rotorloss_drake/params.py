@@ -130,6 +130,13 @@ class SimulationParams:
     # at once in one diagram (planning/batched_flyer.py; they agree with flights
     # one by one to round-off, ~1e-13 m); 1: one by one [-].
     batch_size: int = 16
+    # The plants' float derivative by the kernel that rotorloss_drake.codegen
+    # generates from dynamics.plant_derivatives and numba compiles (the same
+    # equations, round-off apart): 1.1x a single flight's samples, 1.36x a
+    # batch of 64, but about a second more per process for numba's import
+    # and machine code (docs/control.md section 8, "Session 24"); false: the
+    # Python path of dynamics.py.
+    compiled_plant: bool = False
 
     def validate(self):
         s = self.simulator
@@ -147,6 +154,9 @@ class SimulationParams:
                              "be 0 (each flight sets its own start time)")
         check_number("simulation.log_period", self.log_period, 0.0, 1.0, unit="s")
         check_number("simulation.batch_size", self.batch_size, 1, 4096, integer=True)
+        if not isinstance(self.compiled_plant, bool):
+            raise ValueError(f"simulation.compiled_plant = {short(self.compiled_plant)}: "
+                             "must be true or false")
 
 
 @dc.dataclass

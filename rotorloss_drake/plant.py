@@ -41,11 +41,21 @@ def RotorLossQuadrotor_(T):
     """
 
     class Impl(LeafSystem_[T]):
-        def _construct(self, vehicle: VehicleParams | None = None, converter=None):
+        def _construct(self, vehicle: VehicleParams | None = None, converter=None,
+                       compiled: bool = False):
+            """``compiled``: the float derivative by the kernel generated from
+            dynamics.plant_derivatives (:mod:`rotorloss_drake.codegen`; the
+            Python path if numba or SymPy is missing)."""
             LeafSystem_[T].__init__(self, converter)
             self.vehicle = vehicle if vehicle is not None else VehicleParams()
             self.vehicle.validate()
             self._geo = dynamics.RotorGeometry(self.vehicle)
+            self._kernel = None
+            if compiled and T is float:
+                from . import codegen
+                self._kernel = codegen.kernels()[0]
+                self._a = np.empty(codegen.WIDTH)
+                self._a[codegen.INPUTS:] = codegen.parameters(self.vehicle)
             self._cmd_port = self.DeclareVectorInputPort("rotor_speed_command", 4)
             self._health_port = self.DeclareVectorInputPort("rotor_health", 4)
             x0 = dynamics.hover_state(self.vehicle)
@@ -90,6 +100,14 @@ def RotorLossQuadrotor_(T):
             # a list: a Ctrl-C during pybind's list conversion would surface
             # as a TypeError instead of KeyboardInterrupt.
             v = context.get_continuous_state_vector()
+            if self._kernel is not None:  # the same equations, compiled (codegen)
+                a = self._a
+                a[0:17] = v.get_value()
+                a[17:21] = self._cmd_port.Eval(context)
+                a[21:25] = self._health(context)
+                self._kernel(a, self._xd)
+                derivatives.SetFromVector(self._xd)
+                return
             x = (v.get_value() if T is float else v.CopyToVector()).tolist()
             cmd = self._cmd_port.Eval(context).tolist()
             xd = dynamics.plant_derivatives(x, cmd, self._health(context), self.vehicle, self._geo)

@@ -125,7 +125,8 @@ def build_batched_losses(config: Config, failed, times, delays, vehicles=None,
         raise ValueError("the four-rotor design cannot hold position: nothing to batch")
     period = ctl.period
     b = DiagramBuilder()
-    plant = b.AddNamedSystem("plant", BatchedQuadrotor(vp, n, vehicles))
+    plant = b.AddNamedSystem("plant", BatchedQuadrotor(
+        vp, n, vehicles, compiled=config.simulation.compiled_plant))
     health = np.column_stack([np.asarray(FailureCase(c).health, float) for c in sets])
     schedule = b.AddNamedSystem("failure_schedule", BatchedFailureSchedule(times, health))
     detector = b.AddNamedSystem("failure_detector", BatchedOracleDetector(

@@ -30,10 +30,12 @@ class BatchedQuadrotor(LeafSystem):
       component-major.
     """
 
-    def __init__(self, vehicle: VehicleParams, n: int, vehicles=None):
+    def __init__(self, vehicle: VehicleParams, n: int, vehicles=None, compiled: bool = False):
         """``vehicles``: N VehicleParams, one per vehicle, differing from
         ``vehicle`` only in the fields of :data:`PER_VEHICLE` (the campaign's
-        mass, inertia and thrust-coefficient scales); None: all ``vehicle``."""
+        mass, inertia and thrust-coefficient scales); None: all ``vehicle``.
+        ``compiled``: the derivative by the kernel generated from the same
+        function (:mod:`rotorloss_drake.codegen`), one call for all N."""
         super().__init__()
         if int(n) < 1:
             raise ValueError(f"batch size {n!r}: must be >= 1")
@@ -42,6 +44,14 @@ class BatchedQuadrotor(LeafSystem):
         self.n = int(n)
         self._vp = vehicle if vehicles is None else stacked_vehicle(vehicle, vehicles, self.n)
         self._geo = dynamics.RotorGeometry(self._vp)
+        self._kernel = None
+        if compiled:
+            from .. import codegen
+            self._kernel = codegen.kernels()[1]
+            self._a = np.empty((codegen.WIDTH, self.n))
+            p = codegen.parameters(self._vp)
+            self._a[codegen.INPUTS:] = p if p.ndim == 2 else p[:, None]
+            self._xd = np.empty((dynamics.STATE_SIZE, self.n))
         self._cmd = self.DeclareVectorInputPort("rotor_speed_command", 4 * self.n)
         self._health = self.DeclareVectorInputPort("rotor_health", 4 * self.n)
         x0 = np.repeat(np.array(dynamics.hover_state(vehicle))[:, None], self.n, axis=1)
@@ -54,6 +64,14 @@ class BatchedQuadrotor(LeafSystem):
         x = context.get_continuous_state_vector().get_value().reshape(dynamics.STATE_SIZE, n)
         cmd = self._cmd.Eval(context).reshape(4, n)
         h = self._health.Eval(context).reshape(4, n)
+        if self._kernel is not None:  # the same equations, compiled (codegen)
+            a = self._a
+            a[0:17] = x
+            a[17:21] = cmd
+            a[21:25] = h
+            self._kernel(a, self._xd)
+            derivatives.SetFromVector(self._xd.ravel())
+            return
         xd = dynamics.plant_derivatives(list(x), list(cmd), list(h), self._vp, self._geo)
         derivatives.SetFromVector(np.concatenate(xd))
 

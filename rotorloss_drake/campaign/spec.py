@@ -208,7 +208,9 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "count_unsettled_failures"): "true",
                 ("planner", "settle_prediction_time"): "0.0",
                 ("planner", "emergency_cruise_speed"): "0.0",
-                ("planner", "emergency_damaged"): "true"}
+                ("planner", "emergency_damaged"): "true",
+                # The compiled plant agrees with the Python one to round-off.
+                ("simulation", "compiled_plant"): "false"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

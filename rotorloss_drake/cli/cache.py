@@ -37,6 +37,8 @@ def format_human(r):
              f"{r['entries']} entries, {r['bytes'] / 1e6:.1f} MB"]
     for kind, k in r["kinds"].items():
         lines.append(f"  {kind}: {k['entries']} entries, {k['bytes'] / 1e6:.2f} MB")
+    if r["compiled_plant_modules"]:
+        lines.append(f"compiled plant (codegen/): {', '.join(r['compiled_plant_modules'])}")
     if r["other_formats"]:
         lines.append(f"also in the folder (not read): {', '.join(r['other_formats'])}")
     return "\n".join(lines)

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import cache
+from . import cache, dynamics
 
 # The vehicle parameters the kernel reads, in the order of a[25:].
 PARAMS = ("mass", "Jxx", "Jyy", "Jzz", "Jr", "k_thrust", "d_drag", "gamma_yaw", "gravity",
@@ -95,8 +95,6 @@ def source() -> str:
     import sympy
     from pydrake.symbolic import Variable, to_sympy
     from sympy.printing.pycode import PythonCodePrinter
-
-    from . import dynamics
 
     names = ([f"x{i}" for i in range(17)] + [f"u{i}" for i in range(4)]
              + [f"h{i}" for i in range(4)] + list(PARAMS))

@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector_, LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from . import (
+    codegen,
     drake_compat,  # noqa: F401  (pydrake's template scope without inspect.stack)
     dynamics,
 )
@@ -52,7 +53,6 @@ def RotorLossQuadrotor_(T):
             self._geo = dynamics.RotorGeometry(self.vehicle)
             self._kernel = None
             if compiled and T is float:
-                from . import codegen
                 self._kernel = codegen.kernels()[0]
                 self._a = np.empty(codegen.WIDTH)
                 self._a[codegen.INPUTS:] = codegen.parameters(self.vehicle)

@@ -6,7 +6,7 @@ import dataclasses as dc
 import numpy as np
 from pydrake.systems.framework import BasicVector, LeafSystem
 
-from .. import dynamics
+from .. import codegen, dynamics
 from ..params import VehicleParams
 
 
@@ -46,7 +46,6 @@ class BatchedQuadrotor(LeafSystem):
         self._geo = dynamics.RotorGeometry(self._vp)
         self._kernel = None
         if compiled:
-            from .. import codegen
             self._kernel = codegen.kernels()[1]
             self._a = np.empty((codegen.WIDTH, self.n))
             p = codegen.parameters(self._vp)

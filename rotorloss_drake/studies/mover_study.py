@@ -122,12 +122,13 @@ def union_lines(studies="docs/studies"):
     ]
 
 
-def lever_lines(lever_dir, studies="docs/studies", base=AFTER, only=None):
+def lever_lines(lever_dir, studies="docs/studies", base=AFTER, only=None, base_rows=None):
     """A lever's rows (one results directory, or several of one spec
     joined) against the same ids in ``base`` (results directories under
-    ``studies``; default: the 200 ids at the default code); ``only``: of
-    these ids only (a sample as it stood when a section was written)."""
-    base = rows_of(studies, base)
+    ``studies``; default: the 200 ids at the default code; ``base_rows``:
+    those rows, already read); ``only``: of these ids only (a sample as it
+    stood when a section was written)."""
+    base = rows_of(studies, base) if base_rows is None else base_rows
     lever = rows_in(lever_dir)
     ids = sorted(set(lever) & set(base) & (set(base) if only is None else set(only)))
     a, b = counts([base[i] for i in ids]), counts([lever[i] for i in ids])
@@ -179,6 +180,41 @@ def capped_lines(lever_dirs, cap=12, studies="docs/studies", base=AFTER):
     ]
 
 
+# The row fields that tell whether two flights of one id flew alike.
+FLOWN_ALIKE = ("mission_outcome", "strike", "min_clearance_moving_m", "route_time_s",
+               "obstacle_replans", "max_excursion_m")
+
+
+def acted(wider_dirs, base) -> list:
+    """The ids whose rows in ``wider_dirs`` differ from ``base`` (rows by id)
+    in a field of :data:`FLOWN_ALIKE`: where a lever acted at all."""
+    wider = rows_in(wider_dirs)
+    return sorted(i for i in wider if i in base
+                  and any(wider[i][k] != base[i][k] for k in FLOWN_ALIKE))
+
+
+def within_lines(lever_dirs, wider_dirs, studies="docs/studies", base=AFTER):
+    """A lever that acts only where a wider one acted (it fires on a subset
+    of the wider lever's conditions, so a mission the wider lever left as
+    the default's flies the default's flight with it too): flown on the ids
+    where the wider lever's rows differ from the default's (:func:`acted`),
+    its rows replace those, and every other row stands as the default's."""
+    base = rows_of(studies, base)
+    lever = rows_in(lever_dirs)
+    where = acted(wider_dirs, base)
+    flown = [i for i in where if i in lever]
+    left = [i for i in where if i not in lever]
+    rows = [lever[i] if i in flown else r for i, r in sorted(base.items())]
+    n, c = len(rows), counts(rows)
+    return lever_lines(lever_dirs, studies, (), only=flown, base_rows=base) + [
+        "",
+        f"**The study with the lever, {n} ids** (its rows for the {len(flown)} ids where the "
+        f"wider lever acted, the default's for the other {n - len(flown)}): {c[0]} reached "
+        f"the goal ({100 * c[0] / n:.1f} %), {c[1]} struck ({100 * c[1] / n:.1f} %), "
+        f"{c[2]} `no_path`" + (f"; {len(left)} ids not flown with it yet." if left else "."),
+    ]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
@@ -188,6 +224,9 @@ def main(argv=None):
     ap.add_argument("--base", metavar="NAME", nargs="+", default=list(AFTER),
                     help="with --compare or --capped: the results directories under "
                          "--studies to compare against (default: %(default)s)")
+    ap.add_argument("--within", metavar="DIR", nargs="+", default=None,
+                    help="with --compare: a wider lever's results directories; the lever "
+                         "was flown where those differ from --base, the rest stand")
     ap.add_argument("--capped", metavar="DIR", nargs="+", default=None,
                     help="the results directories of a lever that acts only after the "
                          "replan cap, flown on the capped ids")
@@ -195,6 +234,8 @@ def main(argv=None):
     try:
         if a.capped:
             lines = capped_lines(a.capped, studies=a.studies, base=tuple(a.base))
+        elif a.compare and a.within:
+            lines = within_lines(a.compare, a.within, a.studies, tuple(a.base))
         elif a.compare:
             lines = lever_lines(a.compare, a.studies, tuple(a.base))
         else:

@@ -16,8 +16,8 @@ ROOT = pathlib.Path(__file__).resolve().parents[2] / "rotorloss_drake"
 LAYERS = (
     ("base", ("yamlio", "params", "control.params", "planning.params", "sensors.params",
               "config", "cache", "failure", "failure_cases", "geometry", "drake_compat")),
-    ("physics", ("dynamics", "plant", "equilibrium", "reduced_attitude", "controllability",
-                 "openloop")),
+    ("physics", ("dynamics", "codegen", "plant", "equilibrium", "reduced_attitude",
+                 "controllability", "openloop")),
     # The vehicle's Meshcat visualiser is a LeafSystem that builders may add.
     ("systems", ("control", "sensors", "batch", "visualization.style",
                  "visualization.vehicle")),

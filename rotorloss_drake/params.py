@@ -132,10 +132,10 @@ class SimulationParams:
     batch_size: int = 16
     # The plants' float derivative by the kernel that rotorloss_drake.codegen
     # generates from dynamics.plant_derivatives and numba compiles (the same
-    # equations, round-off apart): 1.1x a single flight's samples, 1.36x a
-    # batch of 64, but about a second more per process for numba's import
-    # and machine code (docs/control.md section 8, "Session 24"); false: the
-    # Python path of dynamics.py.
+    # equations, round-off apart): 1.12x a single flight in process, 1.24x a
+    # batch of 64 (benchmarks/bench_compiled_plant.py), but 0.5-0.9 s more per
+    # command for numba's import and machine code (docs/control.md section 8,
+    # "Session 24"); false: the Python path of dynamics.py.
     compiled_plant: bool = False
 
     def validate(self):

@@ -1147,6 +1147,54 @@ def test_the_session_23_blocks_in_the_planning_docs_are_the_data():
     _assert_lines_in(fresh, part)
 
 
+def test_the_session_24_blocks_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 24": the emergency for four rotors only,
+    flown where session 23's lever acted (studies/mover_study.py --within),
+    on the mover study's 200 ids and the fresh-seed ids."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import within_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 24: the emergency for four rotors only")
+    movers = within_lines([studies / "moving_s24_four_a", studies / "moving_s24_four_b"],
+                          [studies / "moving_s23_emergency_a", studies / "moving_s23_emergency_b"],
+                          studies, ("moving_s20_all_a", "moving_s20_all_b"))
+    _assert_lines_in(movers, section)
+    assert "138 reached the goal (69.0 %), 15 struck (7.5 %), 47 `no_path`." in movers[-1]
+    assert "ids not flown" not in movers[-1]
+    part = section.split("**The fresh-seed study**")[1]
+    fresh = within_lines([studies / "moving_fresh_s24_four_a",
+                          studies / "moving_fresh_s24_four_b"],
+                         [studies / "moving_fresh_s23_emergency_a",
+                          studies / "moving_fresh_s23_emergency_b"], studies,
+                         ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"))
+    _assert_lines_in(fresh, part)
+    assert "39 reached the goal (79.6 %), 3 struck (6.1 %), 7 `no_path`." in fresh[-1]
+
+
+def test_the_readme_quotes_the_session_24_lever_as_the_data():
+    """README.md's mover-study line: session 24's four-rotor emergency, the
+    study counts of studies/mover_study.py within_lines."""
+    import pathlib
+    import re
+
+    from rotorloss_drake.studies.mover_study import within_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    counts = []
+    for lever, wider, base in (("moving_s24_four", "moving_s23_emergency", "moving_s20_all"),
+                               ("moving_fresh_s24_four", "moving_fresh_s23_emergency",
+                                "moving_fresh_s20_all")):
+        last = within_lines([studies / f"{lever}_a", studies / f"{lever}_b"],
+                            [studies / f"{wider}_a", studies / f"{wider}_b"], studies,
+                            (f"{base}_a", f"{base}_b"))[-1]
+        counts.append(re.search(r"(\d+) reached the goal .*?, (\d+) struck .*?, (\d+) `no_path`",
+                                last).groups())
+    (a0, a1, a2), (b0, b1, b2) = counts
+    readme = " ".join((studies.parents[1] / "README.md").read_text().split())
+    assert (f"on all 200 ids {a0} reach the goal, {a1} strike, {a2} end held, on the "
+            f"fresh-seed ids {b0}, {b1}, {b2}.") in readme
+
+
 def test_the_readme_quotes_the_session_23_lever_as_the_data():
     """README.md's mover-study line: session 23's emergency evasion on the
     200 ids and the fresh-seed ids (studies/mover_study.py counts)."""
@@ -1161,4 +1209,4 @@ def test_the_readme_quotes_the_session_23_lever_as_the_data():
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
     assert len(movers) == 200 and len(fresh) == 49
     assert (f"on all 200 ids {a[0]} reach the goal, {a[1]} strike, {a[2]} end held, on the "
-            f"fresh-seed ids {b[0]}, {b[1]}, {b[2]}.") in readme
+            f"fresh-seed ids {b[0]}, {b[1]}, {b[2]};") in readme

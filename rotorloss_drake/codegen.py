@@ -32,9 +32,11 @@ short flight gains; docs/control.md §8 "Session 24").
 
 from __future__ import annotations
 
+import atexit
 import hashlib
 import importlib.util
 import os
+import shutil
 import sys
 import tempfile
 import uuid
@@ -163,8 +165,9 @@ def kernels():
         return _loaded[key]
     if cache.enabled():
         d = folder()
-    else:  # nothing read from disk: this process's own folder
+    else:  # nothing read from disk: this process's own folder, removed at exit
         d = Path(tempfile.mkdtemp(prefix="rotorloss_codegen_"))
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
     path = d / f"plant_{key}.py"
     if not path.is_file():
         d.mkdir(parents=True, exist_ok=True)

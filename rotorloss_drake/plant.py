@@ -45,8 +45,8 @@ def RotorLossQuadrotor_(T):
         def _construct(self, vehicle: VehicleParams | None = None, converter=None,
                        compiled: bool = False):
             """``compiled``: the float derivative by the kernel generated from
-            dynamics.plant_derivatives (:mod:`rotorloss_drake.codegen`; the
-            Python path if numba or SymPy is missing)."""
+            dynamics.plant_derivatives (:mod:`rotorloss_drake.codegen`; needs
+            numba and SymPy)."""
             LeafSystem_[T].__init__(self, converter)
             self.vehicle = vehicle if vehicle is not None else VehicleParams()
             self.vehicle.validate()

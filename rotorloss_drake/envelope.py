@@ -63,20 +63,22 @@ class SwingFlight:
 
 def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: float = 0.0,
               duration: float = DURATION, detection_delay: float | None = None,
-              track_yaw_offset: float | None = None) -> SwingFlight:
+              track_yaw_offset: float | None = None, brake: bool = False) -> SwingFlight:
     """Fly the mission's closed loop from a level cruise along +x at ``speed``
     [m/s], the body turned ``yaw_in_track`` [rad] from the track, lose
     ``rotor`` at once and return the swing (``duration`` s after the loss).
 
     The set-point leads the vehicle by the distance at which the PD holds
-    ``speed`` (kd v / kp), as on a route leg; at detection it holds.
+    ``speed`` (kd v / kp), as on a route leg; with ``brake`` it is at the
+    vehicle (braking into a waypoint: the PD decelerates at kd v).  At
+    detection it holds.
     """
 
     cfg = config
     if detection_delay is not None:
         cfg = dc.replace(config, controller=dc.replace(config.controller,
                                                        detection_delay=detection_delay))
-    x0, goal = _swing_start(cfg, speed, yaw_in_track)
+    x0, goal = _swing_start(cfg, speed, yaw_in_track, brake)
     wps = np.array([goal, goal + [10.0, 0.0, 0.0]])
     route = WaypointOptions(wps, 0.0, hold_on_failure=True,
                             track_yaw_offset=(yaw_in_track if track_yaw_offset is None
@@ -92,11 +94,12 @@ def fly_swing(config: Config, rotor: int, speed: float = 0.0, yaw_in_track: floa
 
 
 def fly_swings(config: Config, specs, duration: float = DURATION,
-               batched: bool = False) -> List[SwingFlight]:
+               batched: bool = False, brake: bool = False) -> List[SwingFlight]:
     """:func:`fly_swing` of each (rotor, speed, yaw_in_track) of ``specs``:
     one by one, or with ``batched`` in batched diagrams of up to
     ``simulation.batch_size`` flights when the configuration can be batched
-    (:func:`rotorloss_drake.batch.losses.unsupported`).  The flights lose
+    (:func:`rotorloss_drake.batch.losses.unsupported`); ``brake``: see
+    :func:`fly_swing`.  The flights lose
     their rotors at the same time and end together, so the batch agrees
     with the flights one by one to round-off (tests/unit/test_batch_losses.py).
     The swing library flies them one by one: with one vehicle per lost-rotor
@@ -105,13 +108,13 @@ def fly_swings(config: Config, specs, duration: float = DURATION,
     specs = [(int(r), float(v), float(y)) for r, v, y in specs]
     size = int(config.simulation.batch_size)
     if not batched or size <= 1 or len(specs) <= 1 or losses.unsupported(config) is not None:
-        return [fly_swing(config, r, v, y, duration) for r, v, y in specs]
+        return [fly_swing(config, r, v, y, duration, brake=brake) for r, v, y in specs]
     out = []
     for k in range(0, len(specs), size):
         part = specs[k:k + size]
         starts, goals = [], []
         for _, v, y in part:
-            x0, goal = _swing_start(config, v, y)
+            x0, goal = _swing_start(config, v, y, brake)
             starts.append(x0)
             goals.append(goal)
         flights = losses.fly_losses(
@@ -122,11 +125,12 @@ def fly_swings(config: Config, specs, duration: float = DURATION,
     return out
 
 
-def _swing_start(config: Config, speed: float, yaw_in_track: float):
+def _swing_start(config: Config, speed: float, yaw_in_track: float, brake: bool = False):
     """A swing flight's start state (17) and its set-point [m] (3): level
-    cruise along +x at ``speed``, the set-point leading by kd v / kp."""
+    cruise along +x at ``speed``, the set-point leading by kd v / kp (with
+    ``brake``: at the vehicle)."""
     g = config.controller.position
-    lead = g.kd_xy * speed / g.kp_xy
+    lead = 0.0 if brake else g.kd_xy * speed / g.kp_xy
     alt = 3.0
     x0 = np.array(dynamics.hover_state(config.vehicle, (0.0, 0.0, alt)))
     x0[3] = speed
@@ -167,10 +171,14 @@ class SwingLibrary:
       speeds: the measured cruise speeds [m/s] (0, the four-rotor cruise
         speed and 1.5 times it).
       flights: {(rotor, speed): SwingFlight} in the track frame.
+      brake_flights: with ``planner.brake_swings``, the same losses while
+        braking at those speeds (the set-point at the vehicle), else empty.
+      brake_gain: the deceleration per speed of a braking flight, kd_xy [1/s].
     """
 
     # What a library is, once flown: kept in the persistent cache (rotorloss_drake.cache).
-    _STATE = ("hover_flights_yaw0", "hover_axis", "track_yaw_offset", "speeds", "flights")
+    _STATE = ("hover_flights_yaw0", "hover_axis", "track_yaw_offset", "speeds", "flights",
+              "brake_flights", "brake_gain")
 
     def __init__(self, config: Config, speeds: Sequence[float] | None = None,
                  duration: float = DURATION):
@@ -209,17 +217,27 @@ class SwingLibrary:
                     self.flights[(r, sp)] = dc.replace(f, d=d)
                 else:
                     self.flights[(r, sp)] = flown[(r, sp)]
+        self.brake_gain = float(config.controller.position.kd_xy)
+        self.brake_flights = {}
+        if config.planner.brake_swings:
+            braking = dict(zip([(r, sp) for r, sp, _ in cruise],
+                               fly_swings(config, cruise, duration, batched, brake=True)))
+            self.brake_flights = {k: braking.get(k, f) for k, f in self.flights.items()}
         return {k: getattr(self, k) for k in self._STATE}
+
+    def _all_flights(self):
+        return list(self.flights.values()) + list(self.brake_flights.values())
 
     def excursion_m(self) -> float:
         """The largest swing in the library [m]."""
-        return max(f.excursion_m for f in self.flights.values())
+        return max(f.excursion_m for f in self._all_flights())
 
     def lateral_at(self, speed: float) -> float:
         """The largest sideways (across-track) swing at a cruise speed [m]
         (linear between the measured speeds, the last one beyond)."""
-        lat = [max(float(np.max(np.abs(self.flights[(r, s)].d[:, 1]))) for r in (1, 2, 3, 4))
-               for s in self.speeds]
+        tables = [self.flights] + ([self.brake_flights] if self.brake_flights else [])
+        lat = [max(float(np.max(np.abs(f[(r, s)].d[:, 1]))) for r in (1, 2, 3, 4)
+                   for f in tables) for s in self.speeds]
         return float(np.interp(speed, self.speeds, lat))
 
     def hover_excursion_m(self) -> float:
@@ -230,24 +248,36 @@ class SwingLibrary:
         """The largest sideways (across-track) swing in the library [m]."""
         return self.lateral_at(self.speeds[-1])
 
-    def displacement(self, rotor: int, speed: float, dt: float = 0.05) -> np.ndarray:
+    def displacement(self, rotor: int, speed: float, dt: float = 0.05,
+                     braking: float = 0.0) -> np.ndarray:
         """(N, 2) track-frame swing of ``rotor`` at ``speed`` [m/s], linear
-        between the measured speeds (the last one beyond), every ``dt`` s."""
+        between the measured speeds (the last one beyond), every ``dt`` s;
+        ``braking`` in [0, 1] (with brake flights): linear between the
+        cruise (0) and the braking swing (1) at that speed."""
+        d = self._between_speeds(rotor, speed, dt, False)
+        if braking > 0.0 and self.brake_flights:
+            b = self._between_speeds(rotor, speed, dt, True)
+            n = min(len(d), len(b))
+            w = min(float(braking), 1.0)
+            d = (1.0 - w) * d[:n] + w * b[:n]
+        return d
+
+    def _between_speeds(self, rotor: int, speed: float, dt: float, brake: bool):
         sp = self.speeds
         speed = min(max(speed, sp[0]), sp[-1])
         j = min(int(np.searchsorted(sp, speed, side="right")), len(sp) - 1)
         i = max(j - 1, 0)
         w = 0.0 if j == i else (speed - sp[i]) / (sp[j] - sp[i])
-        n = min(len(self._on_grid(rotor, sp[i], dt)), len(self._on_grid(rotor, sp[j], dt)))
-        return (1.0 - w) * self._on_grid(rotor, sp[i], dt)[:n] + \
-            w * self._on_grid(rotor, sp[j], dt)[:n]
+        a, b = self._on_grid(rotor, sp[i], dt, brake), self._on_grid(rotor, sp[j], dt, brake)
+        n = min(len(a), len(b))
+        return (1.0 - w) * a[:n] + w * b[:n]
 
-    def _on_grid(self, rotor: int, speed: float, dt: float) -> np.ndarray:
+    def _on_grid(self, rotor: int, speed: float, dt: float, brake: bool = False) -> np.ndarray:
         """A measured flight resampled every ``dt`` s (N, 2), made once."""
         cache = self.__dict__.setdefault("_grid", {})
-        key = (rotor, speed, dt)
+        key = (rotor, speed, dt, brake)
         if key not in cache:
-            f = self.flights[(rotor, speed)]
+            f = (self.brake_flights if brake else self.flights)[(rotor, speed)]
             ts = np.arange(0.0, f.t[-1] + 1e-9, dt)
             cache[key] = np.column_stack([np.interp(ts, f.t, f.d[:, k]) for k in (0, 1)])
         return cache[key]
@@ -261,19 +291,20 @@ class SwingLibrary:
         return np.mean([x[:n] for x in m], axis=0)
 
     def predict(self, p_xy, heading: float, speed: float, dt: float = 0.05,
-                lateral_speed: float = 0.0) -> List[np.ndarray]:
+                lateral_speed: float = 0.0, braking: float = 0.0) -> List[np.ndarray]:
         """Predicted horizontal positions (N, 2) after each rotor's loss at
         ``p_xy`` [m], moving at ``speed`` [m/s] along the track ``heading``
         [rad] (the body heading less ``track_yaw_offset``) and at
         ``lateral_speed`` [m/s] to its left (that momentum is carried
-        sideways as the library's along-track momentum is, on average)."""
+        sideways as the library's along-track momentum is, on average);
+        ``braking``: see :meth:`displacement`."""
         c, s = math.cos(heading), math.sin(heading)
         side = None
         if abs(lateral_speed) > 1e-3:
             side = math.copysign(1.0, lateral_speed) * self.momentum(abs(lateral_speed), dt)
         out = []
         for r in (1, 2, 3, 4):
-            d = self.displacement(r, speed, dt)
+            d = self.displacement(r, speed, dt, braking)
             if side is not None:
                 n = min(len(d), len(side))
                 d = d[:n].copy()
@@ -372,7 +403,24 @@ def _swings(t, p, v, track_heading, library: SwingLibrary, dt: float,
         across = -v[j][0] * math.sin(h) + v[j][1] * math.cos(h)
         if along < 0.0:
             h, along, across = h + math.pi, -along, -across
-        yield tk, j, library.predict(p[j][0:2], h, along, swing_dt, lateral_speed=across)
+        braking = 0.0
+        if library.brake_flights and along > 1e-3:
+            braking = _braking(t, v, j, h, along, library.brake_gain)
+        yield tk, j, library.predict(p[j][0:2], h, along, swing_dt, lateral_speed=across,
+                                     braking=braking)
+
+
+def _braking(t, v, j: int, h: float, along: float, gain: float) -> float:
+    """How much a flight brakes at its sample j, in [0, 1]: its along-track
+    deceleration (central difference of the velocities ``v`` (N, 2) at the
+    times ``t``, along the heading ``h`` [rad]) over ``gain`` times its
+    along-track speed (a braking swing flight's deceleration, kd v)."""
+    i, k = max(j - 1, 0), min(j + 1, len(t) - 1)
+    span = float(t[k] - t[i])
+    if span <= 1e-9:
+        return 0.0
+    a = ((v[k][0] - v[i][0]) * math.cos(h) + (v[k][1] - v[i][1]) * math.sin(h)) / span
+    return min(max(-a / (gain * along), 0.0), 1.0)
 
 
 def swing_clearance(world, t, x, library: SwingLibrary, radius: float, preds=(),

@@ -209,6 +209,7 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "settle_prediction_time"): "0.0",
                 ("planner", "emergency_cruise_speed"): "0.0",
                 ("planner", "emergency_damaged"): "true",
+                ("planner", "brake_swings"): "false",
                 # The compiled plant agrees with the Python one to round-off.
                 ("simulation", "compiled_plant"): "false"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")

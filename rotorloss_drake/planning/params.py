@@ -323,6 +323,14 @@ class PlannerParams:
     # before).  On by default since session 20 (docs/planning.md,
     # "Session 20").
     flown_exposure: bool = True
+    # The swing library also flies each single-rotor loss while braking (the
+    # set-point at the vehicle, decelerating at kd v), and a loss's swing is
+    # predicted between the cruise and the braking swing by the along-track
+    # deceleration (0 at steady cruise, kd v braking); false: the cruise
+    # swings alone, as before.  The static study's unpredicted strike (case
+    # 147) and its two predicted ones (22, 206) were braking into a waypoint
+    # (docs/planning.md, "Session 24: braking swings").
+    brake_swings: bool = False
 
     def rrt_settings(self, seed: int = 0, goal_tolerance: float | None = None) -> PlannerSettings:
         """The planner's own settings, with this run's seed and goal tolerance."""

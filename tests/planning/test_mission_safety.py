@@ -297,3 +297,45 @@ def test_swing_clearance_of_a_hover_by_hand():
     # The same mover seen 3 s later is not predicted at the swing's times.
     late = dc.replace(still, t=3.0)
     assert swing_clearance(world, t, x, lib, 0.25, [late]) == pytest.approx(0.25)
+
+
+def test_braking_swings_are_flown_and_blended_by_the_deceleration():
+    """planner.brake_swings (issue 21, session 24): the library also flies
+    each loss while braking (set-point at the vehicle); a prediction blends
+    the cruise and the braking swing by the along-track deceleration over
+    kd v; off, the library and its predictions are as before."""
+    import math
+
+    import numpy as np
+
+    from rotorloss_drake.config import Config
+    from rotorloss_drake.envelope import SwingLibrary, _braking, fly_swing
+
+    off = SwingLibrary(Config())
+    assert off.brake_flights == {}
+    cfg = Config()
+    cfg.planner.brake_swings = True
+    lib = SwingLibrary(cfg)
+    v = cfg.controller.position.cruise_speed
+    assert set(lib.brake_flights) == set(lib.flights)
+    assert lib.brake_flights[(4, 0.0)] is lib.flights[(4, 0.0)] or \
+        np.array_equal(lib.brake_flights[(4, 0.0)].d, lib.flights[(4, 0.0)].d)
+    braked = fly_swing(cfg, 4, v, lib.track_yaw_offset, brake=True)
+    assert np.array_equal(braked.d, lib.brake_flights[(4, v)].d)
+    # Braking at the cruise speed swings rotor 4 far wider than cruising does.
+    assert braked.excursion_m > lib.flights[(4, v)].excursion_m + 0.2
+    cruise = lib.displacement(4, v)
+    assert np.array_equal(cruise, off.displacement(4, v))
+    full = lib.displacement(4, v, braking=1.0)
+    half = lib.displacement(4, v, braking=0.5)
+    n = min(len(cruise), len(full))
+    assert np.allclose(half[:n], 0.5 * (cruise[:n] + full[:n]))
+    assert np.allclose(full, lib._on_grid(4, v, 0.05, True)[:len(full)])
+    # The deceleration measure: kd v braking is 1, steady cruise 0, clamped.
+    t = np.array([0.0, 0.1, 0.2])
+    k = lib.brake_gain
+    vel = np.array([[0.4 + 0.1 * k * 0.4, 0.0], [0.4, 0.0], [0.4 - 0.1 * k * 0.4, 0.0]])
+    assert math.isclose(_braking(t, vel, 1, 0.0, 0.4, k), 1.0)
+    assert _braking(t, np.array([[0.4, 0.0]] * 3), 1, 0.0, 0.4, k) == 0.0
+    assert _braking(t, vel[::-1], 1, 0.0, 0.4, k) == 0.0
+    assert _braking(t, 3 * vel - 0.8 * np.array([1.0, 0.0]), 1, 0.0, 0.4, k) == 1.0

@@ -339,3 +339,24 @@ def test_braking_swings_are_flown_and_blended_by_the_deceleration():
     assert _braking(t, np.array([[0.4, 0.0]] * 3), 1, 0.0, 0.4, k) == 0.0
     assert _braking(t, vel[::-1], 1, 0.0, 0.4, k) == 0.0
     assert _braking(t, 3 * vel - 0.8 * np.array([1.0, 0.0]), 1, 0.0, 0.4, k) == 1.0
+
+
+@pytest.mark.slow  # ~2 min
+def test_the_static_studys_strikes_keep_clear_with_braking_swings():
+    """Cases 22, 147 and 206 of the static study struck a pillar after a loss
+    while braking into a waypoint (147 outside the reported exposure); with
+    examples/configs/brake_swings.yaml each reaches the goal without contact
+    (docs/planning.md, "Session 24: braking swings")."""
+    import json
+    import subprocess
+    import sys
+    for case in (22, 147, 206):
+        out = subprocess.run([sys.executable, "-m", "rotorloss_drake", "campaign",
+                              "examples/campaigns/static.yaml", "--case", str(case), "--json",
+                              "--config", "examples/configs/brake_swings.yaml"],
+                             capture_output=True, text=True, timeout=3600)
+        assert out.returncode == 0, out.stderr
+        row = json.loads(out.stdout)
+        row = row.get("row", row)
+        assert not row["strike"], (case, row)
+        assert row["mission_outcome"] == "reached_goal", (case, row)

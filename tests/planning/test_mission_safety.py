@@ -360,3 +360,31 @@ def test_the_static_studys_strikes_keep_clear_with_braking_swings():
         row = row.get("row", row)
         assert not row["strike"], (case, row)
         assert row["mission_outcome"] == "reached_goal", (case, row)
+
+
+def test_the_session_24_braking_swing_study_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 24: braking swings": the static study's 300
+    ids with planner.brake_swings, its tables (campaign.tables --union) and
+    its comparison with sessions 15 and 19 (studies/mover_study.py --compare)."""
+    import pathlib
+
+    from rotorloss_drake.campaign.results import ResultStore
+    from rotorloss_drake.studies.mover_study import lever_lines
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    title = "### Session 24: braking swings (`planner.brake_swings`)"
+    section = doc.split(title)[1].split("\n### ")[0]
+    dirs = [root / "docs" / "studies" / f"static_s24_brake_{k}" for k in ("a", "b")]
+    rows = [r for d in dirs for r in ResultStore.reader(d).read_rows()]
+    assert sorted(r["case_id"] for r in rows) == list(range(300))
+    clean, early = _assert_static_tables(rows, section)
+    assert clean == 295
+    struck = [r for r in rows if r["strike"]]
+    assert all(r["failure_in_exposure"] for r in struck)  # no unpredicted strike
+    assert not any(r["strike"] for r in rows if r["case_id"] in (22, 147, 206))
+    for line in lever_lines(dirs, root / "docs" / "studies",
+                            ("static_s15", "static_s19", "static_s19_b")):
+        assert line in section, line
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"braking swings (`examples/configs/brake_swings.yaml`, not the default) {clean} "
+            "without contact, every strike after a loss inside the reported exposure") in readme

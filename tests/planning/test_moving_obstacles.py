@@ -1170,6 +1170,11 @@ def test_the_session_24_blocks_in_the_planning_docs_are_the_data():
                          ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"))
     _assert_lines_in(fresh, part)
     assert "39 reached the goal (79.6 %), 3 struck (6.1 %), 7 `no_path`." in fresh[-1]
+    from rotorloss_drake.studies.mover_study import FLOWN_ALIKE, rows_in, rows_of
+    check = rows_in([studies / "moving_s24_four_check"])
+    base = rows_of(studies, ("moving_s20_all_a", "moving_s20_all_b"))
+    assert sorted(check) == [57, 137] and "Ids 57 and 137" in section
+    assert all(check[i][k] == base[i][k] for i in check for k in FLOWN_ALIKE)
 
 
 def test_the_readme_quotes_the_session_24_lever_as_the_data():

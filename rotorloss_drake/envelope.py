@@ -179,6 +179,10 @@ class SwingLibrary:
     # What a library is, once flown: kept in the persistent cache (rotorloss_drake.cache).
     _STATE = ("hover_flights_yaw0", "hover_axis", "track_yaw_offset", "speeds", "flights",
               "brake_flights", "brake_gain")
+    # A library made by hand (tests, figures) that sets only the cruise fields
+    # has no braking swings.
+    brake_flights: dict = {}
+    brake_gain = 0.0
 
     def __init__(self, config: Config, speeds: Sequence[float] | None = None,
                  duration: float = DURATION):

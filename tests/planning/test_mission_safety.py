@@ -385,6 +385,16 @@ def test_the_session_24_braking_swing_study_in_the_planning_docs_is_the_data():
     for line in lever_lines(dirs, root / "docs" / "studies",
                             ("static_s15", "static_s19", "static_s19_b")):
         assert line in section, line
+    import re
+
+    from rotorloss_drake.studies.mover_study import lever_lines as movers_lines
+    part = section.split("**Among movers, a first sample**")[1]
+    ids = [int(i) for i in re.search(r"\*\*\d+ ids \(([0-9, ]+)\):\*\*", part).group(1).split(",")]
+    sample = movers_lines([root / "docs" / "studies" / f"moving_s24_brake_{k}" for k in "ab"],
+                          root / "docs" / "studies", ("moving_s20_all_a", "moving_s20_all_b"),
+                          only=ids)
+    for line in sample:
+        assert line in part, line
     readme = " ".join((root / "README.md").read_text().split())
     assert (f"braking swings (`examples/configs/brake_swings.yaml`, not the default) {clean} "
             "without contact, every strike after a loss inside the reported exposure") in readme

@@ -33,6 +33,7 @@ short flight gains; docs/control.md §8 "Session 24").
 from __future__ import annotations
 
 import atexit
+import functools
 import hashlib
 import importlib.util
 import os
@@ -133,9 +134,11 @@ def source() -> str:
                      + body(lambda i: f"{i}, j", "        ")) + "\n"
 
 
+@functools.lru_cache(maxsize=1)
 def source_key() -> str:
     """SHA-256 of what the generated source depends on (versions read from
-    the installed metadata: SymPy is imported only to generate)."""
+    the installed metadata: SymPy is imported only to generate); read once
+    per process, not at every plant built."""
     import importlib.metadata as md
     here = Path(__file__).resolve().parent
     hsh = hashlib.sha256()

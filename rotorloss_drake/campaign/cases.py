@@ -337,7 +337,9 @@ def _fly_mission(task, base) -> CaseFlight:
             "moving_obstacles": json.dumps(world.moving_obstacles, separators=(",", ":")),
             "min_clearance_moving_m": _finite(info.get("min_clearance_moving_m")),
             "obstacle_replans": sum(1 for e in info.get("replans", [])
-                                    if e["reason"] == "obstacle")})
+                                    if e["reason"] == "obstacle"),
+            "flown_candidates": info.get("flown_candidates"),
+            "flown_budget_spent_s": _finite(info.get("flown_budget_spent_s"))})
     path_xy = info.get("replan_path") or None
     return CaseFlight(row, sim_s, t, x, failures, cfg.vehicle, world, path_xy)
 

@@ -71,6 +71,10 @@ COLUMNS = (
     ("predicted_clearance_m", "float"), ("transition_min_clearance_m", "float"),
     # Single flights: the effectiveness the failed rotors kept (0: lost).
     ("health", "float"),
+    # Missions among movers: the candidate flights flown ahead, and the
+    # mission time [s] planner.flown_budget was used up (None: never), after
+    # which the straight-move model alone decides.
+    ("flown_candidates", "int"), ("flown_budget_spent_s", "float"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.
@@ -78,7 +82,8 @@ TIMING_COLUMNS = ("wall_s",)
 # Columns added after campaigns were recorded: a part written before them
 # reads them as None, which a rerun's value is not compared with.
 LATER_COLUMNS = ("loss_state_exposed", "staged", "stage_rotors", "stage_time_s",
-                 "predicted_clearance_m", "transition_min_clearance_m", "health")
+                 "predicted_clearance_m", "transition_min_clearance_m", "health",
+                 "flown_candidates", "flown_budget_spent_s")
 MANIFEST = "campaign.json"
 RESULTS = "results"
 PART_RE = re.compile(r"^part-(\d{6,})-[0-9a-f]{8}\.parquet$")

@@ -208,6 +208,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         if watch is not None:
             info["flown_candidates"] = watch.flown_count
             info["flown_budget_used"] = watch.flown_count >= planner.flown_budget
+            info["flown_budget_spent_s"] = watch.budget_spent_s
             info["evasions"] = watch.evasions
             info["blocked_time_s"] = round(watch.blocked_s, 3)
         if len(world.inspection):

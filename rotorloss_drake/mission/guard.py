@@ -95,6 +95,7 @@ class Guard:
         info["flown_choices"] = []  # [{time, kind, index, flown, clear, static_m, moving_m}]
         info["transition_hold"] = None  # the flown choice of the transition's hold point
         self.flown_count = 0  # candidate flights flown ahead [-]
+        self.budget_spent_s = None  # mission time planner.flown_budget was used up [s]
 
     def sense(self, xy, t):
         """The movers in range at time ``t`` [s] of a vehicle at ``xy`` [m],
@@ -290,11 +291,19 @@ class Guard:
                     planner.exposure_margin
 
         def f(t, x):
-            self.flown_count += 1
+            self.count_flown(1, t[0])
             return check_flight(self.world, preds, t, x, self.radius, planner.mover_margin,
                                 planner.mover_time_tolerance, planner.check_interval,
                                 hold_after=hold_after, swing=sw)
         return f
+
+    def count_flown(self, n: int, t: float) -> None:
+        """Count ``n`` candidate flights flown at mission time ``t`` [s],
+        noting when ``planner.flown_budget`` is used up (after it the
+        straight-move model alone decides)."""
+        self.flown_count += int(n)
+        if self.budget_spent_s is None and self.flown_count >= self.planner.flown_budget:
+            self.budget_spent_s = round(float(t), 3)
 
     def blocked_extra(self, failed) -> int:
         """How many more candidates a hold or evasion flies when none of the

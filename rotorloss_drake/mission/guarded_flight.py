@@ -172,7 +172,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 rec = transition_hold(fl, guard.world, guard.sense(xy, t), guard.config)
                 guard.info["transition_hold"] = rec
                 if rec is not None:
-                    guard.flown_count += rec["flown"]
+                    guard.count_flown(rec["flown"], t)
                 if planner.transition_flown_evasion:
                     t_evade = t + planner.flown_recheck_time
             if fl.held():
@@ -186,7 +186,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                         t_evade = t + planner.flown_recheck_time
                         rec = transition_hold(fl, guard.world, preds, guard.config)
                         if rec is not None:
-                            guard.flown_count += rec["flown"]
+                            guard.count_flown(rec["flown"], t)
                             if rec["to"] != rec["from"]:
                                 guard.evasions += 1
                                 guard.info["transition_evasions"].append(

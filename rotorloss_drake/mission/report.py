@@ -50,6 +50,8 @@ FIELDS = {
     "transition_hold": "the flown choice of the transition's hold point (None: none)",
     "flown_candidates": "candidate flights flown ahead in the mission [-]",
     "flown_budget_used": "was planner.flown_budget used up",
+    "flown_budget_spent_s": "mission time it was used up, after which the straight-move model "
+                            "alone decides [s] (None: never)",
     "evasions": "evasion moves [-]",
     "blocked_time_s": "time held for movers [s]",
     "min_clearance_moving_m": "least clearance of the hull to a mover where it was [m] (None: "
@@ -96,7 +98,8 @@ _FLOAT = ("route_margin_m", "exposure", "route_time_s", "route_min_clearance_m",
           "blocked_time_s", "min_clearance_moving_m", "transition_excursion_m",
           "transition_min_clearance_m", "predicted_clearance_m", "loss_predicted_clearance_m",
           "calibration_time_s", "delta_m", "landing_target_clearance_m", "touchdown_speed_m_s",
-          "touchdown_vertical_speed_m_s", "strike_time_s", "goal_error_m")
+          "touchdown_vertical_speed_m_s", "strike_time_s", "goal_error_m",
+          "flown_budget_spent_s")
 _INT = ("healthy_plan_nodes", "flown_candidates", "evasions", "replan_nodes",
         "segments_after_loss")
 _BOOL = ("route_reached_goal", "flown_budget_used", "failure_in_exposure",

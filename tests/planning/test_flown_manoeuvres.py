@@ -628,3 +628,27 @@ def test_case_154_of_the_mover_study_is_not_struck_with_the_emergency_lever():
     row = row.get("row", row)
     assert not row["strike"], row
     assert row["mission_outcome"] == "reached_goal", row
+
+
+def test_the_guard_notes_when_the_flown_budget_is_used_up():
+    """planner.flown_budget (issue 21, session 25): the guard counts every
+    candidate flight its checks judge, and notes the mission time at which
+    the budget was used up (after it the straight-move model alone
+    decides); the campaign row carries both."""
+    from rotorloss_drake.campaign.results import COLUMN_NAMES, LATER_COLUMNS
+    from rotorloss_drake.mission.guard import Guard
+    config = Config()
+    config.planner.flown_budget = 3
+    guard = Guard(config, _world(), 0, [], {}, None)
+    check = guard.check([])
+    x = np.zeros((17, 2))
+    x[0:3] = [[1.0, 1.2], [1.0, 1.0], [3.0, 3.0]]
+    for k, t0 in enumerate((5.0, 6.0)):
+        check(np.array([t0, t0 + 0.5]), x)
+        assert guard.flown_count == k + 1 and guard.budget_spent_s is None
+    guard.count_flown(2, 7.25)  # a transition search of two flights
+    assert guard.flown_count == 4 and guard.budget_spent_s == 7.25
+    check(np.array([9.0, 9.5]), x)
+    assert guard.budget_spent_s == 7.25  # the first time only
+    for name in ("flown_candidates", "flown_budget_spent_s"):
+        assert name in COLUMN_NAMES and name in LATER_COLUMNS

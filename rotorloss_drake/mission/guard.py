@@ -291,7 +291,7 @@ class Guard:
                     planner.exposure_margin
 
         def f(t, x):
-            self.count_flown(1, t[0])
+            self.count_flown(1, t[0] if len(t) else np.nan)
             return check_flight(self.world, preds, t, x, self.radius, planner.mover_margin,
                                 planner.mover_time_tolerance, planner.check_interval,
                                 hold_after=hold_after, swing=sw)

@@ -12,7 +12,9 @@ ids at the default code, the outcome transition and its failing missions.
 directories under ``--studies`` (default ``moving_s15 moving_s16``; e.g.
 ``moving_fresh_s15`` for the fresh-seed spec, or another lever's directory).
 ``--capped DIR ...``: a lever that acts only after the replan cap, flown on
-the capped ids, and the study's counts with it.
+the capped ids, and the study's counts with it.  ``--budget DIR ...``: one
+that acts only once a mission has flown ``planner.flown_budget`` candidate
+flights.
 """
 
 import argparse
@@ -215,6 +217,42 @@ def within_lines(lever_dirs, wider_dirs, studies="docs/studies", base=AFTER):
     ]
 
 
+def budget_lines(lever_dirs, budget=150, studies="docs/studies", base=AFTER):
+    """A lever that acts only once a mission has flown ``budget`` candidate
+    flights (``planner.flown_budget`` raised): up to that point the mission
+    flies as at the default code, so a lever row that flew fewer
+    (``flown_candidates`` < ``budget``) is a check that the row equals the
+    default's.  The rows where it acted against the default's, and the
+    study's counts with the lever (its rows where flown, the default's for
+    the ids not flown)."""
+    base = rows_of(studies, base)
+    lever = rows_in(lever_dirs)
+    flown = sorted(i for i in lever if i in base)
+    used = [i for i in flown if (lever[i]["flown_candidates"] or 0) >= budget]
+    rest = [i for i in flown if i not in used]
+    same = [i for i in rest if all(lever[i][k] == base[i][k] for k in FLOWN_ALIKE)]
+    differ = sorted(set(rest) - set(same))
+    goal_rest = [i for i in rest if base[i]["mission_outcome"] == "reached_goal"]
+    most = max(goal_rest, key=lambda i: lever[i]["flown_candidates"] or 0, default=None)
+    rows = [lever[i] if i in lever else r for i, r in sorted(base.items())]
+    n, c = len(rows), counts(rows)
+    out = [f"**{len(flown)} ids flown with the lever:** {len(used)} of them flew {budget} "
+           f"candidate flights or more, where the lever acts; of the other {len(rest)}, "
+           f"{len(same)} rows equal the default's in every compared field"
+           + (f" (not: {', '.join(map(str, differ))})" if differ else "") + "."]
+    if most is not None:
+        out += ["", f"Of the {len(goal_rest)} flown ids that reached the goal at the default "
+                f"code and flew fewer than {budget}, the most candidate flights: "
+                f"{lever[most]['flown_candidates']} (case {most})."]
+    if used:
+        out += [""] + lever_lines(lever_dirs, studies, (), only=used, base_rows=base)
+    out += ["", f"**The study with the lever, {n} ids** (its rows for the {len(flown)} ids "
+            f"flown, the default's for the other {n - len(flown)}): {c[0]} reached the goal "
+            f"({100 * c[0] / n:.1f} %), {c[1]} struck ({100 * c[1] / n:.1f} %), {c[2]} "
+            "`no_path`."]
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--studies", default="docs/studies", help="the studies' directory")
@@ -227,6 +265,9 @@ def main(argv=None):
     ap.add_argument("--within", metavar="DIR", nargs="+", default=None,
                     help="with --compare: a wider lever's results directories; the lever "
                          "was flown where those differ from --base, the rest stand")
+    ap.add_argument("--budget", metavar="DIR", nargs="+", default=None,
+                    help="the results directories of a lever that acts only once a mission "
+                         "has flown planner.flown_budget (150) candidate flights")
     ap.add_argument("--capped", metavar="DIR", nargs="+", default=None,
                     help="the results directories of a lever that acts only after the "
                          "replan cap, flown on the capped ids")
@@ -234,6 +275,8 @@ def main(argv=None):
     try:
         if a.capped:
             lines = capped_lines(a.capped, studies=a.studies, base=tuple(a.base))
+        elif a.budget:
+            lines = budget_lines(a.budget, studies=a.studies, base=tuple(a.base))
         elif a.compare and a.within:
             lines = within_lines(a.compare, a.within, a.studies, tuple(a.base))
         elif a.compare:

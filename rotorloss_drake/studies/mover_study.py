@@ -246,10 +246,14 @@ def budget_lines(lever_dirs, budget=150, studies="docs/studies", base=AFTER):
                 f"{lever[most]['flown_candidates']} (case {most})."]
     if used:
         out += [""] + lever_lines(lever_dirs, studies, (), only=used, base_rows=base)
+    unknown = sum(base[i].get("flown_candidates") is None for i in base if i not in lever)
+    caveat = (f"; {unknown} of those default rows do not record `flown_candidates`, so "
+              "whether the lever would act on them is not known: these counts hold if it "
+              "acts on none" if unknown else "")
     out += ["", f"**The study with the lever, {n} ids** (its rows for the {len(flown)} ids "
-            f"flown, the default's for the other {n - len(flown)}): {c[0]} reached the goal "
-            f"({100 * c[0] / n:.1f} %), {c[1]} struck ({100 * c[1] / n:.1f} %), {c[2]} "
-            "`no_path`."]
+            f"flown, the default's for the other {n - len(flown)}{caveat}): {c[0]} reached "
+            f"the goal ({100 * c[0] / n:.1f} %), {c[1]} struck ({100 * c[1] / n:.1f} %), "
+            f"{c[2]} `no_path`."]
     return out
 
 

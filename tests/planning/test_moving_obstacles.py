@@ -1215,3 +1215,28 @@ def test_the_readme_quotes_the_session_23_lever_as_the_data():
     assert len(movers) == 200 and len(fresh) == 49
     assert (f"on all 200 ids {a[0]} reach the goal, {a[1]} strike, {a[2]} end held, on the "
             f"fresh-seed ids {b[0]}, {b[1]}, {b[2]};") in readme
+
+
+def test_the_session_25_flown_budget_block_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 25: the flown-candidate budget": the lever's
+    rows against the default code's (studies/mover_study.py --budget); the
+    rows where it cannot act equal the default's, and the claims on 110, 139
+    and 148 are the rows'."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import budget_lines, rows_in, rows_of
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _doc_section("Session 25: the flown-candidate budget (`planner.flown_budget`)")
+    dirs = [studies / "moving_s25_budget_a", studies / "moving_s25_budget_b"]
+    lines = budget_lines(dirs, studies=studies, base=("moving_s20_all_a", "moving_s20_all_b"))
+    _assert_lines_in(lines, section)
+    assert "of the other 18, 18 rows equal the default's" in lines[0]
+    lever = rows_in(dirs)
+    base = rows_of(studies, ("moving_s20_all_a", "moving_s20_all_b"))
+    for i, t in ((110, 31.98), (139, 27.66)):
+        assert lever[i]["strike_time_s"] == base[i]["strike_time_s"] == pytest.approx(t, abs=5e-3)
+        assert lever[i]["strike_with"] == base[i]["strike_with"] == "moving_obstacle"
+    assert [lever[i]["flown_candidates"] for i in (110, 139)] == [158, 259]
+    assert "with 158 and 259 candidates flown" in " ".join(section.split())
+    assert lever[148]["mission_outcome"] == "no_path" and lever[148]["flown_candidates"] == 190
+    assert base[148]["strike_time_s"] == pytest.approx(265.01, abs=5e-3)

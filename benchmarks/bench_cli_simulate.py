@@ -9,7 +9,10 @@ cancel out.  The flights:
 
 - ``healthy``: four rotors, hover at (0, 0, 3) to the goal (1.5, -1, 3);
 - ``rotor 4 lost``: ``--failed 4``, from the relaxed hover to the same goal;
-- ``rotor 4 in flight``: ``--failed 4 --failure-time 0.5``.
+- ``rotor 4 in flight``: ``--failed 4 --failure-time 0.5``;
+- with ``--sensed``, also ``rotor 4, sensed``: the same in-flight loss flown
+  on noisy sensors and decided by the residual detector (``--detector
+  residual --noise default``).
 
 The reference, in this process: Drake's C++ ``QuadrotorPlant`` with its
 ``StabilizingLQRController`` behind a C++ ``ZeroOrderHold`` at the project's
@@ -22,7 +25,12 @@ Printed per flight: the CLI's RTF, the bare loop's RTF, their ratio, and
 the CLI's RTF over the C++ reference's.  Ratios are printed, never
 asserted; the machine's other load shows in every time, so compare the
 ratios of one run.  Run:
-    python benchmarks/bench_cli_simulate.py [--rounds 3] [--compiled]
+    python benchmarks/bench_cli_simulate.py [--rounds 3] [--compiled] [--sensed]
+        [--against DIR]
+
+``--against DIR`` runs the CLI of another checkout too (for example ``git
+worktree add /tmp/before HEAD~1``), interleaved with this one's, and prints
+the ratio of their RTFs: a change's speed-up measured in one run.
 
 ``--compiled`` also runs the CLI with ``simulation.compiled_plant: true``
 (rotorloss_drake.codegen) and prints its RTF, its ratio to the Python
@@ -58,29 +66,42 @@ FLIGHTS = {
     "rotor 4 lost": ["--failed", "4"],
     "rotor 4 in flight": ["--failed", "4", "--failure-time", "0.5"],
 }
+SENSED = {"rotor 4, sensed": ["--failed", "4", "--failure-time", "0.5", "--detector",
+                              "residual", "--noise", "default"]}
 
 
-def cli_wall(extra, duration: float) -> float:
+def cli_wall(extra, duration: float, code=None) -> float:
+    """Wall clock of one CLI run; ``code``: run another checkout's package
+    (its directory first on PYTHONPATH) instead of this one."""
     argv = ["simulate", "--goal", *GOAL, "--duration", str(duration), "--json", "--quiet",
             *extra]
+    env = dict(os.environ)
+    if code is not None:
+        env["PYTHONPATH"] = os.pathsep.join([code] + [q for q in [env.get("PYTHONPATH")] if q])
     t0 = time.perf_counter()
     p = subprocess.run([sys.executable, "-c", RUN, *argv], capture_output=True, text=True,
-                       check=False)
+                       check=False, env=env, cwd=code)
     wall = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"rotorloss {' '.join(argv)} failed ({p.returncode}): {p.stderr}")
     return wall
 
 
-def cli_rtf(extra, walls=None) -> float:
-    short = cli_wall(extra, SHORT)
+def cli_rtf(extra, walls=None, code=None) -> float:
+    short = cli_wall(extra, SHORT, code)
     if walls is not None:
         walls.append(short)
-    return (LONG - SHORT) / (cli_wall(extra, LONG) - short)
+    return (LONG - SHORT) / (cli_wall(extra, LONG, code) - short)
 
 
 def bare_rtf(cfg, extra) -> float:
     """The same flight through the closed loop without loggers, in process."""
+    if "--detector" in extra:  # the sensed flight: residual detector, default noise
+        import dataclasses as dc
+
+        from rotorloss_drake.sensors.params import SensorParams
+        cfg = dc.replace(cfg, controller=dc.replace(cfg.controller, detector="residual"),
+                         sensors=SensorParams(enabled=True, seed=cfg.sensors.seed))
     goal = tuple(float(g) for g in GOAL)
     failed = (4,) if "--failed" in extra else ()
     inflight = "--failure-time" in extra
@@ -121,14 +142,23 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--compiled", action="store_true",
                     help="also the CLI with simulation.compiled_plant: true")
+    ap.add_argument("--against", metavar="DIR", default=None,
+                    help="also run the CLI of another checkout (e.g. a git worktree of an "
+                         "earlier commit), interleaved, and print this code's RTF over its")
+    ap.add_argument("--sensed", action="store_true",
+                    help="also an in-flight loss on noisy sensors, residual detector")
     a = ap.parse_args(argv)
+    flights = dict(FLIGHTS, **(SENSED if a.sensed else {}))
     if a.rounds < 1:
         ap.error(f"--rounds must be at least 1, got {a.rounds}")
     cfg = Config()
-    for extra in FLIGHTS.values():  # designs into the process's caches
+    for extra in flights.values():  # designs into the process's caches
         bare_rtf(cfg, extra)
-    res = {k: {"cli": [], "bare": [], "cpp": [], "comp": [], "short": [], "short_comp": []}
-           for k in FLIGHTS}
+    if a.against is not None and not os.path.isdir(os.path.join(a.against, "rotorloss_drake")):
+        ap.error(f"--against {a.against!r}: not a checkout (no rotorloss_drake/ in it)")
+    res = {k: {"cli": [], "bare": [], "cpp": [], "comp": [], "short": [], "short_comp": [],
+               "ref": []}
+           for k in flights}
     tmp = tempfile.TemporaryDirectory()
     compiled = os.path.join(tmp.name, "compiled.yaml")
     with open(compiled, "w") as f:
@@ -136,8 +166,10 @@ def main(argv=None) -> int:
     if a.compiled:
         cli_wall(["--config", compiled], SHORT)  # the kernel generated and compiled once
     for _ in range(a.rounds):  # interleaved: a slow moment hits every form alike
-        for k, extra in FLIGHTS.items():
+        for k, extra in flights.items():
             res[k]["cli"].append(cli_rtf(extra, res[k]["short"]))
+            if a.against is not None:
+                res[k]["ref"].append(cli_rtf(extra, code=os.path.abspath(a.against)))
             if a.compiled:
                 res[k]["comp"].append(cli_rtf(extra + ["--config", compiled],
                                               res[k]["short_comp"]))
@@ -151,6 +183,12 @@ def main(argv=None) -> int:
         cli, bare, cpp = (statistics.median(r[x]) for x in ("cli", "bare", "cpp"))
         print(f"  {k:<18} CLI RTF {cli:6.1f}   bare loop RTF {bare:6.1f}   CLI / bare "
               f"{cli / bare:5.2f}   C++ RTF {cpp:7.1f}   CLI / C++ {cli / cpp:.4f}")
+    if a.against is not None:
+        print(f"against the CLI of {a.against} (median of the same rounds):")
+        for k, r in res.items():
+            cli, ref = statistics.median(r["cli"]), statistics.median(r["ref"])
+            print(f"  {k:<18} CLI RTF {cli:6.1f}   {a.against} RTF {ref:6.1f}   "
+                  f"this / that {cli / ref:5.2f}")
     if a.compiled:
         print("with simulation.compiled_plant: true (median of the same rounds):")
         for k, r in res.items():

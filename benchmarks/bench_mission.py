@@ -21,6 +21,7 @@ The persistent cache is used as the CLI uses it: run twice and read the
 second (warm) run, or pass ``--no-cache`` to see the cold cost.  Ratios and
 shares are printed, never asserted.  Run:
     python benchmarks/bench_mission.py [--spec examples/campaigns/movers.yaml] [--case 83]
+        [--detector residual --noise default]
 """
 
 import argparse
@@ -56,6 +57,9 @@ def main(argv=None) -> int:
     ap.add_argument("--spec", default="examples/campaigns/movers.yaml")
     ap.add_argument("--case", type=int, default=83)
     ap.add_argument("--no-cache", action="store_true")
+    ap.add_argument("--detector", choices=("oracle", "residual"), default=None,
+                    help="passed to the campaign command (default: the spec's)")
+    ap.add_argument("--noise", default=None, help="passed to the campaign command")
     a = ap.parse_args(argv)
 
     stats = collections.defaultdict(lambda: [0, 0.0, 0.0])  # calls, simulated s, wall s
@@ -77,6 +81,9 @@ def main(argv=None) -> int:
     args = ["campaign", a.spec, "--case", str(a.case), "--json", "--quiet"]
     if a.no_cache:
         args.append("--no-cache")
+    for flag, value in (("--detector", a.detector), ("--noise", a.noise)):
+        if value is not None:
+            args += [flag, value]
     w0 = time.perf_counter()
     import contextlib
     import io

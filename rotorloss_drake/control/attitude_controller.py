@@ -43,6 +43,17 @@ class ReducedAttitudeController(LeafSystem):
     diagram's zero-order hold samples it (builders.py).
     """
 
+    def __new__(cls, design: CaseDesign, transition: TransitionParams, period: float = 0.0):
+        # Only a controller with continuous state gives Drake a derivative
+        # callback: pydrake calls a Python DoCalcTimeDerivatives at every
+        # integrator stage of every system whose class defines one, state
+        # or none (22 calls per sample with the residual detector's eleven
+        # controllers).  Continuous integral action (period 0) is the subclass.
+        if (cls is ReducedAttitudeController and not float(period) > 0
+                and design.final.K_i.shape[1]):
+            cls = _ContinuousIntegralAttitudeController
+        return super().__new__(cls)
+
     def __init__(self, design: CaseDesign, transition: TransitionParams, period: float = 0.0):
         super().__init__()
         self.design = design
@@ -83,10 +94,6 @@ class ReducedAttitudeController(LeafSystem):
         if pt.C_int is None:  # spin-up points: hold the integral
             return np.zeros(self._k_int)
         return pt.C_int @ self._error(context, d, pt)[0]
-
-    def DoCalcTimeDerivatives(self, context, derivatives):
-        if self._k_int and self._int_index is None:
-            derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
     def _integrate(self, context, discrete_state):
         z = context.get_discrete_state(self._int_index).get_value()
@@ -142,6 +149,15 @@ class ReducedAttitudeController(LeafSystem):
                                self._force.Eval(context).tolist(), pt.n_bar.tolist(),
                                pt.w_bar.tolist(), pt.n_z, d.state_idx, yaw)
         return np.array(err), T
+
+
+class _ContinuousIntegralAttitudeController(ReducedAttitudeController):
+    """A :class:`ReducedAttitudeController` whose integral action is
+    continuous state (``period`` 0): the same law, with the derivative
+    callback that state needs (chosen by the base class's ``__new__``)."""
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
 
 def scheduled_lambda(design, transition: TransitionParams, t_since_switch: float):

@@ -64,6 +64,15 @@ class PositionController(LeafSystem):
         - force_desired
     """
 
+    def __new__(cls, vehicle: VehicleParams, gains: PositionGains, position_feasible: dict,
+                period: float = 0.0):
+        # Continuous integral action (period 0) is the subclass with the
+        # derivative callback; without continuous state there is none (see
+        # ReducedAttitudeController.__new__).
+        if cls is PositionController and gains.has_integral and not float(period) > 0:
+            cls = _ContinuousIntegralPositionController
+        return super().__new__(cls)
+
     def __init__(self, vehicle: VehicleParams, gains: PositionGains, position_feasible: dict,
                  period: float = 0.0):
         """``position_feasible`` maps a lost-rotor tuple to True/False;
@@ -173,10 +182,6 @@ class PositionController(LeafSystem):
             return None
         return clamped_rate(self._g, rate, z)
 
-    def DoCalcTimeDerivatives(self, context, derivatives):
-        if self._sat is not None and self._int_index is None:
-            derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
-
     def _update(self, context, discrete_state):
         a, rate, failed, sent = self._demand(context)
         if self._int_index is not None:
@@ -216,6 +221,15 @@ class PositionController(LeafSystem):
         ax, ay, az = self._demand(context)[3]
         m = self._vp.mass
         output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
+
+
+class _ContinuousIntegralPositionController(PositionController):
+    """A :class:`PositionController` whose integral action is continuous
+    state (``period`` 0): the same law, with the derivative callback that
+    state needs (chosen by the base class's ``__new__``)."""
+
+    def DoCalcTimeDerivatives(self, context, derivatives):
+        derivatives.get_mutable_vector().SetFromVector(self._integral_rate(context))
 
 
 # The law, written once on columns (control/columns.py): floats for this

@@ -64,8 +64,18 @@ class MeasuredState(LeafSystem):
         self._sf = self.DeclareVectorInputPort("specific_force_imu", 3)
         self._n = {k: self.DeclareVectorInputPort(f"{k}_noise", n) for k, n in _SIZES.items()
                    if k != "telemetry" or params.telemetry}
-        self.DeclareVectorOutputPort("measured_state", 17, self._calc)
-        self.DeclareVectorOutputPort("specific_force", 3, self._calc_force)
+        # Each output reads its input ports only (held samples and noise, all
+        # discrete): without these prerequisites Drake recomputed
+        # measured_state at every integrator stage (time changed), three
+        # times per 500 Hz sample.
+        def reads(*ports):
+            return {self.input_port_ticket(q.get_index()) for q in ports if q is not None}
+        self.DeclareVectorOutputPort(
+            "measured_state", 17, self._calc,
+            prerequisites_of_calc=reads(self._mocap, self._gyro, self._tele, self._n["mocap"],
+                                        self._n["gyro"], self._n.get("telemetry")))
+        self.DeclareVectorOutputPort("specific_force", 3, self._calc_force,
+                                     prerequisites_of_calc=reads(self._sf, self._n["accel"]))
 
     def _calc_force(self, context, output):
         f = self._sf.Eval(context).tolist()

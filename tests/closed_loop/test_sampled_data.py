@@ -87,3 +87,65 @@ def test_a_flight_stopped_between_log_publishes_keeps_its_records_aligned():
                           duration=1.234)
     assert res.t[-1] == pytest.approx(1.234)
     assert res.x.shape[1] == len(res.t) == res.saturation.shape[1]
+
+
+def _python_derivatives(system) -> bool:
+    """Whether ``system``'s Python class gives Drake a derivative callback."""
+    return any("DoCalcTimeDerivatives" in vars(k) for k in type(system).__mro__
+               if k.__module__.startswith("rotorloss_drake"))
+
+
+@pytest.mark.parametrize("form", ["sampled", "continuous"])
+def test_only_systems_with_continuous_state_give_drake_a_derivative_callback(form):
+    """pydrake calls a Python DoCalcTimeDerivatives at every integrator stage
+    of every system whose class defines one, with continuous state or none;
+    the residual detector's diagram holds eleven attitude controllers.  Each
+    leaf has the callback exactly when it has continuous state, and the
+    continuous form's integral controllers (rate_hz 0) still integrate."""
+    import dataclasses as dc
+    cfg = Config() if form == "sampled" else continuous_form()
+    cfg = dc.replace(cfg, controller=dc.replace(cfg.controller, detector="residual"))
+    d, h = build_closed_loop(cfg, goal=(1.0, 0.0, 3.0), log=False,
+                             failures=[RotorFailure((1, 3), 0.5)])
+    leaves = [s for s in d.GetSystems() if s.get_name() != "measurement_filter"]
+    with_state = {s.get_name() for s in leaves if s.num_continuous_states() > 0}
+    assert {s.get_name() for s in leaves if _python_derivatives(s)} == with_state
+    if form == "continuous":
+        assert {"plant", "position_controller", "attitude_lost_1_3"} <= with_state
+    else:
+        assert with_state == {"plant"}
+    from rotorloss_drake.run import start_simulator
+    from rotorloss_drake.simulate import start_state
+    sim, _ = start_simulator(cfg, d, h, start_state(cfg, (0.0, 0.0, 3.0), ()))
+    sim.AdvanceTo(3.0)
+    att = d.GetSubsystemByName("attitude_lost_1_3")
+    assert np.any(att.integral(att.GetMyContextFromRoot(sim.get_context())) != 0.0)
+
+
+def test_the_measured_state_is_computed_twice_per_sample_not_per_stage(monkeypatch):
+    """MeasuredState reads only its held inputs, so Drake computes it twice
+    per 500 Hz sample - for the sample's updates (the detector, the chain),
+    and once more after them, when the held inputs have changed, for the
+    velocity filter's integration - not again at each integrator stage (3
+    per sample before its prerequisites were declared)."""
+    import dataclasses as dc
+
+    from rotorloss_drake.run import start_simulator
+    from rotorloss_drake.sensors.measurement import MeasuredState
+    from rotorloss_drake.sensors.params import SensorParams
+    from rotorloss_drake.simulate import start_state
+    calls = []
+    calc = MeasuredState._calc
+    monkeypatch.setattr(MeasuredState, "_calc",
+                        lambda self, c, o: (calls.append(c.get_time()), calc(self, c, o)))
+    cfg = Config()
+    cfg = dc.replace(cfg, controller=dc.replace(cfg.controller, detector="residual"),
+                     sensors=SensorParams(enabled=True, seed=3))
+    d, h = build_closed_loop(cfg, goal=(1.0, 0.0, 3.0), log=False,
+                             failures=[RotorFailure((4,), 0.3)])
+    sim, _ = start_simulator(cfg, d, h, start_state(cfg, (0.0, 0.0, 3.0), ()))
+    sim.Initialize()
+    n0 = len(calls)
+    sim.AdvanceTo(0.5)
+    samples = int(round(0.5 * cfg.controller.rate_hz))
+    assert 2 * samples <= len(calls) - n0 <= 2 * samples + 2

@@ -45,7 +45,7 @@ CODES = (
          fresh=("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"),
          movers_residual=("moving_s21_residual_a", "moving_s21_residual_b"),
          static_residual=("static_s21_residual",)),
-    Code("`planner.brake_swings` (session 24-25)",
+    Code("`planner.brake_swings` (sessions 24-26)",
          movers=("moving_s24_brake_a", "moving_s24_brake_b"),
          static=("static_s24_brake_a", "static_s24_brake_b")),
 )

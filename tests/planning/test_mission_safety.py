@@ -398,3 +398,48 @@ def test_the_session_24_braking_swing_study_in_the_planning_docs_is_the_data():
     readme = " ".join((root / "README.md").read_text().split())
     assert (f"braking swings (`examples/configs/brake_swings.yaml`, not the default) {clean} "
             "without contact, every strike after a loss inside the reported exposure") in readme
+
+
+def test_the_braking_swings_on_the_whole_mover_study_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Sessions 25-26: braking swings on the whole mover
+    study": the lever's 200 rows against the default code's
+    (studies/mover_study.py --compare), and the section's counts."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in, rows_of
+    root = pathlib.Path(__file__).resolve().parents[2]
+    studies = root / "docs" / "studies"
+    doc = (root / "docs" / "planning.md").read_text()
+    title = "### Sessions 25-26: braking swings on the whole mover study"
+    section = doc.split(title + "\n")[1].split("\n### ")[0]
+    dirs = [studies / f"moving_s24_brake_{k}" for k in "ab"]
+    base_names = ("moving_s20_all_a", "moving_s20_all_b")
+    for line in lever_lines(dirs, studies, base_names):
+        if line.strip():
+            assert line in section, line
+    lever, base = rows_in(dirs), rows_of(studies, base_names)
+    assert sorted(lever) == list(range(200))
+    flat = " ".join(section.split())
+    (g, s, n), (g0, s0, n0) = counts(lever.values()), counts(base.values())
+    assert f"All 200 ids: {g} / {s} / {n} against {g0} / {s0} / {n0}" in flat
+    pre = [i for i, r in lever.items() if r["strike"] and r["strike_time_s"] < r["failure_time"]]
+    assert pre == [185] and not any(r["strike"] and r["strike_time_s"] < r["failure_time"]
+                                    for r in base.values())
+    inside = [sum(bool(r["failure_in_exposure"]) for r in rows.values() if r["strike"])
+              for rows in (lever, base)]
+    assert (f"{inside[0]} of the {s} strikes follow a loss inside the route's reported "
+            f"exposure and {s - inside[0]} outside it") in flat
+    assert f"against {inside[1]} and {s0 - inside[1]} at the default code" in flat
+
+
+def test_the_readme_quotes_the_whole_braking_swing_mover_study_as_the_data():
+    """README.md's mover-study line: the braking swings' 200 rows."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, rows_in
+    root = pathlib.Path(__file__).resolve().parents[2]
+    rows = rows_in([root / "docs" / "studies" / f"moving_s24_brake_{k}" for k in "ab"])
+    g, s, n = counts(rows.values())
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"session 24's braking swings on all {len(rows)} ids: {g} reach the goal, {s} "
+            f"strike, {n} end held") in readme

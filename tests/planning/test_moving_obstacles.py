@@ -1240,3 +1240,17 @@ def test_the_session_25_flown_budget_block_in_the_planning_docs_is_the_data():
     assert "with 158 and 259 candidates flown" in " ".join(section.split())
     assert lever[148]["mission_outcome"] == "no_path" and lever[148]["flown_candidates"] == 190
     assert base[148]["strike_time_s"] == pytest.approx(265.01, abs=5e-3)
+
+
+def test_the_issue_21_standing_table_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Flown manoeuvres": the table of issue 21's targets
+    that studies/standing.py computes from the recorded rows."""
+    import pathlib
+
+    from rotorloss_drake.studies.standing import standing_lines
+    root = pathlib.Path(__file__).resolve().parents[2]
+    doc = (root / "docs" / "planning.md").read_text()
+    section = doc.split("\n## Flown manoeuvres (issue 21, in progress)\n")[1].split("\n## ")[0]
+    lines = standing_lines(root / "docs" / "studies")
+    assert len(lines) > 10
+    _assert_lines_in(lines, section)

@@ -1009,7 +1009,9 @@ def test_where_the_default_code_stands_in_the_planning_docs_is_the_data():
     from rotorloss_drake.campaign.results import union_rows
     studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
     text = (studies.parent / "planning.md").read_text()
+    # (up to the target-by-target table, whose rows have labels of their own)
     block = text.split("**Where the default code stands**")[1].split("\n## ")[0]
+    block = block.split("**Where issue 21 stands, target by target**")[0]
 
     def rows(*dirs):
         return union_rows([str(studies / d) for d in dirs])[0]

@@ -1199,7 +1199,7 @@ def test_the_readme_quotes_the_session_24_lever_as_the_data():
     (a0, a1, a2), (b0, b1, b2) = counts
     readme = " ".join((studies.parents[1] / "README.md").read_text().split())
     assert (f"on all 200 ids {a0} reach the goal, {a1} strike, {a2} end held, on the "
-            f"fresh-seed ids {b0}, {b1}, {b2}.") in readme
+            f"fresh-seed ids {b0}, {b1}, {b2};") in readme  # later sessions follow
 
 
 def test_the_readme_quotes_the_session_23_lever_as_the_data():

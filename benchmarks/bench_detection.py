@@ -48,7 +48,7 @@ def main():
     ap.add_argument("--duration", type=float, default=10.0)
     a = ap.parse_args()
     best = {}
-    for name, det, noise, filt in VARIANTS:
+    for _name, det, noise, filt in VARIANTS:
         _fly(_config(det, noise, filt), 1.5)  # designs into the cache
     for _ in range(a.repeats):  # interleaved: a slow moment hits every variant alike
         for name, det, noise, filt in VARIANTS:

@@ -16,8 +16,9 @@ from rotorloss_drake.plotting.planning_figures import plot_mission_movers
 out = sys.argv[1] if len(sys.argv) > 1 else "docs/figures/mission_movers.png"
 world = World(bounds=[0, 8, 0, 5, 0, 6], pillars=[[4.0, 4.3, 0.5]], start=[1.0, 2.0],
               goal=[7.0, 2.0], route=[[1.0, 2.0], [7.0, 2.0]], sensing_range=3.0,
-              moving_obstacles=[{"radius": 0.3, "speed": 0.3, "waypoints": [[3.0, 0.6], [3.0, 3.6]]},
-                                {"radius": 0.3, "speed": 0.3, "waypoints": [[5.5, 3.6], [5.5, 0.6]]}],
+              moving_obstacles=[
+                  {"radius": 0.3, "speed": 0.3, "waypoints": [[3.0, 0.6], [3.0, 3.6]]},
+                  {"radius": 0.3, "speed": 0.3, "waypoints": [[5.5, 3.6], [5.5, 0.6]]}],
               name="two crossing movers")
 r = run_mission(Config(), world, [RotorFailure([4], 6.0)], seed=0)
 plot_mission_movers(world, r, out, f"Rotor 4 lost at 6 s, two movers -> {r.outcome}")

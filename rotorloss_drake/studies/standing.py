@@ -36,7 +36,8 @@ class Code:
 
 #: The default code (the mover study's rows of session 20, whose levers are
 #: the default since; the static study's of sessions 15 and 19; the
-#: residual detector's samples of sessions 21-24) and the levers flown on a
+#: residual detector's samples: among movers of sessions 21-24, on the
+#: static study of session 26) and the levers flown on a
 #: whole study.
 CODES = (
     Code("default code",
@@ -44,7 +45,7 @@ CODES = (
          static=("static_s15", "static_s19", "static_s19_b"),
          fresh=("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"),
          movers_residual=("moving_s21_residual_a", "moving_s21_residual_b"),
-         static_residual=("static_s21_residual",)),
+         static_residual=("static_s26_residual_a", "static_s26_residual_b")),
     Code("`planner.brake_swings` (sessions 24-26)",
          movers=("moving_s24_brake_a", "moving_s24_brake_b"),
          static=("static_s24_brake_a", "static_s24_brake_b")),

@@ -443,3 +443,34 @@ def test_the_readme_quotes_the_whole_braking_swing_mover_study_as_the_data():
     readme = " ".join((root / "README.md").read_text().split())
     assert (f"session 24's braking swings on all {len(rows)} ids: {g} reach the goal, {s} "
             f"strike, {n} end held") in readme
+
+
+def test_the_session_26_residual_static_sample_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 26: the static study with the residual
+    detector": the sample's rows against the oracle's on the same ids
+    (studies/mover_study.py lever_lines), its strikes and the two ids it
+    shares with session 21's sample."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import lever_lines, rows_in
+    root = pathlib.Path(__file__).resolve().parents[2]
+    studies = root / "docs" / "studies"
+    doc = (root / "docs" / "planning.md").read_text()
+    title = "### Session 26: the static study with the residual detector, a sample at today's code"
+    section = doc.split(title + "\n")[1].split("\n### ")[0]
+    dirs = [studies / f"static_s26_residual_{k}" for k in "ab"]
+    for line in lever_lines(dirs, studies, ("static_s15", "static_s19", "static_s19_b")):
+        if line.strip():
+            assert line in section, line
+    new, old = rows_in(dirs), rows_in([studies / "static_s21_residual"])
+    struck = sorted(i for i, r in new.items() if r["strike"])
+    flat = " ".join(section.split())
+    assert (f"{len(new)} ids: {len(new) - len(struck)} without contact, {len(struck)} "
+            f"struck** ({', '.join(map(str, struck))})") in flat
+    assert all(new[i]["failure_in_exposure"] for i in struck)
+    shared = sorted(set(new) & set(old))
+    assert shared == [15, 16, 69, 70] and "(15, 16, 69, 70)" in flat
+    assert all(new[i]["mission_outcome"] == old[i]["mission_outcome"]
+               and new[i]["failure_time"] == old[i]["failure_time"] for i in shared)
+    assert new[22]["mission_outcome"] == "reached_goal" and new[27]["mission_outcome"] == "no_path"
+    assert (new[22]["failure_time"], new[9]["failure_time"]) == (26.53, 42.03)

@@ -97,11 +97,12 @@ def cli_rtf(extra, walls=None, code=None) -> float:
 def bare_rtf(cfg, extra) -> float:
     """The same flight through the closed loop without loggers, in process."""
     if "--detector" in extra:  # the sensed flight: residual detector, default noise
-        import dataclasses as dc
+        import copy
 
-        from rotorloss_drake.sensors.params import SensorParams
-        cfg = dc.replace(cfg, controller=dc.replace(cfg.controller, detector="residual"),
-                         sensors=SensorParams(enabled=True, seed=cfg.sensors.seed))
+        from rotorloss_drake.cli.checks import apply_noise
+        cfg = copy.deepcopy(cfg)
+        cfg.controller.detector = "residual"
+        apply_noise(argparse.Namespace(noise="default", noise_seed=None), cfg)  # as the CLI
     goal = tuple(float(g) for g in GOAL)
     failed = (4,) if "--failed" in extra else ()
     inflight = "--failure-time" in extra

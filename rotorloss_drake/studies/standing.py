@@ -69,8 +69,6 @@ def _of(rows, total) -> str:
 
 
 def _mover_cell(rows, total) -> str:
-    if not rows:
-        return "not flown"
     g = sum(r["mission_outcome"] == "reached_goal" for r in rows)
     s = sum(_contact(r) for r in rows)
     return (f"goal {rate_with_interval(g, len(rows))}; struck "
@@ -78,15 +76,11 @@ def _mover_cell(rows, total) -> str:
 
 
 def _static_cell(rows, total) -> str:
-    if not rows:
-        return "not flown"
     ok = sum(not _contact(r) for r in rows)
     return f"without contact {rate_with_interval(ok, len(rows))}" + _of(rows, total)
 
 
 def _early_cell(rows, total, before_s: float = 30.0) -> str:
-    if not rows:
-        return "not flown"
     parts = []
     for s in sorted({r["failed"] for r in rows}):
         sub = [r for r in rows if r["failed"] == s and r["failure_time"] is not None
@@ -97,16 +91,12 @@ def _early_cell(rows, total, before_s: float = 30.0) -> str:
 
 
 def _unpredicted_cell(rows, total) -> str:
-    if not rows:
-        return "not flown"
     bad = sorted(r["case_id"] for r in rows if _contact(r) and not r["failure_in_exposure"])
     return (f"{len(bad)} unpredicted" + (f" ({', '.join(map(str, bad))})" if bad else "")
             + _of(rows, total))
 
 
 def _wall_cell(rows, total) -> str:
-    if not rows:
-        return "not flown"
     w = [r["wall_s"] for r in rows]
     return (f"median {np.median(w):.0f} s, 90th percentile {np.percentile(w, 90):.0f} s"
             + _of(rows, total))
@@ -120,28 +110,29 @@ def standing_lines(studies="docs/studies", codes: Optional[Sequence[Code]] = Non
                  sres=_rows(studies, c.static_residual)) for c in codes]
     targets = [
         ("among movers: >= 90 % reach the goal, <= 1 % strike (oracle 0.1 s)",
-         lambda d: _mover_cell(d["movers"], MOVER_IDS)),
+         "movers", _mover_cell, MOVER_IDS),
         ("static fields: >= 98 % without contact",
-         lambda d: _static_cell(d["static"], STATIC_IDS)),
+         "static", _static_cell, STATIC_IDS),
         ("static, losses in the first 30 s: >= 98 % without contact, each rotor",
-         lambda d: _early_cell(d["static"], STATIC_IDS)),
+         "static", _early_cell, STATIC_IDS),
         ("no unpredicted strike (a contact after a loss outside the reported exposure), static",
-         lambda d: _unpredicted_cell(d["static"], STATIC_IDS)),
+         "static", _unpredicted_cell, STATIC_IDS),
         ("... among movers",
-         lambda d: _unpredicted_cell(d["movers"], MOVER_IDS)),
+         "movers", _unpredicted_cell, MOVER_IDS),
         ("fields and mover patterns not used for tuning (`movers_fresh.yaml`)",
-         lambda d: _mover_cell(d["fresh"], FRESH_IDS)),
+         "fresh", _mover_cell, FRESH_IDS),
         ("residual detector on noisy sensors, among movers",
-         lambda d: _mover_cell(d["mres"], MOVER_IDS)),
+         "mres", _mover_cell, MOVER_IDS),
         ("residual detector on noisy sensors, static",
-         lambda d: _static_cell(d["sres"], STATIC_IDS)),
+         "sres", _static_cell, STATIC_IDS),
         ("a mover mission's wall time: median <= 10 s",
-         lambda d: _wall_cell(d["movers"], MOVER_IDS)),
+         "movers", _wall_cell, MOVER_IDS),
     ]
     out = ["| target | " + " | ".join(c.name for c in codes) + " |",
            "|---|" + "---|" * len(codes)]
-    for name, cell in targets:
-        out.append(f"| {name} | " + " | ".join(cell(d) for d in data) + " |")
+    for name, key, cell, total in targets:  # a study not flown at a code: "not flown"
+        out.append(f"| {name} | " + " | ".join(cell(d[key], total) if d[key] else "not flown"
+                                               for d in data) + " |")
     out += ["", "Study directories (`docs/studies`): " + "; ".join(
         f"{c.name}: " + ", ".join(n for n in (*c.movers, *c.static, *c.fresh,
                                               *c.movers_residual, *c.static_residual))

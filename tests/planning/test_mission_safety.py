@@ -400,6 +400,14 @@ def test_the_session_24_braking_swing_study_in_the_planning_docs_is_the_data():
             "without contact, every strike after a loss inside the reported exposure") in readme
 
 
+
+def _planning_section(title):
+    """The text of docs/planning.md's section ``### title``, up to the next."""
+    import pathlib
+    doc = (pathlib.Path(__file__).resolve().parents[2] / "docs" / "planning.md").read_text()
+    assert f"\n### {title}\n" in doc, title
+    return doc.split(f"\n### {title}\n")[1].split("\n### ")[0]
+
 def test_the_braking_swings_on_the_whole_mover_study_in_the_planning_docs_are_the_data():
     """docs/planning.md, "Sessions 25-26: braking swings on the whole mover
     study": the lever's 200 rows against the default code's
@@ -409,9 +417,7 @@ def test_the_braking_swings_on_the_whole_mover_study_in_the_planning_docs_are_th
     from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in, rows_of
     root = pathlib.Path(__file__).resolve().parents[2]
     studies = root / "docs" / "studies"
-    doc = (root / "docs" / "planning.md").read_text()
-    title = "### Sessions 25-26: braking swings on the whole mover study"
-    section = doc.split(title + "\n")[1].split("\n### ")[0]
+    section = _planning_section("Sessions 25-26: braking swings on the whole mover study")
     dirs = [studies / f"moving_s24_brake_{k}" for k in "ab"]
     base_names = ("moving_s20_all_a", "moving_s20_all_b")
     for line in lever_lines(dirs, studies, base_names):
@@ -455,9 +461,8 @@ def test_the_session_26_residual_static_sample_in_the_planning_docs_is_the_data(
     from rotorloss_drake.studies.mover_study import lever_lines, rows_in
     root = pathlib.Path(__file__).resolve().parents[2]
     studies = root / "docs" / "studies"
-    doc = (root / "docs" / "planning.md").read_text()
-    title = "### Session 26: the static study with the residual detector, a sample at today's code"
-    section = doc.split(title + "\n")[1].split("\n### ")[0]
+    section = _planning_section("Session 26: the static study with the residual detector, "
+                                "a sample at today's code")
     dirs = [studies / f"static_s26_residual_{k}" for k in "ab"]
     for line in lever_lines(dirs, studies, ("static_s15", "static_s19", "static_s19_b")):
         if line.strip():

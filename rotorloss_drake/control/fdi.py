@@ -126,16 +126,15 @@ class ResidualDetector(LeafSystem):
         # weakest direction (the yaw row's (h1 + h3) - (h2 + h4)).
         info = (Ah.T * self._W) @ Ah / (1.0 - self._lam)
         self._mu = 0.01 * float(np.min(np.linalg.eigvalsh(info)))
-        self._muI = self._mu * np.eye(4)
         self._spin_floor = 0.05 * vehicle.max_rotor_speed  # [rad/s]
         # A rotor is judged only above this modelled speed [rad/s] (0.47 of
         # the hover thrust for the paper's vehicle).
         self._obs_floor = 0.3 * vehicle.max_rotor_speed
         # Per-rotor wrench coefficients as arrays (the update's regressor).
         coef = np.array(self._geo.coef)
-        self._k, self._yk, self._mxk, self._msd, self._s = (coef[:, j].copy() for j in range(5))
-        self._A = np.empty((4, 4))
-        self._y = np.empty(4)
+        k, yk, mxk, msd, s = (coef[:, j].tolist() for j in range(5))
+        self._coef = (yk, mxk, msd, k, s)
+        self._Wl = self._W.tolist()
         self._persist = max(1, int(round(fdi.persistence_time / self.period)))
         self._persist_weak = max(1, int(round(fdi.partial_persistence_time / self.period)))
         self.allowed = set(allowed_sets if allowed_sets is not None else controllable_lost_sets())
@@ -193,109 +192,121 @@ class ResidualDetector(LeafSystem):
         context.SetDiscreteState(self._f, z)
 
     # -- the update ---------------------------------------------------------
+    # On plain floats (lists): it runs at every detector sample, and numpy's
+    # per-call cost on 4-vectors was most of it (docs/control.md, session 27).
     def _update(self, context, ds):
         vp = self.vehicle
-        x = self._meas.Eval(context)
+        x = self._meas.Eval(context).tolist()
         w = x[10:13]
-        f2 = float(self._force.Eval(context)[2])
-        cmd = self._cmd.Eval(context)
-        det = context.get_discrete_state(self._h).get_value()
-        detl = det.tolist()
+        f2 = self._force.Eval(context).tolist()[2]
+        cmd = self._cmd.Eval(context).tolist()
+        detl = context.get_discrete_state(self._h).get_value().tolist()
         lost = tuple(i + 1 for i in range(4) if detl[i] <= 0.0)
-        z = context.get_discrete_state(self._f).get_value().copy()
+        z = context.get_discrete_state(self._f).get_value().tolist()
         # Modelled speeds at the two samples the measurements read now were
         # taken at (every held input is one period old at an update).
         om_a, om_b = z[27:31], z[31:35]
         age = z[self._AGE]
-        hraw = z[self._HRAW]
-        est = context.get_discrete_state(self._est).get_value().copy()
-        estl0 = est.tolist()
+        hraw = z[0:4]
+        estl0 = context.get_discrete_state(self._est).get_value().tolist()
+        est = estl0
         dt, lam = self.period, self._lam
         active = [i for i in range(4) if detl[i] > 0.0]
-        omb = om_b.tolist()
         if age > 0:
-            P = z[self._P].reshape(4, 4)
-            w0 = z[self._W0]
-            p, q, rr = (0.5 * (w + w0)).tolist()
-            om2 = 0.5 * (om_a * om_a + om_b * om_b)
-            om1 = 0.5 * (om_a + om_b)
-            A = self._A
-            A[0] = (self._yk * om2 - (vp.Jr * q) * self._s * om1) * dt
-            A[1] = (self._mxk * om2 + (vp.Jr * p) * self._s * om1) * dt
-            A[2] = self._msd * om2 * dt
-            A[3] = self._k * (om_b * om_b) * dt
+            w0 = z[24:27]
+            p, q, rr = (0.5 * (w[0] + w0[0]), 0.5 * (w[1] + w0[1]), 0.5 * (w[2] + w0[2]))
+            om2 = [0.5 * (a * a + b * b) for a, b in zip(om_a, om_b)]
+            om1 = [0.5 * (a + b) for a, b in zip(om_a, om_b)]
+            Jrq, Jrp = vp.Jr * q, vp.Jr * p
+            yk, mxk, msd, kk, s = self._coef
+            A = ([(yk[i] * om2[i] - Jrq * s[i] * om1[i]) * dt for i in range(4)],
+                 [(mxk[i] * om2[i] + Jrp * s[i] * om1[i]) * dt for i in range(4)],
+                 [msd[i] * om2[i] * dt for i in range(4)],
+                 [kk[i] * (om_b[i] * om_b[i]) * dt for i in range(4)])
             Jx, Jy, Jz = vp.Jxx, vp.Jyy, vp.Jzz
-            dw = (w - w0).tolist()
-            y = self._y
-            y[0] = Jx * dw[0] + dt * (Jz - Jy) * q * rr
-            y[1] = Jy * dw[1] + dt * (Jx - Jz) * rr * p
-            y[2] = Jz * dw[2] + dt * ((Jy - Jx) * p * q + vp.gamma_yaw * rr)
+            dw = [w[0] - w0[0], w[1] - w0[1], w[2] - w0[2]]
             # Thrust: m f_z plus the drag's z_B share (drag from mocap velocity).
-            qw, qx, qy, qz = x[6:10].tolist()
+            qw, qx, qy, qz = x[6:10]
             n2 = qw * qw + qx * qx + qy * qy + qz * qz
             b = vp.b_drag
-            vx, vy, vz = x[3:6].tolist()
+            vx, vy, vz = x[3:6]
             drag_z = (2.0 * (qx * qz + qw * qy) * b[0] * vx + 2.0 * (qy * qz - qw * qx) * b[1] * vy
                       + (qw * qw - qx * qx - qy * qy + qz * qz) * b[2] * vz) / n2
-            y[3] = dt * vp.mass * (f2 + drag_z)
-            AW = A.T * self._W
+            y = (Jx * dw[0] + dt * (Jz - Jy) * q * rr,
+                 Jy * dw[1] + dt * (Jx - Jz) * rr * p,
+                 Jz * dw[2] + dt * ((Jy - Jx) * p * q + vp.gamma_yaw * rr),
+                 dt * vp.mass * (f2 + drag_z))
+            W = self._Wl
             # A jump of the residual (a rotor failing, chi^2 of the sample
             # against the current estimate above fdi.reset_chi2) restarts the
             # least squares on the new data alone: mixed with the samples
             # before it, the weakly seen direction would swing.
-            e = y - A @ hraw
-            chi2 = float(e @ (self._W * e))
-            if chi2 > self.fp.reset_chi2:
-                P = AW @ A
-                r = AW @ y
-            else:
-                P = lam * P + AW @ A
-                r = lam * z[self._R] + AW @ y
+            chi2 = 0.0
+            for k in range(4):
+                Ak = A[k]
+                e = y[k] - (Ak[0] * hraw[0] + Ak[1] * hraw[1] + Ak[2] * hraw[2]
+                            + Ak[3] * hraw[3])
+                chi2 += W[k] * e * e
+            keep = 0.0 if chi2 > self.fp.reset_chi2 else lam
+            P, r = z[4:20], z[20:24]
+            # P = keep P + A^T W A, r = keep r + A^T W y (P kept symmetric).
+            for i in range(4):
+                wa = [W[k] * A[k][i] for k in range(4)]
+                r[i] = keep * r[i] + (wa[0] * y[0] + wa[1] * y[1] + wa[2] * y[2]
+                                      + wa[3] * y[3])
+                for j in range(i, 4):
+                    v = keep * P[4 * i + j] + (wa[0] * A[0][j] + wa[1] * A[1][j]
+                                               + wa[2] * A[2][j] + wa[3] * A[3][j])
+                    P[4 * i + j] = P[4 * j + i] = v
             # Ridge toward the last estimate: a rotor the data do not excite
             # (commanded to rest, or barely turning in a hard manoeuvre) keeps
             # it, instead of the others absorbing what it made meanwhile.
-            hraw = np.linalg.solve(P + self._muI, r + self._mu * hraw)
-            hl = hraw.tolist()
+            mu = self._mu
+            hl = solve_spd4([P[0] + mu, P[1], P[2], P[3], P[4], P[5] + mu, P[6], P[7],
+                             P[8], P[9], P[10] + mu, P[11], P[12], P[13], P[14], P[15] + mu],
+                            [r[i] + mu * hraw[i] for i in range(4)])
             floor = self._spin_floor
             # Only a rotor turning fast enough is judged: at a few tens of
             # rad/s (stopped by its case, or starting again) it makes a few
             # mN, and any model error reads as a large change of h.
-            seen = [omb[i] > self._obs_floor for i in range(4)]
-            flown = [i for i in range(4) if seen[i]]
-            top = max(max((hl[i] for i in flown), default=1.0), 1e-6)
-            est = np.array([min(1.0, max(-1.0, hl[i] / top)) if seen[i]
-                            else (0.0 if (detl[i] <= 0.0 and omb[i] <= floor) else estl0[i])
-                            for i in range(4)])
-            z[self._P] = P.reshape(-1)
-            z[self._R] = r
-            z[self._HRAW] = hraw
+            seen = [om_b[i] > self._obs_floor for i in range(4)]
+            top = max(max((hl[i] for i in range(4) if seen[i]), default=1.0), 1e-6)
+            est = [min(1.0, max(-1.0, hl[i] / top)) if seen[i]
+                   else (0.0 if (detl[i] <= 0.0 and om_b[i] <= floor) else estl0[i])
+                   for i in range(4)]
+            z[4:20] = P
+            z[20:24] = r
+            z[0:4] = hl
             if self.telemetry:
-                z[self._SRES] = lam * z[self._SRES] + (1 - lam) * (x[13:17] - om_b)
+                z[35:39] = [lam * z[35 + i] + (1 - lam) * (x[13 + i] - om_b[i])
+                            for i in range(4)]
         # Propagate the motor model over the interval that just ended, with
         # the command held over it.  At the first update (the start) nothing
         # has been applied yet: the held command is the one about to be.
-        c = np.clip(cmd, 0.0, vp.max_rotor_speed)
+        omax, alpha = vp.max_rotor_speed, self._alpha
         z[27:31] = om_b
-        z[31:35] = om_b + self._alpha * (c - om_b) if age > 0 else om_b
-        z[self._W0] = w
+        if age > 0:
+            z[31:35] = [ob + alpha * (min(max(c, 0.0), omax) - ob) for ob, c in zip(om_b, cmd)]
+        z[24:27] = w
         z[self._AGE] = age + 1
-        ds.set_value(self._est, est)
+        ds.set_value(self._est, np.array(est))
         if age < self._warmup:
-            ds.set_value(self._f, z)
+            ds.set_value(self._f, np.array(z))
             return EventStatus.Succeeded()
         # Decide.
-        estl = est.tolist()
-        sres = z[self._SRES].tolist()
-        cnt = z[self._CNT]
+        estl = est
+        sres = z[35:39]
+        cnt = z[39:47]
         slow = [self.telemetry and abs(sres[i]) > self.speed_threshold for i in range(4)]
-        seen = [omb[i] > self._obs_floor for i in range(4)]
+        seen = [om_b[i] > self._obs_floor for i in range(4)]
         low = [(estl[i] < self.threshold and seen[i]) or slow[i] for i in range(4)]
         gone = [(estl[i] < self.hstar and seen[i]) or slow[i] for i in range(4)]
         for i in range(4):
             cnt[i] = cnt[i] + 1 if (low[i] and detl[i] > 0.0) else 0
             cnt[4 + i] = cnt[4 + i] + 1 if (gone[i] and detl[i] > 0.0) else 0
+        z[39:47] = cnt
         pl = self._persist
-        new = det.copy()
+        new = list(detl)
         # Weak rotors still flown: allocate with the estimate - on four
         # rotors only.  With a rotor lost the vehicle spins up, and the yaw
         # row (the weakest) reads an inertia error times the spin-up as a
@@ -331,12 +342,11 @@ class ResidualDetector(LeafSystem):
                     new[i] = 1.0
             ds.set_value(self._sw, np.array([t]))
             # Restart the estimate of the rotors flown now.
-            z[self._P] = 0.0
-            z[self._R] = 0.0
-            z[self._CNT] = 0.0
+            z[4:24] = [0.0] * 20
+            z[39:47] = [0.0] * 8
             z[self._AGE] = 1
-        ds.set_value(self._f, z)
-        if not np.array_equal(new, det):
+        ds.set_value(self._f, np.array(z))
+        if new != detl:
             rec = context.get_discrete_state(self._rec).get_value().copy()
             if rec[0] != rec[0]:
                 rec[0] = t
@@ -345,5 +355,37 @@ class ResidualDetector(LeafSystem):
                 if new[i] < 1.0:
                     rec[2 + i] = 1.0
             ds.set_value(self._rec, rec)
-            ds.set_value(self._h, new)
+            ds.set_value(self._h, np.array(new))
         return EventStatus.Succeeded()
+
+
+def solve_spd4(M, b):
+    """x with M x = b for a symmetric positive definite 4 x 4 ``M`` (16
+    floats, row-major) and ``b`` (4): Cholesky on plain floats (the
+    detector's least squares, at every sample).  Raises ValueError if ``M``
+    is not positive definite."""
+    L = [0.0] * 16
+    for i in range(4):
+        for j in range(i + 1):
+            s = M[4 * i + j]
+            for k in range(j):
+                s -= L[4 * i + k] * L[4 * j + k]
+            if i == j:
+                if not s > 0.0:
+                    raise ValueError(f"solve_spd4: matrix not positive definite (pivot {s!r})")
+                L[4 * i + i] = math.sqrt(s)
+            else:
+                L[4 * i + j] = s / L[4 * j + j]
+    y = [0.0] * 4
+    for i in range(4):
+        s = b[i]
+        for k in range(i):
+            s -= L[4 * i + k] * y[k]
+        y[i] = s / L[4 * i + i]
+    x = [0.0] * 4
+    for i in range(3, -1, -1):
+        s = y[i]
+        for k in range(i + 1, 4):
+            s -= L[4 * k + i] * x[k]
+        x[i] = s / L[4 * i + i]
+    return x

@@ -11,7 +11,7 @@ import pytest
 from rotorloss_drake import dynamics
 from rotorloss_drake.builders import build_closed_loop
 from rotorloss_drake.config import Config, ConfigError, load_config
-from rotorloss_drake.control.fdi import decide, estimate_sigma, h_star
+from rotorloss_drake.control.fdi import decide, estimate_sigma, h_star, solve_spd4
 from rotorloss_drake.failure import RotorFailure
 from rotorloss_drake.failure_cases import controllable_lost_sets
 from rotorloss_drake.params import VehicleParams
@@ -156,6 +156,23 @@ def test_a_weak_rotor_below_h_star_is_stopped_and_flown_as_lost(detector):
     assert m["final_case"] == [2] and m["detected_rotors"] == [2]
     assert m["isolation_correct"] is True and not res.crashed
     assert res.x[14, -1] < 1.0  # stopped [rad/s]
+
+
+def test_the_detectors_float_solve_is_numpys_to_round_off():
+    """The least squares' 4 x 4 solve on plain floats (Cholesky) agrees with
+    numpy.linalg.solve on symmetric positive definite matrices from 1 to
+    1e8 in condition, and names a matrix that is not positive definite."""
+    rng = np.random.default_rng(27)
+    for cond in (1.0, 1e3, 1e8):
+        Q, _ = np.linalg.qr(rng.normal(size=(4, 4)))
+        M = Q @ np.diag(np.geomspace(1.0, cond, 4)) @ Q.T
+        M = 0.5 * (M + M.T)
+        b = rng.normal(size=4)
+        x = np.array(solve_spd4(M.ravel().tolist(), b.tolist()))
+        ref = np.linalg.solve(M, b)
+        assert np.allclose(x, ref, rtol=1e-15 * cond * 100, atol=0.0), (cond, x, ref)
+    with pytest.raises(ValueError, match="not positive definite"):
+        solve_spd4(np.diag([1.0, -1.0, 1.0, 1.0]).ravel().tolist(), [1.0] * 4)
 
 
 def test_decide_revises_a_misisolation_and_joins_simultaneous_losses():

@@ -99,11 +99,14 @@ def continuous_form(config: "Config | None" = None) -> Config:
 
 def dataclass_key(obj):
     """A hashable plain key of a parameter dataclass (nested tuples of its
-    field values; lists become tuples), for caches of designs and steers."""
+    field values; lists become tuples), for caches of designs and steers.
+    A dataclass's fields named in its ``KEY_EXCLUDED`` are left out (what
+    no cached computation reads, e.g. ``sensors.flight_seed``)."""
     def plain(v):
         if dc.is_dataclass(v):
+            skip = getattr(type(v), "KEY_EXCLUDED", ())
             return (type(v).__name__,) + tuple((f.name, plain(getattr(v, f.name)))
-                                                for f in dc.fields(v))
+                                                for f in dc.fields(v) if f.name not in skip)
         if hasattr(type(v), "__fields__"):  # a pydrake struct (SimulatorConfig)
             return (type(v).__name__,) + tuple((f.name, plain(getattr(v, f.name)))
                                                 for f in type(v).__fields__)
@@ -113,6 +116,17 @@ def dataclass_key(obj):
             return tuple(sorted((k, plain(x)) for k, x in v.items()))
         return v
     return plain(obj)
+
+
+def flown_config(config):
+    """The configuration a mission's own flights fly: ``config`` itself, or,
+    with ``sensors.flight_seed`` set (>= 0), a copy whose ``sensors.seed``
+    is it (and ``flight_seed`` -1, so whatever is cached from the copy is
+    keyed on its own noise).  The planner's flights take ``config``."""
+    s = config.sensors
+    if s.flight_seed < 0:
+        return config
+    return dc.replace(config, sensors=dc.replace(s, seed=int(s.flight_seed), flight_seed=-1))
 
 
 class KeyedCache:

@@ -201,8 +201,7 @@ def single_setup(task, base) -> SingleSetup:
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
     if cfg.sensors.enabled:  # each case its own noise, from the seed and the case id
-        cfg.sensors.seed = int(np.random.SeedSequence(
-            [int(cfg.sensors.seed), int(task["case_id"])]).generate_state(1)[0])
+        cfg.sensors.seed = case_noise_seed(cfg, task)
     vehicle = plant_vehicle(cfg.vehicle, p)
     real = vehicle or cfg.vehicle
     heading = math.radians(p["heading_deg"])
@@ -225,6 +224,14 @@ def single_setup(task, base) -> SingleSetup:
     t_last = failures[-1].time if failures else tf
     return SingleSetup(cfg, vehicle, real, x0, goal, route, failures,
                        t_last + task["duration"])
+
+
+def case_noise_seed(cfg, task) -> int:
+    """Case ``task``'s own sensor-noise seed: drawn from ``sensors.seed``
+    and the case id (a single flight's ``sensors.seed``, a mission's
+    ``sensors.flight_seed``)."""
+    return int(np.random.SeedSequence(
+        [int(cfg.sensors.seed), int(task["case_id"])]).generate_state(1)[0])
 
 
 def _fly_single(task, base) -> CaseFlight:
@@ -292,6 +299,10 @@ def _fly_mission(task, base) -> CaseFlight:
     world.validate(base.vehicle.radius)  # once, here: run_mission trusts it
     cfg = copy.deepcopy(base)
     cfg.controller.detection_delay = float(p["detection_delay"])
+    if cfg.sensors.enabled:
+        # The vehicle flies the case's own noise; the planner's flights keep
+        # sensors.seed's, so their caches serve every case (config.flown_config).
+        cfg.sensors.flight_seed = case_noise_seed(cfg, task)
     seed = int(p["route_seed"])
     t0 = time.perf_counter()
     # The route is planned with the campaign's configuration (its nominal

@@ -36,7 +36,7 @@ from typing import List, Sequence
 import numpy as np
 
 from .. import dynamics
-from ..config import Config
+from ..config import Config, flown_config
 from ..envelope import in_intervals
 from ..failure import RotorFailure
 from ..failure_cases import FailureCase, check_no_adjacent_stage
@@ -340,7 +340,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
                 return ("no_path:the time limit came before the target (flying its plan)",
                         e_end, t_e, center)
             return "arrived", e_end, t_e, wps[-1]
-        ex = execute(config, world, lost.failed, node, wps, case_plan.steer.delta,
+        ex = execute(flown_config(config), world, lost.failed, node, wps, case_plan.steer.delta,
                      duration=until - t_cur, t0=t_cur)
         segments.append(("replanned path (rotors lost)", ex.t, ex.x))
         if ex.crashed:

@@ -4,6 +4,7 @@
 
 import numpy as np
 
+from ..config import flown_config
 from ..planning.execute import ChunkedFlight
 from ..planning.planner import plan_waits, steer_for, waypoint_releases, waypoint_targets
 from .guard import FLIP_FLOP_S, waypoints_left
@@ -80,7 +81,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
         # Each new flight goes on from the last one's heading: a hold
         # keeps the track's heading (the transition swing's axis).  ``fast``:
         # a four-rotor emergency leg (planner.emergency_cruise_speed).
-        made.append(ChunkedFlight(guard.emergency_config() if fast else guard.config,
+        made.append(ChunkedFlight(flown_config(guard.emergency_config() if fast else guard.config),
                                   guard.world, failed, start, wp, delta,
                              failures=schedule, t0=tt, hold_on_failure=bool(schedule),
                              stop_at_goal=stop_at_goal and not hold,

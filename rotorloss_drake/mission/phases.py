@@ -6,6 +6,7 @@ import numpy as np
 
 from .. import dynamics
 from ..builders import build_closed_loop
+from ..config import flown_config
 from ..failure_cases import FailureCase
 from ..planning.execute import ChunkedFlight
 from ..planning.symmetry import NodeState
@@ -22,7 +23,8 @@ def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offs
     flags {crashed, done}, end time [s], the transition's record or None)."""
     x0 = np.array(dynamics.hover_state(config.vehicle,
                                        (route_xy[0][0], route_xy[0][1], world.altitude)))
-    fl = ChunkedFlight(config, world, (), NodeState(x0, x0[0:6].copy()), route_xy, radius_wp,
+    fl = ChunkedFlight(flown_config(config), world, (), NodeState(x0, x0[0:6].copy()), route_xy,
+                       radius_wp,
                        failures=failures, hold_on_failure=True, stop_at_goal=not failures,
                        track_yaw_offset=yaw_offset)
     rec = None
@@ -73,9 +75,10 @@ def land_phase(config, world, lost, start: NodeState, t0, spot):
     Otherwise the set-point is ``LAND_SINK_M`` below the touch height."""
     z = -100.0 if FailureCase.of(lost).kind == "three" else \
         config.vehicle.radius - LAND_SINK_M
-    d, h = build_closed_loop(config, initial_failed=lost, log="state",
+    fc = flown_config(config)
+    d, h = build_closed_loop(fc, initial_failed=lost, log="state",
                              goal=(spot[0], spot[1], z), name="mission_land")
-    sim, _ = start_simulator(config, d, h, start.x, start.filt, t0)
+    sim, _ = start_simulator(fc, d, h, start.x, start.filt, t0)
     fl = advance(sim, h, t0 + config.planner.max_land_time, [ground_contact()])
     v = fl.x_end[3:6].copy() if fl.reason == "ground contact" else None
     release(d)

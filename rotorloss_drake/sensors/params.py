@@ -31,10 +31,21 @@ class SensorParams:
       no telemetry; the rotor speeds of ``measured_state`` are then 0).
     """
 
+    # Fields left out of cache keys (see ``flight_seed``).
+    KEY_EXCLUDED = ("flight_seed",)
+
     # Fly on the measurements (True) or on the true state (False).
     enabled: bool = False
     # Seed of the noise sources and the gyro bias [-].
     seed: int = 0
+    # Seed of the noise of a mission's own flights when it differs from
+    # ``seed``, which the planner's flights (FLYs, swing libraries, the route
+    # flown once) keep; -1: ``seed``.  A campaign's mission case sets it to
+    # its own draw (campaign/cases.py), so the planner's cached flights are
+    # shared by the cases.  Not part of any cache key
+    # (:func:`rotorloss_drake.config.dataclass_key`); read by
+    # :func:`rotorloss_drake.config.flown_config` alone.
+    flight_seed: int = -1
     # Gyro sample rate [Hz], white noise per sample [rad/s], bias std [rad/s].
     imu_rate_hz: float = 500.0
     gyro_noise_std: float = 0.0037
@@ -66,6 +77,7 @@ class SensorParams:
     def validate(self) -> None:
         """Raise ValueError naming the first bad field (finite, in range; NaN fails)."""
         check_number("sensors.seed", self.seed, 0, 2 ** 32 - 1, integer=True)
+        check_number("sensors.flight_seed", self.flight_seed, -1, 2 ** 32 - 1, integer=True)
         for name in ("imu_rate_hz", "mocap_rate_hz", "telemetry_rate_hz"):
             check_number(f"sensors.{name}", getattr(self, name), 0.0, 1e5, lo_open=True,
                          unit="Hz")

@@ -1,6 +1,8 @@
 """Sensors as Drake systems (sensors.enabled): noise statistics, seeds, the
 controllers reading the measurement, and a recovery flown on it."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -103,6 +105,7 @@ def test_recovery_flown_on_noisy_measurements(rotors):
     ("sensors:\n  mocap_rate_hz: 0\n", "sensors.mocap_rate_hz"),
     ("sensors:\n  position_noise_std: .nan\n", "sensors.position_noise_std"),
     ("sensors:\n  seed: -1\n", "sensors.seed"),
+    ("sensors:\n  flight_seed: -2\n", "sensors.flight_seed"),
     ("sensors:\n  noise: 1\n", "unknown key 'sensors.noise'"),
 ])
 def test_bad_sensor_settings_name_the_field(tmp_path, text, fragment):
@@ -145,3 +148,31 @@ def test_attitude_filter_tracks_a_spinning_vehicle_between_motion_capture_sample
     assert np.sqrt(np.mean(np.square(ef))) < 0.003
     bias = af.GetMyContextFromRoot(ctx).get_discrete_state(0).get_value()[4:7]
     assert np.max(np.abs(bias - h.measured_state.gyro_bias)) < 0.006
+
+
+def test_a_missions_own_flights_fly_flight_seed_and_the_planners_keys_ignore_it():
+    """``sensors.flight_seed`` (a campaign mission case's own draw) is what
+    config.flown_config gives the mission's flights as their seed; cache keys
+    leave it out, so the planner's cached flights (which fly sensors.seed)
+    are shared by the cases; -1 leaves the configuration as it is."""
+    from rotorloss_drake.config import dataclass_key, flown_config
+
+    cfg = Config()
+    cfg.sensors.enabled = True
+    assert flown_config(cfg) is cfg
+    other = copy.deepcopy(cfg)
+    other.sensors.flight_seed = 12345
+    assert dataclass_key(other) == dataclass_key(cfg)
+    f = flown_config(other)
+    assert (f.sensors.seed, f.sensors.flight_seed) == (12345, -1)
+    assert other.sensors.seed == 0  # the planner's configuration is unchanged
+    assert dataclass_key(f) != dataclass_key(cfg)
+    # The flown diagram's noise is its own: the measured states differ.
+    meas = []
+    for c in (cfg, f):
+        d, h = build_closed_loop(c, log=False)
+        sim, ctx = start_simulator(c, d, h, start_state(c, (0, 0, 3), []))
+        sim.AdvanceTo(0.1)
+        meas.append(h.measured_state.GetOutputPort("measured_state").Eval(
+            h.measured_state.GetMyContextFromRoot(ctx)).copy())
+    assert not np.allclose(meas[0], meas[1])

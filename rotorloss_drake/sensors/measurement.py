@@ -112,8 +112,8 @@ class MeasuredState(LeafSystem):
         output.SetFromVector(np.array(out))
 
 
-def _seed(seed: int, i: int) -> int:
-    return int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0])
+def _seed(seed: int, i: int, *more: int) -> int:
+    return int(np.random.SeedSequence([int(seed), i, *more]).generate_state(1)[0])
 
 
 def add_sensors(builder, state_port, params: SensorParams, force_port):
@@ -156,11 +156,16 @@ def seed_sensors(root_context, meas, sources, params: SensorParams, state,
     hold at ``state`` (17) or, for the accelerometer, ``specific_force``
     (3; default: the hover's, g along z_B): the same seed gives the same
     flight.  Each sensor's stream is seeded by its name, so turning one
-    sensor off leaves the others' noise unchanged."""
+    sensor off leaves the others' noise unchanged.  A flight that starts
+    after t = 0 (a mission's next segment, a new diagram) seeds its streams
+    with its start time [ms] too, so it does not replay the first segment's
+    noise; the biases are the run's (drawn from the seed alone)."""
     order = {"mocap_noise": 0, "gyro_noise": 1, "telemetry_noise": 2, "accel_noise": 3}
+    t0 = root_context.get_time()
+    later = () if t0 == 0.0 else (int(round(t0 * 1e3)),)
     for src, hold in sources:
         src.SetRandomContext(src.GetMyMutableContextFromRoot(root_context),
-                             RandomGenerator(_seed(params.seed, order[src.get_name()])))
+                             RandomGenerator(_seed(params.seed, order[src.get_name()], *later)))
         value = np.asarray(state, dtype=float) if hold.num_input_ports() and \
             hold.get_input_port().size() == 17 else np.asarray(
                 specific_force if specific_force is not None else [0.0, 0.0, 9.81], dtype=float)

@@ -176,3 +176,19 @@ def test_a_missions_own_flights_fly_flight_seed_and_the_planners_keys_ignore_it(
         meas.append(h.measured_state.GetOutputPort("measured_state").Eval(
             h.measured_state.GetMyContextFromRoot(ctx)).copy())
     assert not np.allclose(meas[0], meas[1])
+
+
+def test_a_later_flight_does_not_replay_the_first_ones_noise():
+    """A new diagram started at t0 > 0 (a mission's next segment) seeds its
+    white noise with its start time too: its gyro noise is not the t0 = 0
+    flight's, and the same t0 reproduces it."""
+    cfg = Config()
+    cfg.sensors.enabled = True
+    noise = {}
+    for key, t0 in (("a", 0.0), ("b", 5.0), ("c", 5.0)):
+        d, h = build_closed_loop(cfg, log=False)
+        sim, ctx = start_simulator(cfg, d, h, start_state(cfg, (0, 0, 3), []), t0=t0)
+        sim.AdvanceTo(t0 + 0.05)
+        src = d.GetSubsystemByName("gyro_noise")
+        noise[key] = src.get_output_port(0).Eval(src.GetMyContextFromRoot(ctx)).copy()
+    assert not np.allclose(noise["a"], noise["b"]) and np.array_equal(noise["b"], noise["c"])

@@ -2,7 +2,7 @@
 nominal four-rotor attitude controller."""
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import EventStatus, LeafSystem
 
 from .. import dynamics
 from ..failure_cases import lost_rotors
@@ -87,17 +87,30 @@ class ReducedAttitudeController(LeafSystem):
     def _integral_rate(self, context) -> np.ndarray:
         """d/dt of the integral action: the integrated errors while this
         case is detected and its point has integral action, else zero."""
+        rate = self._active_rate(context)
+        return np.zeros(self._k_int) if rate is None else rate
+
+    def _active_rate(self, context):
+        """The integrated errors, or None while the integral is held (this
+        case not detected, or a spin-up point without integral action)."""
         h = self._health_in.Eval(context).tolist()
         if lost_rotors(h) != self.design.case.failed:
-            return np.zeros(self._k_int)
+            return None
         d, pt = self.phase(context)
         if pt.C_int is None:  # spin-up points: hold the integral
-            return np.zeros(self._k_int)
+            return None
         return pt.C_int @ self._error(context, d, pt)[0]
 
     def _integrate(self, context, discrete_state):
+        # A held integral is left as it is (Drake starts the update from
+        # the current discrete state): the residual detector's diagram
+        # holds two integral controllers, at most one of them detected.
+        rate = self._active_rate(context)
+        if rate is None:
+            return EventStatus.DidNothing()
         z = context.get_discrete_state(self._int_index).get_value()
-        discrete_state.set_value(self._int_index, z + self._period * self._integral_rate(context))
+        discrete_state.set_value(self._int_index, z + self._period * rate)
+        return EventStatus.Succeeded()
 
     def integral(self, context) -> np.ndarray:
         """The integral action's state (k) in ``context``."""

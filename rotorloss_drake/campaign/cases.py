@@ -340,6 +340,15 @@ def _fly_mission(task, base) -> CaseFlight:
         "inspection_visited": sum(v["time_s"] is not None
                                   for v in info.get("inspection_visits") or []),
     })
+    det = info.get("detection")
+    if det:  # the detector's decision on the flight that met the loss
+        row.update({
+            "detector": det["detector"],
+            "detected_rotors": ",".join(map(str, det["detected_rotors"])),
+            "detected_faulty": ",".join(map(str, det["detected_faulty"])),
+            "detection_delay_s": _finite(det["detection_delay_s"]),
+            "false_alarms": int(det["false_alarms"]),
+            "isolation_correct": det["isolation_correct"]})
     if world.moving_obstacles:
         import json
         row.update({

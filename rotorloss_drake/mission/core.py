@@ -132,6 +132,7 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         t_route, x_route, end, flags, t_now, rec = route_phase(config, world, route, failures,
                                                       planner.min_delta, t_end, yaw_offset(config))
         info["transition_hold"] = rec
+        info["detection"] = flags.pop("detection", None)
         segments = [("route (four rotors) and failure", t_route, x_route)]
     else:
         segments = []

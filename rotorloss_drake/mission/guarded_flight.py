@@ -170,6 +170,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
             # transition's room from pillars and walls where possible).
             if fl.held() and not decided:
                 decided = True
+                guard.info["detection"] = fl.detection()
                 rec = transition_hold(fl, guard.world, guard.sense(xy, t), guard.config)
                 guard.info["transition_hold"] = rec
                 if rec is not None:

@@ -40,6 +40,8 @@ def route_phase(config, world, route_xy, failures, radius_wp, duration, yaw_offs
         reason = fl.advance_to(duration)
     t, x = fl.trajectory()
     flags = {"crashed": reason == "ground contact", "done": reason == "arrived"}
+    if failures:
+        flags["detection"] = fl.detection()
     end = fl.node()
     fl.close()
     return t, x, end, flags, float(t[-1]), rec

@@ -58,6 +58,9 @@ FIELDS = {
                               "no movers)",
     # The loss and the transition (mission/core.py, on_loss.py).
     "failure_in_exposure": "did the first loss fall inside an exposed interval",
+    "detection": "what the detector decided on the flight that met the loss, once it held: "
+                 "detector, detected_rotors, detected_faulty, detection_delay_s [s], "
+                 "false_alarms [-], isolation_correct, estimated_health [-]",
     "on_loss": "what the damaged vehicle did: station, goal, continue or land",
     "inspection_visits": "[{point, time_s [s] or None}] the inspection points visited",
     "transition_excursion_m": "largest distance from the hold point in the transition [m]",
@@ -105,7 +108,8 @@ _INT = ("healthy_plan_nodes", "flown_candidates", "evasions", "replan_nodes",
 _BOOL = ("route_reached_goal", "flown_budget_used", "failure_in_exposure",
          "loss_state_exposed", "collision")
 _STR = ("on_loss", "replan_message", "strike_with", "note")
-_DICT = ("swing_library", "transition_hold", "tree_repair", "root_matches_converged_hover")
+_DICT = ("swing_library", "transition_hold", "tree_repair", "root_matches_converged_hover",
+         "detection")
 KINDS = {**{k: float for k in _FLOAT}, **{k: int for k in _INT}, **{k: bool for k in _BOOL},
          **{k: str for k in _STR}, **{k: dict for k in _DICT}}
 KINDS.update({k: list for k in FIELDS if k not in KINDS})

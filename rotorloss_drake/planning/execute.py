@@ -9,6 +9,7 @@ from ..builders import WaypointOptions, build_closed_loop
 from ..config import Config
 from ..geometry import densify
 from ..run import FlightView, advance, arrived, ground_contact, release, resample, start_simulator
+from ..simulate import detection_metrics
 from .symmetry import NodeState
 from .world import World
 
@@ -106,6 +107,7 @@ class ChunkedFlight:
                                            log="state", route=route, name="execute_plan")
         self.sim, self.ctx = start_simulator(config, self.d, self.h, start.x, start.filt, t0)
         self.view = FlightView(self.h, self.ctx)
+        self.failures, self.failed = list(failures), tuple(failed)
         if previous_heading is not None:
             self.h.setpoint.set_previous_heading(self.view._sctx, previous_heading)
         stops = [ground_contact()]
@@ -204,6 +206,12 @@ class ChunkedFlight:
             release(self.d)
         self.sim = self.ctx = self.view = None
         self.d = self.h = None
+
+    def detection(self) -> dict:
+        """What this flight's failure detector has decided so far, against
+        its failure schedule (:func:`rotorloss_drake.simulate.detection_metrics`:
+        detector, detected rotors, delay [s], false alarms)."""
+        return detection_metrics(self.config, self.h, self.ctx, self.failures, self.failed)
 
     def heading(self) -> float:
         """The four-rotor heading set-point now [rad]."""

@@ -37,6 +37,11 @@ def test_one_mission_case(tmp_path):
     assert r["max_excursion_m"] is not None and r["altitude_lost_m"] >= 0.0
     assert r["min_altitude_m"] <= 3.0 + 0.05  # the default field's altitude
     assert s["strikes"] == int(r["strike"]) and s["reached_goals"] == int(r["goal_reached"])
+    # The detector's decision on the flight that met the loss (the oracle's 0.1 s delay,
+    # on the 500 Hz samples).
+    assert r["detector"] == "oracle" and r["detected_rotors"] == "4"
+    assert r["isolation_correct"] is True and r["false_alarms"] == 0
+    assert 0.1 - 1e-9 <= r["detection_delay_s"] <= 0.1 + 0.002 + 1e-9
     assert s["by_world"]["default"]["n"] == 1
 
 

@@ -64,14 +64,18 @@ sd1 = svs_h1.AllocateTimeDerivatives()
 rng = np.random.default_rng(0)
 worst = 0.0
 worst_rel = 0.0
-for k in range(200):
+for _ in range(200):
     xs = np.concatenate([rng.normal(size=3), rng.normal(size=3), rng.normal(size=4) * 0.8,
                          rng.normal(size=3) * 3, rng.uniform(0, 1100, 4)])
     cmd = rng.uniform(-200, 1300, 4)
     hl = rng.choice([0.0, 0.3, 1.0], 4)
-    pc.SetContinuousState(xs); plant.get_input_port(0).FixValue(pc, cmd); plant.get_input_port(1).FixValue(pc, hl)
-    sc.SetContinuousState(xs); svs.get_input_port(0).FixValue(sc, np.concatenate([cmd, hl]))
-    plant.CalcTimeDerivatives(pc, pd); svs.CalcTimeDerivatives(sc, sd)
+    pc.SetContinuousState(xs)
+    plant.get_input_port(0).FixValue(pc, cmd)
+    plant.get_input_port(1).FixValue(pc, hl)
+    sc.SetContinuousState(xs)
+    svs.get_input_port(0).FixValue(sc, np.concatenate([cmd, hl]))
+    plant.CalcTimeDerivatives(pc, pd)
+    svs.CalcTimeDerivatives(sc, sd)
     a, b = pd.CopyToVector(), sd.CopyToVector()
     ref = np.array(dynamics.plant_derivatives(xs.tolist(), cmd.tolist(), hl.tolist(), vp))
     worst = max(worst, np.max(np.abs(a - b)), np.max(np.abs(ref - b)))
@@ -83,10 +87,15 @@ print(f"agreement over 200 random states/inputs: max |plant - symbolic| = {worst
 Oh = vp.hover_rotor_speed()
 xh = np.array(dynamics.hover_state(vp, (0, 0, 3)))
 xh[10:13] = [0.3, -0.2, 0.1]
-cmd = np.full(4, Oh); ones = np.ones(4)
-pc.SetContinuousState(xh); plant.get_input_port(0).FixValue(pc, cmd); plant.get_input_port(1).FixValue(pc, ones)
-sc.SetContinuousState(xh); svs.get_input_port(0).FixValue(sc, np.concatenate([cmd, ones]))
-sc1.SetContinuousState(xh); svs_h1.get_input_port(0).FixValue(sc1, cmd)
+cmd = np.full(4, Oh)
+ones = np.ones(4)
+pc.SetContinuousState(xh)
+plant.get_input_port(0).FixValue(pc, cmd)
+plant.get_input_port(1).FixValue(pc, ones)
+sc.SetContinuousState(xh)
+svs.get_input_port(0).FixValue(sc, np.concatenate([cmd, ones]))
+sc1.SetContinuousState(xh)
+svs_h1.get_input_port(0).FixValue(sc1, cmd)
 
 
 def per_call(fn, n=args.n):
@@ -106,9 +115,11 @@ us_s1 = per_call(lambda: svs_h1.CalcTimeDerivatives(sc1, sd1))
 print(f"CalcTimeDerivatives from a Python loop (best of {args.repeats} x {args.n}):")
 print(f"  Python LeafSystem plant            {us_p:7.2f} us")
 print(f"  SymbolicVectorSystem (u,h input)   {us_s:7.2f} us   plant/symbolic = {us_p / us_s:.1f}x")
-print(f"  SymbolicVectorSystem (healthy baked){us_s1:6.2f} us   plant/symbolic = {us_p / us_s1:.1f}x")
+print(f"  SymbolicVectorSystem (healthy baked){us_s1:6.2f} us   "
+      f"plant/symbolic = {us_p / us_s1:.1f}x")
 print(f"  (a trivial pybind call costs {empty:.2f} us)")
 from pydrake.examples import QuadrotorPlant  # noqa: E402
+
 cq = QuadrotorPlant()
 cqc = cq.CreateDefaultContext()
 cqd = cq.AllocateTimeDerivatives()
@@ -122,7 +133,8 @@ def sim_rtf(kind):
     b = DiagramBuilder()
     if kind == "plant":
         p = b.AddSystem(RotorLossQuadrotor(vp))
-        c = b.AddSystem(ConstantVectorSource(cmd)); hl = b.AddSystem(ConstantVectorSource(ones))
+        c = b.AddSystem(ConstantVectorSource(cmd))
+        hl = b.AddSystem(ConstantVectorSource(ones))
         b.Connect(c.get_output_port(), p.get_rotor_speed_command_input_port())
         b.Connect(hl.get_output_port(), p.get_rotor_health_input_port())
     elif kind == "symbolic":
@@ -152,9 +164,11 @@ res = {}
 for kind in ("plant", "symbolic", "symbolic_h1"):
     runs = [sim_rtf(kind) for _ in range(args.repeats)]
     res[kind] = max(runs, key=lambda r: r[0])
-for kind, (rtf, nd, wall, xf) in res.items():
-    print(f"10 s sim {kind:<12} RTF {rtf:8.1f}  derivs {nd}  {1e6 * wall / nd:6.2f} us per derivative (incl. stepping)")
+for kind, (rtf, nd, wall, _) in res.items():
+    print(f"10 s sim {kind:<12} RTF {rtf:8.1f}  derivs {nd}  "
+          f"{1e6 * wall / nd:6.2f} us per derivative (incl. stepping)")
 print(f"RTF ratio symbolic/plant = {res['symbolic'][0] / res['plant'][0]:.1f}x, "
       f"healthy-baked/plant = {res['symbolic_h1'][0] / res['plant'][0]:.1f}x")
-print(f"final-state max |plant - symbolic| = {np.max(np.abs(res['plant'][3] - res['symbolic'][3])):.2e}, "
-      f"|plant - healthy-baked| = {np.max(np.abs(res['plant'][3] - res['symbolic_h1'][3])):.2e}")
+d_sym = np.max(np.abs(res['plant'][3] - res['symbolic'][3]))
+d_h1 = np.max(np.abs(res['plant'][3] - res['symbolic_h1'][3]))
+print(f"final-state max |plant - symbolic| = {d_sym:.2e}, |plant - healthy-baked| = {d_h1:.2e}")

@@ -451,31 +451,68 @@ def test_the_readme_quotes_the_whole_braking_swing_mover_study_as_the_data():
             f"strike, {n} end held") in readme
 
 
-def test_the_session_26_residual_static_sample_in_the_planning_docs_is_the_data():
-    """docs/planning.md, "Session 26: the static study with the residual
+def test_the_residual_static_sample_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Sessions 26-27: the static study with the residual
     detector": the sample's rows against the oracle's on the same ids
-    (studies/mover_study.py lever_lines), its strikes and the two ids it
+    (studies/mover_study.py lever_lines), its strikes one by one, the
+    failure times and route lengths against the oracle's, and the ids it
     shares with session 21's sample."""
     import pathlib
 
+    from rotorloss_drake.campaign.stats import rate_with_interval
     from rotorloss_drake.studies.mover_study import lever_lines, rows_in
     root = pathlib.Path(__file__).resolve().parents[2]
     studies = root / "docs" / "studies"
-    section = _planning_section("Session 26: the static study with the residual detector, "
-                                "a sample at today's code")
+    section = _planning_section("Sessions 26-27: the static study with the residual detector, "
+                                "a sample at session 26's code")
     dirs = [studies / f"static_s26_residual_{k}" for k in "ab"]
-    for line in lever_lines(dirs, studies, ("static_s15", "static_s19", "static_s19_b")):
+    oracle_dirs = ("static_s15", "static_s19", "static_s19_b")
+    for line in lever_lines(dirs, studies, oracle_dirs):
         if line.strip():
             assert line in section, line
     new, old = rows_in(dirs), rows_in([studies / "static_s21_residual"])
+    orc = rows_in([studies / d for d in oracle_dirs])
     struck = sorted(i for i, r in new.items() if r["strike"])
     flat = " ".join(section.split())
-    assert (f"{len(new)} ids: {len(new) - len(struck)} without contact, {len(struck)} "
+    n = len(new)
+    assert (f"{n} ids: {n - len(struck)} without contact, {len(struck)} "
             f"struck** ({', '.join(map(str, struck))})") in flat
-    assert all(new[i]["failure_in_exposure"] for i in struck)
+    assert f"Without contact: {rate_with_interval(n - len(struck), n)}" in flat
+    if all(new[i]["failure_in_exposure"] for i in struck):
+        assert "no unpredicted strike in the sample" in flat
+    for i in struck:
+        r = new[i]
+        assert (f"**{i}** (rotor {r['failed']}, {r['world']}): lost at {r['failure_time']:.2f} s "
+                f"({orc[i]['failure_time']:.2f} s at the oracle") in flat, i
+        assert f"flown {r['transition_min_clearance_m']:.3f} m" in flat, i
+    # Every loss at another time, on a route of another length, than at the oracle.
+    dt = [abs(r["failure_time"] - orc[i]["failure_time"]) for i, r in new.items()]
+    dT = [abs(r["route_time_s"] - orc[i]["route_time_s"]) for i, r in new.items()]
+    assert min(dt) > 0 and min(dT) > 0
+    assert (f"in {n} of {n} ids** (median {np.median(dt):.2f} s apart)" in flat
+            and f"median {np.median(dT):.2f} s of route time apart" in flat)
     shared = sorted(set(new) & set(old))
-    assert shared == [15, 16, 69, 70] and "(15, 16, 69, 70)" in flat
+    assert f"({', '.join(map(str, shared))}) have the same outcome and failure time" in flat
     assert all(new[i]["mission_outcome"] == old[i]["mission_outcome"]
                and new[i]["failure_time"] == old[i]["failure_time"] for i in shared)
     assert new[22]["mission_outcome"] == "reached_goal" and new[27]["mission_outcome"] == "no_path"
-    assert (new[22]["failure_time"], new[9]["failure_time"]) == (26.53, 42.03)
+    assert f"lost at {new[22]['failure_time']:.2f} s instead of" in flat
+    early = {}
+    for r in new.values():
+        if r["failure_time"] < 30:
+            e = early.setdefault(r["failed"], [0, 0])
+            e[0] += not r["strike"]
+            e[1] += 1
+    assert ("Losses in the first 30 s: " + ", ".join(
+        f"rotor {k} {early[k][0]}/{early[k][1]}" for k in sorted(early))) in flat
+    neg = sum(new[i]["predicted_clearance_m"] < 0 for i in struck)
+    both = sum(bool(orc[i]["failure_in_exposure"]) for i in struck)
+    assert (f"({neg} of {len(struck)} with a negative predicted clearance" in flat
+            and f"{both} of them inside the exposure at the oracle's failure time too" in flat)
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"the static study with the residual detector on noisy sensors on {n} of its 300 "
+            f"ids (at session 26's code, one noise draw for every mission): "
+            f"{n - len(struck)} without contact, {len(struck)} strikes") in readme
+    assert all(new[i]["failure_in_exposure"] for i in struck)  # "each ... inside the exposure"
+    wall = np.median([r["wall_s"] for r in new.values()])
+    assert f"median {wall:.0f} s against {np.median([orc[i]['wall_s'] for i in new]):.0f} s" in flat

@@ -243,6 +243,17 @@ def _fly_single(task, base) -> CaseFlight:
     return single_flight(task, s, res.t, res.x, res.crashed, res.metrics, sim_s)
 
 
+def detection_columns(m) -> dict:
+    """A row's detection columns from :func:`rotorloss_drake.simulate.detection_metrics`'s
+    dict ``m`` (a single flight's measures, or a mission's ``detection``)."""
+    return {"detector": m["detector"],
+            "detected_rotors": ",".join(map(str, m["detected_rotors"])),
+            "detected_faulty": ",".join(map(str, m["detected_faulty"])),
+            "detection_delay_s": _finite(m["detection_delay_s"]),
+            "false_alarms": int(m["false_alarms"]),
+            "isolation_correct": m["isolation_correct"]}
+
+
 def single_flight(task, s: SingleSetup, t, x, crashed: bool, m: dict, sim_s: float) -> CaseFlight:
     """The CaseFlight of single-flight case ``task`` flown as ``s`` says:
     its samples (t (N,), x (17, N)), whether it crashed and the flight's
@@ -266,12 +277,7 @@ def single_flight(task, s: SingleSetup, t, x, crashed: bool, m: dict, sim_s: flo
         "saturation_fraction": m.get("saturation_after_failure", 0.0),
         "speed_at_failure_m_s": m.get("speed_at_failure_m_s"),
         "position_control": feasible,
-        "detector": m["detector"],
-        "detected_rotors": ",".join(map(str, m["detected_rotors"])),
-        "detected_faulty": ",".join(map(str, m["detected_faulty"])),
-        "detection_delay_s": _finite(m["detection_delay_s"]),
-        "false_alarms": int(m["false_alarms"]),
-        "isolation_correct": m["isolation_correct"],
+        **detection_columns(m),
         "stage_time_s": failures[-1].time if len(failures) > 1 else None,
     })
     if not failures:  # healthy: no crash and no rotor declared
@@ -342,13 +348,7 @@ def _fly_mission(task, base) -> CaseFlight:
     })
     det = info.get("detection")
     if det:  # the detector's decision on the flight that met the loss
-        row.update({
-            "detector": det["detector"],
-            "detected_rotors": ",".join(map(str, det["detected_rotors"])),
-            "detected_faulty": ",".join(map(str, det["detected_faulty"])),
-            "detection_delay_s": _finite(det["detection_delay_s"]),
-            "false_alarms": int(det["false_alarms"]),
-            "isolation_correct": det["isolation_correct"]})
+        row.update(detection_columns(det))
     if world.moving_obstacles:
         import json
         row.update({

@@ -161,6 +161,8 @@ class ResidualDetector(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(self.period, 0.0, self._update)
 
     # -- set-up -------------------------------------------------------------
+    # (_OM_A, _OM_B: the two samples of _OM; _PR: P and r together.)
+    _OM_A, _OM_B, _PR = slice(27, 31), slice(31, 35), slice(4, 24)
     _HRAW, _P, _R, _W0, _OM, _SRES, _CNT, _AGE = (slice(0, 4), slice(4, 20), slice(20, 24),
                                                   slice(24, 27), slice(27, 35), slice(35, 39),
                                                   slice(39, 47), 47)
@@ -205,15 +207,15 @@ class ResidualDetector(LeafSystem):
         z = context.get_discrete_state(self._f).get_value().tolist()
         # Modelled speeds at the two samples the measurements read now were
         # taken at (every held input is one period old at an update).
-        om_a, om_b = z[27:31], z[31:35]
+        om_a, om_b = z[self._OM_A], z[self._OM_B]
         age = z[self._AGE]
-        hraw = z[0:4]
+        hraw = z[self._HRAW]
         estl0 = context.get_discrete_state(self._est).get_value().tolist()
         est = estl0
         dt, lam = self.period, self._lam
         active = [i for i in range(4) if detl[i] > 0.0]
         if age > 0:
-            w0 = z[24:27]
+            w0 = z[self._W0]
             p, q, rr = (0.5 * (w[0] + w0[0]), 0.5 * (w[1] + w0[1]), 0.5 * (w[2] + w0[2]))
             om2 = [0.5 * (a * a + b * b) for a, b in zip(om_a, om_b)]
             om1 = [0.5 * (a + b) for a, b in zip(om_a, om_b)]
@@ -248,7 +250,7 @@ class ResidualDetector(LeafSystem):
                             + Ak[3] * hraw[3])
                 chi2 += W[k] * e * e
             keep = 0.0 if chi2 > self.fp.reset_chi2 else lam
-            P, r = z[4:20], z[20:24]
+            P, r = z[self._P], z[self._R]
             # P = keep P + A^T W A, r = keep r + A^T W y (P kept symmetric).
             for i in range(4):
                 wa = [W[k] * A[k][i] for k in range(4)]
@@ -274,20 +276,20 @@ class ResidualDetector(LeafSystem):
             est = [min(1.0, max(-1.0, hl[i] / top)) if seen[i]
                    else (0.0 if (detl[i] <= 0.0 and om_b[i] <= floor) else estl0[i])
                    for i in range(4)]
-            z[4:20] = P
-            z[20:24] = r
-            z[0:4] = hl
+            z[self._P] = P
+            z[self._R] = r
+            z[self._HRAW] = hl
             if self.telemetry:
-                z[35:39] = [lam * z[35 + i] + (1 - lam) * (x[13 + i] - om_b[i])
-                            for i in range(4)]
+                z[self._SRES] = [lam * v + (1 - lam) * (x[13 + i] - om_b[i])
+                                 for i, v in enumerate(z[self._SRES])]
         # Propagate the motor model over the interval that just ended, with
         # the command held over it.  At the first update (the start) nothing
         # has been applied yet: the held command is the one about to be.
         omax, alpha = vp.max_rotor_speed, self._alpha
-        z[27:31] = om_b
+        z[self._OM_A] = om_b
         if age > 0:
-            z[31:35] = [ob + alpha * (min(max(c, 0.0), omax) - ob) for ob, c in zip(om_b, cmd)]
-        z[24:27] = w
+            z[self._OM_B] = [ob + alpha * (min(max(c, 0.0), omax) - ob) for ob, c in zip(om_b, cmd)]
+        z[self._W0] = w
         z[self._AGE] = age + 1
         ds.set_value(self._est, np.array(est))
         if age < self._warmup:
@@ -295,8 +297,8 @@ class ResidualDetector(LeafSystem):
             return EventStatus.Succeeded()
         # Decide.
         estl = est
-        sres = z[35:39]
-        cnt = z[39:47]
+        sres = z[self._SRES]
+        cnt = z[self._CNT]
         slow = [self.telemetry and abs(sres[i]) > self.speed_threshold for i in range(4)]
         seen = [om_b[i] > self._obs_floor for i in range(4)]
         low = [(estl[i] < self.threshold and seen[i]) or slow[i] for i in range(4)]
@@ -304,7 +306,7 @@ class ResidualDetector(LeafSystem):
         for i in range(4):
             cnt[i] = cnt[i] + 1 if (low[i] and detl[i] > 0.0) else 0
             cnt[4 + i] = cnt[4 + i] + 1 if (gone[i] and detl[i] > 0.0) else 0
-        z[39:47] = cnt
+        z[self._CNT] = cnt
         pl = self._persist
         new = list(detl)
         # Weak rotors still flown: allocate with the estimate - on four
@@ -342,8 +344,8 @@ class ResidualDetector(LeafSystem):
                     new[i] = 1.0
             ds.set_value(self._sw, np.array([t]))
             # Restart the estimate of the rotors flown now.
-            z[4:24] = [0.0] * 20
-            z[39:47] = [0.0] * 8
+            z[self._PR] = [0.0] * 20
+            z[self._CNT] = [0.0] * 8
             z[self._AGE] = 1
         ds.set_value(self._f, np.array(z))
         if new != detl:

@@ -336,6 +336,8 @@ def _fly_mission(task, base) -> CaseFlight:
         "strike": info.get("strike_time_s") is not None,
         "strike_with": info.get("strike_with"),
         "strike_time_s": _finite(info.get("strike_time_s")),
+        "strike_mover_turned_s": _finite((info.get("strike_mover") or {}).get("turned_s_before")),
+        "strike_mover_turn_deg": _finite((info.get("strike_mover") or {}).get("turn_deg")),
         "failure_in_exposure": info.get("failure_in_exposure"),
         "outcome": mission_outcome(r.outcome),
         "on_loss": info.get("on_loss"),

@@ -75,6 +75,10 @@ COLUMNS = (
     # mission time [s] planner.flown_budget was used up (None: never), after
     # which the straight-move model alone decides.
     ("flown_candidates", "int"), ("flown_budget_spent_s", "float"),
+    # Missions struck by a mover: the time from the struck mover's last turn
+    # to the strike [s] (None: it had not turned) and the turn's angle [deg]
+    # (180: a shuttle reversing; mission.strikes.struck_mover).
+    ("strike_mover_turned_s", "float"), ("strike_mover_turn_deg", "float"),
 )
 COLUMN_NAMES = tuple(n for n, _ in COLUMNS)
 # Columns that measure time spent, not the case: left out of reproducibility checks.
@@ -83,7 +87,8 @@ TIMING_COLUMNS = ("wall_s",)
 # reads them as None, which a rerun's value is not compared with.
 LATER_COLUMNS = ("loss_state_exposed", "staged", "stage_rotors", "stage_time_s",
                  "predicted_clearance_m", "transition_min_clearance_m", "health",
-                 "flown_candidates", "flown_budget_spent_s")
+                 "flown_candidates", "flown_budget_spent_s", "strike_mover_turned_s",
+                 "strike_mover_turn_deg")
 MANIFEST = "campaign.json"
 RESULTS = "results"
 PART_RE = re.compile(r"^part-(\d{6,})-[0-9a-f]{8}\.parquet$")

@@ -27,6 +27,23 @@ def _set_key(label: str):
     return (len(label.split(",")), label)
 
 
+# A struck mover's turn this recent [s] (the default planner.mover_horizon)
+# is named in the strike's cause: a prediction made before it could still
+# be in use.
+RECENT_TURN_S = 10.0
+
+
+def _turn(r: dict) -> str:
+    """'; the mover had reversed 1.48 s before' where the struck mover
+    turned within RECENT_TURN_S of the strike (rows with
+    ``strike_mover_turned_s``), else ''."""
+    dt, deg = r.get("strike_mover_turned_s"), r.get("strike_mover_turn_deg")
+    if dt is None or deg is None or dt > RECENT_TURN_S:
+        return ""
+    how = "reversed" if deg >= 150.0 else f"turned {deg:.0f} deg"
+    return f"; the mover had {how} {dt:.2f} s before"
+
+
 def cause(r: dict) -> str:
     """Why a case did not recover, in a few words."""
     def f(v, unit="m"):
@@ -38,7 +55,7 @@ def cause(r: dict) -> str:
         if r.get("strike"):
             return (f"struck a {r['strike_with']} at {f(r['strike_time_s'], 's')} "
                     f"(failure {'inside' if r.get('failure_in_exposure') else 'outside'} "
-                    "the route's exposure)")
+                    f"the route's exposure{_turn(r)})")
         return {"no_path": "no path to the goal after the failure, or not there "
                 "by the time limit (held for movers, or flying)"}.get(
             r["mission_outcome"], r["mission_outcome"])

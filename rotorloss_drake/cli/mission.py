@@ -181,7 +181,11 @@ def format_human(r):
                      + (" -> " + " -> ".join(f"({p[0]:g}, {p[1]:g})" for p in targets)
                         if targets else ""))
     if r.get("strike_time_s") is not None:
-        lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s")
+        sm = r.get("strike_mover") or {}
+        turn = ("" if sm.get("turned_s_before") is None else
+                f" (mover {sm['mover']}, {sm['turned_s_before']:.2f} s after it turned "
+                f"{sm['turn_deg']:.0f} deg)")
+        lines.append(f"struck a {r['strike_with']} at {r['strike_time_s']:.2f} s{turn}")
     if "touchdown_speed_m_s" in r:
         lines.append(f"touchdown speed {r['touchdown_speed_m_s']:.2f} m/s at "
                      f"({r['landing_spot'][0]:.2f}, {r['landing_spot'][1]:.2f})")

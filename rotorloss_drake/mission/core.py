@@ -66,7 +66,7 @@ from .phases import hold_point, land_phase, landing_spot, route_phase
 from .report import MissionReport
 from .route import RoutePlan, leg_tolerance, prepare_route, visits, yaw_offset
 from .segments import join_segments
-from .strikes import first_strike, moving_clearance
+from .strikes import first_strike, moving_clearance, struck_mover
 
 # Random stream of the planner seeds of the legs after the first [-].
 LOSS_LEG_STREAM = 31
@@ -218,6 +218,8 @@ def run_mission(config: Config, world: World, failures: Sequence[RotorFailure], 
         info["collision"] = hit
         info["strike_time_s"] = t_hit
         info["strike_with"] = what
+        info["strike_mover"] = (struck_mover(world, segments, t_hit, radius)
+                                if what == "moving_obstacle" else None)
         success = outcome in ("reached_goal", "landed")
         return MissionResult(success, outcome, t_fail, lost.failed, replan_time,
                              clear if np.isfinite(clear) else None, segments, info)

@@ -91,6 +91,8 @@ FIELDS = {
     "collision": "did the hull strike anything",
     "strike_time_s": "the first strike [s] (None: none)",
     "strike_with": "what it struck: pillar, box, wall, moving_obstacle or ground",
+    "strike_mover": "the mover struck: {mover (index), turned_s_before (from its last turn "
+                    "to the strike [s]; None: no turn), turn_deg}; None: no mover struck",
     "goal_error_m": "distance to the last target at the end [m]",
     "note": "why the mission ended as it did, where that needs saying",
 }
@@ -109,7 +111,7 @@ _BOOL = ("route_reached_goal", "flown_budget_used", "failure_in_exposure",
          "loss_state_exposed", "collision")
 _STR = ("on_loss", "replan_message", "strike_with", "note")
 _DICT = ("swing_library", "transition_hold", "tree_repair", "root_matches_converged_hover",
-         "detection")
+         "detection", "strike_mover")
 KINDS = {**{k: float for k in _FLOAT}, **{k: int for k in _INT}, **{k: bool for k in _BOOL},
          **{k: str for k in _STR}, **{k: dict for k in _DICT}}
 KINDS.update({k: list for k in FIELDS if k not in KINDS})

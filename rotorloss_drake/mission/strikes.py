@@ -29,6 +29,29 @@ def first_strike(world, segments, radius, interval):
     return hit if hit is not None else (None, None)
 
 
+def struck_mover(world, segments, t_hit: float, radius: float):
+    """What the mover the hull struck at ``t_hit`` [s] had just done:
+    {"mover": its index in the world, "turned_s_before": seconds from its
+    last turn (:meth:`~rotorloss_drake.planning.movers.Mover.last_turn`) to
+    the strike (None: it had not turned), "turn_deg": that turn's angle
+    (180: a shuttle reversing at the end of its run)}, or None if no mover
+    was struck then.  A mover predicted at constant velocity from its last
+    sighting before a turn was predicted elsewhere: the strike's cause reads
+    this (campaign rows ``strike_mover_turned_s``, ``strike_mover_turn_deg``)."""
+    if t_hit is None or not world.moving_obstacles:
+        return None
+    t, x = join_segments(segments)
+    t, i = np.unique(t, return_index=True)
+    xy = np.array([[np.interp(t_hit, t, x[0, i]), np.interp(t_hit, t, x[1, i])]])
+    c = [float(m.clearance(np.array([t_hit]), xy, radius)[0]) for m in world.movers]
+    k = int(np.argmin(c))
+    if c[k] >= 0:
+        return None
+    t_turn, deg = world.movers[k].last_turn(t_hit)
+    return {"mover": k, "turned_s_before": None if t_turn is None else float(t_hit - t_turn),
+            "turn_deg": deg}
+
+
 def moving_clearance(world, t, p, radius, dt: float = 0.01):
     """Times (M,) [s] every ``dt`` over the flight (t (N,), p (N, 3)) and the
     hull's clearance to the movers where they really are then [m] (M,)."""

@@ -115,6 +115,33 @@ class Mover:
         return out[0] if scalar else out
 
 
+    def last_turn(self, t: float, min_deg: float = 1.0):
+        """(time [s], angle [deg]) of the last turn at or before ``t`` [s]:
+        the last waypoint it passed where its direction changed by more
+        than ``min_deg`` (180 where a shuttle reverses at the end of its
+        run), or (None, None) if it has not turned since t = 0 (it starts
+        at ``waypoints[0]``, which is no turn) or stands still."""
+        if self.still:
+            return None, None
+        k, u = self._locate(float(t))
+        k, t_pass = int(k[0]), float(t) - float(u[0]) / self.speed
+        b = self._seg[k]  # the direction out of waypoint k (never a zero-length segment)
+        n = len(self._len)
+        for _ in range(n):
+            if t_pass <= 1e-12:
+                return None, None
+            a = self._seg[k - 1]  # into waypoint k
+            na = float(np.hypot(*a))
+            if na > 0:  # a repeated waypoint is no turn: look past it
+                c = float(np.clip(np.dot(a, b) / (na * float(np.hypot(*b))), -1.0, 1.0))
+                deg = math.degrees(math.acos(c))
+                if deg > min_deg:
+                    return t_pass, deg
+                b = a
+            k = (k - 1) % n
+            t_pass -= self._len[k] / self.speed
+        return None, None
+
     def heading(self, t) -> np.ndarray:
         """Direction of travel [rad] at times ``t`` (M,) [s] (the first
         segment's while it stands still)."""

@@ -66,6 +66,53 @@ def test_exposure_of_a_hand_made_narrow_passage():
     assert route_exposure(world, t, x, _pure_lateral_library(0.3), 0.25)["exposure"] == 0.0
 
 
+def test_a_movers_last_turn_is_its_last_waypoint_that_changed_its_direction():
+    from rotorloss_drake.planning.movers import Mover
+    # A shuttle between (0, 0) and (3, 0) at 1 m/s reverses at t = 3, 6, 9, ...
+    s = Mover(0.4, 1.0, [[0, 0], [3, 0]])
+    assert s.last_turn(2.0) == (None, None)  # it starts at waypoint 0: no turn
+    for t, t_turn in ((3.5, 3.0), (5.99, 3.0), (6.0, 6.0), (7.2, 6.0)):
+        got, deg = s.last_turn(t)
+        assert got == pytest.approx(t_turn) and deg == pytest.approx(180.0)
+    # A square at 0.5 m/s turns 90 deg at each corner (every 6 s); a
+    # repeated waypoint and a collinear one are no turns.
+    q = Mover(0.3, 0.5, [[0, 0], [3, 0], [3, 0], [3, 1.5], [3, 3], [0, 3]])
+    got, deg = q.last_turn(11.0)  # past (3, 0) at 6 s; (3, 1.5) at 9 s is collinear
+    assert got == pytest.approx(6.0) and deg == pytest.approx(90.0)
+    assert q.last_turn(13.0)[0] == pytest.approx(12.0)
+    assert Mover(0.3, 0.0, [[2, 2], [5, 5]]).last_turn(9.0) == (None, None)
+
+
+def test_a_strike_on_a_shuttle_names_the_shuttle_and_its_reversal():
+    from rotorloss_drake.campaign.summary import cause
+    from rotorloss_drake.mission.strikes import struck_mover
+    # A shuttle runs from (0, 2) to (6, 2) at 1 m/s and back.  The vehicle
+    # waits 2 m aside at (2, 4) until the shuttle has passed, moves into its
+    # lane behind it, at (2, 2) by 4 s, and waits there.  The shuttle
+    # reverses at 6 s and strikes the hull (0.25 m) when its centre is back
+    # at 2 + 0.65 m, 3.35 s later.
+    shuttle = {"radius": 0.4, "speed": 1.0, "waypoints": [[0.0, 2.0], [6.0, 2.0]]}
+    far = {"radius": 0.4, "speed": 0.5, "waypoints": [[8.0, 8.0], [8.0, 9.0]]}
+    world = World(bounds=[0, 10, 0, 10, 0, 6], pillars=[], moving_obstacles=[far, shuttle],
+                  sensing_range=3.0)
+    t = np.linspace(0.0, 12.0, 121)
+    x = np.zeros((17, len(t)))
+    x[0], x[1], x[2] = 2.0, np.interp(t, [3.5, 4.0], [4.0, 2.0]), 3.0
+    segs = [("s", t, x)]
+    t_hit, what = first_strike(world, segs, 0.25, 0.05)
+    assert what == "moving_obstacle" and t_hit == pytest.approx(9.35, abs=0.011)
+    sm = struck_mover(world, segs, t_hit, 0.25)
+    assert sm["mover"] == 1 and sm["turn_deg"] == pytest.approx(180.0)
+    assert sm["turned_s_before"] == pytest.approx(3.35, abs=0.011)
+    assert struck_mover(world, segs, 5.0, 0.25) is None  # nothing struck at 5 s
+    row = {"outcome": "crashed", "mission_outcome": "crashed", "strike": True,
+           "strike_with": what, "strike_time_s": t_hit, "failure_in_exposure": False,
+           "strike_mover_turned_s": sm["turned_s_before"], "strike_mover_turn_deg": 180.0}
+    assert cause(row).endswith(f"exposure; the mover had reversed {t_hit - 6.0:.2f} s before)")
+    row["strike_mover_turned_s"] = None  # rows recorded before the column
+    assert cause(row).endswith("the route's exposure)")
+
+
 def test_first_strike_names_pillar_and_wall():
     world = World(bounds=[0, 10, 0, 10, 0, 6], pillars=[[5.0, 5.0, 1.0]])
     t = np.array([0.0, 1.0, 2.0])

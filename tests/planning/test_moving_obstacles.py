@@ -1244,6 +1244,23 @@ def test_the_session_25_flown_budget_block_in_the_planning_docs_is_the_data():
     assert base[148]["strike_time_s"] == pytest.approx(265.01, abs=5e-3)
 
 
+def test_the_readme_quotes_the_mover_study_at_the_default_code():
+    """README.md's "Moving obstacles" line: the mover study's rows at the
+    default code (studies/standing.py's CODES[0])."""
+    import pathlib
+
+    from rotorloss_drake.studies.standing import CODES, MOVER_IDS, _rows
+    root = pathlib.Path(__file__).resolve().parents[2]
+    rows = _rows(root / "docs" / "studies", CODES[0].movers)
+    assert len(rows) == MOVER_IDS
+    n = [sum(r["mission_outcome"] == o for r in rows)
+         for o in ("reached_goal", "crashed", "no_path")]
+    assert sum(r["strike"] for r in rows) == n[1]
+    readme = " ".join((root / "README.md").read_text().split())
+    assert (f"at the default code: {n[0]} of {MOVER_IDS} missions reach the goal, {n[1]} strike "
+            f"and {n[2]} end held (`no_path`)") in readme
+
+
 def test_the_issue_21_standing_table_in_the_planning_docs_is_the_data():
     """docs/planning.md, "Flown manoeuvres": the table of issue 21's targets
     that studies/standing.py computes from the recorded rows."""

@@ -213,7 +213,8 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 # The compiled plant agrees with the Python one to round-off.
                 ("simulation", "compiled_plant"): "false",
                 # Set per mission case by the worker, never in a spec's config.
-                ("sensors", "flight_seed"): "-1"}
+                ("sensors", "flight_seed"): "-1",
+                ("planner", "hold_reversal_horizon"): "0.0"}
 MISSION_ONLY = ("world", "route_seed", "route_fraction", "movers", "mover_speed", "on_loss")
 ON_LOSS_CHOICES = ("station", "goal", "continue", "land")  # = mission.on_loss.ON_LOSS
 

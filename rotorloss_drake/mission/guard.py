@@ -15,6 +15,7 @@ from ..planning.movers import (
     line_ends,
     predicted_clearance,
     remembered,
+    reversing,
     sense,
     turn_point,
 )
@@ -275,13 +276,18 @@ class Guard:
             cand = cand[np.argsort(~out, kind="stable")]
         return cand
 
-    def check(self, preds, hold_after=0.0, swing=False):
+    def check(self, preds, hold_after=0.0, swing=False, hold=False):
         """The flown check of a candidate's flight (t, x) against the field
         and ``preds`` (:func:`manoeuvres.check_flight`).  ``swing`` (a
         four-rotor flight) with ``planner.flown_exposure``: also the swing
         of a loss anywhere along it, against the field and ``preds``
-        (:func:`envelope.swing_clearance`, beyond ``planner.exposure_margin``)."""
+        (:func:`envelope.swing_clearance`, beyond ``planner.exposure_margin``).
+        ``hold`` (a hold or evasion candidate) with
+        ``planner.hold_reversal_horizon`` > 0: the movers in range may
+        reverse within that horizon (:func:`.movers.reversing`)."""
         planner = self.planner
+        if hold and planner.hold_reversal_horizon > 0:
+            preds = reversing(preds, planner.hold_reversal_horizon)
         sw = None
         if swing and planner.flown_exposure:
             lib = swing_library(self.config)

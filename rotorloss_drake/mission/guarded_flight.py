@@ -226,7 +226,7 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 cands = guard.candidates(preds, xy, t, delta, room)
                 ch = choose(cands, lambda c, stop, cur=cur, t=t:
                             fly_ahead(c[None, :], True, cur, t, stop=stop),
-                            guard.check(preds, hold_after, swing=room is not None),
+                            guard.check(preds, hold_after, swing=room is not None, hold=True),
                             planner.clearance_margin, room=room, limit=planner.flown_candidates,
                             extra=extra,
                             bound=guard.score_bound(preds),
@@ -257,7 +257,8 @@ def _fly_guarded(guard, failed, node, t0, waypoints, plan, delta, until, segment
                 if c is None:
                     return (here, *here.preview(t + planner.flown_preview_time, stop=stop))
                 return fly_ahead(c[None, :], True, cur, t, stop=stop)
-            ch = choose(cands, fly_c, guard.check(preds, hold_after, swing=room is not None),
+            ch = choose(cands, fly_c,
+                        guard.check(preds, hold_after, swing=room is not None, hold=True),
                         planner.clearance_margin, room=room, limit=planner.flown_candidates + 1,
                         extra=extra,
                         bound=guard.score_bound(preds),

@@ -323,6 +323,16 @@ class Prediction:
         return start, self.p + self.horizon * self.v, self.radius
 
 
+def reversing(preds: Sequence[Prediction], horizon: float) -> List[Prediction]:
+    """``preds`` with each mover in range that is predicted at constant
+    velocity made one that may reverse within ``horizon`` [s]
+    (:attr:`Prediction.reversal`, ``reversal_horizon``; its turning points
+    seen, if any, dropped: the reversal covers them); remembered movers and
+    predictions that reverse already are kept as they are."""
+    return [dc.replace(p, reversal=True, reversal_horizon=float(horizon), ends=None)
+            if p.seen and not p.reversal else p for p in preds]
+
+
 def line_ends(p, v, points) -> Optional[tuple]:
     """(behind, ahead) arc lengths [m] along the heading of ``v`` from ``p``
     of the nearest turning points among ``points`` (K, 2) [m] that lie

@@ -314,6 +314,16 @@ class PlannerParams:
     # still deciding among them.  On by default since session 20 (False:
     # the model's order alone, as before; docs/planning.md, "Session 20").
     hold_out_of_lanes: bool = True
+    # The flown check of hold and evasion candidates among movers (not of
+    # resumes, replans or the route) predicts each mover in range as a
+    # shuttle that may reverse within this horizon [s]: s seconds after the
+    # sensing it may be anywhere on its line from speed x min(s, horizon)
+    # behind where it was seen to speed x s ahead (Prediction.reversal), so
+    # that a hold is not taken in the lane just behind a shuttle, which the
+    # shuttle sweeps again when it reverses at the end of its run (session
+    # 28: 4 of the first 5 mover strikes re-flown came 0.95-2.54 s after the
+    # struck shuttle reversed).  0: off (constant velocity, as before).
+    hold_reversal_horizon: float = 0.0
     # Four rotors among movers: a flown hold or evasion has room for the
     # swing of a loss when the swing predicted from every 0.1 s of its
     # flight (the swing library, as the route's exposure) keeps
@@ -398,6 +408,8 @@ class PlannerParams:
             check_number(f"planner.{name}", getattr(self, name), 0.0, hi, lo_open=True,
                          unit="s")
         check_number("planner.mover_time_tolerance", self.mover_time_tolerance, 0.0, 600.0,
+                     unit="s")
+        check_number("planner.hold_reversal_horizon", self.hold_reversal_horizon, 0.0, 600.0,
                      unit="s")
         check_number("planner.settle_prediction_time", self.settle_prediction_time, 0.0, 60.0,
                      unit="s")

@@ -486,6 +486,36 @@ def test_the_guard_holds_out_of_a_movers_lane_with_the_lever():
     assert [tuple(c) for c in got[:first_in]] == keep[:first_in]  # in the sector order
 
 
+def test_a_hold_behind_a_shuttle_fails_its_check_with_the_hold_reversal_lever():
+    """planner.hold_reversal_horizon (session 28): a shuttle seen at (5, 6)
+    driving +x at 1 m/s; a hold 1.5 m behind it, at (3.5, 6), for 2 s.  At
+    constant velocity the shuttle only drives away (clear); as a shuttle
+    that may reverse within 3 s it may be back on the hold point (not
+    clear).  Only the hold's check (``hold=True``) reads the lever, and a
+    remembered mover is left as it was predicted."""
+    import dataclasses as dc
+
+    from rotorloss_drake.mission.guard import Guard
+    from rotorloss_drake.planning.movers import reversing
+    config = Config()
+    assert config.planner.hold_reversal_horizon == 0.0  # off by default
+    on = dc.replace(config, planner=dc.replace(config.planner, hold_reversal_horizon=3.0))
+    world = World(pillars=[[10.0, 10.0, 0.3]])
+    pred = Prediction(index=0, t=0.0, p=np.array([5.0, 6.0]), v=np.array([1.0, 0.0]),
+                      radius=0.4, horizon=10.0)
+    t = np.linspace(0.0, 2.0, 21)
+    x = np.zeros((17, len(t)))
+    x[0], x[1], x[2] = 3.5, 6.0, 3.0
+    margin = config.planner.clearance_margin
+    for cfg, hold, clear in ((config, True, True), (on, False, True), (on, True, False)):
+        c = Guard(cfg, world, 0, [], {}, None).check([pred], hold=hold)(t, x)
+        assert (c.score(margin) >= 0) == clear, (cfg.planner.hold_reversal_horizon, hold)
+    (r,) = reversing([pred], 3.0)
+    assert r.reversal and r.reversal_horizon == 3.0 and not pred.reversal
+    gone = dc.replace(pred, unseen_xy=np.array([0.0, 0.0]), growth=0.5)
+    assert reversing([gone], 3.0)[0] is gone
+
+
 def test_room_is_the_predicted_swing_when_it_is_computed():
     """FlownCheck.roomy: the static room alone, unless the swing was
     computed (planner.flown_exposure), which then decides alone."""

@@ -499,7 +499,7 @@ def test_the_readme_quotes_the_whole_braking_swing_mover_study_as_the_data():
 
 
 def test_the_residual_static_sample_in_the_planning_docs_is_the_data():
-    """docs/planning.md, "Sessions 26-27: the static study with the residual
+    """docs/planning.md, "Sessions 26-28: the static study with the residual
     detector": the sample's rows against the oracle's on the same ids
     (studies/mover_study.py lever_lines), its strikes one by one, the
     failure times and route lengths against the oracle's, and the ids it
@@ -510,8 +510,8 @@ def test_the_residual_static_sample_in_the_planning_docs_is_the_data():
     from rotorloss_drake.studies.mover_study import lever_lines, rows_in
     root = pathlib.Path(__file__).resolve().parents[2]
     studies = root / "docs" / "studies"
-    section = _planning_section("Sessions 26-27: the static study with the residual detector, "
-                                "a sample at session 26's code")
+    section = _planning_section("Sessions 26-28: the static study with the residual detector, "
+                                "at session 26's code")
     dirs = [studies / f"static_s26_residual_{k}" for k in "ab"]
     oracle_dirs = ("static_s15", "static_s19", "static_s19_b")
     for line in lever_lines(dirs, studies, oracle_dirs):
@@ -535,8 +535,13 @@ def test_the_residual_static_sample_in_the_planning_docs_is_the_data():
     # Every loss at another time, on a route of another length, than at the oracle.
     dt = [abs(r["failure_time"] - orc[i]["failure_time"]) for i, r in new.items()]
     dT = [abs(r["route_time_s"] - orc[i]["route_time_s"]) for i, r in new.items()]
-    assert min(dt) > 0 and min(dT) > 0
-    assert (f"in {n} of {n} ids** (median {np.median(dt):.2f} s apart)" in flat
+    assert min(dT) > 0
+    same = [i for i, d in zip(new, dt) if d == 0]
+    for i in same:  # the same loss time only through the failure time's 0.01 s rounding
+        frac = new[i]["route_fraction"]
+        assert frac * abs(new[i]["route_time_s"] - orc[i]["route_time_s"]) < 0.01, i
+        assert f"{i} is lost {new[i]['failure_time']:.2f} s into both routes" in flat
+    assert (f"in {n - len(same)} of {n} ids** (median {np.median(dt):.2f} s apart" in flat
             and f"median {np.median(dT):.2f} s of route time apart" in flat)
     shared = sorted(set(new) & set(old))
     assert f"({', '.join(map(str, shared))}) have the same outcome and failure time" in flat
@@ -563,3 +568,26 @@ def test_the_residual_static_sample_in_the_planning_docs_is_the_data():
     assert all(new[i]["failure_in_exposure"] for i in struck)  # "each ... inside the exposure"
     wall = np.median([r["wall_s"] for r in new.values()])
     assert f"median {wall:.0f} s against {np.median([orc[i]['wall_s'] for i in new]):.0f} s" in flat
+
+
+def test_the_session_28_strike_turns_in_the_planning_docs_are_the_data():
+    """docs/planning.md, "Session 28: what the struck shuttles had just
+    done": the default code's mover strikes re-flown with the turn columns
+    (studies/strike_turns.py), each as its row at the default code."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import rows_of
+    from rotorloss_drake.studies.standing import CODES
+    from rotorloss_drake.studies.strike_turns import strike_turn_lines
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _planning_section("Session 28: what the struck shuttles had just done")
+    lines = strike_turn_lines(studies, ["moving_s28_strikes"])
+    for line in lines:
+        assert line in section, line
+    rows, base = rows_of(studies, ["moving_s28_strikes"]), rows_of(studies, CODES[0].movers)
+    struck = sorted(i for i, r in base.items() if r["strike_with"] == "moving_obstacle")
+    assert sorted(rows) == struck  # every mover strike of the default code, re-flown
+    assert all("| yes |" in line for line in lines if line.startswith("| ") and
+               line.split("|")[1].strip().isdigit())
+    near = sum(rows[i]["strike_mover_turned_s"] <= 3.0 for i in rows)
+    assert f"{near} of {len(rows)} mover strikes came within 3 s" in " ".join(section.split())

@@ -131,16 +131,22 @@ class Mover:
             if t_pass <= 1e-12:
                 return None, None
             a = self._seg[k - 1]  # into waypoint k
-            na = float(np.hypot(*a))
-            if na > 0:  # a repeated waypoint is no turn: look past it
-                c = float(np.clip(np.dot(a, b) / (na * float(np.hypot(*b))), -1.0, 1.0))
-                deg = math.degrees(math.acos(c))
+            if np.hypot(*a) > 0:  # a repeated waypoint is no turn: look past it
+                deg = _turn_deg(a, b)
                 if deg > min_deg:
                     return t_pass, deg
                 b = a
             k = (k - 1) % n
             t_pass -= self._len[k] / self.speed
         return None, None
+
+    def turns_per_loop(self, min_deg: float = 1.0) -> int:
+        """How many of its waypoints turn it by more than ``min_deg`` per loop
+        (a shuttle between two ends: 2; standing still: 0)."""
+        if self.still:
+            return 0
+        segs = [s for s, n in zip(self._seg, self._len) if n > 0]
+        return sum(_turn_deg(segs[k - 1], segs[k]) > min_deg for k in range(len(segs)))
 
     def heading(self, t) -> np.ndarray:
         """Direction of travel [rad] at times ``t`` (M,) [s] (the first
@@ -166,6 +172,12 @@ class Mover:
         u = np.cos(a) * d[:, 0] + np.sin(a) * d[:, 1]  # along the long side
         v = -np.sin(a) * d[:, 0] + np.cos(a) * d[:, 1]
         return rectangle_distance(u, v, 0.5 * self.size[0], 0.5 * self.size[1]) - radius
+
+
+def _turn_deg(a, b) -> float:
+    """The angle [deg] between two non-zero direction vectors (2,)."""
+    c = float(np.dot(a, b) / (np.hypot(*a) * np.hypot(*b)))
+    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
 
 
 def movers_of(defs: Sequence[dict]) -> List[Mover]:

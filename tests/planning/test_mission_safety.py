@@ -111,6 +111,15 @@ def test_a_strike_on_a_shuttle_names_the_shuttle_and_its_reversal():
     assert cause(row).endswith(f"exposure; the mover had reversed {t_hit - 6.0:.2f} s before)")
     row["strike_mover_turned_s"] = None  # rows recorded before the column
     assert cause(row).endswith("the route's exposure)")
+    # The mission's human report names it too.
+    from rotorloss_drake.cli.mission import format_human
+    rep = {"outcome": "crashed", "success": False, "failed": [1], "failure_time": 2.0,
+           "replan_time_s": 0.0, "min_clearance_m": None, "flight": [[12.0]], "exposure": 0.0,
+           "failure_in_exposure": False, "strike_time_s": t_hit, "strike_with": what,
+           "strike_mover": sm}
+    assert format_human(rep).splitlines()[-1] == (
+        f"struck a moving_obstacle at {t_hit:.2f} s (mover 1, {t_hit - 6.0:.2f} s after it "
+        "turned 180 deg)")
 
 
 def test_first_strike_names_pillar_and_wall():

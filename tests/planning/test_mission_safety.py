@@ -600,3 +600,32 @@ def test_the_session_28_strike_turns_in_the_planning_docs_are_the_data():
                line.split("|")[1].strip().isdigit())
     near = sum(rows[i]["strike_mover_turned_s"] <= 3.0 for i in rows)
     assert f"{near} of {len(rows)} mover strikes came within 3 s" in " ".join(section.split())
+
+
+def test_the_session_28_hold_reversal_lever_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 28": planner.hold_reversal_horizon flown on
+    the default code's 16 strike ids and on 30 random others, against the
+    default code's rows (studies/mover_study.py lever_lines)."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import lever_lines, rows_in, rows_of
+    from rotorloss_drake.studies.standing import CODES
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _planning_section("Session 28: what the struck shuttles had just done")
+    base = rows_of(studies, CODES[0].movers)
+    strikes = [studies / "moving_s28_holdrev_strikes"]
+    sample = [studies / "moving_s28_holdrev_sample", studies / "moving_s28_holdrev_sample_b"]
+    for dirs in (strikes, sample):
+        for line in lever_lines(dirs, studies, CODES[0].movers):
+            if line.strip():
+                assert line in section, line
+    lever = rows_in(strikes)
+    assert sorted(lever) == sorted(i for i, r in base.items() if r["strike"])
+    gone = sorted(i for i, r in lever.items() if not r["strike"])
+    assert gone == [80, 104, 110, 159, 190]
+    assert lever[190]["mission_outcome"] == "reached_goal"
+    rest = rows_in(sample)
+    assert len(rest) == 30 and not any(r["strike"] for r in rest.values())
+    assert not set(rest) & set(lever)
+    flat = " ".join(section.split())
+    assert "on these 46 ids it turns 5 strikes into 4 held missions and a goal" in flat

@@ -114,7 +114,6 @@ class Mover:
             out = self.speed * self._seg[k] / np.maximum(self._len[k], 1e-300)[:, None]
         return out[0] if scalar else out
 
-
     def last_turn(self, t: float, min_deg: float = 1.0):
         """(time [s], angle [deg]) of the last turn at or before ``t`` [s]:
         the last waypoint it passed where its direction changed by more

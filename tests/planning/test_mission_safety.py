@@ -629,3 +629,14 @@ def test_the_session_28_hold_reversal_lever_in_the_planning_docs_is_the_data():
     assert not set(rest) & set(lever)
     flat = " ".join(section.split())
     assert "on these 46 ids it turns 5 strikes into 4 held missions and a goal" in flat
+    # The other ids as they stood at the section's writing (the run resumes).
+    rest_dirs = [studies / "moving_s28_holdrev_rest_a", studies / "moving_s28_holdrev_rest_b"]
+    begun = [0, 1, 3, 5, 13, 16, 18, 20, 23, 24, 26, 27, 28, 29, 30, 33, 35, 36, 41, 42, 47, 49,
+             53, 57, 58, 60, 63, 81, 82, 84, 86, 87, 89, 91, 94, 97, 98, 99, 101, 103, 108, 121,
+             124, 140, 141, 146, 147, 151, 158, 163, 164, 165, 168, 174, 182, 193, 194, 199]
+    for line in lever_lines(rest_dirs, studies, CODES[0].movers, only=begun):
+        if line.strip():
+            assert line in section, line
+    later = rows_in(rest_dirs)
+    assert set(begun) <= set(later) and not set(later) & (set(lever) | set(rest))
+    assert [i for i in begun if later[i]["strike"]] == [53] and not base[53]["strike"]

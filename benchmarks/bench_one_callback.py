@@ -133,15 +133,17 @@ def _shorten(ax, ay, a, limit):
     return (ax * limit / a, ay * limit / a) if a > limit else (ax, ay)
 
 
+PRIMITIVES = ("select", "both", "neither", "negate", "clamp", "hypot", "sqrt", "atan2", "sin",
+              "cos", "zero", "root_clamped", "outside", "scale", "matvec", "clip2", "shorten")
+
+
 def numba_chain(position, attitude, mixer, vehicle, health):
     """``chain(x (17,), pv (6,)) -> rotor speeds`` compiled by numba from the
     law functions' own code objects (see the module docstring)."""
     import numba
 
     cols = types.ModuleType("columns_float")
-    cols.__dict__.update({k[1:]: numba.njit(v) for k, v in globals().items()
-                          if k.startswith("_") and not k.startswith("__") and callable(v)
-                          and k not in ("_measurement_filter",)})
+    cols.__dict__.update({k: numba.njit(globals()["_" + k]) for k in PRIMITIVES})
     dyn = types.ModuleType("dynamics_float")
     dyn.rotation_matrix = numba.njit(dynamics.rotation_matrix)
 

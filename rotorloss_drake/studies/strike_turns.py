@@ -76,7 +76,11 @@ def main(argv=None):
     ap.add_argument("--base", nargs="+", default=list(DEFAULT_ROWS))
     ap.add_argument("--within", type=float, default=WITHIN_S)
     a = ap.parse_args(argv)
-    print("\n".join(strike_turn_lines(pathlib.Path(a.studies), a.names, a.base, a.within)))
+    try:
+        lines = strike_turn_lines(pathlib.Path(a.studies), a.names, a.base, a.within)
+    except ValueError as e:  # a directory without campaign results (ResultsError), a bad row
+        ap.error(str(e))
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":

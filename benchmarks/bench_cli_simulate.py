@@ -36,6 +36,12 @@ the ratio of their RTFs: a change's speed-up measured in one run.
 (rotorloss_drake.codegen) and prints its RTF, its ratio to the Python
 plant's, and the wall clock of each ``--duration 1`` run (what a short
 command waits: numba's import and machine code load are in it).
+
+``--fused`` also runs the CLI with ``simulation.fused_controller: true``
+(the sampled controller as one system, control/fused_controller.py), then
+with ``compiled_controller: true`` too (its sample compiled by numba), then
+with ``compiled_plant: true`` as well; each printed as its RTF, its ratio to
+the default CLI's and the wall clock of its ``--duration 1`` run.
 """
 
 import argparse
@@ -143,6 +149,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--compiled", action="store_true",
                     help="also the CLI with simulation.compiled_plant: true")
+    ap.add_argument("--fused", action="store_true",
+                    help="also the CLI with simulation.fused_controller: true")
     ap.add_argument("--against", metavar="DIR", default=None,
                     help="also run the CLI of another checkout (e.g. a git worktree of an "
                          "earlier commit), interleaved, and print this code's RTF over its")
@@ -158,12 +166,26 @@ def main(argv=None) -> int:
     if a.against is not None and not os.path.isdir(os.path.join(a.against, "rotorloss_drake")):
         ap.error(f"--against {a.against!r}: not a checkout (no rotorloss_drake/ in it)")
     res = {k: {"cli": [], "bare": [], "cpp": [], "comp": [], "short": [], "short_comp": [],
-               "ref": []}
+               "ref": [], "fused": [], "fused_cc": [], "fused_all": [], "short_fused": [],
+               "short_fused_cc": [], "short_fused_all": []}
            for k in flights}
     tmp = tempfile.TemporaryDirectory()
     compiled = os.path.join(tmp.name, "compiled.yaml")
     with open(compiled, "w") as f:
         f.write("simulation:\n  compiled_plant: true\n")
+    fused = os.path.join(tmp.name, "fused.yaml")
+    with open(fused, "w") as f:
+        f.write("simulation:\n  fused_controller: true\n")
+    fused_cc = os.path.join(tmp.name, "fused_cc.yaml")
+    with open(fused_cc, "w") as f:
+        f.write("simulation:\n  fused_controller: true\n  compiled_controller: true\n")
+    fused_all = os.path.join(tmp.name, "fused_all.yaml")
+    with open(fused_all, "w") as f:
+        f.write("simulation:\n  fused_controller: true\n  compiled_controller: true\n"
+                "  compiled_plant: true\n")
+    if a.fused:  # every phase's kernels compiled once, into numba's cache
+        for extra in flights.values():
+            cli_wall(extra + ["--config", fused_all], LONG)
     if a.compiled:
         cli_wall(["--config", compiled], SHORT)  # the kernel generated and compiled once
     for _ in range(a.rounds):  # interleaved: a slow moment hits every form alike
@@ -174,6 +196,11 @@ def main(argv=None) -> int:
             if a.compiled:
                 res[k]["comp"].append(cli_rtf(extra + ["--config", compiled],
                                               res[k]["short_comp"]))
+            if a.fused:
+                for form, path in (("fused", fused), ("fused_cc", fused_cc),
+                                   ("fused_all", fused_all)):
+                    res[k][form].append(cli_rtf(extra + ["--config", path],
+                                                res[k]["short_" + form]))
             res[k]["bare"].append(bare_rtf(cfg, extra))
             res[k]["cpp"].append(cpp_rtf(cfg))
     print(f"`rotorloss simulate`, {LONG - SHORT:.0f} simulated s "
@@ -197,6 +224,17 @@ def main(argv=None) -> int:
             s0, s1 = statistics.median(r["short"]), statistics.median(r["short_comp"])
             print(f"  {k:<18} CLI RTF {comp:6.1f}   compiled / Python {comp / cli:5.2f}   "
                   f"--duration 1 wall: Python {s0:5.2f} s, compiled {s1:5.2f} s")
+    if a.fused:
+        print("with the fused controller (median of the same rounds; ratios to the default "
+              "CLI; --duration 1 wall):")
+        for k, r in res.items():
+            cli, s0 = statistics.median(r["cli"]), statistics.median(r["short"])
+            line = f"  {k:<18} default RTF {cli:5.1f} ({s0:4.2f} s)"
+            for form, label in (("fused", "fused"), ("fused_cc", "+ compiled controller"),
+                                ("fused_all", "+ compiled plant")):
+                v, w = statistics.median(r[form]), statistics.median(r["short_" + form])
+                line += f"   {label} RTF {v:5.1f} x{v / cli:4.2f} ({w:4.2f} s)"
+            print(line)
     tmp.cleanup()
     return 0
 

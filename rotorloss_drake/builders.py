@@ -24,6 +24,7 @@ from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
 from .control.detector import FailureDetector
 from .control.fdi import ResidualDetector, h_star
+from .control.fused_controller import FusedController
 from .control.mixer import Mixer
 from .control.position_controller import PositionController
 from .control.setpoint import PositionSetpoint
@@ -70,6 +71,11 @@ class ClosedLoopHandles:
     # without sensors; and the attitude filter, with sensors.attitude_filter.
     detector_holds: tuple = ()
     attitude_filter: Optional[object] = None
+    # With simulation.fused_controller: the one system that stands for the
+    # position controller, the attitude controllers and mixers, the switch
+    # and the command's and saturation's holds (``switch`` is it too, and
+    # ``position_controller``, ``attitude_controllers``, ``mixers`` empty).
+    fused: Optional[FusedController] = None
 
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = (),
@@ -222,9 +228,18 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             walls=r.hold_walls, period=period, boxes=r.hold_boxes, release=r.release))
     margin = controller.position.min_thrust_margin
     feasible = {c: d.thrust_margin >= margin for c, d in designs.items()}
-    posctl = b.AddNamedSystem("position_controller", PositionController(
-        vp, controller.position, feasible, period))
-    switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
+    fused = config.simulation.fused_controller
+    if fused:
+        if not period > 0:
+            raise ValueError("simulation.fused_controller needs the sampled controller "
+                             f"(controller.rate_hz > 0, not {controller.rate_hz!r})")
+        posctl = switch = b.AddNamedSystem("flight_controller", FusedController(
+            vp, controller, designs, feasible,
+            compiled=config.simulation.compiled_controller))
+    else:
+        posctl = b.AddNamedSystem("position_controller", PositionController(
+            vp, controller.position, feasible, period))
+        switch = b.AddNamedSystem("controller_switch", ControllerSwitch(list(designs)))
 
     b.Connect(schedule.GetOutputPort("rotor_health"), plant.get_rotor_health_input_port())
     # What the controllers read: the true state, or the sensors' measurement.
@@ -268,10 +283,14 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                   setpoint.GetInputPort("detected_health"))
     b.Connect(setpoint.GetOutputPort("position_desired"), posctl.GetInputPort("position_desired"))
     b.Connect(detector.GetOutputPort("detected_health"), posctl.GetInputPort("detected_health"))
-    b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
-
     att, mix = {}, {}
-    for c, d in designs.items():
+    if fused:
+        b.Connect(sensed, switch.GetInputPort("state"))
+        b.Connect(setpoint.GetOutputPort("yaw_desired"), switch.GetInputPort("yaw_desired"))
+        b.Connect(detector.GetOutputPort("switch_time"), switch.GetInputPort("switch_time"))
+    else:
+        b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
+    for c, d in (() if fused else designs.items()):
         label = port_label(c)
         a = b.AddNamedSystem(f"attitude_{label}",
                              ReducedAttitudeController(d, controller.transition, period))
@@ -290,15 +309,19 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                   switch.GetInputPort(f"rotor_speed_command_{label}"))
         b.Connect(m.GetOutputPort("saturation"), switch.GetInputPort(f"saturation_{label}"))
         att[c], mix[c] = a, m
-    handles = ClosedLoopHandles(plant, schedule, detector, setpoint, posctl, switch, filt, att,
+    handles = ClosedLoopHandles(plant, schedule, detector, setpoint,
+                                None if fused else posctl, switch, filt, att,
                                 mix, designs, initial_failed=tuple(sorted(initial_failed)),
                                 measured_state=measured, sensor_sources=tuple(sensor_sources),
-                                detector_holds=detector_holds, attitude_filter=att_filter)
+                                detector_holds=detector_holds, attitude_filter=att_filter,
+                                fused=switch if fused else None)
     command = switch.GetOutputPort("rotor_speed_command")
     saturation = switch.GetOutputPort("saturation")
-    if posctl.has_integral:  # anti-windup: read by the integration alone
+    if fused:
+        pass  # the command and the saturation are the fused system's held state
+    elif posctl.has_integral:  # anti-windup: read by the integration alone
         b.Connect(saturation, posctl.GetInputPort("saturation"))
-    if period > 0:
+    if period > 0 and not fused:
         handles.command_hold = b.AddNamedSystem("command_hold", ZeroOrderHold(period, 4))
         b.Connect(command, handles.command_hold.get_input_port())
         command = handles.command_hold.get_output_port()
@@ -363,10 +386,13 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
         if a.has_integral:
             a.reset_integral(a.GetMyContextFromRoot(context))
     # ... and so do the position loop's, its jerk limiter from a steady flight.
-    pc_ = handles.position_controller
-    pcc = pc_.GetMyContextFromRoot(context)
-    pc_.reset_integral(pcc)
-    pc_.reset_jerk(pcc)
+    if handles.fused is not None:
+        handles.fused.reset(handles.fused.GetMyContextFromRoot(context))
+    else:
+        pc_ = handles.position_controller
+        pcc = pc_.GetMyContextFromRoot(context)
+        pc_.reset_integral(pcc)
+        pc_.reset_jerk(pcc)
     dctx = handles.detector.GetMyContextFromRoot(context)
     if handles.initial_failed:
         h = FailureCase(handles.initial_failed).health
@@ -391,6 +417,8 @@ def set_initial_conditions(diagram, handles: ClosedLoopHandles, context, state, 
                      handles.measured_state.params, state, force0)
     # The holds start with what the controller computes in the initial state
     # (its first sample), not with zeros.
+    if handles.fused is not None:
+        handles.fused.prime(handles.fused.GetMyContextFromRoot(context))
     for hold, port in ((handles.command_hold, "rotor_speed_command"),
                        (handles.saturation_hold, "saturation")):
         if hold is not None:

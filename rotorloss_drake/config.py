@@ -44,6 +44,10 @@ class Config:
         self.simulation.validate()
         self.openloop.validate()
         self.sensors.validate()
+        if self.simulation.fused_controller and not self.controller.rate_hz > 0:
+            raise ValueError(f"simulation.fused_controller = true with controller.rate_hz = "
+                             f"{self.controller.rate_hz!r}: the fused controller is the "
+                             "sampled one (rate_hz > 0)")
 
 
 def _check_keys(data, schema, path="", where="config file"):
@@ -91,6 +95,8 @@ def continuous_form(config: "Config | None" = None) -> Config:
     from pydrake.systems.analysis import SimulatorConfig
     cfg = copy.deepcopy(config) if config is not None else Config()
     cfg.controller.rate_hz = 0.0
+    cfg.simulation.fused_controller = False  # (sampled only)
+    cfg.simulation.compiled_controller = False
     cfg.simulation.simulator = SimulatorConfig(integration_scheme="runge_kutta3",
                                                max_step_size=0.1, accuracy=1e-4,
                                                use_error_control=True)

@@ -137,6 +137,18 @@ class SimulationParams:
     # command for numba's import and machine code (docs/control.md section 8,
     # "Session 24"); false: the Python path of dynamics.py.
     compiled_plant: bool = False
+    # The sampled flight controller (position controller, the detected
+    # case's attitude controller and mixer, the switch and the command's
+    # zero-order hold) as one Drake system with one periodic update per
+    # sample (control/fused_controller.py), calling the same law functions
+    # on the same values: the same flight (tests/unit/test_fused_controller.py),
+    # fewer Python crossings per sample (docs/control.md section 8,
+    # "Session 29").  Needs controller.rate_hz > 0.
+    fused_controller: bool = False
+    # The fused controller's sample compiled by numba from the same functions
+    # (control/compiled_chain.py; round-off apart); numba's compilation costs
+    # seconds per process.  Needs fused_controller.
+    compiled_controller: bool = False
 
     def validate(self):
         s = self.simulator
@@ -157,6 +169,14 @@ class SimulationParams:
         if not isinstance(self.compiled_plant, bool):
             raise ValueError(f"simulation.compiled_plant = {short(self.compiled_plant)}: "
                              "must be true or false")
+        for name in ("fused_controller", "compiled_controller"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"simulation.{name} = {short(getattr(self, name))}: "
+                                 "must be true or false")
+        if self.compiled_controller and not self.fused_controller:
+            raise ValueError("simulation.compiled_controller = true needs "
+                             "simulation.fused_controller = true (it compiles the fused "
+                             "controller's sample)")
 
 
 @dc.dataclass

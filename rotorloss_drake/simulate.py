@@ -108,15 +108,22 @@ def loop_measures(h, context, x_last) -> dict:
     (17,) the final plant state): the active case, its thrust margin and
     position feasibility, and the reduced-attitude error |R^T n_des - n_bar|."""
     case = tuple(h.switch.active_case(h.switch.GetMyContextFromRoot(context)))
-    att = h.attitude_controllers[case]
-    F = h.position_controller.GetOutputPort("force_desired").Eval(
-        h.position_controller.GetMyContextFromRoot(context))
-    _, pt = att.phase(att.GetMyContextFromRoot(context))
+    if h.fused is not None:
+        fc = h.fused.GetMyContextFromRoot(context)
+        F = h.fused.force_desired(fc)
+        pt = h.fused.point(fc)
+        feasible = h.fused.position_feasible(case)
+    else:
+        att = h.attitude_controllers[case]
+        F = h.position_controller.GetOutputPort("force_desired").Eval(
+            h.position_controller.GetMyContextFromRoot(context))
+        _, pt = att.phase(att.GetMyContextFromRoot(context))
+        feasible = h.position_controller.position_feasible(case)
     R = np.array(dynamics.rotation_matrix(list(x_last[6:10])))
     n = R.T @ (F / np.linalg.norm(F))
     return {"reduced_attitude_error": float(np.linalg.norm(n - pt.n_bar)),
             "final_case": list(case), "thrust_margin": h.designs[case].thrust_margin,
-            "position_control_feasible": h.position_controller.position_feasible(case)}
+            "position_control_feasible": feasible}
 
 
 def settling_time(t, err, band) -> Optional[float]:

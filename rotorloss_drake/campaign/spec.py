@@ -212,6 +212,10 @@ LATER_CONFIG = {("planner", "mover_reversal"): "false",
                 ("planner", "brake_swings"): "false",
                 # The compiled plant agrees with the Python one to round-off.
                 ("simulation", "compiled_plant"): "false",
+                # The fused controller flies the separate systems' flight (bit for
+                # bit); compiled, to round-off.
+                ("simulation", "fused_controller"): "false",
+                ("simulation", "compiled_controller"): "false",
                 # Set per mission case by the worker, never in a spec's config.
                 ("sensors", "flight_seed"): "-1",
                 ("planner", "hold_reversal_horizon"): "0.0"}

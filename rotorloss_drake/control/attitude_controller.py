@@ -96,10 +96,7 @@ class ReducedAttitudeController(LeafSystem):
         h = self._health_in.Eval(context).tolist()
         if lost_rotors(h) != self.design.case.failed:
             return None
-        d, pt = self.phase(context)
-        if pt.C_int is None:  # spin-up points: hold the integral
-            return None
-        return pt.C_int @ self._error(context, d, pt)[0]
+        return self._sample(context)[2]
 
     def _integrate(self, context, discrete_state):
         # A held integral is left as it is (Drake starts the update from
@@ -138,30 +135,19 @@ class ReducedAttitudeController(LeafSystem):
         return point_in_force(self.design, d, self._tp, t, r)
 
     def _calc(self, context, output):
-        d, pt = self.phase(context)
-        u, T = self._law(context, d, pt)
-        if d is self.design.spinup:  # spin-up: map into this case's inputs
-            u = spinup_inputs(self.design, u, T)
+        u, T, _ = self._sample(context)
         v = output.get_mutable_value()
         v[:-1] = u
         v[-1] = T
 
-    def _law(self, context, d, pt):
-        err, T = self._error(context, d, pt)
-        z = None
-        if self._k_int and pt.K_i.shape[1] == self._k_int:
-            z = self.integral(context)
-        return reduced_inputs(pt, err, T, z), T
-
-    def _error(self, context, d, pt):
-        """(reduced-state error x - x_bar, T_des [N]).  Plain floats: it runs
-        at every controller sample."""
-        yaw = (self._yaw_in.Eval(context)[0]
-               if self._yaw_in is not None and 6 in d.state_idx else None)
-        err, T = reduced_error(self._state.Eval(context).tolist(),
-                               self._force.Eval(context).tolist(), pt.n_bar.tolist(),
-                               pt.w_bar.tolist(), pt.n_z, d.state_idx, yaw)
-        return np.array(err), T
+    def _sample(self, context):
+        """:func:`case_command` in ``context``: (u, T_des, the integral's rate or None)."""
+        yaw = self._yaw_in.Eval(context)[0] if self._yaw_in is not None else None
+        z = self.integral(context) if self._k_int else None
+        return case_command(self.design, self._tp,
+                            context.get_time() - self._switch.Eval(context)[0],
+                            self._state.Eval(context).tolist(),
+                            self._force.Eval(context).tolist(), yaw, z)
 
 
 class _ContinuousIntegralAttitudeController(ReducedAttitudeController):
@@ -227,6 +213,47 @@ def reduced_error(x, f, n_bar, w_bar, n_z, state_idx, yaw_desired=None):
     return [full[i] for i in state_idx], Fn / n_z
 
 
+def case_command(design, transition: TransitionParams, t_since_switch: float, x, f,
+                 yaw_desired=None, z=None):
+    """One sample of a case's attitude law: (reduced inputs u [N] in
+    ``design``'s inputs, T_des [N], the integral action's rate (k) or None
+    while it is held) from the state ``x`` (17, list), the desired force
+    ``f`` (3, list) [N] in W and the time since the switch [s]; the point in
+    force by :func:`point_in_force`; ``yaw_desired`` [rad] for a point with
+    a heading; ``z`` the integral action (k) or None."""
+    d, pt = case_point(design, transition, t_since_switch, x[12])
+    spin = (design.spinup_L, design.spinup_l) if d is design.spinup else None
+    return point_command(pt, pt.n_bar.tolist(), pt.w_bar.tolist(), d.state_idx, spin, x, f,
+                         yaw_desired if 6 in d.state_idx else None,
+                         z if z is not None and pt.K_i.shape[1] == len(z) else None,
+                         pt.C_int)
+
+
+def case_point(design, transition: TransitionParams, t_since_switch: float, r: float):
+    """(design, point) in force ``t_since_switch`` [s] after the switch at
+    the measured yaw rate ``r`` [rad/s] (:func:`design_in_force`,
+    :func:`point_in_force`)."""
+    d = design_in_force(design, transition, t_since_switch)
+    return point_in_force(design, d, transition, t_since_switch, r if d.rate_points else None)
+
+
+def point_command(pt, n_bar, w_bar, state_idx, spin, x, f, yaw_desired, z, C_int):
+    """The attitude law at one design point ``pt`` (fields ``u_rel``, ``K``,
+    ``K_i``, ``n_z``; its ``n_bar``, ``w_bar`` given (3 each)) over the
+    reduced states ``state_idx``: (u [N], T_des [N], ``C_int`` times the error (the
+    integral's rate) or None without ``C_int``); ``spin`` None, or the
+    spin-up map (L, l) into the case's inputs; ``z`` the integral action or
+    None.  Numba compiles this function as it stands (compiled_chain)."""
+    err, T = reduced_error(x, f, n_bar, w_bar, pt.n_z, state_idx, yaw_desired)
+    err = np.array(err)
+    u = reduced_inputs(pt, err, T, z)
+    if spin is not None:  # spin-up: map into this case's inputs
+        u = spinup_map(spin[0], spin[1], u, T)
+    if C_int is None:
+        return u, T, None
+    return u, T, C_int @ err
+
+
 def reduced_inputs(pt, err, T, z=None):
     """u = u_bar T_des - K (x - x_bar) [- K_i z] [N]: ``err`` (k) or (k, N),
     ``T`` a column, ``z`` the integral action (or None); the point's
@@ -240,4 +267,9 @@ def reduced_inputs(pt, err, T, z=None):
 def spinup_inputs(design, u, T):
     """The spin-up design's inputs ``u`` mapped into ``design``'s:
     L u + l T_des."""
-    return design.spinup_L @ u + C.scale(design.spinup_l, T)
+    return spinup_map(design.spinup_L, design.spinup_l, u, T)
+
+
+def spinup_map(L, l, u, T):
+    """L u + l T_des: spin-up inputs ``u`` into a case's (``L`` (m, m'), ``l`` (m,))."""
+    return C.matvec(L, u) + C.scale(l, T)

@@ -81,8 +81,8 @@ class Mixer(LeafSystem):
 def full_thrusts(f, health):
     """The thrusts asked for ``f`` (4) [N] over each rotor's detected
     effectiveness ``health`` (4 floats): what a healthy rotor would make."""
-    if health != [1.0, 1.0, 1.0, 1.0]:
-        f = [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, health)]
+    if health[0] != 1.0 or health[1] != 1.0 or health[2] != 1.0 or health[3] != 1.0:
+        return [fi / hi if 0.0 < hi < 1.0 else fi for fi, hi in zip(f, health)]
     return f
 
 

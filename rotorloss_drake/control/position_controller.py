@@ -178,25 +178,18 @@ class PositionController(LeafSystem):
         the integral ``z`` (list of 3); None when it is zero because nothing
         is integrated or a rotor saturates.  Plain floats: it runs at every
         controller sample."""
-        if not any(rate) or max(self._sat.Eval(context).tolist()) > 0.5:
-            return None
-        return clamped_rate(self._g, rate, z)
+        return gated_rate(self._g, rate, z, max(self._sat.Eval(context).tolist()) > 0.5)
 
     def _update(self, context, discrete_state):
         a, rate, failed, sent = self._demand(context)
         if self._int_index is not None:
-            goal = self._goal.Eval(context)
-            g, q = goal.tolist(), context.get_discrete_state(self._goal_index).get_value().tolist()
-            if g[0] == q[0] and g[1] == q[1] and g[2] == q[2]:  # (NaN: not the same)
-                z = context.get_discrete_state(self._int_index).get_value().tolist()
-                r = self._gated_rate(context, rate, z)
-                if r is not None:  # else the integral carries over unchanged
-                    p = self._period
-                    discrete_state.set_value(self._int_index, np.array(
-                        [z[0] + p * r[0], z[1] + p * r[1], z[2] + p * r[2]]))
-            else:  # a new set-point: its integral starts from zero
-                discrete_state.set_value(self._int_index, np.zeros(3))
-                discrete_state.set_value(self._goal_index, goal)
+            z = context.get_discrete_state(self._int_index).get_value().tolist()
+            owner = context.get_discrete_state(self._goal_index).get_value().tolist()
+            goal = self._goal.Eval(context).tolist()
+            saturated = max(self._sat.Eval(context).tolist()) > 0.5
+            z, owner = integral_step(self._g, self._period, z, owner, goal, rate, saturated)
+            discrete_state.set_value(self._int_index, np.array(z))
+            discrete_state.set_value(self._goal_index, np.array(owner))
         if self._jerk_index is not None:  # the demand sent
             discrete_state.set_value(self._jerk_index,
                                      np.array(sent[0:2]))
@@ -205,10 +198,10 @@ class PositionController(LeafSystem):
         """The demand ``a`` [m/s^2] (3), its horizontal part slew-limited to
         ``max_jerk_xy`` while all four rotors fly (the loss can be caught
         from any manoeuvre the loop flies; issue 22)."""
-        if self._jerk_index is None or failed:
+        if self._jerk_index is None:
             return a
         prev = context.get_discrete_state(self._jerk_index).get_value().tolist()
-        return jerk_limited(self._g, prev, a, self._period)
+        return sent_demand(self._g, prev, a, failed, self._period)
 
     def reset_jerk(self, context, value=None) -> None:
         """Set the jerk limiter's last demand (2) [m/s^2] (default zero: a
@@ -218,9 +211,7 @@ class PositionController(LeafSystem):
                                      np.zeros(2) if value is None else np.asarray(value, float))
 
     def _calc(self, context, output):
-        ax, ay, az = self._demand(context)[3]
-        m = self._vp.mass
-        output.SetFromVector(np.array([m * ax, m * ay, m * (az + self._vp.gravity)]))
+        output.SetFromVector(np.array(force_of(self._vp, self._demand(context)[3])))
 
 
 class _ContinuousIntegralPositionController(PositionController):
@@ -326,3 +317,41 @@ def jerk_limited(g: PositionGains, prev, a, period: float):
     ax, ay, az = a
     dx, dy, _ = C.clip2(ax - prev[0], ay - prev[1], g.max_jerk_xy * period)
     return prev[0] + dx, prev[1] + dy, az
+
+
+def sent_demand(g: PositionGains, prev, a, failed, period: float):
+    """The demand sent: ``a`` (3) [m/s^2] jerk-limited from ``prev`` (2)
+    while all four rotors fly (``failed`` empty), else ``a`` itself."""
+    return a if failed else jerk_limited(g, prev, a, period)
+
+
+def force_of(vehicle: VehicleParams, a):
+    """The desired force F_des = m (a + g e3) [N] in W of a demand ``a`` (3)
+    [m/s^2] (``vehicle``: anything with ``mass`` [kg] and ``gravity`` [m/s^2])."""
+    m = vehicle.mass
+    return [m * a[0], m * a[1], m * (a[2] + vehicle.gravity)]
+
+
+def gated_rate(g: PositionGains, rate, z, saturated: bool):
+    """The sampled integral's rate (3) from the gated errors ``rate`` (3)
+    and the integral ``z`` (3); None when nothing is integrated or a rotor
+    of the active mixer ``saturated``."""
+    if not (rate[0] or rate[1] or rate[2]) or saturated:
+        return None
+    return clamped_rate(g, rate, z)
+
+
+def integral_step(g: PositionGains, period: float, z, owner, goal, rate, saturated: bool):
+    """One sample of the sampled integral action: (integral (3) [m s], the
+    set-point it belongs to (3) [m]), lists, after a sample with integral
+    ``z`` belonging to ``owner`` (NaN: none), set-point ``goal`` (3), gated
+    errors ``rate`` (3) and rotor saturation ``saturated``.  A new set-point
+    starts its integral from zero; otherwise forward Euler over ``period``
+    [s] at :func:`gated_rate` (unchanged while that is None)."""
+    if goal[0] == owner[0] and goal[1] == owner[1] and goal[2] == owner[2]:  # (NaN: not)
+        r = gated_rate(g, rate, z, saturated)
+        if r is None:
+            return [z[0], z[1], z[2]], [owner[0], owner[1], owner[2]]
+        return ([z[0] + period * r[0], z[1] + period * r[1], z[2] + period * r[2]],
+                [owner[0], owner[1], owner[2]])
+    return [0.0, 0.0, 0.0], [goal[0], goal[1], goal[2]]

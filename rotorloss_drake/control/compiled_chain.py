@@ -9,14 +9,16 @@ functions it calls (``position_controller.demand`` and its helpers,
 ``dynamics.rotation_matrix``), registered with numba's
 ``register_jitable``; each :mod:`.columns` primitive is compiled as its
 float branch (:data:`.columns.FLOAT`, the function the primitive itself calls
-on floats).  The gains, the vehicle and the design point reach the kernel as
-named tuples of their fields (attribute access as on the dataclasses).
+on floats).  The laws read the gains, the vehicle and the design point by
+attribute: inside the kernel they are named tuples of their fields, built by
+a generated wrapper (:func:`wrapper_source`) from the float arrays it is
+called with.
 
 The kernel agrees with the Python path to round-off (numba may fuse or
-reorder a few operations; ``tests/unit/test_fused_controller.py``).  It is
-compiled once per process and argument types (about a few seconds, printed
-by ``benchmarks/bench_cli_simulate.py --fused``); numba is imported only
-when it is asked for.
+reorder a few operations; ``tests/unit/test_fused_controller.py``).  Its
+machine code is compiled once per source and argument types (some 15 s per
+flight phase on a loaded 2-core machine) and kept in the persistent cache;
+numba is imported only when it is asked for.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import collections
 import dataclasses as dc
 import functools
 import hashlib
+import os
 from pathlib import Path
 
 import numpy as np
@@ -45,26 +48,75 @@ SOURCES = ("control/fused_controller.py", "control/position_controller.py",
 
 @functools.lru_cache(maxsize=1)
 def kernel():
-    """``chain_sample`` compiled (numba dispatcher; same arguments, arrays
-    and named tuples where the Python path has lists and dataclasses).
-    With the persistent cache on, numba keeps the machine code in its
-    folder (``codegen/chain_<key>``, the key a SHA-256 of :data:`SOURCES`
-    and the versions of numba and numpy), so a later process loads it."""
-    import numba
+    """``chain_sample`` compiled, behind :func:`wrapper_source`'s ``packed``
+    (numba dispatcher): the gains and the vehicle as float arrays in the
+    order of :data:`GainsFields` / :data:`VehicleFields` and the point's
+    ``u_rel``, ``K``, ``K_i``, ``n_z`` as separate arguments, because numba
+    types a named tuple argument field by field at every call (60 us for the
+    gains, more than the whole compiled sample).  With the persistent cache
+    on, the wrapper module is written to its folder (``codegen/chain_<key>.py``,
+    the key a SHA-256 of :data:`SOURCES` and the versions of numba and
+    numpy) and numba keeps the machine code beside it, so a later process
+    loads it instead of compiling."""
+    import importlib.util
+    import sys
+    import uuid
+
     from numba.extending import overload, register_jitable
 
     from .. import cache
     from . import columns as C
-    from .fused_controller import chain_sample
 
     for primitive, branch in C.FLOAT.items():
         overload(primitive)(_typer(branch))
     for f in jitable_functions():
         register_jitable(f)
-    if not cache.enabled():
-        return numba.njit(chain_sample)
-    _install_locator(chain_sample, cache.root_dir() / cache.CODEGEN / f"chain_{source_key()}")
-    return numba.njit(chain_sample, cache=True)
+    key = source_key()
+    if cache.enabled():
+        d = cache.root_dir() / cache.CODEGEN
+    else:  # nothing read from disk: this process's own folder, removed at exit
+        import atexit
+        import shutil
+        import tempfile
+        d = Path(tempfile.mkdtemp(prefix="rotorloss_chain_"))
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
+    path = d / f"chain_{key}.py"
+    if not path.is_file():
+        d.mkdir(parents=True, exist_ok=True)
+        tmp = d / f".{path.name}.{uuid.uuid4().hex}.tmp"
+        tmp.write_text(wrapper_source())
+        os.replace(tmp, path)  # readers see the whole module or none
+    name = f"rotorloss_drake._generated_chain_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod.packed
+
+
+ARGS = ("period", "x", "pv", "goal", "health", "failed", "feasible", "z", "owner", "jerk")
+POINT_ARGS = ("n_bar", "w_bar", "state_idx", "spin", "yaw", "z_att", "C_int", "Mc", "active",
+              "k", "fmax")
+
+
+def wrapper_source() -> str:
+    """The generated module: ``packed(garr, varr, *ARGS, u_rel, K, K_i, n_z,
+    *POINT_ARGS)`` builds the named tuples inside numba and calls
+    ``chain_sample``; nothing of a law is in it."""
+    g = ", ".join(f"garr[{i}]" for i in range(len(GainsFields._fields)))
+    args = ", ".join(("garr", "varr") + ARGS + ("u_rel", "K", "K_i", "n_z") + POINT_ARGS)
+    call = ", ".join(("GainsFields(" + g + ")", "VehicleFields(varr[0], varr[1])") + ARGS
+                     + ("PointFields(u_rel, K, K_i, n_z)",) + POINT_ARGS)
+    return "\n".join([
+        '"""Generated by rotorloss_drake.control.compiled_chain: do not edit."""',
+        "import numba",
+        "from rotorloss_drake.control.compiled_chain import GainsFields, PointFields, "
+        "VehicleFields",
+        "from rotorloss_drake.control.fused_controller import chain_sample",
+        "", "",
+        "@numba.njit(cache=True)",
+        f"def packed({args}):",
+        f"    return chain_sample({call})", ""])
 
 
 def jitable_functions():
@@ -73,11 +125,12 @@ def jitable_functions():
     from . import attitude_controller as att
     from . import mixer as mix
     from . import position_controller as pos
+    from .fused_controller import chain_sample
     return (dynamics.rotation_matrix,
             pos.horizontal_raw, pos.demand, pos.clamped_rate, pos.jerk_limited,
             pos.sent_demand, pos.force_of, pos.gated_rate, pos.integral_step,
             att.reduced_error, att.reduced_inputs, att.spinup_map, att.point_command,
-            mix.full_thrusts, mix.rotor_speeds, mix.saturation)
+            mix.full_thrusts, mix.rotor_speeds, mix.saturation, chain_sample)
 
 
 @functools.lru_cache(maxsize=1)
@@ -90,40 +143,6 @@ def source_key() -> str:
     for dist in ("numba", "numpy"):
         h.update(f"{dist}={md.version(dist)}\n".encode())
     return h.hexdigest()[:24]
-
-
-def _install_locator(func, path: Path):
-    """Make numba cache ``func`` in ``path``, stamped with :func:`source_key`
-    (numba's own locators stamp a function by its file alone, not by the
-    files of the functions it calls)."""
-    from numba.core import caching
-
-    class ChainLocator(caching._CacheLocator):
-        def __init__(self):
-            self._path = str(path)
-
-        def get_cache_path(self):
-            return self._path
-
-        def get_source_stamp(self):
-            return source_key()
-
-        def get_disambiguator(self):
-            return "chain"
-
-        @classmethod
-        def from_function(cls, py_func, py_file):
-            if py_func is not func:
-                return None
-            self = cls()
-            try:
-                self.ensure_cache_path()
-            except OSError:
-                return None
-            return self
-
-    if not any(c.__name__ == "ChainLocator" for c in caching.CacheImpl._locator_classes):
-        caching.CacheImpl._locator_classes.insert(0, ChainLocator)
 
 
 def _typer(branch):
@@ -139,13 +158,15 @@ def _array(v):
     return np.ascontiguousarray(v, dtype=float)
 
 
-def gains_fields(g: PositionGains) -> GainsFields:
-    return GainsFields(*[float(getattr(g, f)) for f in GainsFields._fields])
+def gains_array(g: PositionGains) -> np.ndarray:
+    """The gains in the order of :data:`GainsFields`."""
+    return np.array([float(getattr(g, f)) for f in GainsFields._fields])
 
 
-def vehicle_fields(vp) -> VehicleFields:
-    return VehicleFields(float(vp.mass), float(vp.gravity))
+def vehicle_array(vp) -> np.ndarray:
+    return np.array([float(vp.mass), float(vp.gravity)])
 
 
-def point_fields(pt) -> PointFields:
-    return PointFields(_array(pt.u_rel), _array(pt.K), _array(pt.K_i), float(pt.n_z))
+def point_arrays(pt) -> tuple:
+    """``u_rel``, ``K``, ``K_i``, ``n_z`` of a design point, as ``packed`` takes them."""
+    return _array(pt.u_rel), _array(pt.K), _array(pt.K_i), float(pt.n_z)

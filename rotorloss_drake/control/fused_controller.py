@@ -66,9 +66,9 @@ class FusedController(LeafSystem):
         if compiled:
             from . import compiled_chain
             self._kernel = compiled_chain.kernel()
-            self._kg = compiled_chain.gains_fields(controller.position)
-            self._kv = compiled_chain.vehicle_fields(vehicle)
-            self._point_fields = compiled_chain.point_fields
+            self._kg = compiled_chain.gains_array(controller.position)
+            self._kv = compiled_chain.vehicle_array(vehicle)
+            self._point_arrays = compiled_chain.point_arrays
             self._points = {}
         period = controller.period
         if not period > 0:
@@ -233,7 +233,7 @@ class FusedController(LeafSystem):
         if f is None or f[0] is not pt:
             if len(self._points) > 64:  # scheduled points are made per sample
                 self._points.clear()
-            f = (pt, self._point_fields(pt),
+            f = (pt, self._point_arrays(pt),
                  np.ascontiguousarray(pt.n_bar, dtype=float),
                  np.ascontiguousarray(pt.w_bar, dtype=float), tuple(di.state_idx),
                  None if pt.C_int is None else np.ascontiguousarray(pt.C_int, dtype=float))
@@ -246,7 +246,7 @@ class FusedController(LeafSystem):
             self._goal.Eval(context), self._health.Eval(context), failed,
             self._feasible.get(failed, False), None if z is None else arr(z),
             None if owner is None else arr(owner), None if jerk is None else arr(jerk),
-            fields, n_bar, w_bar, idx, spin,
+            *fields, n_bar, w_bar, idx, spin,
             float(self._yaw.Eval(context)[0]) if 6 in di.state_idx else None,
             z_att, C_int, Mc, tuple(active), k, fmax)
         nxt = {}

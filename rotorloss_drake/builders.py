@@ -11,6 +11,7 @@ from pydrake.systems.primitives import (
     FirstOrderLowPassFilter,
     LogVectorOutput,
     MatrixGain,
+    Multiplexer,
     ZeroOrderHold,
 )
 
@@ -24,6 +25,7 @@ from .control.attitude_controller import ReducedAttitudeController
 from .control.design import CaseDesign, design_case
 from .control.detector import FailureDetector
 from .control.fdi import ResidualDetector, h_star
+from .control.fused_controller import INPUTS as FUSED_INPUTS
 from .control.fused_controller import FusedController
 from .control.mixer import Mixer
 from .control.position_controller import PositionController
@@ -275,19 +277,32 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     meas, filt = _measurement_filter(controller.position.velocity_filter_time_constant)
     b.AddSystem(meas)
     b.Connect(sensed, meas.GetInputPort("state"))
-    b.Connect(meas.GetOutputPort("position_velocity"), posctl.GetInputPort("position_velocity"))
+    if not fused:
+        b.Connect(meas.GetOutputPort("position_velocity"),
+                  posctl.GetInputPort("position_velocity"))
     if route is not None:
         b.Connect(meas.GetOutputPort("position_velocity"),
                   setpoint.GetInputPort("position_velocity"))
         b.Connect(detector.GetOutputPort("detected_health"),
                   setpoint.GetInputPort("detected_health"))
-    b.Connect(setpoint.GetOutputPort("position_desired"), posctl.GetInputPort("position_desired"))
-    b.Connect(detector.GetOutputPort("detected_health"), posctl.GetInputPort("detected_health"))
+    if not fused:
+        b.Connect(setpoint.GetOutputPort("position_desired"),
+                  posctl.GetInputPort("position_desired"))
+        b.Connect(detector.GetOutputPort("detected_health"),
+                  posctl.GetInputPort("detected_health"))
     att, mix = {}, {}
-    if fused:
-        b.Connect(sensed, switch.GetInputPort("state"))
-        b.Connect(setpoint.GetOutputPort("yaw_desired"), switch.GetInputPort("yaw_desired"))
-        b.Connect(detector.GetOutputPort("switch_time"), switch.GetInputPort("switch_time"))
+    if fused:  # its inputs gathered by a C++ Multiplexer: one evaluation per sample
+        mux = b.AddNamedSystem("flight_controller_inputs",
+                               Multiplexer([n for _, n in FUSED_INPUTS]))
+        ports = {"state": sensed,
+                 "position_velocity": meas.GetOutputPort("position_velocity"),
+                 "position_desired": setpoint.GetOutputPort("position_desired"),
+                 "yaw_desired": setpoint.GetOutputPort("yaw_desired"),
+                 "detected_health": detector.GetOutputPort("detected_health"),
+                 "switch_time": detector.GetOutputPort("switch_time")}
+        for j, (name, _) in enumerate(FUSED_INPUTS):
+            b.Connect(ports[name], mux.get_input_port(j))
+        b.Connect(mux.get_output_port(0), switch.GetInputPort("inputs"))
     else:
         b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))
     for c, d in (() if fused else designs.items()):

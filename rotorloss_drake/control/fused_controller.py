@@ -12,6 +12,11 @@ from . import mixer as mix
 from . import position_controller as pos
 from .params import ControllerParams
 
+# The layout of the one input vector (a C++ Multiplexer in the diagram
+# gathers it): (name, size), in order.
+INPUTS = (("state", 17), ("position_velocity", 6), ("position_desired", 3), ("yaw_desired", 1),
+          ("detected_health", 4), ("switch_time", 1))
+
 
 class FusedController(LeafSystem):
     """What :func:`~rotorloss_drake.builders.build_closed_loop` wires as a
@@ -21,38 +26,38 @@ class FusedController(LeafSystem):
     and the zero-order holds of the command and the saturation, as one
     system with one periodic update per controller sample.
 
-    The update calls the systems' own law functions
-    (:func:`~.position_controller.demand`, ``sent_demand``,
-    ``integral_step``; :func:`~.attitude_controller.case_command`;
-    :func:`~.mixer.full_thrusts`, ``rotor_speeds``, ``saturation``), on the
+    The update calls :func:`chain_sample`, which calls the systems' own law
+    functions (:func:`~.position_controller.demand`, ``sent_demand``,
+    ``integral_step``; :func:`~.attitude_controller.point_command`;
+    :func:`~.mixer.full_thrusts`, ``rotor_speeds``, ``saturation``) on the
     same designs, in the same order, on the values the separate systems
     read at the same sample instant: the flight is the separate systems'
-    flight (``tests/unit/test_fused_controller.py`` flies both).  What it
-    saves is Python crossings: a sample costs one update instead of the
-    separate systems' output callbacks and updates (docs/control.md,
-    section 8).
+    flight, bit for bit (``tests/unit/test_fused_controller.py`` flies
+    both).  What it saves is Python crossings: one input evaluation, one
+    update and two state outputs (evaluated in C++) per sample instead of
+    the separate systems' output callbacks and updates (docs/control.md,
+    section 8).  With ``compiled`` the same function runs compiled by numba
+    (:mod:`.compiled_chain`).
 
     .. pydrake_system::
 
         name: FusedController
         input_ports:
-        - state
-        - position_velocity
-        - position_desired
-        - yaw_desired
-        - detected_health
-        - switch_time
+        - inputs
         output_ports:
         - rotor_speed_command
         - saturation
 
-    ``state`` (17) is what the attitude controllers read (the plant state or
-    its measurement), ``position_velocity`` (6) the filtered position and
-    velocity [m, m/s], ``position_desired`` (3) [m] and ``yaw_desired`` (1)
-    [rad] the set-point, ``detected_health`` (4) and ``switch_time`` (1) [s]
-    the detector's.  The outputs are discrete state, held between samples:
-    the rotor-speed command (4) [rad/s] and the saturation (4, 1.0 per
-    clipped rotor) of the last sample.
+    ``inputs`` (32) is :data:`INPUTS` stacked: the state the attitude loop
+    reads (17: the plant state or its measurement), the filtered position
+    and velocity (6) [m, m/s], the set-point (3) [m] and heading (1) [rad],
+    the detector's health (4) and switch time (1) [s].  The outputs are
+    discrete state, held between samples: the rotor-speed command (4)
+    [rad/s] and the saturation (4, 1.0 per clipped rotor) of the last
+    sample.  A third state group holds the loop's memory: the position
+    integral (3) [m s] and the set-point it belongs to (3) [m] (with
+    integral action), the jerk limiter's last demand (2) [m/s^2], and each
+    case's attitude integral action.
     """
 
     def __init__(self, vehicle: VehicleParams, controller: ControllerParams, designs: dict,
@@ -62,14 +67,6 @@ class FusedController(LeafSystem):
         ``compiled``: the sample by numba from the same source
         (:mod:`.compiled_chain`)."""
         super().__init__()
-        self._kernel = None
-        if compiled:
-            from . import compiled_chain
-            self._kernel = compiled_chain.kernel()
-            self._kg = compiled_chain.gains_array(controller.position)
-            self._kv = compiled_chain.vehicle_array(vehicle)
-            self._point_arrays = compiled_chain.point_arrays
-            self._points = {}
         period = controller.period
         if not period > 0:
             raise ValueError(f"controller.rate_hz = {controller.rate_hz!r}: the fused controller "
@@ -82,27 +79,38 @@ class FusedController(LeafSystem):
         self._mixers = {}
         for c, d in self.designs.items():
             M, cc = np.asarray(d.M, dtype=float), np.asarray(d.c, dtype=float)
-            active = [bool(np.any(M[i] != 0) or cc[i] != 0) for i in range(4)]
+            active = tuple(bool(np.any(M[i] != 0) or cc[i] != 0) for i in range(4))
             self._mixers[c] = (np.hstack([M, cc[:, None]]), active, vehicle.k_thrust, fmax)
-        self._x = self.DeclareVectorInputPort("state", 17)
-        self._pv = self.DeclareVectorInputPort("position_velocity", 6)
-        self._goal = self.DeclareVectorInputPort("position_desired", 3)
-        self._yaw = self.DeclareVectorInputPort("yaw_desired", 1)
-        self._health = self.DeclareVectorInputPort("detected_health", 4)
-        self._switch = self.DeclareVectorInputPort("switch_time", 1)
+        self._kernel = None
+        if compiled:
+            from . import compiled_chain
+            self._kernel = compiled_chain.kernel()
+            self._kg = compiled_chain.gains_array(controller.position)
+            self._kv = compiled_chain.vehicle_array(vehicle)
+            self._point_arrays = compiled_chain.point_arrays
+            self._points = {}
+        self._in = self.DeclareVectorInputPort("inputs", sum(n for _, n in INPUTS))
         self._cmd = self.DeclareDiscreteState(4)
         self._sat = self.DeclareDiscreteState(4)
-        g = self._g
-        self._int = self._owner = self._jerk = None
+        # The memory's layout: slices of one state group.
+        g, at, init = self._g, 0, []
+        self._z = self._owner = self._jerk = None
         if g.has_integral:
-            self._int = self.DeclareDiscreteState(3)
-            self._owner = self.DeclareDiscreteState(np.full(3, np.nan))
+            self._z, self._owner = slice(0, 3), slice(3, 6)
+            at, init = 6, [0.0] * 3 + [np.nan] * 3
         if g.max_jerk_xy > 0:
-            self._jerk = self.DeclareDiscreteState(2)
+            self._jerk = slice(at, at + 2)
+            at, init = at + 2, init + [0.0, 0.0]
         # The attitude integral action of each case that has one (held
         # while another case is detected).
-        self._att_int = {c: self.DeclareDiscreteState(d.final.K_i.shape[1])
-                         for c, d in self.designs.items() if d.final.K_i.shape[1]}
+        self._att = {}
+        for c, d in self.designs.items():
+            k = d.final.K_i.shape[1]
+            if k:
+                self._att[c] = slice(at, at + k)
+                at, init = at + k, init + [0.0] * k
+        self._mem = self.DeclareDiscreteState(np.array(init + [0.0]))  # (+1: never empty)
+        self._mem_init = np.array(init + [0.0])
         self.DeclareStateOutputPort("rotor_speed_command", self._cmd)
         self.DeclareStateOutputPort("saturation", self._sat)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
@@ -112,49 +120,56 @@ class FusedController(LeafSystem):
     @property
     def has_integral(self) -> bool:
         """Whether the position loop has integral action."""
-        return self._int is not None
+        return self._z is not None
 
     def position_feasible(self, failed) -> bool:
         return self._feasible.get(tuple(failed), False)
 
-    def active_case(self, context) -> tuple:
-        """The detected lost rotors, as the switch's (RuntimeError when the
-        diagram has no controller for them)."""
-        case = lost_rotors(self._health.Eval(context).tolist())
+    def _inputs(self, context) -> list:
+        return self._in.Eval(context).tolist()
+
+    def _case(self, health) -> tuple:
+        case = lost_rotors(health)
         if case not in self.designs:
             known = ", ".join(FailureCase(c).label() for c in self.designs)
             raise RuntimeError(f"no controller for lost rotors {case} in this diagram "
                                f"(it has: {known})")
         return case
 
+    def active_case(self, context) -> tuple:
+        """The detected lost rotors, as the switch's (RuntimeError when the
+        diagram has no controller for them)."""
+        return self._case(self._inputs(context)[27:31])
+
+    def _memory(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._mem).get_value()
+
     def integral(self, context) -> np.ndarray:
         """The position loop's integrated errors (3) [m s]."""
-        if self._int is None:
-            return np.zeros(3)
-        return context.get_discrete_state(self._int).get_value()
+        return np.zeros(3) if self._z is None else self._memory(context)[self._z].copy()
 
     def attitude_integral(self, context, failed) -> np.ndarray:
         """The attitude integral action (k) of the case ``failed`` (empty: none)."""
-        i = self._att_int.get(tuple(failed))
-        return np.zeros(0) if i is None else context.get_discrete_state(i).get_value()
+        i = self._att.get(tuple(failed))
+        return np.zeros(0) if i is None else self._memory(context)[i].copy()
 
     def reset(self, context, z_att=None, z_pos=None, setpoint=None, jerk=None) -> None:
         """Integrals and the jerk limiter's last demand as a fresh flight
         has them (zero, the position integral belonging to no set-point),
         or as given: ``z_att`` {case: (k)}, ``z_pos`` (3) belonging to
         ``setpoint`` (3) [m], ``jerk`` (2) [m/s^2]."""
-        z_att = z_att or {}
-        for c, i in self._att_int.items():
-            k = self.designs[c].final.K_i.shape[1]
-            context.SetDiscreteState(i, np.asarray(z_att.get(c, np.zeros(k)), dtype=float))
-        if self._int is not None:
-            context.SetDiscreteState(self._int, np.zeros(3) if z_pos is None
-                                     else np.asarray(z_pos, dtype=float))
-            context.SetDiscreteState(self._owner, np.full(3, np.nan) if setpoint is None
-                                     else np.asarray(setpoint, dtype=float))
-        if self._jerk is not None:
-            context.SetDiscreteState(self._jerk, np.zeros(2) if jerk is None
-                                     else np.asarray(jerk, dtype=float))
+        m = self._mem_init.copy()
+        for c, v in (z_att or {}).items():
+            if tuple(c) in self._att:
+                m[self._att[tuple(c)]] = v
+        if self._z is not None:
+            if z_pos is not None:
+                m[self._z] = z_pos
+            if setpoint is not None:
+                m[self._owner] = setpoint
+        if self._jerk is not None and jerk is not None:
+            m[self._jerk] = jerk
+        context.SetDiscreteState(self._mem, m)
 
     def prime(self, context) -> None:
         """Hold in ``context`` what the controller computes in it (its first
@@ -166,70 +181,65 @@ class FusedController(LeafSystem):
 
     def force_desired(self, context) -> np.ndarray:
         """F_des [N] in W as the position controller outputs it in ``context``."""
-        return np.array(self._force(context)[0])
+        u = self._inputs(context)
+        failed = self._case(u[27:31])
+        mem = self._memory(context).tolist()
+        z = mem[self._z] if self._z is not None else None
+        a, _ = pos.demand(self._g, u[17:23], u[23:26], z, self._feasible.get(failed, False),
+                          failed)
+        if self._jerk is not None:
+            a = pos.sent_demand(self._g, mem[self._jerk], a, failed, self._period)
+        return np.array(pos.force_of(self._vp, a))
 
     def point(self, context):
         """The active case's design point in force in ``context`` (as
         :meth:`~.attitude_controller.ReducedAttitudeController.phase`)."""
-        d = self.designs[self.active_case(context)]
-        t = context.get_time() - self._switch.Eval(context)[0]
-        di = att.design_in_force(d, self._tp, t)
-        r = self._x.Eval(context)[12] if di.rate_points else None
-        return att.point_in_force(d, di, self._tp, t, r)[1]
+        u = self._inputs(context)
+        d = self.designs[self._case(u[27:31])]
+        return att.case_point(d, self._tp, context.get_time() - u[31], u[12])[1]
 
     # -- the sample ----------------------------------------------------------
 
-    def _force(self, context):
-        """(F_des (3) [N], the detected case): the position controller's output."""
-        failed = self.active_case(context)
-        pv = self._pv.Eval(context).tolist()
-        goal = self._goal.Eval(context).tolist()
-        z = self.integral(context).tolist() if self._int is not None else None
-        a, _ = pos.demand(self._g, pv, goal, z, self._feasible.get(failed, False), failed)
-        if self._jerk is not None:
-            prev = context.get_discrete_state(self._jerk).get_value().tolist()
-            a = pos.sent_demand(self._g, prev, a, failed, self._period)
-        return pos.force_of(self._vp, a), failed
-
     def _sample(self, context):
-        """(command (4) [rad/s], saturation (4), {state index: next value})."""
-        failed = self.active_case(context)
+        """(command (4) [rad/s], saturation (4), the memory after the sample)."""
+        u = self._in.Eval(context)
+        ul = u.tolist()
+        health = ul[27:31]
+        failed = self._case(health)
         d = self.designs[failed]
-        x = self._x.Eval(context).tolist()
-        t = context.get_time() - self._switch.Eval(context)[0]
-        di, pt = att.case_point(d, self._tp, t, x[12])
-        i = self._att_int.get(failed)
-        z_att = None
-        if i is not None and pt.K_i.shape[1] == d.final.K_i.shape[1]:
-            z_att = context.get_discrete_state(i).get_value()
+        di, pt = att.case_point(d, self._tp, context.get_time() - ul[31], ul[12])
+        i = self._att.get(failed)  # the case's attitude integral, read by a point that has one
+        use = i is not None and pt.K_i.shape[1] == d.final.K_i.shape[1]
         spin = (d.spinup_L, d.spinup_l) if di is d.spinup else None
-        ds = context.get_discrete_state
-        z = ds(self._int).get_value().tolist() if self._int is not None else None
-        owner = ds(self._owner).get_value().tolist() if self._int is not None else None
-        jerk = ds(self._jerk).get_value().tolist() if self._jerk is not None else None
-        Mc, active, k, fmax = self._mixers[failed]
+        mem = self._memory(context)
         if self._kernel is not None:
-            return self._compiled(context, failed, d, di, pt, x, z_att, spin, z, owner, jerk, i)
+            return self._compiled(u, failed, di, pt, spin, mem, i, use)
+        ml = mem.tolist()
+        Mc, active, k, fmax = self._mixers[failed]
+        z_att = mem[i] if use else None
         cmd, sat, sent, z2, owner2, att_rate = chain_sample(
-            self._g, self._vp, self._period, x, self._pv.Eval(context).tolist(),
-            self._goal.Eval(context).tolist(), self._health.Eval(context).tolist(), failed,
-            self._feasible.get(failed, False), z, owner, jerk,
+            self._g, self._vp, self._period, ul[0:17], ul[17:23], ul[23:26], health, failed,
+            self._feasible.get(failed, False),
+            ml[self._z] if self._z is not None else None,
+            ml[self._owner] if self._z is not None else None,
+            ml[self._jerk] if self._jerk is not None else None,
             pt, pt.n_bar.tolist(), pt.w_bar.tolist(), di.state_idx, spin,
-            self._yaw.Eval(context)[0] if 6 in di.state_idx else None, z_att, pt.C_int,
-            Mc, active, k, fmax)
-        nxt = {}
-        if i is not None and att_rate is not None:
-            nxt[i] = context.get_discrete_state(i).get_value() + self._period * att_rate
-        if z2 is not None:
-            nxt[self._int], nxt[self._owner] = np.array(z2), np.array(owner2)
-        if jerk is not None:
-            nxt[self._jerk] = np.array(sent[0:2])
-        return cmd, sat, nxt
+            ul[26] if 6 in di.state_idx else None, z_att, pt.C_int, Mc, active, k, fmax)
+        return cmd, sat, self._next_memory(mem, i, att_rate, z2, owner2, sent)
 
-    def _compiled(self, context, failed, d, di, pt, x, z_att, spin, z, owner, jerk, i):
+    def _next_memory(self, mem, i, att_rate, z2, owner2, sent):
+        new = mem.copy()
+        if i is not None and att_rate is not None:
+            new[i] = mem[i] + self._period * att_rate
+        if z2 is not None:
+            new[self._z], new[self._owner] = z2, owner2
+        if self._jerk is not None:
+            new[self._jerk] = sent[0:2]
+        return new
+
+    def _compiled(self, u, failed, di, pt, spin, mem, i, use):
         """:meth:`_sample` by the compiled ``chain_sample``."""
-        key = id(pt)
-        f = self._points.get(key)
+        f = self._points.get(id(pt))
         if f is None or f[0] is not pt:
             if len(self._points) > 64:  # scheduled points are made per sample
                 self._points.clear()
@@ -237,33 +247,24 @@ class FusedController(LeafSystem):
                  np.ascontiguousarray(pt.n_bar, dtype=float),
                  np.ascontiguousarray(pt.w_bar, dtype=float), tuple(di.state_idx),
                  None if pt.C_int is None else np.ascontiguousarray(pt.C_int, dtype=float))
-            self._points[key] = f
+            self._points[id(pt)] = f
         _, fields, n_bar, w_bar, idx, C_int = f
         Mc, active, k, fmax = self._mixers[failed]
-        arr = np.array
+        z = self._z
         cmd, sat, sent, z2, owner2, att_rate = self._kernel(
-            self._kg, self._kv, self._period, arr(x), self._pv.Eval(context),
-            self._goal.Eval(context), self._health.Eval(context), failed,
-            self._feasible.get(failed, False), None if z is None else arr(z),
-            None if owner is None else arr(owner), None if jerk is None else arr(jerk),
-            *fields, n_bar, w_bar, idx, spin,
-            float(self._yaw.Eval(context)[0]) if 6 in di.state_idx else None,
-            z_att, C_int, Mc, tuple(active), k, fmax)
-        nxt = {}
-        if i is not None and att_rate is not None:
-            nxt[i] = context.get_discrete_state(i).get_value() + self._period * att_rate
-        if z2 is not None:
-            nxt[self._int], nxt[self._owner] = arr(z2), arr(owner2)
-        if jerk is not None:
-            nxt[self._jerk] = arr(sent[0:2])
-        return cmd, sat, nxt
+            self._kg, self._kv, self._period, u[0:17], u[17:23], u[23:26], u[27:31], failed,
+            self._feasible.get(failed, False), None if z is None else mem[z],
+            None if z is None else mem[self._owner],
+            None if self._jerk is None else mem[self._jerk],
+            *fields, n_bar, w_bar, idx, spin, float(u[26]) if 6 in idx else None,
+            mem[i] if use else None, C_int, Mc, active, k, fmax)
+        return cmd, sat, self._next_memory(mem, i, att_rate, z2, owner2, sent)
 
     def _update(self, context, discrete_state):
-        cmd, sat, nxt = self._sample(context)
+        cmd, sat, mem = self._sample(context)
         discrete_state.set_value(self._cmd, np.array(cmd))
         discrete_state.set_value(self._sat, np.array(sat))
-        for i, v in nxt.items():
-            discrete_state.set_value(i, v)
+        discrete_state.set_value(self._mem, mem)
 
 
 def chain_sample(g, vehicle, period, x, pv, goal, health, failed, feasible, z, owner, jerk,

@@ -79,6 +79,45 @@ class ClosedLoopHandles:
     # ``position_controller``, ``attitude_controllers``, ``mixers`` empty).
     fused: Optional[FusedController] = None
 
+    # The loop's integral action, in either form of the diagram (``context``
+    # the root context).
+
+    def has_attitude_integral(self, failed) -> bool:
+        return self.designs[tuple(failed)].final.K_i.shape[1] > 0
+
+    def attitude_integral(self, context, failed) -> np.ndarray:
+        """The attitude integral action (k) of the case ``failed``."""
+        if self.fused is not None:
+            return self.fused.attitude_integral(self.fused.GetMyContextFromRoot(context), failed)
+        a = self.attitude_controllers[tuple(failed)]
+        return a.integral(a.GetMyContextFromRoot(context)).copy() if a.has_integral \
+            else np.zeros(0)
+
+    def set_attitude_integral(self, context, failed, z) -> None:
+        if self.fused is not None:
+            self.fused.set_attitude_integral(self.fused.GetMyContextFromRoot(context), failed, z)
+        else:
+            a = self.attitude_controllers[tuple(failed)]
+            a.reset_integral(a.GetMyContextFromRoot(context), list(z))
+
+    @property
+    def has_position_integral(self) -> bool:
+        return (self.fused or self.position_controller).has_integral
+
+    def position_integral(self, context) -> np.ndarray:
+        """The position loop's integrated errors (3) [m s]."""
+        pc = self.fused or self.position_controller
+        return np.array(pc.integral(pc.GetMyContextFromRoot(context)))
+
+    def set_position_integral(self, context, z, setpoint=None) -> None:
+        """Set the position integral (3) [m s] belonging to ``setpoint`` (3) [m]."""
+        if self.fused is not None:
+            self.fused.set_position_integral(self.fused.GetMyContextFromRoot(context), z,
+                                             setpoint)
+        else:
+            pc = self.position_controller
+            pc.reset_integral(pc.GetMyContextFromRoot(context), z, setpoint=setpoint)
+
 
 def reachable_cases(failures: Sequence[RotorFailure], initial: Sequence[int] = (),
                     hstar: float = 0.0) -> List[tuple]:
@@ -300,8 +339,8 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                  "yaw_desired": setpoint.GetOutputPort("yaw_desired"),
                  "detected_health": detector.GetOutputPort("detected_health"),
                  "switch_time": detector.GetOutputPort("switch_time")}
-        for j, (name, _) in enumerate(FUSED_INPUTS):
-            b.Connect(ports[name], mux.get_input_port(j))
+        for j, (port_name, _) in enumerate(FUSED_INPUTS):
+            b.Connect(ports[port_name], mux.get_input_port(j))
         b.Connect(mux.get_output_port(0), switch.GetInputPort("inputs"))
     else:
         b.Connect(detector.GetOutputPort("detected_health"), switch.GetInputPort("detected_health"))

@@ -8,6 +8,7 @@ order of appearance so the file is reproducible) and ``<name>.svg``
 committed ``.dot`` differs from what the code builds now.
 """
 
+import copy
 import os
 import re
 import shutil
@@ -22,16 +23,32 @@ from .openloop import build_openloop_diagram
 DIAGRAMS_DIR = "diagrams"  # default output, relative to the working directory
 
 
+def _form(cfg, fused: bool):
+    """``cfg`` with the controller as separate systems or fused."""
+    cfg = copy.deepcopy(cfg)
+    cfg.simulation.fused_controller = fused
+    cfg.simulation.compiled_controller = False
+    return cfg
+
+
 def _closed_loop_nominal(cfg):
-    return build_closed_loop(cfg, log=False)[0]
+    return build_closed_loop(_form(cfg, False), log=False)[0]
 
 
 def _closed_loop_rotor4(cfg):
-    return build_closed_loop(cfg, failures=[RotorFailure([4], 2.0)], log=False)[0]
+    return build_closed_loop(_form(cfg, False), failures=[RotorFailure([4], 2.0)],
+                             log=False)[0]
 
 
 def _closed_loop_rotors24(cfg):
-    return build_closed_loop(cfg, failures=[RotorFailure([2, 4], 2.0)], log=False)[0]
+    return build_closed_loop(_form(cfg, False), failures=[RotorFailure([2, 4], 2.0)],
+                             log=False)[0]
+
+
+def _closed_loop_rotor4_fused(cfg):
+    # The same flight with simulation.fused_controller: one controller system.
+    return build_closed_loop(_form(cfg, True), failures=[RotorFailure([4], 2.0)],
+                             log=False, name="rotorloss_closed_loop_fused")[0]
 
 
 def _batched_rotor4(cfg):
@@ -51,6 +68,7 @@ BUILDERS = {
     "closed_loop_nominal": _closed_loop_nominal,
     "closed_loop_rotor4_fails": _closed_loop_rotor4,
     "closed_loop_rotors24_fail": _closed_loop_rotors24,
+    "closed_loop_rotor4_fails_fused": _closed_loop_rotor4_fused,
     "openloop_rotor4": _openloop,
     "fly_batch_rotor4": _batched_rotor4,
     "losses_batch_rotor4": _losses_rotor4,

@@ -171,6 +171,20 @@ class FusedController(LeafSystem):
             m[self._jerk] = jerk
         context.SetDiscreteState(self._mem, m)
 
+    def set_attitude_integral(self, context, failed, z) -> None:
+        """Set the attitude integral action (k) of the case ``failed``."""
+        m = self._memory(context).copy()
+        m[self._att[tuple(failed)]] = z
+        context.SetDiscreteState(self._mem, m)
+
+    def set_position_integral(self, context, z, setpoint=None) -> None:
+        """Set the position integral (3) [m s], belonging to ``setpoint`` (3)
+        [m] (None: to none; the next sample starts it from zero)."""
+        m = self._memory(context).copy()
+        m[self._z] = z
+        m[self._owner] = np.nan if setpoint is None else setpoint
+        context.SetDiscreteState(self._mem, m)
+
     def prime(self, context) -> None:
         """Hold in ``context`` what the controller computes in it (its first
         sample's command and saturation; the holds of the separate systems

@@ -207,8 +207,7 @@ class FullLoopFlights:
         self.model = model
         self.flyer = ClosedLoopFlyer(config, model.case.failed, altitude)
         self.base = self.flyer.hover_node((0.0, 0.0)).x
-        self.att = self.flyer.h.attitude_controllers[model.case.failed]
-        self.k_int = self.att.design.final.K_i.shape[1]
+        self.k_int = self.flyer.h.designs[model.case.failed].final.K_i.shape[1]
 
     def fly(self, x: np.ndarray, duration: float):
         """(crashed, reduced error at the end (n,)) of a flight from error x."""
@@ -223,11 +222,11 @@ class FullLoopFlights:
         if fl.failed:
             h.detector.set_detected(h.detector.GetMyContextFromRoot(ctx),
                                     self.model.case.health, FailureDetector.NEVER)
-        actx = self.att.GetMyContextFromRoot(ctx)
+        failed = self.model.case.failed
         c = dict(zip(self.model.coordinates, x))
         if self.k_int:
-            self.att.reset_integral(actx, [c[f"z_{i}"] for i in range(self.k_int)])
+            h.set_attitude_integral(ctx, failed, [c[f"z_{i}"] for i in range(self.k_int)])
         fl._log.Clear()
         flight = advance(fl.sim, h, duration, [ground_contact()], log=fl._log)
-        z = self.att.integral(actx) if self.k_int else ()
+        z = h.attitude_integral(ctx, failed) if self.k_int else ()
         return flight.reason == "ground contact", reduced_error(self.model, flight.x_end, z)

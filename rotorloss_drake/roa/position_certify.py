@@ -188,13 +188,10 @@ class PositionLoopFlights:
 
 def set_integrals(h, ctx, failed, z_att, z_pos, setpoint) -> None:
     """Write the attitude and position integrals into a closed loop's context."""
-    att = h.attitude_controllers[tuple(failed)]
-    if att.has_integral:
-        att.reset_integral(att.GetMyContextFromRoot(ctx), list(z_att))
-    pc = h.position_controller
-    if pc.has_integral:
-        pc.reset_integral(pc.GetMyContextFromRoot(ctx),
-                          np.zeros(3) if z_pos is None else z_pos, setpoint=setpoint)
+    if h.has_attitude_integral(failed):
+        h.set_attitude_integral(ctx, failed, list(z_att))
+    if h.has_position_integral:
+        h.set_position_integral(ctx, np.zeros(3) if z_pos is None else z_pos, setpoint)
 
 
 def flown_coordinates(model: PositionLoopModel, h, ctx, failed, setpoint,
@@ -203,10 +200,8 @@ def flown_coordinates(model: PositionLoopModel, h, ctx, failed, setpoint,
     x17 = h.plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector()
     filt = h.measurement_filter.GetMyContextFromRoot(ctx).get_continuous_state_vector() \
         .CopyToVector()
-    att = h.attitude_controllers[tuple(failed)]
-    z_att = att.integral(att.GetMyContextFromRoot(ctx)) if att.has_integral else ()
-    pc = h.position_controller
-    z_pos = pc.integral(pc.GetMyContextFromRoot(ctx)) if pc.has_integral else None
+    z_att = h.attitude_integral(ctx, failed) if h.has_attitude_integral(failed) else ()
+    z_pos = h.position_integral(ctx) if h.has_position_integral else None
     return coordinates_of(model, x17, filt, z_att, z_pos, setpoint, yaw_desired)
 
 

@@ -73,7 +73,8 @@ def test_the_fused_diagram_has_one_controller_system():
     c.simulation.fused_controller = True
     d, h = build_closed_loop(c, initial_failed=(4,))
     names = {s.get_name() for s in d.GetSystems()}
-    assert "flight_controller" in names and h.fused is h.switch
+    assert d.get_name() == "rotorloss_closed_loop"
+    assert {"flight_controller", "flight_controller_inputs"} <= names and h.fused is h.switch
     assert not names & {"position_controller", "controller_switch", "command_hold",
                         "attitude_lost_4", "mixer_lost_4"}
     with pytest.raises(RuntimeError, match=r"no controller for lost rotors \(1,\)"):

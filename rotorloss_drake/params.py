@@ -112,6 +112,10 @@ class SimulationParams:
     """How every closed-loop flight is integrated (simulate, missions, the
     planner's FLYs, campaigns)."""
 
+    # Not in the keys of cached designs, calibrations and libraries: the
+    # fused controller flies the separate systems' flights bit for bit.
+    KEY_EXCLUDED = ("fused_controller",)
+
     # Drake's own integrator schema, applied with ApplySimulatorConfig.
     # Default: second-order Runge-Kutta at a fixed 2 ms step, one step per
     # sample of the 500 Hz controller: the measured error-versus-cost curve

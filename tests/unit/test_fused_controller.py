@@ -148,3 +148,10 @@ def test_the_compiled_sample_is_cached_by_every_file_it_compiles():
     for f in used:
         assert Path(inspect.getfile(inspect.unwrap(f))).resolve() in keyed, f.__qualname__
     assert len(compiled_chain.source_key()) == 24
+
+
+def test_the_fast_example_config_turns_on_every_compiled_form():
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    s = load_config(root / "examples" / "configs" / "fast.yaml").simulation
+    assert s.fused_controller and s.compiled_controller and s.compiled_plant

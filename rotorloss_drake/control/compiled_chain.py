@@ -2,7 +2,7 @@
 (issue 23; ``simulation.compiled_controller``).
 
 Nothing of a law is written here.  numba compiles
-:func:`~.fused_controller.chain_sample` as it stands, and with it the law
+:func:`~.chain.chain_sample` as it stands, and with it the law
 functions it calls (``position_controller.demand`` and its helpers,
 ``attitude_controller.point_command`` and its helpers,
 ``mixer.full_thrusts`` / ``rotor_speeds`` / ``saturation``,
@@ -32,6 +32,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import cache, dynamics
+from . import attitude_controller as att
+from . import columns as C
+from . import mixer as mix
+from . import position_controller as pos
+from .chain import chain_sample
 from .params import PositionGains
 
 # What the kernel reads by attribute, as named tuples of module level (numba's
@@ -41,7 +47,7 @@ VehicleFields = collections.namedtuple("VehicleFields", ["mass", "gravity"])
 PointFields = collections.namedtuple("PointFields", ["u_rel", "K", "K_i", "n_z"])
 
 # The files whose functions the kernel compiles: its cache is keyed on them.
-SOURCES = ("control/fused_controller.py", "control/position_controller.py",
+SOURCES = ("control/chain.py", "control/position_controller.py",
            "control/attitude_controller.py", "control/mixer.py", "control/columns.py",
            "control/compiled_chain.py", "dynamics.py")
 
@@ -63,9 +69,6 @@ def kernel():
     import uuid
 
     from numba.extending import overload, register_jitable
-
-    from .. import cache
-    from . import columns as C
 
     for primitive, branch in C.FLOAT.items():
         overload(primitive)(_typer(branch))
@@ -112,7 +115,7 @@ def wrapper_source() -> str:
         "import numba",
         "from rotorloss_drake.control.compiled_chain import GainsFields, PointFields, "
         "VehicleFields",
-        "from rotorloss_drake.control.fused_controller import chain_sample",
+        "from rotorloss_drake.control.chain import chain_sample",
         "", "",
         "@numba.njit(cache=True)",
         f"def packed({args}):",
@@ -121,11 +124,6 @@ def wrapper_source() -> str:
 
 def jitable_functions():
     """The law functions ``chain_sample`` calls, compiled with it."""
-    from .. import dynamics
-    from . import attitude_controller as att
-    from . import mixer as mix
-    from . import position_controller as pos
-    from .fused_controller import chain_sample
     return (dynamics.rotation_matrix,
             pos.horizontal_raw, pos.demand, pos.clamped_rate, pos.jerk_limited,
             pos.sent_demand, pos.force_of, pos.gated_rate, pos.integral_step,

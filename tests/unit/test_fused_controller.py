@@ -140,11 +140,11 @@ def test_the_compiled_sample_is_cached_by_every_file_it_compiles():
     import inspect
     from pathlib import Path
 
-    from rotorloss_drake.control import columns, compiled_chain, fused_controller
+    from rotorloss_drake.control import chain, columns, compiled_chain
     root = Path(compiled_chain.__file__).resolve().parent.parent
     keyed = {(root / name).resolve() for name in compiled_chain.SOURCES}
     used = list(compiled_chain.jitable_functions()) + list(columns.FLOAT.values()) + [
-        fused_controller.chain_sample, compiled_chain.kernel]
+        chain.chain_sample, compiled_chain.kernel]
     for f in used:
         assert Path(inspect.getfile(inspect.unwrap(f))).resolve() in keyed, f.__qualname__
     assert len(compiled_chain.source_key()) == 24

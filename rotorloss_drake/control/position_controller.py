@@ -186,7 +186,10 @@ class PositionController(LeafSystem):
             z = context.get_discrete_state(self._int_index).get_value().tolist()
             owner = context.get_discrete_state(self._goal_index).get_value().tolist()
             goal = self._goal.Eval(context).tolist()
-            saturated = max(self._sat.Eval(context).tolist()) > 0.5
+            # (read only when something would be integrated: the chain's
+            # saturation output is evaluated for nothing otherwise)
+            saturated = bool(rate[0] or rate[1] or rate[2]) and \
+                max(self._sat.Eval(context).tolist()) > 0.5
             z, owner = integral_step(self._g, self._period, z, owner, goal, rate, saturated)
             discrete_state.set_value(self._int_index, np.array(z))
             discrete_state.set_value(self._goal_index, np.array(owner))

@@ -640,3 +640,43 @@ def test_the_session_28_hold_reversal_lever_in_the_planning_docs_is_the_data():
     later = rows_in(rest_dirs)
     assert set(begun) <= set(later) and not set(later) & (set(lever) | set(rest))
     assert [i for i in begun if later[i]["strike"]] == [53] and not base[53]["strike"]
+
+
+def test_the_session_29_hold_reversal_lever_on_all_200_ids_in_the_planning_docs_is_the_data():
+    """docs/planning.md, "Session 29": planner.hold_reversal_horizon on the
+    mover study's 200 ids (session 28's five directories joined) against the
+    default code's rows, and the fresh seeds as they stood at the writing."""
+    import pathlib
+
+    from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in, rows_of
+    from rotorloss_drake.studies.standing import CODES
+    studies = pathlib.Path(__file__).resolve().parents[2] / "docs" / "studies"
+    section = _planning_section("Session 29: the hold-reversal lever on all 200 ids")
+    names = ["moving_s28_holdrev_strikes", "moving_s28_holdrev_sample",
+             "moving_s28_holdrev_sample_b", "moving_s28_holdrev_rest_a",
+             "moving_s28_holdrev_rest_b"]
+    dirs = [studies / n for n in names]
+    for line in lever_lines(dirs, studies, CODES[0].movers):
+        if line.strip():
+            assert line in section, line
+    base, lever = rows_of(studies, CODES[0].movers), rows_in(dirs)
+    assert sorted(lever) == sorted(base) and len(lever) == 200
+    assert counts(list(lever.values())) == (146, 14, 40)
+    assert counts(list(base.values())) == (141, 16, 43)
+    new = sorted(i for i in lever if lever[i]["strike"] and not base[i]["strike"])
+    gone = sorted(i for i in lever if base[i]["strike"] and not lever[i]["strike"])
+    assert new == [53, 68, 125] and gone == [80, 104, 110, 159, 190]
+    assert lever[68]["strike_time_s"] < lever[68]["failure_time"]  # struck on four rotors
+    flat = " ".join(section.split())
+    assert "Net: 5 goals more and 2 strikes fewer" in flat
+    fresh = [studies / "moving_s29_holdrev_fresh_a", studies / "moving_s29_holdrev_fresh_b"]
+    for line in lever_lines(fresh, studies, ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"),
+                            only=FRESH_AT_WRITING):
+        if line.strip():
+            assert line in section, line
+    assert set(FRESH_AT_WRITING) <= set(rows_in(fresh))
+
+
+# The fresh-seed ids flown with the hold-reversal lever when session 29's section was written.
+FRESH_AT_WRITING = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19,
+                    20, 21, 22, 23, 24, 25, 26, 27, 29]

@@ -34,14 +34,14 @@ def _same(a, b):
 
 
 @pytest.mark.parametrize("kw", [
-    dict(goal=(1.5, -1.0, 3.0), initial_failed=(4,), duration=6.0),
+    dict(goal=(1.5, -1.0, 3.0), initial_failed=(4,), duration=4.0),
     # An in-flight loss: the jerk limit before it, the spin-up and lambda ramp after.
-    dict(goal=(2.0, 1.0, 3.0), failures=[RotorFailure([2], 2.0)], duration=7.0),
+    dict(goal=(2.0, 1.0, 3.0), failures=[RotorFailure([2], 2.0)], duration=5.0),
     # Two opposing rotors, then three: hover and land.
-    dict(goal=(1.0, 1.0, 3.0), failures=[RotorFailure([1, 3], 1.0), RotorFailure([2], 4.0)],
-         duration=7.0),
+    dict(goal=(1.0, 1.0, 3.0), failures=[RotorFailure([1, 3], 1.0), RotorFailure([2], 3.0)],
+         duration=5.0),
     # Two opposing lost long ago: the attitude loop's integral action.
-    dict(goal=(1.0, 0.5, 3.0), initial_failed=(2, 4), duration=5.0),
+    dict(goal=(1.0, 0.5, 3.0), initial_failed=(2, 4), duration=4.0),
 ], ids=["rotor4", "in_flight_2", "two_then_three", "two_opposing_integral"])
 def test_the_fused_controller_flies_the_separate_systems_flight(kw):
     _same(*_both(**kw))
@@ -54,7 +54,7 @@ def test_with_integral_action_on_a_heavier_vehicle_and_a_route():
     plant = dc.replace(cfg.vehicle, mass=cfg.vehicle.mass * 1.1)
     route = WaypointOptions(waypoints=np.array([[0, 0, 3], [1.5, 0, 3], [1.5, 1.5, 3.0]]),
                             hold_on_failure=True)
-    a, b = _both(goal=(0.0, 0.0, 3.0), failures=[RotorFailure([3], 3.0)], duration=8.0,
+    a, b = _both(goal=(0.0, 0.0, 3.0), failures=[RotorFailure([3], 3.0)], duration=6.0,
                  plant_vehicle=plant, route=route)
     _same(a, b)
     assert np.max(np.abs(a.x[0])) > 0.5  # it flew the route

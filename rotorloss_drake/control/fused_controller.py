@@ -19,6 +19,20 @@ INPUTS = (("state", 17), ("position_velocity", 6), ("position_desired", 3), ("ya
           ("detected_health", 4), ("switch_time", 1))
 
 
+def _slices():
+    out, at = {}, 0
+    for name, n in INPUTS:
+        out[name], at = slice(at, at + n), at + n
+    return out
+
+
+_AT = _slices()
+X, PV, GOAL, HEALTH = _AT["state"], _AT["position_velocity"], _AT["position_desired"], \
+    _AT["detected_health"]
+YAW, SWITCH = _AT["yaw_desired"].start, _AT["switch_time"].start
+R = X.start + 12  # the yaw rate r [rad/s] in the state
+
+
 class FusedController(LeafSystem):
     """What :func:`~rotorloss_drake.builders.build_closed_loop` wires as a
     :class:`~.position_controller.PositionController`, one
@@ -139,7 +153,7 @@ class FusedController(LeafSystem):
     def active_case(self, context) -> tuple:
         """The detected lost rotors, as the switch's (RuntimeError when the
         diagram has no controller for them)."""
-        return self._case(self._inputs(context)[27:31])
+        return self._case(self._inputs(context)[HEALTH])
 
     def _memory(self, context) -> np.ndarray:
         return context.get_discrete_state(self._mem).get_value()
@@ -196,10 +210,10 @@ class FusedController(LeafSystem):
     def force_desired(self, context) -> np.ndarray:
         """F_des [N] in W as the position controller outputs it in ``context``."""
         u = self._inputs(context)
-        failed = self._case(u[27:31])
+        failed = self._case(u[HEALTH])
         mem = self._memory(context).tolist()
         z = mem[self._z] if self._z is not None else None
-        a, _ = pos.demand(self._g, u[17:23], u[23:26], z, self._feasible.get(failed, False),
+        a, _ = pos.demand(self._g, u[PV], u[GOAL], z, self._feasible.get(failed, False),
                           failed)
         if self._jerk is not None:
             a = pos.sent_demand(self._g, mem[self._jerk], a, failed, self._period)
@@ -209,8 +223,8 @@ class FusedController(LeafSystem):
         """The active case's design point in force in ``context`` (as
         :meth:`~.attitude_controller.ReducedAttitudeController.phase`)."""
         u = self._inputs(context)
-        d = self.designs[self._case(u[27:31])]
-        return att.case_point(d, self._tp, context.get_time() - u[31], u[12])[1]
+        d = self.designs[self._case(u[HEALTH])]
+        return att.case_point(d, self._tp, context.get_time() - u[SWITCH], u[R])[1]
 
     # -- the sample ----------------------------------------------------------
 
@@ -218,10 +232,10 @@ class FusedController(LeafSystem):
         """(command (4) [rad/s], saturation (4), the memory after the sample)."""
         u = self._in.Eval(context)
         ul = u.tolist()
-        health = ul[27:31]
+        health = ul[HEALTH]
         failed = self._case(health)
         d = self.designs[failed]
-        di, pt = att.case_point(d, self._tp, context.get_time() - ul[31], ul[12])
+        di, pt = att.case_point(d, self._tp, context.get_time() - ul[SWITCH], ul[R])
         i = self._att.get(failed)  # the case's attitude integral, read by a point that has one
         use = i is not None and pt.K_i.shape[1] == d.final.K_i.shape[1]
         spin = (d.spinup_L, d.spinup_l) if di is d.spinup else None
@@ -232,13 +246,13 @@ class FusedController(LeafSystem):
         Mc, active, k, fmax = self._mixers[failed]
         z_att = mem[i] if use else None
         cmd, sat, sent, z2, owner2, att_rate = chain_sample(
-            self._g, self._vp, self._period, ul[0:17], ul[17:23], ul[23:26], health, failed,
+            self._g, self._vp, self._period, ul[X], ul[PV], ul[GOAL], health, failed,
             self._feasible.get(failed, False),
             ml[self._z] if self._z is not None else None,
             ml[self._owner] if self._z is not None else None,
             ml[self._jerk] if self._jerk is not None else None,
             pt, pt.n_bar.tolist(), pt.w_bar.tolist(), di.state_idx, spin,
-            ul[26] if 6 in di.state_idx else None, z_att, pt.C_int, Mc, active, k, fmax)
+            ul[YAW] if 6 in di.state_idx else None, z_att, pt.C_int, Mc, active, k, fmax)
         return cmd, sat, self._next_memory(mem, i, att_rate, z2, owner2, sent)
 
     def _next_memory(self, mem, i, att_rate, z2, owner2, sent):
@@ -266,11 +280,11 @@ class FusedController(LeafSystem):
         Mc, active, k, fmax = self._mixers[failed]
         z = self._z
         cmd, sat, sent, z2, owner2, att_rate = self._kernel(
-            self._kg, self._kv, self._period, u[0:17], u[17:23], u[23:26], u[27:31], failed,
+            self._kg, self._kv, self._period, u[X], u[PV], u[GOAL], u[HEALTH], failed,
             self._feasible.get(failed, False), None if z is None else mem[z],
             None if z is None else mem[self._owner],
             None if self._jerk is None else mem[self._jerk],
-            *fields, n_bar, w_bar, idx, spin, float(u[26]) if 6 in idx else None,
+            *fields, n_bar, w_bar, idx, spin, float(u[YAW]) if 6 in idx else None,
             mem[i] if use else None, C_int, Mc, active, k, fmax)
         return cmd, sat, self._next_memory(mem, i, att_rate, z2, owner2, sent)
 

@@ -645,7 +645,7 @@ def test_the_session_28_hold_reversal_lever_in_the_planning_docs_is_the_data():
 def test_the_session_29_hold_reversal_lever_on_all_200_ids_in_the_planning_docs_is_the_data():
     """docs/planning.md, "Session 29": planner.hold_reversal_horizon on the
     mover study's 200 ids (session 28's five directories joined) against the
-    default code's rows, and the fresh seeds as they stood at the writing."""
+    default code's rows, and on the fresh-seed study's 49 ids."""
     import pathlib
 
     from rotorloss_drake.studies.mover_study import counts, lever_lines, rows_in, rows_of
@@ -670,13 +670,12 @@ def test_the_session_29_hold_reversal_lever_on_all_200_ids_in_the_planning_docs_
     flat = " ".join(section.split())
     assert "Net: 5 goals more and 2 strikes fewer" in flat
     fresh = [studies / "moving_s29_holdrev_fresh_a", studies / "moving_s29_holdrev_fresh_b"]
-    for line in lever_lines(fresh, studies, ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b"),
-                            only=FRESH_AT_WRITING):
+    fresh_base = ("moving_fresh_s20_all_a", "moving_fresh_s20_all_b")
+    for line in lever_lines(fresh, studies, fresh_base):
         if line.strip():
             assert line in section, line
-    assert set(FRESH_AT_WRITING) <= set(rows_in(fresh))
-
-
-# The fresh-seed ids flown with the hold-reversal lever when session 29's section was written.
-FRESH_AT_WRITING = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19,
-                    20, 21, 22, 23, 24, 25, 26, 27, 29]
+    f_lever, f_base = rows_in(fresh), rows_of(studies, fresh_base)
+    assert sorted(f_lever) == sorted(f_base) == list(range(49))
+    assert counts(list(f_lever.values())) == (41, 1, 7)
+    assert [i for i in f_lever if f_lever[i]["strike"]] == [44] and not f_base[44]["strike"]
+    assert "The lever stays off." in flat

@@ -35,11 +35,12 @@ WALL_TIME = {"replan_time_s", "calibration_time_s", "planning_time_s"}
 RUN = "import sys; from rotorloss_drake.cli import main; sys.exit(main(sys.argv[1:]))"
 
 
-def _timing_free(d):
+def _timing_free(d, drop=WALL_TIME):
+    """``d`` (a JSON tree) without its ``drop`` keys, at every depth."""
     if isinstance(d, dict):
-        return {k: _timing_free(v) for k, v in d.items() if k not in WALL_TIME}
+        return {k: _timing_free(v, drop) for k, v in d.items() if k not in drop}
     if isinstance(d, list):
-        return [_timing_free(v) for v in d]
+        return [_timing_free(v, drop) for v in d]
     return d
 
 

@@ -24,6 +24,8 @@ import sys
 import tempfile
 import time
 
+import bench_cli_cache  # this folder is the script's: sys.path[0]
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 FAST = os.path.join(HERE, "..", "examples", "configs", "fast.yaml")
 COMMANDS = {
@@ -31,17 +33,8 @@ COMMANDS = {
     "simulate 30 s": ["simulate", "--failed", "4", "--failure-time", "0.5", "--goal", "1.5",
                       "-1", "3", "--duration", "30", "--json", "--quiet"],
 }
-WALL_TIME = {"replan_time_s", "calibration_time_s", "planning_time_s", "wall_time_s",
-             "realtime_factor_achieved"}
-RUN = "import sys; from rotorloss_drake.cli import main; sys.exit(main(sys.argv[1:]))"
-
-
-def _timing_free(d):
-    if isinstance(d, dict):
-        return {k: _timing_free(v) for k, v in d.items() if k not in WALL_TIME}
-    if isinstance(d, list):
-        return [_timing_free(v) for v in d]
-    return d
+# The mission's wall-clock fields (bench_cli_cache.py's), and simulate's.
+WALL_TIME = bench_cli_cache.WALL_TIME | {"wall_time_s", "realtime_factor_achieved"}
 
 
 def _largest_difference(a, b) -> float:
@@ -66,13 +59,13 @@ def run_once(argv, cache_dir, config=None):
     env.pop("ROTORLOSS_NO_CACHE", None)
     extra = [] if config is None else ["--config", config]
     t0 = time.perf_counter()
-    p = subprocess.run([sys.executable, "-c", RUN, *argv, *extra], env=env,
+    p = subprocess.run([sys.executable, "-c", bench_cli_cache.RUN, *argv, *extra], env=env,
                        capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     if p.returncode != 0:
         raise SystemExit(f"rotorloss {' '.join(argv + extra)} failed ({p.returncode}): "
                          f"{p.stderr}")
-    return wall, _timing_free(json.loads(p.stdout))
+    return wall, bench_cli_cache._timing_free(json.loads(p.stdout), WALL_TIME)
 
 
 def main(argv=None) -> int:

@@ -21,7 +21,7 @@ flown two ways in this process, interleaved, best of ``--repeats``:
 - **one update, numba**: the same update calling one ``numba.njit``
   function that calls numba-compiled copies of the *same law functions*
   (their code objects, with ``control.columns``' primitives bound to their
-  float branches and the designs as compile-time constants): numba on the
+  float branches, ``columns.FLOAT``, and the designs as compile-time constants): numba on the
   same functions, issue 23's allowed compiled path.
 
 Printed: the real-time factors, their ratios, microseconds per sample, and
@@ -37,7 +37,6 @@ import argparse
 import collections
 import copy
 import dataclasses as dc
-import math
 import time
 import types
 
@@ -50,6 +49,7 @@ from rotorloss_drake import dynamics
 from rotorloss_drake.builders import _measurement_filter, build_closed_loop
 from rotorloss_drake.config import Config
 from rotorloss_drake.control import attitude_controller as A
+from rotorloss_drake.control import columns as C
 from rotorloss_drake.control import mixer as X
 from rotorloss_drake.control import position_controller as P
 from rotorloss_drake.plant import RotorLossQuadrotor
@@ -61,89 +61,13 @@ GOAL = (1.5, -1.0, 3.0)  # [m]
 FAILED = (4,)
 
 
-# The float branch of each control.columns primitive the chain uses, for numba.
-def _select(cond, a, b):
-    return a if cond else b
-
-
-def _both(a, b):
-    return a and b
-
-
-def _neither(a, b):
-    return not (a or b)
-
-
-def _negate(a):
-    return not a
-
-
-def _clamp(v, lo, hi):
-    return max(lo, min(hi, v))
-
-
-def _hypot(a, b):
-    return math.hypot(a, b)
-
-
-def _sqrt(a):
-    return math.sqrt(a)
-
-
-def _atan2(a, b):
-    return math.atan2(a, b)
-
-
-def _sin(a):
-    return math.sin(a)
-
-
-def _cos(a):
-    return math.cos(a)
-
-
-def _zero(like):
-    return 0.0
-
-
-def _root_clamped(v, lo, hi, k):
-    return math.sqrt(min(max(v, lo), hi) / k)
-
-
-def _outside(v, lo, hi):
-    return 1.0 if (v < lo or v > hi) else 0.0
-
-
-def _scale(vector, s):
-    return vector * s
-
-
-def _matvec(M, v):
-    return M @ v
-
-
-def _clip2(ax, ay, limit):
-    a = math.hypot(ax, ay)
-    if a > limit:
-        return ax * limit / a, ay * limit / a, True
-    return ax, ay, False
-
-
-def _shorten(ax, ay, a, limit):
-    return (ax * limit / a, ay * limit / a) if a > limit else (ax, ay)
-
-
-PRIMITIVES = ("select", "both", "neither", "negate", "clamp", "hypot", "sqrt", "atan2", "sin",
-              "cos", "zero", "root_clamped", "outside", "scale", "matvec", "clip2", "shorten")
-
-
 def numba_chain(position, attitude, mixer, vehicle, health):
     """``chain(x (17,), pv (6,)) -> rotor speeds`` compiled by numba from the
     law functions' own code objects (see the module docstring)."""
     import numba
 
-    cols = types.ModuleType("columns_float")
-    cols.__dict__.update({k: numba.njit(globals()["_" + k]) for k in PRIMITIVES})
+    cols = types.ModuleType("columns_float")  # each primitive as its float branch
+    cols.__dict__.update({p.__name__: numba.njit(branch) for p, branch in C.FLOAT.items()})
     dyn = types.ModuleType("dynamics_float")
     dyn.rotation_matrix = numba.njit(dynamics.rotation_matrix)
 

@@ -154,6 +154,30 @@ def folder() -> Path:
     return cache.root_dir() / cache.CODEGEN
 
 
+def load_generated(stem: str, key: str, make_source):
+    """The generated module ``<stem>_<key>.py``, imported: from the
+    persistent cache's folder (written there from ``make_source()`` first if
+    missing, atomically), or with the cache off from a folder of this
+    process's own, removed at exit.  numba keeps its machine code beside it."""
+    if cache.enabled():
+        d = folder()
+    else:  # nothing read from disk: this process's own folder, removed at exit
+        d = Path(tempfile.mkdtemp(prefix=f"rotorloss_{stem}_"))
+        atexit.register(shutil.rmtree, d, ignore_errors=True)
+    path = d / f"{stem}_{key}.py"
+    if not path.is_file():
+        d.mkdir(parents=True, exist_ok=True)
+        tmp = d / f".{path.name}.{uuid.uuid4().hex}.tmp"
+        tmp.write_text(make_source())
+        os.replace(tmp, path)  # readers see the whole module or none
+    name = f"rotorloss_drake._generated_{stem}_{key}"
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return mod
+
+
 def kernels():
     """(derivatives, batch_derivatives), compiled.  Raises ImportError,
     naming the setting, if numba or SymPy is not installed."""
@@ -166,21 +190,6 @@ def kernels():
                           f"(pip install numba sympy): {e}") from None
     if key in _loaded:
         return _loaded[key]
-    if cache.enabled():
-        d = folder()
-    else:  # nothing read from disk: this process's own folder, removed at exit
-        d = Path(tempfile.mkdtemp(prefix="rotorloss_codegen_"))
-        atexit.register(shutil.rmtree, d, ignore_errors=True)
-    path = d / f"plant_{key}.py"
-    if not path.is_file():
-        d.mkdir(parents=True, exist_ok=True)
-        tmp = d / f".{path.name}.{uuid.uuid4().hex}.tmp"
-        tmp.write_text(source())
-        os.replace(tmp, path)  # readers see the whole module or none
-    name = f"rotorloss_drake._generated_plant_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
+    mod = load_generated("plant", key, source)
     _loaded[key] = (mod.derivatives, mod.batch_derivatives)
     return _loaded[key]

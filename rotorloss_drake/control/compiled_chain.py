@@ -27,12 +27,11 @@ import collections
 import dataclasses as dc
 import functools
 import hashlib
-import os
 from pathlib import Path
 
 import numpy as np
 
-from .. import cache, dynamics
+from .. import codegen, dynamics
 from . import attitude_controller as att
 from . import columns as C
 from . import mixer as mix
@@ -64,37 +63,13 @@ def kernel():
     the key a SHA-256 of :data:`SOURCES` and the versions of numba and
     numpy) and numba keeps the machine code beside it, so a later process
     loads it instead of compiling."""
-    import importlib.util
-    import sys
-    import uuid
-
     from numba.extending import overload, register_jitable
 
     for primitive, branch in C.FLOAT.items():
         overload(primitive)(_typer(branch))
     for f in jitable_functions():
         register_jitable(f)
-    key = source_key()
-    if cache.enabled():
-        d = cache.root_dir() / cache.CODEGEN
-    else:  # nothing read from disk: this process's own folder, removed at exit
-        import atexit
-        import shutil
-        import tempfile
-        d = Path(tempfile.mkdtemp(prefix="rotorloss_chain_"))
-        atexit.register(shutil.rmtree, d, ignore_errors=True)
-    path = d / f"chain_{key}.py"
-    if not path.is_file():
-        d.mkdir(parents=True, exist_ok=True)
-        tmp = d / f".{path.name}.{uuid.uuid4().hex}.tmp"
-        tmp.write_text(wrapper_source())
-        os.replace(tmp, path)  # readers see the whole module or none
-    name = f"rotorloss_drake._generated_chain_{key}"
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod.packed
+    return codegen.load_generated("chain", source_key(), wrapper_source).packed
 
 
 ARGS = ("period", "x", "pv", "goal", "health", "failed", "feasible", "z", "owner", "jerk")

@@ -41,7 +41,9 @@ command waits: numba's import and machine code load are in it).
 (the sampled controller as one system, control/fused_controller.py), then
 with ``compiled_controller: true`` too (its sample compiled by numba), then
 with ``compiled_plant: true`` as well; each printed as its RTF, its ratio to
-the default CLI's and the wall clock of its ``--duration 1`` run.
+the default CLI's and the wall clock of its ``--duration 1`` run.  With
+``--against`` too, the other checkout's fused and all-compiled forms run
+interleaved as well, and their ratios are printed.
 """
 
 import argparse
@@ -201,6 +203,9 @@ def main(argv=None) -> int:
                                    ("fused_all", fused_all)):
                     res[k][form].append(cli_rtf(extra + ["--config", path],
                                                 res[k]["short_" + form]))
+                    if a.against is not None and form != "fused_cc":
+                        res[k].setdefault("ref_" + form, []).append(cli_rtf(
+                            extra + ["--config", path], code=os.path.abspath(a.against)))
             res[k]["bare"].append(bare_rtf(cfg, extra))
             res[k]["cpp"].append(cpp_rtf(cfg))
     print(f"`rotorloss simulate`, {LONG - SHORT:.0f} simulated s "
@@ -234,6 +239,14 @@ def main(argv=None) -> int:
                                 ("fused_all", "+ compiled plant")):
                 v, w = statistics.median(r[form]), statistics.median(r["short_" + form])
                 line += f"   {label} RTF {v:5.1f} x{v / cli:4.2f} ({w:4.2f} s)"
+            print(line)
+    if a.fused and a.against is not None:
+        print(f"the fused forms against those of {a.against} (median of the same rounds):")
+        for k, r in res.items():
+            line = f"  {k:<18}"
+            for form, label in (("fused", "fused"), ("fused_all", "all compiled")):
+                v, w = statistics.median(r[form]), statistics.median(r["ref_" + form])
+                line += f"   {label} RTF {v:5.1f} against {w:5.1f}, this / that {v / w:4.2f}"
             print(line)
     tmp.cleanup()
     return 0

@@ -26,6 +26,7 @@ from .control.design import CaseDesign, design_case
 from .control.detector import FailureDetector
 from .control.fdi import ResidualDetector, h_star
 from .control.fused_controller import INPUTS as FUSED_INPUTS
+from .control.fused_controller import ORACLE_INPUTS as FUSED_ORACLE_INPUTS
 from .control.fused_controller import FusedController
 from .control.mixer import Mixer
 from .control.position_controller import PositionController
@@ -249,11 +250,15 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
     schedule = b.AddNamedSystem("failure_schedule",
                                 FailureSchedule(all_failures, command_input=command_inputs))
     period = controller.period
+    fused = config.simulation.fused_controller
+    # The fused controller runs the oracle's rule in its own update (one
+    # Python crossing per sample fewer); the residual detector stays a system.
+    fused_oracle = fused and controller.detector != "residual"
     if controller.detector == "residual":
         det_period = period if period > 0 else 1.0 / config.sensors.imu_rate_hz
         detector = b.AddNamedSystem("failure_detector", ResidualDetector(
             vp, config.sensors, controller.fdi, det_period, allowed_sets=set(designs) - {()}))
-    else:
+    elif not fused_oracle:
         detector = b.AddNamedSystem("failure_detector",
                                     FailureDetector(controller.detection_delay, period, hstar))
     if route is None:
@@ -269,14 +274,16 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             walls=r.hold_walls, period=period, boxes=r.hold_boxes, release=r.release))
     margin = controller.position.min_thrust_margin
     feasible = {c: d.thrust_margin >= margin for c, d in designs.items()}
-    fused = config.simulation.fused_controller
     if fused:
         if not period > 0:
             raise ValueError("simulation.fused_controller needs the sampled controller "
                              f"(controller.rate_hz > 0, not {controller.rate_hz!r})")
         posctl = switch = b.AddNamedSystem("flight_controller", FusedController(
             vp, controller, designs, feasible,
-            compiled=config.simulation.compiled_controller))
+            compiled=config.simulation.compiled_controller,
+            oracle=(controller.detection_delay, hstar) if fused_oracle else None))
+        if fused_oracle:
+            detector = switch
     else:
         posctl = b.AddNamedSystem("position_controller", PositionController(
             vp, controller.position, feasible, period))
@@ -311,7 +318,7 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
             detector_holds = (hs, hf)
         b.Connect(imu, detector.GetInputPort("measured_state"))
         b.Connect(force, detector.GetInputPort("specific_force"))
-    else:
+    elif not fused_oracle:
         b.Connect(schedule.GetOutputPort("rotor_health"), detector.GetInputPort("rotor_health"))
     meas, filt = _measurement_filter(controller.position.velocity_filter_time_constant)
     b.AddSystem(meas)
@@ -331,15 +338,17 @@ def build_closed_loop(config: Config, *, failures: Sequence[RotorFailure] = (),
                   posctl.GetInputPort("detected_health"))
     att, mix = {}, {}
     if fused:  # its inputs gathered by a C++ Multiplexer: one evaluation per sample
+        layout = FUSED_ORACLE_INPUTS if fused_oracle else FUSED_INPUTS
         mux = b.AddNamedSystem("flight_controller_inputs",
-                               Multiplexer([n for _, n in FUSED_INPUTS]))
+                               Multiplexer([n for _, n in layout]))
         ports = {"state": sensed,
                  "position_velocity": meas.GetOutputPort("position_velocity"),
                  "position_desired": setpoint.GetOutputPort("position_desired"),
                  "yaw_desired": setpoint.GetOutputPort("yaw_desired"),
+                 "rotor_health": schedule.GetOutputPort("rotor_health"),
                  "detected_health": detector.GetOutputPort("detected_health"),
                  "switch_time": detector.GetOutputPort("switch_time")}
-        for j, (port_name, _) in enumerate(FUSED_INPUTS):
+        for j, (port_name, _) in enumerate(layout):
             b.Connect(ports[port_name], mux.get_input_port(j))
         b.Connect(mux.get_output_port(0), switch.GetInputPort("inputs"))
     else:

@@ -11,29 +11,34 @@ from . import attitude_controller as att
 from . import compiled_chain
 from . import position_controller as pos
 from .chain import chain_sample
+from .detector import OracleState, decided, oracle_sample, recorded
 from .params import ControllerParams
 
 # The layout of the one input vector (a C++ Multiplexer in the diagram
-# gathers it): (name, size), in order.
-INPUTS = (("state", 17), ("position_velocity", 6), ("position_desired", 3), ("yaw_desired", 1),
-          ("detected_health", 4), ("switch_time", 1))
+# gathers it): (name, size), in order.  With a detector system beside it
+# (INPUTS), its decision; with the oracle inside (ORACLE_INPUTS), the true
+# rotor health it decides on.
+_COMMON = (("state", 17), ("position_velocity", 6), ("position_desired", 3), ("yaw_desired", 1))
+INPUTS = _COMMON + (("detected_health", 4), ("switch_time", 1))
+ORACLE_INPUTS = _COMMON + (("rotor_health", 4),)
 
 
-def _slices():
+def _slices(layout):
     out, at = {}, 0
-    for name, n in INPUTS:
+    for name, n in layout:
         out[name], at = slice(at, at + n), at + n
     return out
 
 
-_AT = _slices()
+_AT, _AT_ORACLE = _slices(INPUTS), _slices(ORACLE_INPUTS)
 X, PV, GOAL, HEALTH = _AT["state"], _AT["position_velocity"], _AT["position_desired"], \
     _AT["detected_health"]
 YAW, SWITCH = _AT["yaw_desired"].start, _AT["switch_time"].start
+TRUE = _AT_ORACLE["rotor_health"]
 R = X.start + 12  # the yaw rate r [rad/s] in the state
 
 
-class FusedController(LeafSystem):
+class FusedController(OracleState, LeafSystem):
     """What :func:`~rotorloss_drake.builders.build_closed_loop` wires as a
     :class:`~.position_controller.PositionController`, one
     :class:`~.attitude_controller.ReducedAttitudeController` and
@@ -52,7 +57,11 @@ class FusedController(LeafSystem):
     update and two state outputs (evaluated in C++) per sample instead of
     the separate systems' output callbacks and updates (docs/control.md,
     section 8).  With ``compiled`` the same function runs compiled by numba
-    (:mod:`.compiled_chain`).
+    (:mod:`.compiled_chain`).  With ``oracle`` the oracle detector's rule
+    (:func:`~.detector.oracle_update`) runs in the same update, after the
+    chain, as the separate :class:`~.detector.FailureDetector` would at the
+    same instant: the chain reads the decision held from the samples
+    before, as it reads the separate detector's state.
 
     .. pydrake_system::
 
@@ -62,11 +71,18 @@ class FusedController(LeafSystem):
         output_ports:
         - rotor_speed_command
         - saturation
+        - detected_health
+        - switch_time
+        - estimated_health
+        - decision_record
 
-    ``inputs`` (32) is :data:`INPUTS` stacked: the state the attitude loop
+    (the last four with ``oracle`` only, as the detector's).  ``inputs`` (32)
+    is :data:`INPUTS` stacked: the state the attitude loop
     reads (17: the plant state or its measurement), the filtered position
     and velocity (6) [m, m/s], the set-point (3) [m] and heading (1) [rad],
-    the detector's health (4) and switch time (1) [s].  The outputs are
+    the detector's health (4) and switch time (1) [s]; with ``oracle``
+    (31) :data:`ORACLE_INPUTS`, the true rotor health (4) in place of the
+    last two.  The outputs are
     discrete state, held between samples: the rotor-speed command (4)
     [rad/s] and the saturation (4, 1.0 per clipped rotor) of the last
     sample.  A third state group holds the loop's memory: the position
@@ -76,11 +92,12 @@ class FusedController(LeafSystem):
     """
 
     def __init__(self, vehicle: VehicleParams, controller: ControllerParams, designs: dict,
-                 feasible: dict, compiled: bool = False):
+                 feasible: dict, compiled: bool = False, oracle=None):
         """``designs``: {lost-rotor tuple: CaseDesign} (() the four-rotor
         one); ``feasible``: {lost-rotor tuple: bool} (position held);
         ``compiled``: the sample by numba from the same source
-        (:mod:`.compiled_chain`)."""
+        (:mod:`.compiled_chain`); ``oracle``: None (a detector system
+        decides) or (delay [s], h*): the oracle detector in this system."""
         super().__init__()
         period = controller.period
         if not period > 0:
@@ -103,7 +120,9 @@ class FusedController(LeafSystem):
             self._kv = compiled_chain.vehicle_array(vehicle)
             self._point_arrays = compiled_chain.point_arrays
             self._points = {}
-        self._in = self.DeclareVectorInputPort("inputs", sum(n for _, n in INPUTS))
+        self.oracle = oracle is not None
+        layout = ORACLE_INPUTS if self.oracle else INPUTS
+        self._in = self.DeclareVectorInputPort("inputs", sum(n for _, n in layout))
         self._cmd = self.DeclareDiscreteState(4)
         self._sat = self.DeclareDiscreteState(4)
         # The memory's layout: slices of one state group.
@@ -123,10 +142,21 @@ class FusedController(LeafSystem):
             if k:
                 self._att[c] = slice(at, at + k)
                 at, init = at + k, init + [0.0] * k
+        # With the oracle inside, its working state too (read at every
+        # sample with the rest, so one state read serves both): the detected
+        # health (4), the switch time [s], the health last reported (4) and
+        # the time a change was first seen (NaN: none).  The oracle's output
+        # groups (OracleState) are written with it, at each decision.
+        self._o = None
+        if self.oracle:
+            self._o = slice(at, at + 10)
+            at, init = at + 10, init + [1.0] * 4 + [OracleState.NEVER] + [1.0] * 4 + [np.nan]
         self._mem = self.DeclareDiscreteState(np.array(init + [0.0]))  # (+1: never empty)
         self._mem_init = np.array(init + [0.0])
         self.DeclareStateOutputPort("rotor_speed_command", self._cmd)
         self.DeclareStateOutputPort("saturation", self._sat)
+        if self.oracle:
+            self._declare_oracle(*oracle)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
 
     # -- what the separate systems' handles offer --------------------------
@@ -142,6 +172,49 @@ class FusedController(LeafSystem):
     def _inputs(self, context) -> list:
         return self._in.Eval(context).tolist()
 
+    def _decision(self, context, ul, mem=None):
+        """(the detected health (4, a list), the switch time [s]) the chain
+        reads: the oracle's held decision (in the memory ``mem``, read from
+        ``context`` if None), or the detector's on the inputs ``ul``."""
+        if self.oracle:
+            o = (self._memory(context) if mem is None else mem)[self._o].tolist()
+            return o[0:4], o[4]
+        return ul[HEALTH], ul[SWITCH]
+
+    def set_detected(self, context, health, switch_time=OracleState.NEVER):
+        """Start with ``health`` already detected (the oracle's
+        :meth:`~.detector.OracleState.set_detected`)."""
+        super().set_detected(context, health, switch_time)
+        m = self._memory(context).copy()
+        m[self._o] = (decided(np.asarray(health, dtype=float).tolist(), self.hstar)
+                      + [float(switch_time)] + np.asarray(health, dtype=float).tolist()
+                      + [np.nan])
+        context.SetDiscreteState(self._mem, m)
+
+    def _oracle_sample(self, context, discrete_state, true, mem) -> None:
+        """The oracle's rule (:func:`~.detector.oracle_sample`) after the
+        chain: into ``mem`` (the memory after the sample) and, at a decision,
+        into the oracle's output groups."""
+        o = mem[self._o].tolist()
+        if true == o[5:9] and o[9] != o[9]:
+            return  # nothing changed, nothing pending
+        t = context.get_time()
+        pending, detection = oracle_sample(t, true, o[5:9], o[9], o[0:4], self.delay,
+                                           self.hstar)
+        o[9] = pending
+        discrete_state.set_value(self._pending, np.array([pending]))
+        if detection is not None:
+            det, switched = detection
+            o[0:4], o[5:9] = det, true
+            if switched:
+                o[4] = t
+                discrete_state.set_value(self._sw, np.array([t]))
+            rec = context.get_discrete_state(self._rec).get_value()
+            discrete_state.set_value(self._rec, recorded(rec, t, true))
+            discrete_state.set_value(self._h, np.array(det))
+            discrete_state.set_value(self._est, np.array(true))
+        mem[self._o] = o
+
     def _case(self, health) -> tuple:
         case = lost_rotors(health)
         if case not in self.designs:
@@ -153,7 +226,7 @@ class FusedController(LeafSystem):
     def active_case(self, context) -> tuple:
         """The detected lost rotors, as the switch's (RuntimeError when the
         diagram has no controller for them)."""
-        return self._case(self._inputs(context)[HEALTH])
+        return self._case(self._decision(context, self._inputs(context))[0])
 
     def _memory(self, context) -> np.ndarray:
         return context.get_discrete_state(self._mem).get_value()
@@ -173,6 +246,8 @@ class FusedController(LeafSystem):
         or as given: ``z_att`` {case: (k)}, ``z_pos`` (3) belonging to
         ``setpoint`` (3) [m], ``jerk`` (2) [m/s^2]."""
         m = self._mem_init.copy()
+        if self._o is not None:  # the oracle's state is the detector's: kept
+            m[self._o] = self._memory(context)[self._o]
         for c, v in (z_att or {}).items():
             if tuple(c) in self._att:
                 m[self._att[tuple(c)]] = v
@@ -203,14 +278,15 @@ class FusedController(LeafSystem):
         """Hold in ``context`` what the controller computes in it (its first
         sample's command and saturation; the holds of the separate systems
         start so)."""
-        cmd, sat, _ = self._sample(context)
+        u = self._in.Eval(context)
+        cmd, sat, _ = self._sample(context, u, u.tolist())
         context.SetDiscreteState(self._cmd, np.array(cmd))
         context.SetDiscreteState(self._sat, np.array(sat))
 
     def force_desired(self, context) -> np.ndarray:
         """F_des [N] in W as the position controller outputs it in ``context``."""
         u = self._inputs(context)
-        failed = self._case(u[HEALTH])
+        failed = self._case(self._decision(context, u)[0])
         mem = self._memory(context).tolist()
         z = mem[self._z] if self._z is not None else None
         a, _ = pos.demand(self._g, u[PV], u[GOAL], z, self._feasible.get(failed, False),
@@ -223,25 +299,25 @@ class FusedController(LeafSystem):
         """The active case's design point in force in ``context`` (as
         :meth:`~.attitude_controller.ReducedAttitudeController.phase`)."""
         u = self._inputs(context)
-        d = self.designs[self._case(u[HEALTH])]
-        return att.case_point(d, self._tp, context.get_time() - u[SWITCH], u[R])[1]
+        health, switch_time = self._decision(context, u)
+        d = self.designs[self._case(health)]
+        return att.case_point(d, self._tp, context.get_time() - switch_time, u[R])[1]
 
     # -- the sample ----------------------------------------------------------
 
-    def _sample(self, context):
-        """(command (4) [rad/s], saturation (4), the memory after the sample)."""
-        u = self._in.Eval(context)
-        ul = u.tolist()
-        health = ul[HEALTH]
+    def _sample(self, context, u, ul):
+        """(command (4) [rad/s], saturation (4), the memory after the sample)
+        on the inputs ``u`` (``ul`` as a list)."""
+        mem = self._memory(context)
+        health, switch_time = self._decision(context, ul, mem)
         failed = self._case(health)
         d = self.designs[failed]
-        di, pt = att.case_point(d, self._tp, context.get_time() - ul[SWITCH], ul[R])
+        di, pt = att.case_point(d, self._tp, context.get_time() - switch_time, ul[R])
         i = self._att.get(failed)  # the case's attitude integral, read by a point that has one
         use = i is not None and pt.K_i.shape[1] == d.final.K_i.shape[1]
         spin = (d.spinup_L, d.spinup_l) if di is d.spinup else None
-        mem = self._memory(context)
         if self._kernel is not None:
-            return self._compiled(u, failed, di, pt, spin, mem, i, use)
+            return self._compiled(u, health, failed, di, pt, spin, mem, i, use)
         ml = mem.tolist()
         Mc, active, k, fmax = self._mixers[failed]
         z_att = mem[i] if use else None
@@ -265,7 +341,7 @@ class FusedController(LeafSystem):
             new[self._jerk] = sent[0:2]
         return new
 
-    def _compiled(self, u, failed, di, pt, spin, mem, i, use):
+    def _compiled(self, u, health, failed, di, pt, spin, mem, i, use):
         """:meth:`_sample` by the compiled ``chain_sample``."""
         f = self._points.get(id(pt))
         if f is None or f[0] is not pt:
@@ -280,7 +356,8 @@ class FusedController(LeafSystem):
         Mc, active, k, fmax = self._mixers[failed]
         z = self._z
         cmd, sat, sent, z2, owner2, att_rate = self._kernel(
-            self._kg, self._kv, self._period, u[X], u[PV], u[GOAL], u[HEALTH], failed,
+            self._kg, self._kv, self._period, u[X], u[PV], u[GOAL],
+            np.array(health) if self.oracle else u[HEALTH], failed,
             self._feasible.get(failed, False), None if z is None else mem[z],
             None if z is None else mem[self._owner],
             None if self._jerk is None else mem[self._jerk],
@@ -289,7 +366,11 @@ class FusedController(LeafSystem):
         return cmd, sat, self._next_memory(mem, i, att_rate, z2, owner2, sent)
 
     def _update(self, context, discrete_state):
-        cmd, sat, mem = self._sample(context)
+        u = self._in.Eval(context)
+        ul = u.tolist()
+        cmd, sat, mem = self._sample(context, u, ul)
         discrete_state.set_value(self._cmd, np.array(cmd))
         discrete_state.set_value(self._sat, np.array(sat))
+        if self.oracle:  # after the chain, which read the decision held before
+            self._oracle_sample(context, discrete_state, ul[TRUE], mem)
         discrete_state.set_value(self._mem, mem)

@@ -42,7 +42,13 @@ def _same(a, b):
          duration=5.0),
     # Two opposing lost long ago: the attitude loop's integral action.
     dict(goal=(1.0, 0.5, 3.0), initial_failed=(2, 4), duration=4.0),
-], ids=["rotor4", "in_flight_2", "two_then_three", "two_opposing_integral"])
+    # The oracle's rule inside the fused system: a dip that recovers before
+    # the delay (nothing pending after it, nothing decided), then a partial
+    # loss above h* (reported as it is, no switch) and a full one.
+    dict(goal=(1.0, 0.0, 3.0), failures=[RotorFailure([1], 0.5, 0.2), RotorFailure([1], 0.55, 1.0),
+                                         RotorFailure([1], 1.0, 0.9), RotorFailure([1], 2.0, 0.0)],
+         duration=4.0),
+], ids=["rotor4", "in_flight_2", "two_then_three", "two_opposing_integral", "dip_partial_loss"])
 def test_the_fused_controller_flies_the_separate_systems_flight(kw):
     _same(*_both(**kw))
 
@@ -76,11 +82,57 @@ def test_the_fused_diagram_has_one_controller_system():
     assert d.get_name() == "rotorloss_closed_loop"
     assert {"flight_controller", "flight_controller_inputs"} <= names and h.fused is h.switch
     assert not names & {"position_controller", "controller_switch", "command_hold",
-                        "attitude_lost_4", "mixer_lost_4"}
+                        "attitude_lost_4", "mixer_lost_4", "failure_detector"}
+    assert h.detector is h.fused  # the oracle's rule runs in its update
+    for port in ("detected_health", "switch_time", "estimated_health", "decision_record"):
+        assert h.detector.HasOutputPort(port)
     with pytest.raises(RuntimeError, match=r"no controller for lost rotors \(1,\)"):
         ctx = d.CreateDefaultContext()
         h.detector.set_detected(h.detector.GetMyContextFromRoot(ctx), [0.0, 1, 1, 1])
         h.fused.active_case(h.fused.GetMyContextFromRoot(ctx))
+
+
+def test_the_residual_detector_stays_a_system_beside_the_fused_one():
+    c = Config()
+    c.simulation.fused_controller = True
+    c.controller.detector = "residual"
+    d, h = build_closed_loop(c, failures=[RotorFailure([4], 1.0)])
+    assert "failure_detector" in {s.get_name() for s in d.GetSystems()}
+    assert h.detector is not h.fused
+
+
+def _reused(fused: bool):
+    """Two flights on one context, as planners and missions reuse it: a loss
+    in the first, the second started from four rotors detected again."""
+    from rotorloss_drake.builders import set_initial_conditions
+    from rotorloss_drake.run import start_simulator
+    from rotorloss_drake.simulate import start_state
+    c = Config()
+    c.simulation.fused_controller = fused
+    d, h = build_closed_loop(c, goal=(1.0, 0.0, 3.0), failures=[RotorFailure([2], 1.0)], log=False)
+    x0 = start_state(c, (0.0, 0.0, 3.0))
+    sim, _ = start_simulator(c, d, h, x0)
+    ctx = sim.get_mutable_context()
+    out = []
+    for _ in range(2):
+        ctx.SetTime(0.0)
+        h.detector.set_detected(h.detector.GetMyContextFromRoot(ctx), np.ones(4))
+        set_initial_conditions(d, h, ctx, x0)
+        sim.Initialize()
+        sim.AdvanceTo(2.0)
+        dctx = h.detector.GetMyContextFromRoot(ctx)
+        out.append((h.plant.GetMyContextFromRoot(ctx).get_continuous_state_vector().CopyToVector(),
+                    h.detector.GetOutputPort("detected_health").Eval(dctx).copy(),
+                    h.detector.GetOutputPort("switch_time").Eval(dctx).copy()))
+    return out
+
+
+def test_a_reused_context_flies_as_the_separate_systems_do():
+    sep, fus = _reused(False), _reused(True)
+    for (xa, ha, sa), (xb, hb, sb) in zip(sep, fus):
+        assert np.array_equal(xa, xb) and np.array_equal(ha, hb) and np.array_equal(sa, sb)
+    assert fus[1][1].tolist() == [1.0, 0.0, 1.0, 1.0]  # decided again in the second flight
+    assert np.array_equal(fus[0][0], fus[1][0])
 
 
 def test_the_fused_controller_is_sampled_only(tmp_path):

@@ -202,8 +202,10 @@ def test_the_compiled_sample_is_cached_by_every_file_it_compiles():
     assert len(compiled_chain.source_key()) == 24
 
 
-def test_the_fast_example_config_turns_on_every_compiled_form():
+def test_the_fast_and_fused_example_configs_turn_on_what_they_say():
     from pathlib import Path
     root = Path(__file__).resolve().parents[2]
     s = load_config(root / "examples" / "configs" / "fast.yaml").simulation
     assert s.fused_controller and s.compiled_controller and s.compiled_plant
+    s = load_config(root / "examples" / "configs" / "fused.yaml").simulation
+    assert s.fused_controller and not (s.compiled_controller or s.compiled_plant)

@@ -60,3 +60,20 @@ def load_campaign(path, config_file=None) -> Campaign:
                 camp.worlds[label] = fh.read()
         camp.world_labels = list(labels)
     return camp
+
+
+def parse_ids(text: str, n: int) -> list:
+    """Case ids from ``text`` ("2,20,25-30"), each in 0 .. n-1; a bad entry
+    is a ValueError naming it."""
+    out = []
+    for part in str(text).split(","):
+        part = part.strip()
+        try:
+            a, _, b = part.partition("-")
+            lo, hi = int(a), int(b) if b else int(a)
+        except ValueError:
+            raise ValueError(f"--cases entry {part!r}: need an id or a range a-b of ids")
+        if not 0 <= lo <= hi < n:
+            raise ValueError(f"--cases entry {part!r}: the spec has cases 0-{n - 1}")
+        out.extend(range(lo, hi + 1))
+    return sorted(set(out))

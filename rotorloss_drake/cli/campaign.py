@@ -6,6 +6,7 @@ import sys
 import warnings
 
 from ..campaign.executors import MAX_WORKERS
+from ..campaign.load import parse_ids
 from ..campaign.spec import MAX_CASES
 from .checks import number
 
@@ -51,23 +52,6 @@ def add_arguments(p):
                    help="rerun the cases whose row is an error (their new rows replace them)")
     from .viz import add_viz_arguments
     add_viz_arguments(p)
-
-
-def parse_ids(text: str, n: int) -> list:
-    """Case ids from ``text`` ("2,20,25-30"), each in 0 .. n-1; a bad entry
-    is a ValueError naming it."""
-    out = []
-    for part in str(text).split(","):
-        part = part.strip()
-        try:
-            a, _, b = part.partition("-")
-            lo, hi = int(a), int(b) if b else int(a)
-        except ValueError:
-            raise ValueError(f"--cases entry {part!r}: need an id or a range a-b of ids")
-        if not 0 <= lo <= hi < n:
-            raise ValueError(f"--cases entry {part!r}: the spec has cases 0-{n - 1}")
-        out.extend(range(lo, hi + 1))
-    return sorted(set(out))
 
 
 def _viz_given(args) -> str | None:

@@ -20,8 +20,7 @@ import collections
 import json
 import os
 
-from ..campaign.load import load_campaign
-from ..cli.campaign import parse_ids
+from ..campaign.load import load_campaign, parse_ids
 from ..config import load_config
 from .mover_case import fly
 

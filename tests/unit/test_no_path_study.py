@@ -34,3 +34,12 @@ def test_the_table_counts_endings_and_the_replan_cap(tmp_path):
     assert "3 cases; outcomes: no_path 2, reached_goal 1" in text
     assert "- 1 no_path: " + no_path.ENDINGS["blocked"] in text
     assert "- 1 no_path reached the obstacle-replan cap (12)" in text
+
+
+def test_the_session_30_no_path_table_in_the_planning_docs_is_the_data():
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    files = [str(root / "docs" / "studies" / f"moving_s30_nopath{s}.jsonl") for s in ("", "_b")]
+    text = no_path.table(files, cap=12)
+    assert text in (root / "docs" / "planning.md").read_text()
+    assert "43 cases; outcomes: no_path 39, reached_goal 4" in text

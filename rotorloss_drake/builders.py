@@ -47,6 +47,8 @@ class ClosedLoopHandles:
 
     plant: RotorLossQuadrotor
     failure_schedule: FailureSchedule
+    # FailureDetector, ResidualDetector, or (fused_controller with the oracle)
+    # the FusedController, which runs the oracle's rule and has its ports.
     detector: FailureDetector
     setpoint: object  # PositionSetpoint or WaypointFollower
     position_controller: PositionController

@@ -58,7 +58,8 @@ class FusedController(OracleState, LeafSystem):
     the separate systems' output callbacks and updates (docs/control.md,
     section 8).  With ``compiled`` the same function runs compiled by numba
     (:mod:`.compiled_chain`).  With ``oracle`` the oracle detector's rule
-    (:func:`~.detector.oracle_update`) runs in the same update, after the
+    (:func:`~.detector.oracle_sample`, as ``FailureDetector`` calls it through
+    :func:`~.detector.oracle_update`) runs in the same update, after the
     chain, as the separate :class:`~.detector.FailureDetector` would at the
     same instant: the chain reads the decision held from the samples
     before, as it reads the separate detector's state.
@@ -184,6 +185,9 @@ class FusedController(OracleState, LeafSystem):
     def set_detected(self, context, health, switch_time=OracleState.NEVER):
         """Start with ``health`` already detected (the oracle's
         :meth:`~.detector.OracleState.set_detected`)."""
+        if not self.oracle:
+            raise RuntimeError("this fused controller reads a detector system's decision "
+                               "(built without oracle): set it on that detector")
         super().set_detected(context, health, switch_time)
         m = self._memory(context).copy()
         m[self._o] = (decided(np.asarray(health, dtype=float).tolist(), self.hstar)

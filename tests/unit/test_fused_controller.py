@@ -99,6 +99,9 @@ def test_the_residual_detector_stays_a_system_beside_the_fused_one():
     d, h = build_closed_loop(c, failures=[RotorFailure([4], 1.0)])
     assert "failure_detector" in {s.get_name() for s in d.GetSystems()}
     assert h.detector is not h.fused
+    ctx = d.CreateDefaultContext()
+    with pytest.raises(RuntimeError, match="built without oracle"):
+        h.fused.set_detected(h.fused.GetMyContextFromRoot(ctx), [1.0, 1, 1, 0])
 
 
 def _reused(fused: bool):

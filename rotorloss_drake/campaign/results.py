@@ -22,6 +22,7 @@ import functools
 import json
 import os
 import re
+import subprocess
 import uuid
 
 from ..yamlio import one_line
@@ -125,6 +126,28 @@ def _versions() -> tuple:
 def versions() -> dict:
     """The project's and Drake's versions (recorded; compared with the workers')."""
     return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def source_commit():
+    """The git commit of the package's source tree ("+modified" when its
+    tracked files differ from it), or None when the package is not run
+    from a git checkout (an installed wheel) or git is not at hand.
+    Recorded with each run, so that rows resumed across commits can be
+    told apart (docs/planning.md, "Session 30")."""
+    package = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    root = os.path.dirname(package)
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "HEAD"], capture_output=True,
+                              text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain",
+                                "--untracked-files=no", "--", package],
+                               capture_output=True, text=True, timeout=10, check=True).stdout
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if len(head) != 40:
+        return None
+    return head + ("+modified" if dirty.strip() else "")
 
 
 def _name(p) -> str:
@@ -253,8 +276,9 @@ class ResultStore:
         return False
 
     def record_run(self, info: dict) -> None:
-        """Append a run's summary (executor, cases run, wall time) to campaign.json."""
-        self.manifest.setdefault("runs", []).append(info)
+        """Append a run's summary (executor, cases run, wall time) to
+        campaign.json, with the source's git commit (:func:`source_commit`)."""
+        self.manifest.setdefault("runs", []).append(dict(info, source_commit=source_commit()))
         _write_json(os.path.join(self.out, MANIFEST), self.manifest)
 
     # -- parts -------------------------------------------------------------------

@@ -102,6 +102,17 @@ def oracle_update(context, discrete_state, true, groups, delay: float, hstar: fl
     old = context.get_discrete_state(gh).get_value().tolist()
     t = context.get_time()
     pending, detection = oracle_sample(t, true, est, pending, old, delay, hstar)
+    write_sample(context, discrete_state, groups, t, true, pending, detection)
+    return EventStatus.Succeeded()
+
+
+def write_sample(context, discrete_state, groups, t: float, true, pending: float,
+                 detection) -> None:
+    """Write what :func:`oracle_sample` returned at time ``t`` [s] on the true
+    health ``true`` into the oracle's state ``groups`` (as
+    :func:`oracle_update`): the pending time and, at a decision, the
+    reported and estimated health, the switch time and the record."""
+    gh, gp, gs, ge, gr = groups
     discrete_state.get_mutable_vector(gp).SetFromVector(np.array([pending]))
     if detection is not None:
         det, switched = detection
@@ -111,7 +122,6 @@ def oracle_update(context, discrete_state, true, groups, delay: float, hstar: fl
         discrete_state.get_mutable_vector(gr).SetFromVector(recorded(rec, t, true))
         discrete_state.get_mutable_vector(gh).SetFromVector(np.array(det))
         discrete_state.get_mutable_vector(ge).SetFromVector(np.array(true))
-    return EventStatus.Succeeded()
 
 
 def decided(true, hstar: float) -> list:

@@ -11,7 +11,7 @@ from . import attitude_controller as att
 from . import compiled_chain
 from . import position_controller as pos
 from .chain import chain_sample
-from .detector import OracleState, decided, oracle_sample, recorded
+from .detector import OracleState, decided, oracle_sample, write_sample
 from .params import ControllerParams
 
 # The layout of the one input vector (a C++ Multiplexer in the diagram
@@ -205,18 +205,13 @@ class FusedController(OracleState, LeafSystem):
         t = context.get_time()
         pending, detection = oracle_sample(t, true, o[5:9], o[9], o[0:4], self.delay,
                                            self.hstar)
-        o[9] = pending
-        discrete_state.set_value(self._pending, np.array([pending]))
+        write_sample(context, discrete_state, self._groups, t, true, pending, detection)
+        o[9] = pending  # the memory's copy, read by the next sample
         if detection is not None:
             det, switched = detection
             o[0:4], o[5:9] = det, true
             if switched:
                 o[4] = t
-                discrete_state.set_value(self._sw, np.array([t]))
-            rec = context.get_discrete_state(self._rec).get_value()
-            discrete_state.set_value(self._rec, recorded(rec, t, true))
-            discrete_state.set_value(self._h, np.array(det))
-            discrete_state.set_value(self._est, np.array(true))
         mem[self._o] = o
 
     def _case(self, health) -> tuple:

@@ -112,6 +112,11 @@ def main(argv=None):
         ids = parse_ids(a.cases, load_campaign(a.spec, a.config).spec.cases)
     except ValueError as e:  # a bad id, spec or configuration file
         ap.error(str(e))
+    try:  # before any flight: a path that cannot be written is said at once
+        with open(a.out, "a"):
+            pass
+    except OSError as e:
+        ap.error(f"--out {a.out!r}: cannot be written ({e.strerror})")
     done = set()
     if os.path.exists(a.out):
         with open(a.out) as f:

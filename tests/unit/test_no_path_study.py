@@ -43,3 +43,11 @@ def test_the_session_30_no_path_table_in_the_planning_docs_is_the_data():
     text = no_path.table(files, cap=12)
     assert text in (root / "docs" / "planning.md").read_text()
     assert "43 cases; outcomes: no_path 39, reached_goal 4" in text
+
+
+def test_an_unwritable_out_is_refused_before_any_flight(tmp_path, capsys):
+    import pytest
+    with pytest.raises(SystemExit):
+        no_path.main(["examples/campaigns/movers.yaml", "--cases", "1",
+                      "--out", str(tmp_path / "missing" / "a.jsonl")])
+    assert "cannot be written" in capsys.readouterr().err

@@ -48,6 +48,8 @@ def test_the_session_30_no_path_table_in_the_planning_docs_is_the_data():
 def test_an_unwritable_out_is_refused_before_any_flight(tmp_path, capsys):
     import pytest
     with pytest.raises(SystemExit):
-        no_path.main(["examples/campaigns/movers.yaml", "--cases", "1",
+        from pathlib import Path
+        spec = Path(__file__).resolve().parents[2] / "examples" / "campaigns" / "movers.yaml"
+        no_path.main([str(spec), "--cases", "1",
                       "--out", str(tmp_path / "missing" / "a.jsonl")])
     assert "cannot be written" in capsys.readouterr().err
